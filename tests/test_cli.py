@@ -1,0 +1,74 @@
+"""The command line: exit codes, JSON shape, one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from verify.cli import main
+from verify.properties import PROPERTY_IDS
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_models_lists_bundled(capsys):
+    code, out, _ = run(capsys, "models")
+    assert code == 0
+    for name in ("puma560-3", "planar2", "planar2-links", "scara2"):
+        assert name in out
+
+
+def test_show_latex(capsys):
+    code, out, _ = run(capsys, "show", "planar2", "--latex")
+    assert code == 0 and "\\cos" in out and "M_11" in out
+
+
+def test_properties_json_shape(capsys):
+    code, out, _ = run(capsys, "properties", "planar2", "--json", "--samples", "100")
+    assert code == 0
+    data = json.loads(out)
+    assert data["model"] == "planar2"
+    assert set(data["properties"]) == set(PROPERTY_IDS)
+    for entry in data["properties"].values():
+        assert entry["holds"] in (True, False, None)
+        assert isinstance(entry["detail"], str)
+
+
+def test_properties_table(capsys):
+    code, out, _ = run(capsys, "properties", "scara2", "--samples", "50")
+    assert code == 0 and "skew_symmetric" in out and "holds" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["properties", "no-such-model"], "unknown model"),
+        (["show", "missing/file.toml"], "no such file"),
+    ],
+)
+def test_input_errors_are_one_line_exit_2(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and needle in err and "Traceback" not in err
+
+
+def test_hostile_model_file(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "evil.toml"
+    path.write_text(
+        '[[joints]]\nname = "q1"\n[closed_form]\n'
+        'M = [["__import__(\'os\').system(\'touch pwned\')"]]\nC = "christoffel"\nG = ["0"]\n'
+    )
+    code, _, err = run(capsys, "properties", str(path))
+    assert code == 2 and "closed_form.M[1,1]" in err and str(path) in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["evil.toml"]
+
+
+def test_debug_shows_traceback(capsys):
+    with pytest.raises(Exception, match="unknown model"):
+        main(["--debug", "properties", "no-such-model"])

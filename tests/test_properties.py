@@ -1,0 +1,100 @@
+"""Property checks on the bundled robots, with their real outcomes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from verify.properties import PROPERTY_IDS, check_properties, regressor, regressor_span
+
+# The outcome of every exact check on every bundled model, as the toolkit
+# finds it.  PUMA 560 (Bouakrif et al., appendix) fails four of them: the
+# printed entries are rounded and partly inconsistent (c11 carries 2.76 s2 c2
+# where c21 carries 2.67, c32 multiplies qd3, and g3 has a -0.25 c23 term
+# with no counterpart in g2, so G is not a gradient).
+EXPECTED = {
+    "puma560-3": {
+        "inertia_symmetric": True,
+        "inertia_positive_definite_sampled": True,
+        "skew_symmetric": False,
+        "christoffel_consistent": False,
+        "gravity_is_gradient": False,
+        "coriolis_symmetric": False,
+        "linear_parametrization": None,
+    },
+    **{name: dict.fromkeys(PROPERTY_IDS, True) for name in ("planar2", "planar2-links", "scara2")},
+}
+
+
+@pytest.fixture(scope="module")
+def reports(bundled):
+    return {name: check_properties(bundled(name), samples=500) for name in EXPECTED}
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+@pytest.mark.parametrize("pid", PROPERTY_IDS)
+def test_property_outcome(reports, name, pid):
+    result = reports[name].properties[pid]
+    assert result.holds is EXPECTED[name][pid], result.detail
+    if pid != "inertia_positive_definite_sampled":
+        assert result.exact
+    if result.holds is False:
+        assert result.residual and result.max_residual > 0 and result.witness
+
+
+def test_puma_gravity_residual_is_the_unmatched_term(reports):
+    result = reports["puma560-3"].properties["gravity_is_gradient"]
+    # dg3/dq2 - dg2/dq3 = 0.25 sin(q2 + q3): its largest value is 0.25
+    assert result.max_residual == pytest.approx(0.25, abs=2e-3)
+    assert result.max_residual <= 0.25
+
+
+def test_puma_christoffel_variant_restores_skew_symmetry(bundled):
+    variant = bundled("puma560-3").christoffel_variant()
+    report = check_properties(variant, ["skew_symmetric", "christoffel_consistent"], samples=50)
+    assert all(r.holds for r in report.properties.values())
+
+
+def test_sampled_inertia_eigenvalues_planar2(reports):
+    data = reports["planar2"].properties["inertia_positive_definite_sampled"].data
+    # M = [[0.575 + 0.25 c, 0.1625 + 0.125 c], [., 0.1625]] with c = cos q2
+    c = np.linspace(-1.0, 1.0, 20001)
+    m11, m12, m22 = 0.575 + 0.25 * c, 0.1625 + 0.125 * c, 0.1625
+    lowest = (m11 + m22) / 2 - np.sqrt(((m11 - m22) / 2) ** 2 + m12**2)
+    # a sampled minimum can only overestimate the infimum
+    assert lowest.min() - 1e-12 <= data["min_eigenvalue"] <= lowest.min() + 1e-3
+
+
+def test_regressor_reproduces_dynamics(bundled):
+    model = bundled("planar2")
+    reg = regressor(model)
+    assert reg is not None and reg.Y.shape == (2, 5)
+    assert not (reg.Y.free_symbols & set(model.parameter_symbols))
+
+
+def tayebi_psi(model):
+    q1, q2 = model.q
+    qd1, qd2 = model.qd
+    phi11 = qd2 * sp.sin(q2)
+    phi21 = -qd1 * sp.sin(q2)
+    return sp.Matrix(
+        [
+            [phi11, phi11 - phi21, sp.cos(q1), sp.cos(q1 + q2)],
+            [phi21, 0, 0, sp.cos(q1 + q2)],
+        ]
+    )
+
+
+def test_tayebi_psi_spans_gravity_and_coriolis(bundled):
+    model = bundled("planar2")
+    result = regressor_span(model, tayebi_psi(model))
+    assert result.holds and result.exact
+    # zeta = (-m2 l1 lc2 qdot_d1, -m2 l1 lc2 qdot_d2, (m1 lc1 + m2 l1) g, m2 lc2 g)
+    assert "g*lc2*m2" in result.data["zeta"][3].replace(" ", "")
+
+
+def test_truncated_psi_does_not_span(bundled):
+    model = bundled("planar2")
+    result = regressor_span(model, tayebi_psi(model)[:, :3])
+    assert result.holds is False and result.exact

@@ -1,0 +1,505 @@
+"""Reading robot model files (TOML) into :class:`RobotModel`.
+
+A model file is data.  Its layout::
+
+    [model]
+    name = "planar2"            # identifier (defaults to the file name)
+    title = "..."
+    source = "..."              # where the numbers come from
+    form = "closed"             # or "links"
+    gravity = [0, "-g", 0]      # links form only: gravitational acceleration
+
+    [[joints]]
+    name = "q1"                 # position symbol
+    velocity = "qd1"            # velocity symbol (default: q1 -> qd1)
+    type = "revolute"           # or "prismatic"
+    range = ["-pi", "pi"]       # default: a full turn for revolute joints
+
+    [parameters.m1]
+    value = 1.0
+    interval = [0.9, 1.1]       # optional; default the single nominal value
+    unit = "kg"
+    description = "mass of link 1"
+
+    [abbreviations]             # optional, in order; each may use earlier ones
+    c2 = "cos(q2)"
+
+    [closed_form]               # form = "closed"
+    M = [["m11", "m12"], ["m21", "m22"]]   # rows, or a table {"11" = ..., "12" = ...}
+    C = [[...], [...]]          # or "christoffel" to derive C from M
+    G = ["g1", "g2"]
+
+    [[links]]                   # form = "links", base to tip, one per joint
+    joint = "q1"
+    a = "l1"                    # DH link length (planar: the link length)
+    alpha = 0                   # DH twist
+    d = 0                       # DH offset along z
+    offset = 0                  # joint-variable offset
+    mass = "m1"
+    com = ["lc1 - l1", 0, 0]    # centre of mass in link frame i (DH: at the far joint)
+    inertia = "I1"              # Izz only, or [Ixx, Iyy, Izz], or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
+
+A matrix given as a table of entries ``"ij"`` may give only one of ``ij``
+and ``ji`` (the other is filled in by symmetry); if both are given they must
+agree exactly, and a matrix given by rows must be symmetric, otherwise the
+file is rejected.  Every expression goes through the whitelisting parser
+:func:`verify.model.expr.parse_expression`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+from verify.errors import InputError
+from verify.model.algebra import is_zero
+from verify.model.expr import CONSTANTS, FUNCTIONS, parse_expression
+from verify.model.symbolic import (
+    Joint,
+    Link,
+    Parameter,
+    RobotModel,
+    christoffel_matrix,
+    link_dynamics,
+)
+
+__all__ = [
+    "bundled_models",
+    "file_sha256",
+    "load_model",
+    "models_dir",
+    "read_toml",
+    "resolve_path",
+]
+
+_TOP_KEYS = {"model", "joints", "parameters", "abbreviations", "closed_form", "links"}
+_MODEL_KEYS = {"name", "title", "source", "form", "gravity", "notes"}
+_JOINT_KEYS = {"name", "velocity", "type", "range"}
+_PARAM_KEYS = {"value", "interval", "unit", "description"}
+_LINK_KEYS = {"joint", "a", "alpha", "d", "offset", "mass", "com", "inertia"}
+_RESERVED = set(FUNCTIONS) | set(CONSTANTS) | {"t"}
+
+
+def models_dir() -> Path:
+    """Folder of the bundled models and cases.
+
+    ``$VERIFY_MODELS`` when set, else the ``models/`` folder beside the
+    package (the project is installed in editable mode).
+    """
+    env = os.environ.get("VERIFY_MODELS")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[2] / "models"
+
+
+def bundled_models() -> dict[str, Path]:
+    """Bundled model files by name (case files, which have a ``[case]`` table, excluded)."""
+    found = {}
+    folder = models_dir()
+    if folder.is_dir():
+        for path in sorted(folder.glob("*.toml")):
+            try:
+                data = tomllib.loads(path.read_text(encoding="utf-8"))
+            except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
+                continue
+            if "case" not in data:
+                found[path.stem] = path
+    return found
+
+
+def resolve_path(name_or_path: str | os.PathLike[str], kind: str = "model") -> Path:
+    """Path of a bundled name or of an existing file."""
+    text = os.fspath(name_or_path)
+    candidate = Path(text)
+    if candidate.suffix == ".toml" or os.sep in text or candidate.exists():
+        if not candidate.is_file():
+            raise InputError(text, kind, "no such file")
+        return candidate
+    bundled = models_dir() / f"{text}.toml"
+    if bundled.is_file():
+        return bundled
+    names = ", ".join(sorted(p.stem for p in models_dir().glob("*.toml"))) or "none"
+    raise InputError(text, kind, f"unknown {kind} (bundled: {names})")
+
+
+def file_sha256(path: Path) -> str:
+    """SHA-256 of a file's bytes, for provenance."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Parse a TOML file, turning every failure into an InputError."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(str(path), "file", f"cannot read: {exc.strerror}") from None
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(str(path), "file", "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(str(path), "file", f"malformed TOML: {exc}") from None
+
+
+def load_model(name_or_path: str | os.PathLike[str]) -> RobotModel:
+    """Load a robot model from a bundled name or a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or path
+        A bundled model name (see ``verify models``) or a path to a file.
+
+    Returns
+    -------
+    RobotModel
+
+    Raises
+    ------
+    InputError
+        If the file is missing, malformed, or inconsistent; the message names
+        the file, the field and the reason.
+    """
+    path = resolve_path(name_or_path)
+    return model_from_data(read_toml(path), path)
+
+
+def model_from_data(data: Mapping[str, Any], path: Path) -> RobotModel:
+    """Build a RobotModel from already-parsed TOML data (see module docstring)."""
+    return _Reader(data, path).read()
+
+
+class _Reader:
+    def __init__(self, data: Mapping[str, Any], path: Path) -> None:
+        self.data = data
+        self.path = path
+        self.file = str(path)
+
+    def fail(self, field: str, reason: str) -> InputError:
+        return InputError(self.file, field, reason)
+
+    def table(self, value: Any, field: str, keys: set[str] | None = None) -> Mapping[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(field, f"expected a table, got {type(value).__name__}")
+        if keys is not None:
+            unknown = sorted(set(value) - keys)
+            if unknown:
+                raise self.fail(
+                    f"{field}.{unknown[0]}" if field else unknown[0],
+                    f"unknown key (allowed: {', '.join(sorted(keys))})",
+                )
+        return value
+
+    def text(self, value: Any, field: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(field, f"expected a string, got {type(value).__name__}")
+        return value
+
+    def number(self, value: Any, field: str) -> sp.Rational:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(field, f"expected a number, got {type(value).__name__}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise self.fail(field, f"number {value!r} is not finite")
+        exact = Fraction(repr(value)) if isinstance(value, float) else Fraction(value)
+        return sp.Rational(exact.numerator, exact.denominator)
+
+    def identifier(self, value: Any, field: str) -> str:
+        name = self.text(value, field)
+        if not name.isidentifier() or name.startswith("_"):
+            raise self.fail(field, f"{name!r} is not a valid name")
+        if name in _RESERVED:
+            raise self.fail(field, f"{name!r} is reserved")
+        return name
+
+    def read(self) -> RobotModel:
+        data = self.table(self.data, "", _TOP_KEYS)
+        if "case" in self.data:
+            raise self.fail("case", "this is a case file, not a model file")
+        meta = self.table(data.get("model", {}), "model", _MODEL_KEYS)
+        name = self.text(meta.get("name", self.path.stem), "model.name")
+        title = self.text(meta.get("title", name), "model.title")
+        source = self.text(meta.get("source", ""), "model.source")
+        form = meta.get("form", "closed")
+        if form not in ("closed", "links"):
+            raise self.fail("model.form", f"expected 'closed' or 'links', got {form!r}")
+        notes = meta.get("notes", [])
+        if not isinstance(notes, list) or not all(isinstance(x, str) for x in notes):
+            raise self.fail("model.notes", "expected a list of strings")
+
+        self.names: dict[str, sp.Expr] = {}
+        joints, q, qd = self.read_joints(data.get("joints"))
+        parameters = self.read_parameters(data.get("parameters", {}))
+        self.position_names = dict(zip([j.name for j in joints], q, strict=True))
+        self.velocity_names = dict(zip([j.velocity for j in joints], qd, strict=True))
+        params = {p.name: sp.Symbol(p.name, real=True) for p in parameters}
+        self.names = {**self.position_names, **self.velocity_names, **params}
+        self.read_abbreviations(data.get("abbreviations", {}))
+        angles = [qi for qi, j in zip(q, joints, strict=True) if j.kind == "revolute"]
+
+        links: tuple[Link, ...] = ()
+        if form == "closed":
+            if "links" in data:
+                raise self.fail("links", "a closed-form model has no [[links]]; set model.form")
+            if "gravity" in meta:
+                raise self.fail("model.gravity", "only link-parameter models take a gravity vector")
+            M, C, G, c_origin = self.read_closed_form(data.get("closed_form"), len(joints), angles)
+            if c_origin == "christoffel":
+                C = christoffel_matrix(M, q, qd)
+        else:
+            if "closed_form" in data:
+                raise self.fail("closed_form", "a link-parameter model has no [closed_form]")
+            links = self.read_links(data.get("links"), joints)
+            gravity = self.vector(meta.get("gravity"), "model.gravity", 3)
+            M, C, G = link_dynamics(links, joints, q, qd, gravity)
+            c_origin = "christoffel"
+        return RobotModel(
+            name=name,
+            title=title,
+            source=source,
+            form=form,
+            joints=joints,
+            parameters=parameters,
+            q=q,
+            qd=qd,
+            M=M,
+            C=C,
+            G=G,
+            c_origin=c_origin,
+            path=self.path,
+            links=links,
+            notes=tuple(notes),
+        )
+
+    def read_joints(self, value: Any) -> tuple[tuple[Joint, ...], tuple, tuple]:
+        if not isinstance(value, list) or not value:
+            raise self.fail("joints", "expected a non-empty array of [[joints]] tables")
+        joints, seen = [], set()
+        for i, raw in enumerate(value):
+            field = f"joints[{i + 1}]"
+            entry = self.table(raw, field, _JOINT_KEYS)
+            if "name" not in entry:
+                raise self.fail(f"{field}.name", "missing")
+            name = self.identifier(entry["name"], f"{field}.name")
+            default_velocity = f"qd{name[1:]}" if name.startswith("q") else f"{name}_dot"
+            velocity = self.identifier(entry.get("velocity", default_velocity), f"{field}.velocity")
+            kind = entry.get("type", "revolute")
+            if kind not in ("revolute", "prismatic"):
+                raise self.fail(
+                    f"{field}.type", f"expected 'revolute' or 'prismatic', got {kind!r}"
+                )
+            if "range" in entry:
+                lower, upper = self.interval(entry["range"], f"{field}.range")
+            elif kind == "revolute":
+                lower, upper = -math.pi, math.pi
+            else:
+                raise self.fail(f"{field}.range", "a prismatic joint needs a range")
+            for ident, sub in ((name, "name"), (velocity, "velocity")):
+                if ident in seen:
+                    raise self.fail(f"{field}.{sub}", f"duplicate name {ident!r}")
+                seen.add(ident)
+            joints.append(Joint(name, velocity, kind, lower, upper))
+        q = tuple(sp.Symbol(j.name, real=True) for j in joints)
+        qd = tuple(sp.Symbol(j.velocity, real=True) for j in joints)
+        self.joint_names = seen
+        return tuple(joints), q, qd
+
+    def interval(self, value: Any, field: str) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.fail(field, "expected [lower, upper]")
+        ends = []
+        for k, end in enumerate(value):
+            expr = parse_expression(end, {}, file=self.file, field=f"{field}[{k + 1}]")
+            if not expr.is_real or not expr.is_finite:
+                raise self.fail(f"{field}[{k + 1}]", "not a finite real number")
+            ends.append(float(expr))
+        if not ends[0] < ends[1]:
+            raise self.fail(field, f"lower end {ends[0]} is not below upper end {ends[1]}")
+        return ends[0], ends[1]
+
+    def read_parameters(self, value: Any) -> tuple[Parameter, ...]:
+        table = self.table(value, "parameters")
+        params = []
+        for name, raw in table.items():
+            field = f"parameters.{name}"
+            self.identifier(name, field)
+            if name in self.joint_names:
+                raise self.fail(field, f"{name!r} is already a joint name")
+            entry = self.table(raw, field, _PARAM_KEYS)
+            if "value" not in entry:
+                raise self.fail(f"{field}.value", "missing")
+            nominal = self.number(entry["value"], f"{field}.value")
+            lower = upper = nominal
+            if "interval" in entry:
+                ends = entry["interval"]
+                if not isinstance(ends, list) or len(ends) != 2:
+                    raise self.fail(f"{field}.interval", "expected [lower, upper]")
+                lower = self.number(ends[0], f"{field}.interval[1]")
+                upper = self.number(ends[1], f"{field}.interval[2]")
+                if not lower <= nominal <= upper:
+                    raise self.fail(
+                        f"{field}.interval",
+                        f"[{float(lower)}, {float(upper)}] does not contain the value "
+                        f"{float(nominal)}",
+                    )
+            unit = self.text(entry.get("unit", ""), f"{field}.unit")
+            description = self.text(entry.get("description", ""), f"{field}.description")
+            params.append(Parameter(name, nominal, lower, upper, unit, description))
+        return tuple(params)
+
+    def read_abbreviations(self, value: Any) -> None:
+        for name, text in self.table(value, "abbreviations").items():
+            field = f"abbreviations.{name}"
+            self.identifier(name, field)
+            if name in self.names:
+                raise self.fail(field, f"{name!r} is already declared")
+            self.names[name] = parse_expression(text, self.names, file=self.file, field=field)
+
+    def expression(self, value: Any, field: str, static: bool = True) -> sp.Expr:
+        """Parse one expression; a static one (M, G, links) may not use velocities."""
+        expr = parse_expression(value, self.names, file=self.file, field=field)
+        if static and expr.free_symbols & set(self.velocity_names.values()):
+            raise self.fail(field, "may not depend on the joint velocities")
+        return expr
+
+    def vector(self, value: Any, field: str, n: int, static: bool = True) -> list:
+        if not isinstance(value, list):
+            raise self.fail(field, f"expected an array of {n} expressions")
+        if len(value) != n:
+            raise self.fail(field, f"expected {n} entries, got {len(value)}")
+        return [self.expression(v, f"{field}[{i + 1}]", static) for i, v in enumerate(value)]
+
+    def matrix(
+        self, value: Any, field: str, n: int, angles: list, *, static: bool, symmetric: bool
+    ) -> sp.ImmutableMatrix:
+        if isinstance(value, list):
+            if len(value) != n or not all(isinstance(r, list) for r in value):
+                raise self.fail(
+                    field, f"expected {n} rows of {n} entries (the robot has {n} joints)"
+                )
+            rows = []
+            for i, row in enumerate(value):
+                if len(row) != n:
+                    raise self.fail(f"{field}[{i + 1}]", f"expected {n} entries, got {len(row)}")
+                rows.append(
+                    [
+                        self.expression(v, f"{field}[{i + 1},{j + 1}]", static)
+                        for j, v in enumerate(row)
+                    ]
+                )
+            result = sp.Matrix(rows)
+            if symmetric:
+                for i in range(n):
+                    for j in range(i + 1, n):
+                        if not is_zero(result[i, j] - result[j, i], angles).zero:
+                            raise self.fail(
+                                f"{field}[{j + 1},{i + 1}]",
+                                f"matrix is not symmetric: entry ({i + 1},{j + 1}) differs from "
+                                f"({j + 1},{i + 1})",
+                            )
+            return sp.ImmutableMatrix(result)
+        table = self.table(value, field)
+        entries: dict[tuple[int, int], sp.Expr] = {}
+        for key, raw in table.items():
+            if not (isinstance(key, str) and len(key) == 2 and key.isdigit()):
+                raise self.fail(f"{field}.{key}", "entry keys are two digits 'ij' (1-based)")
+            i, j = int(key[0]) - 1, int(key[1]) - 1
+            if not (0 <= i < n and 0 <= j < n):
+                raise self.fail(f"{field}.{key}", f"index outside a {n}x{n} matrix")
+            entries[(i, j)] = self.expression(raw, f"{field}.{key}", static)
+        result = sp.zeros(n, n)
+        for (i, j), expr in entries.items():
+            result[i, j] = expr
+        if symmetric:
+            for (i, j), expr in entries.items():
+                if (j, i) in entries:
+                    if i < j and not is_zero(expr - entries[(j, i)], angles).zero:
+                        raise self.fail(
+                            f"{field}.{j + 1}{i + 1}",
+                            f"conflicting duplicate entries: {i + 1}{j + 1} and {j + 1}{i + 1} "
+                            "differ",
+                        )
+                else:
+                    result[j, i] = expr
+        return sp.ImmutableMatrix(result)
+
+    def read_closed_form(self, value: Any, n: int, angles: list):
+        table = self.table(value, "closed_form", {"M", "C", "G"})
+        for key in ("M", "C", "G"):
+            if key not in table:
+                raise self.fail(f"closed_form.{key}", "missing")
+        M = self.matrix(table["M"], "closed_form.M", n, angles, static=True, symmetric=True)
+        G = sp.ImmutableMatrix(self.vector(table["G"], "closed_form.G", n))
+        raw_c = table["C"]
+        if raw_c == "christoffel":
+            return M, None, G, "christoffel"
+        if isinstance(raw_c, str):
+            raise self.fail("closed_form.C", "expected a matrix or the word 'christoffel'")
+        C = self.matrix(raw_c, "closed_form.C", n, angles, static=False, symmetric=False)
+        self.check_linear_in_velocity(C, "closed_form.C")
+        return M, C, G, "given"
+
+    def check_linear_in_velocity(self, C: sp.Matrix, field: str) -> None:
+        qd = list(self.velocity_names.values())
+        at_rest = C.xreplace({v: 0 for v in qd})
+        for i in range(C.rows):
+            for j in range(C.cols):
+                entry = C[i, j]
+                if sp.expand(at_rest[i, j]) != 0 or any(
+                    sp.expand(entry.diff(a, b)) != 0 for a in qd for b in qd
+                ):
+                    raise self.fail(
+                        f"{field}[{i + 1},{j + 1}]",
+                        "C must be linear and homogeneous in the joint velocities",
+                    )
+
+    def read_links(self, value: Any, joints: tuple[Joint, ...]) -> tuple[Link, ...]:
+        if not isinstance(value, list) or len(value) != len(joints):
+            raise self.fail("links", f"expected {len(joints)} [[links]] tables, one per joint")
+        links = []
+        for i, raw in enumerate(value):
+            field = f"links[{i + 1}]"
+            entry = self.table(raw, field, _LINK_KEYS)
+            joint = entry.get("joint", joints[i].name)
+            if joint != joints[i].name:
+                raise self.fail(
+                    f"{field}.joint", f"expected {joints[i].name!r} (links follow joints)"
+                )
+            for key in ("a", "mass", "com", "inertia"):
+                if key not in entry:
+                    raise self.fail(f"{field}.{key}", "missing")
+
+            def scalar(key: str, default: Any = 0) -> sp.Expr:
+                return self.expression(entry.get(key, default), f"{field}.{key}")  # noqa: B023
+
+            com = self.vector(entry["com"], f"{field}.com", 3)
+            inertia = self.inertia(entry["inertia"], f"{field}.inertia")
+            links.append(
+                Link(
+                    joint,
+                    scalar("a"),
+                    scalar("alpha"),
+                    scalar("d"),
+                    scalar("offset"),
+                    scalar("mass"),
+                    tuple(com),
+                    inertia,
+                )
+            )
+        return tuple(links)
+
+    def inertia(self, value: Any, field: str) -> sp.ImmutableMatrix:
+        if not isinstance(value, list):
+            return sp.ImmutableMatrix(sp.diag(0, 0, self.expression(value, field)))
+        if len(value) == 3:
+            return sp.ImmutableMatrix(sp.diag(*self.vector(value, field, 3)))
+        if len(value) == 6:
+            xx, yy, zz, xy, xz, yz = self.vector(value, field, 6)
+            return sp.ImmutableMatrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        raise self.fail(field, "expected Izz, [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
