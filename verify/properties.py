@@ -184,7 +184,8 @@ def _identity(
         if not test.zero:
             # the canonical form is cheap and shows what is left after cancellation
             nonzero[label] = trig_normal_form(entry, angles) or entry
-    how = ", ".join(sorted(methods))
+    # entries that were literally zero say nothing about how the others were decided
+    how = "decided by " + ", ".join(sorted(methods - {"literally zero"} or methods))
     if not nonzero:
         return PropertyResult(pid, True, exact, f"{what}: holds identically ({how})")
     largest, witness = sampler.max_abs(nonzero, extra)
@@ -193,7 +194,8 @@ def _identity(
         False,
         exact,
         f"{what}: fails; {len(nonzero)} residual entries are not identically zero ({how}); "
-        f"largest |residual| over {len(sampler.q)} sampled states: {largest:.6g}",
+        f"largest |residual| over {len(sampler.q)} sampled states (velocities in [-1, 1]): "
+        f"{largest:.6g}",
         residual={k: str(v) for k, v in nonzero.items()},
         max_residual=largest,
         witness=witness,
