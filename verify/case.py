@@ -1,0 +1,573 @@
+"""Case files: a robot model together with gains, trajectory, envelope and disturbance.
+
+A case is what an engineer hands the toolkit: "this robot, this controller,
+these gains, this task; do the theorems apply?"  Like a model file it is
+data (TOML), read through the whitelisting parser.  Layout::
+
+    [case]
+    name = "bouakrif-puma560"
+    title = "..."
+    source = "..."                  # paper section the numbers come from
+    model = "puma560-3"             # bundled model name, or a path relative to this file
+    theorems = ["doilc"]            # theorem ids (see `verify theorems`)
+    notes = ["..."]                 # statements of how the paper was read
+
+    [gains]                         # scalar (times I), list (diagonal) or rows (full matrix)
+    sigma = 25
+    K_v = 27
+    eta = [4, 4, 4]
+
+    [trajectory]
+    T = 3                           # horizon (ILC) or period (repetitive laws)
+    q_d = ["pi/2*sin(2*pi*t) + pi", "..."]   # expressions in t; derivatives are symbolic
+
+    [envelope]                      # where the bounds are taken
+    joints = [[-3.2, 3.2], ...]     # optional; default the model's joint ranges
+    velocity = [[-11, 11], ...]     # or: velocity_margin = 1.0 around the desired velocity
+    parameters = "model"            # the model's parameter intervals (default)
+
+    [disturbance]
+    kind = "friction"               # "none", "friction" (Bouakrif (30)-(34)) or "tayebi"
+    c1 = [100, 100, 100]            # Coulomb level (friction)
+    c2 = [30, 30, 30]               # viscous coefficient (friction)
+    l = 0.1                         # velocity width of the revised model (33)
+    K = 400                         # torque saturation of the revised model (34)
+
+    [initial]
+    policy = "resetting"            # or "alignment"
+    q = [...]                       # initial state of the first trial (default q_d(0))
+    qd = [...]
+
+    [reported]                      # constants a paper reports, for the audit
+    g_m = 89.5
+
+    [regressor]                     # Tayebi's Psi for P3 (Theorem 1)
+    Psi = [["qd2*sin(q2)", ...], ...]
+
+    [simulation]                    # settings of `verify simulate`
+    iterations = 40
+    dt = 0.001
+
+Every field is validated here for its *form* (numbers finite, matrices
+square and of the right size, names declared); whether the gains a theorem
+needs are present, symmetric and definite is checked by the theorem
+catalogue, which knows what each theorem requires.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import sympy as sp
+
+from verify.errors import InputError
+from verify.model.expr import parse_expression
+from verify.model.files import file_sha256, load_model, models_dir, read_toml
+from verify.model.symbolic import RobotModel
+
+__all__ = [
+    "Case",
+    "Disturbance",
+    "EnvelopeSpec",
+    "Trajectory",
+    "bundled_cases",
+    "load_case",
+]
+
+T_SYMBOL = sp.Symbol("t", real=True)
+
+_TOP = {
+    "case",
+    "gains",
+    "trajectory",
+    "envelope",
+    "disturbance",
+    "initial",
+    "reported",
+    "regressor",
+    "simulation",
+}
+_CASE = {"name", "title", "source", "model", "theorems", "base_law", "notes"}
+_ENVELOPE = {"joints", "velocity", "velocity_margin", "parameters"}
+_DISTURBANCE = {"kind", "c1", "c2", "l", "K", "amplitude", "seed", "description"}
+_INITIAL = {"policy", "q", "qd"}
+_SIMULATION = {"iterations", "dt", "periods", "eps", "seed"}
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Desired joint trajectory q_d(t) on [0, T], with symbolic derivatives.
+
+    Attributes
+    ----------
+    T : float
+        Horizon of a trial (ILC) or period (repetitive laws).
+    q, qd, qdd, qddd : sympy.ImmutableMatrix
+        q_d(t) and its first three time derivatives (n x 1, in ``t``).
+    text : tuple of str
+        The expressions as written in the case file.
+    """
+
+    T: float
+    q: sp.ImmutableMatrix
+    qd: sp.ImmutableMatrix
+    qdd: sp.ImmutableMatrix
+    qddd: sp.ImmutableMatrix
+    text: tuple[str, ...]
+
+    @property
+    def t(self) -> sp.Symbol:
+        """The time symbol."""
+        return T_SYMBOL
+
+    def evaluate(self, times: np.ndarray, order: int = 0) -> np.ndarray:
+        """Values of the ``order``-th derivative at ``times``: shape (len(times), n)."""
+        matrix = (self.q, self.qd, self.qdd, self.qddd)[order]
+        funcs = [sp.lambdify(T_SYMBOL, e, modules="numpy") for e in matrix]
+        times = np.asarray(times, dtype=float)
+        return np.stack([np.broadcast_to(f(times), times.shape) for f in funcs], axis=-1)
+
+
+@dataclass(frozen=True)
+class EnvelopeSpec:
+    """Where the constants are bounded, as written in the case (turned into boxes by bounds)."""
+
+    joints: tuple[tuple[float, float], ...] | None
+    velocity: tuple[tuple[float, float], ...] | None
+    velocity_margin: float | None
+    parameters: Literal["model", "nominal"]
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """The disturbance model of a case."""
+
+    kind: Literal["none", "friction", "tayebi"]
+    c1: tuple[float, ...] = ()
+    c2: tuple[float, ...] = ()
+    l: float | None = None  # noqa: E741 - the paper's name
+    K: float | None = None
+    amplitude: float = 1.0
+    seed: int = 0
+    description: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """A validated case file.
+
+    Attributes
+    ----------
+    name, title, source : str
+    path : pathlib.Path
+    model : RobotModel
+    theorems : tuple of str
+    gains : dict of str to numpy.ndarray
+        Each gain as written: 0-d (scalar), 1-d (diagonal) or 2-d (matrix).
+    trajectory : Trajectory
+    envelope : EnvelopeSpec
+    disturbance : Disturbance
+    initial_policy : {"resetting", "alignment"}
+    initial_q, initial_qd : numpy.ndarray or None
+    reported : dict of str to float
+    psi : sympy.ImmutableMatrix or None
+    simulation : dict
+    base_law : str or None
+        For ``ailc-4``: the law (``ailc-1`` .. ``ailc-3``) run with alignment.
+    notes : tuple of str
+    sha256 : str
+        Hash of the case file's bytes.
+    """
+
+    name: str
+    title: str
+    source: str
+    path: Path
+    model: RobotModel
+    theorems: tuple[str, ...]
+    gains: dict[str, np.ndarray]
+    trajectory: Trajectory
+    envelope: EnvelopeSpec
+    disturbance: Disturbance
+    initial_policy: Literal["resetting", "alignment"]
+    initial_q: np.ndarray | None
+    initial_qd: np.ndarray | None
+    reported: dict[str, float]
+    psi: sp.ImmutableMatrix | None
+    simulation: dict[str, Any] = field(default_factory=dict)
+    base_law: str | None = None
+    notes: tuple[str, ...] = ()
+    sha256: str = ""
+
+    def gain(self, name: str, size: int, *, theorem: str) -> np.ndarray:
+        """A gain as a ``size`` x ``size`` matrix (scalar -> s I, list -> diagonal).
+
+        Raises
+        ------
+        InputError
+            If the gain is missing or has the wrong size for the theorem.
+        """
+        field_name = f"gains.{name}"
+        if name not in self.gains:
+            raise InputError(str(self.path), field_name, f"missing (theorem {theorem} needs it)")
+        value = self.gains[name]
+        if value.ndim == 0:
+            return float(value) * np.eye(size)
+        if value.ndim == 1:
+            if value.size != size:
+                raise InputError(
+                    str(self.path),
+                    field_name,
+                    f"has {value.size} diagonal entries, theorem {theorem} needs {size}",
+                )
+            return np.diag(value)
+        if value.shape != (size, size):
+            raise InputError(
+                str(self.path),
+                field_name,
+                f"is {value.shape[0]}x{value.shape[1]}, theorem {theorem} needs {size}x{size}",
+            )
+        return value.copy()
+
+    def scalar(self, name: str, *, theorem: str) -> float:
+        """A scalar gain (e.g. sigma, gamma)."""
+        value = self.gains.get(name)
+        if value is None:
+            raise InputError(
+                str(self.path), f"gains.{name}", f"missing (theorem {theorem} needs it)"
+            )
+        if value.ndim != 0:
+            raise InputError(str(self.path), f"gains.{name}", "must be a scalar")
+        return float(value)
+
+
+def bundled_cases() -> dict[str, Path]:
+    """Bundled case files by name."""
+    found = {}
+    folder = models_dir()
+    if folder.is_dir():
+        for path in sorted(folder.glob("*.toml")):
+            try:
+                if "case" in read_toml(path):
+                    found[path.stem] = path
+            except InputError:
+                continue
+    return found
+
+
+def resolve_case(name_or_path: str | os.PathLike[str]) -> Path:
+    """Path of a bundled case name or of an existing case file."""
+    text = os.fspath(name_or_path)
+    candidate = Path(text)
+    if candidate.suffix == ".toml" or os.sep in text or candidate.exists():
+        if not candidate.is_file():
+            raise InputError(text, "case", "no such file")
+        return candidate
+    cases = bundled_cases()
+    if text in cases:
+        return cases[text]
+    raise InputError(text, "case", f"unknown case (bundled: {', '.join(cases) or 'none'})")
+
+
+def load_case(name_or_path: str | os.PathLike[str]) -> Case:
+    """Load and validate a case from a bundled name or a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or path
+
+    Returns
+    -------
+    Case
+
+    Raises
+    ------
+    InputError
+        For a missing, malformed or inconsistent case file, naming the file,
+        the field and the reason.
+    """
+    path = resolve_case(name_or_path)
+    return _CaseReader(read_toml(path), path).read()
+
+
+class _CaseReader:
+    def __init__(self, data: dict[str, Any], path: Path) -> None:
+        self.data = data
+        self.path = path
+        self.file = str(path)
+
+    def fail(self, field_name: str, reason: str) -> InputError:
+        return InputError(self.file, field_name, reason)
+
+    def table(self, key: str, allowed: set[str], required: bool = False) -> dict[str, Any]:
+        if key not in self.data:
+            if required:
+                raise self.fail(key, "missing")
+            return {}
+        value = self.data[key]
+        if not isinstance(value, dict):
+            raise self.fail(key, f"expected a table, got {type(value).__name__}")
+        if allowed:
+            unknown = sorted(set(value) - allowed)
+            if unknown:
+                raise self.fail(
+                    f"{key}.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(allowed))})"
+                )
+        return value
+
+    def number(self, value: Any, field_name: str, *, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(field_name, f"expected a number, got {type(value).__name__}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise self.fail(field_name, f"{value!r} is not finite")
+        if positive and number <= 0:
+            raise self.fail(field_name, f"must be positive, got {number:g}")
+        return number
+
+    def vector(self, value: Any, field_name: str, n: int) -> np.ndarray:
+        if not isinstance(value, list) or len(value) != n:
+            raise self.fail(field_name, f"expected a list of {n} numbers")
+        return np.array([self.number(v, f"{field_name}[{i + 1}]") for i, v in enumerate(value)])
+
+    def boxes(self, value: Any, field_name: str, n: int) -> tuple[tuple[float, float], ...]:
+        if not isinstance(value, list) or len(value) != n:
+            raise self.fail(field_name, f"expected {n} intervals [lower, upper], one per joint")
+        result = []
+        for i, pair in enumerate(value):
+            sub = f"{field_name}[{i + 1}]"
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise self.fail(sub, "expected [lower, upper]")
+            lo, hi = (self.number(v, sub) for v in pair)
+            if not lo < hi:
+                raise self.fail(sub, f"empty interval: lower {lo:g} is not below upper {hi:g}")
+            result.append((lo, hi))
+        return tuple(result)
+
+    def strings(self, value: Any, field_name: str) -> tuple[str, ...]:
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.fail(field_name, "expected a list of strings")
+        return tuple(value)
+
+    def read(self) -> Case:
+        unknown = sorted(set(self.data) - _TOP)
+        if unknown:
+            raise self.fail(unknown[0], f"unknown table (allowed: {', '.join(sorted(_TOP))})")
+        meta = self.table("case", _CASE, required=True)
+        name = meta.get("name", self.path.stem)
+        if not isinstance(name, str):
+            raise self.fail("case.name", "expected a string")
+        model = self.read_model(meta.get("model"))
+        n = model.n
+        theorems = self.strings(meta.get("theorems", []), "case.theorems")
+        if not theorems:
+            raise self.fail("case.theorems", "list at least one theorem id")
+        gains = self.read_gains()
+        trajectory = self.read_trajectory(n)
+        return Case(
+            name=name,
+            title=str(meta.get("title", name)),
+            source=str(meta.get("source", "")),
+            path=self.path,
+            model=model,
+            theorems=theorems,
+            gains=gains,
+            trajectory=trajectory,
+            envelope=self.read_envelope(n),
+            disturbance=self.read_disturbance(n),
+            **self.read_initial(n),
+            reported=self.read_reported(),
+            psi=self.read_psi(model),
+            simulation=self.read_simulation(),
+            base_law=self.read_base_law(meta, theorems),
+            notes=self.strings(meta.get("notes", []), "case.notes"),
+            sha256=file_sha256(self.path),
+        )
+
+    def read_base_law(self, meta: dict[str, Any], theorems: tuple[str, ...]) -> str | None:
+        base = meta.get("base_law")
+        if base is None:
+            if "ailc-4" in theorems:
+                raise self.fail("case.base_law", "ailc-4 needs the law it runs: ailc-1, 2 or 3")
+            return None
+        if base not in ("ailc-1", "ailc-2", "ailc-3"):
+            raise self.fail("case.base_law", f"expected ailc-1, ailc-2 or ailc-3, got {base!r}")
+        return base
+
+    def read_model(self, value: Any) -> RobotModel:
+        if not isinstance(value, str) or not value:
+            raise self.fail("case.model", "expected a bundled model name or a relative path")
+        if value.endswith(".toml") or "/" in value:
+            target = (self.path.parent / value).resolve()
+            if not target.is_file():
+                raise self.fail("case.model", f"no model file {value!r} next to the case")
+            return load_model(target)
+        try:
+            return load_model(value)
+        except InputError as exc:
+            if exc.field == "model":
+                raise self.fail("case.model", exc.reason) from None
+            raise
+
+    def read_gains(self) -> dict[str, np.ndarray]:
+        table = self.table("gains", set())
+        gains = {}
+        for key, value in table.items():
+            field_name = f"gains.{key}"
+            if isinstance(value, list) and value and all(isinstance(r, list) for r in value):
+                rows = [
+                    [self.number(v, f"{field_name}[{i + 1},{j + 1}]") for j, v in enumerate(r)]
+                    for i, r in enumerate(value)
+                ]
+                if any(len(r) != len(rows) for r in rows):
+                    raise self.fail(field_name, "a matrix gain must be square")
+                gains[key] = np.array(rows)
+            elif isinstance(value, list):
+                if not value:
+                    raise self.fail(field_name, "empty list")
+                gains[key] = np.array(
+                    [self.number(v, f"{field_name}[{i + 1}]") for i, v in enumerate(value)]
+                )
+            else:
+                gains[key] = np.array(self.number(value, field_name))
+        return gains
+
+    def read_trajectory(self, n: int) -> Trajectory:
+        table = self.table("trajectory", {"T", "q_d"}, required=True)
+        if "T" not in table:
+            raise self.fail("trajectory.T", "missing")
+        horizon = self.number(table["T"], "trajectory.T", positive=True)
+        raw = table.get("q_d")
+        if not isinstance(raw, list) or len(raw) != n:
+            raise self.fail("trajectory.q_d", f"expected {n} expressions in t, one per joint")
+        exprs = [
+            parse_expression(
+                text, {"t": T_SYMBOL}, file=self.file, field=f"trajectory.q_d[{i + 1}]"
+            )
+            for i, text in enumerate(raw)
+        ]
+        q = sp.ImmutableMatrix(exprs)
+        qd = q.diff(T_SYMBOL)
+        qdd = qd.diff(T_SYMBOL)
+        for order, matrix in enumerate((q, qd, qdd), start=0):
+            for i, e in enumerate(matrix):
+                if e.has(sp.sign, sp.Abs):
+                    raise self.fail(
+                        f"trajectory.q_d[{i + 1}]",
+                        f"derivative {order} uses abs or sign; the theorems need smooth q_d",
+                    )
+        return Trajectory(horizon, q, qd, qdd, qdd.diff(T_SYMBOL), tuple(str(r) for r in raw))
+
+    def read_envelope(self, n: int) -> EnvelopeSpec:
+        table = self.table("envelope", _ENVELOPE)
+        joints = self.boxes(table["joints"], "envelope.joints", n) if "joints" in table else None
+        velocity = (
+            self.boxes(table["velocity"], "envelope.velocity", n) if "velocity" in table else None
+        )
+        margin = None
+        if "velocity_margin" in table:
+            if velocity is not None:
+                raise self.fail(
+                    "envelope.velocity_margin", "give velocity or velocity_margin, not both"
+                )
+            margin = self.number(table["velocity_margin"], "envelope.velocity_margin")
+            if margin < 0:
+                raise self.fail("envelope.velocity_margin", "must not be negative")
+        params = table.get("parameters", "model")
+        if params not in ("model", "nominal"):
+            raise self.fail("envelope.parameters", "expected 'model' (the intervals) or 'nominal'")
+        return EnvelopeSpec(joints, velocity, margin, params)
+
+    def read_disturbance(self, n: int) -> Disturbance:
+        table = self.table("disturbance", _DISTURBANCE)
+        kind = table.get("kind", "none")
+        if kind not in ("none", "friction", "tayebi"):
+            raise self.fail("disturbance.kind", f"expected none, friction or tayebi, got {kind!r}")
+        description = str(table.get("description", ""))
+        if kind == "none":
+            extra = sorted(set(table) - {"kind", "description"})
+            if extra:
+                raise self.fail(f"disturbance.{extra[0]}", "not used by kind = 'none'")
+            return Disturbance("none", description=description)
+        if kind == "friction":
+            for key in ("c1", "c2"):
+                if key not in table:
+                    raise self.fail(f"disturbance.{key}", "missing (friction needs c1 and c2)")
+            c1 = self.vector(table["c1"], "disturbance.c1", n)
+            c2 = self.vector(table["c2"], "disturbance.c2", n)
+            if np.any(c1 < 0) or np.any(c2 < 0):
+                raise self.fail("disturbance.c1", "friction coefficients must not be negative")
+            width = (
+                self.number(table["l"], "disturbance.l", positive=True) if "l" in table else None
+            )
+            sat = self.number(table["K"], "disturbance.K", positive=True) if "K" in table else None
+            if (width is None) != (sat is None):
+                raise self.fail("disturbance.K", "the revised friction model needs both l and K")
+            return Disturbance(
+                "friction", tuple(c1), tuple(c2), width, sat, description=description
+            )
+        amplitude = self.number(table.get("amplitude", 1.0), "disturbance.amplitude")
+        seed = table.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise self.fail("disturbance.seed", "expected an integer")
+        return Disturbance("tayebi", amplitude=amplitude, seed=seed, description=description)
+
+    def read_initial(self, n: int) -> dict[str, Any]:
+        table = self.table("initial", _INITIAL)
+        policy = table.get("policy", "resetting")
+        if policy not in ("resetting", "alignment"):
+            raise self.fail("initial.policy", f"expected resetting or alignment, got {policy!r}")
+        q0 = self.vector(table["q"], "initial.q", n) if "q" in table else None
+        qd0 = self.vector(table["qd"], "initial.qd", n) if "qd" in table else None
+        return {"initial_policy": policy, "initial_q": q0, "initial_qd": qd0}
+
+    def read_reported(self) -> dict[str, float]:
+        table = self.table("reported", set())
+        return {k: self.number(v, f"reported.{k}") for k, v in table.items()}
+
+    def read_psi(self, model: RobotModel) -> sp.ImmutableMatrix | None:
+        table = self.table("regressor", {"Psi"})
+        if "Psi" not in table:
+            return None
+        raw = table["Psi"]
+        if (
+            not isinstance(raw, list)
+            or len(raw) != model.n
+            or not all(isinstance(r, list) for r in raw)
+        ):
+            raise self.fail("regressor.Psi", f"expected {model.n} rows of expressions")
+        width = len(raw[0])
+        names = {j.name: q for j, q in zip(model.joints, model.q, strict=True)}
+        names |= {j.velocity: v for j, v in zip(model.joints, model.qd, strict=True)}
+        rows = []
+        for i, row in enumerate(raw):
+            if len(row) != width or width == 0:
+                raise self.fail(f"regressor.Psi[{i + 1}]", f"expected {width} entries like row 1")
+            rows.append(
+                [
+                    parse_expression(
+                        v, names, file=self.file, field=f"regressor.Psi[{i + 1},{j + 1}]"
+                    )
+                    for j, v in enumerate(row)
+                ]
+            )
+        return sp.ImmutableMatrix(rows)
+
+    def read_simulation(self) -> dict[str, Any]:
+        table = self.table("simulation", _SIMULATION)
+        result: dict[str, Any] = {}
+        for key in ("iterations", "periods", "seed"):
+            if key in table:
+                value = table[key]
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise self.fail(f"simulation.{key}", "expected a non-negative integer")
+                result[key] = value
+        for key in ("dt", "eps"):
+            if key in table:
+                result[key] = self.number(table[key], f"simulation.{key}", positive=True)
+        return result
