@@ -1,0 +1,80 @@
+"""Disturbance bounds l_d in closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from verify.bounds import coulomb_viscous, revised_friction, tayebi
+from verify.errors import InputError
+
+C1 = [1.0, 2.0]
+C2 = [0.5, 1.0]
+VELOCITY = [(-1.0, 1.0), (0.0, 2.0)]
+
+
+def _friction(v: np.ndarray) -> np.ndarray:
+    return np.array(C1) * np.sign(v) + np.array(C2) * v
+
+
+def test_coulomb_viscous_by_hand() -> None:
+    # Joint 1: |sign(v) + v/2| on [-1, 1] peaks at the ends (1.5); joint 2: at 2 (2 + 2).
+    bound = coulomb_viscous(C1, C2, VELOCITY)
+    exact = math.hypot(1.5, 4.0)
+    assert bound.lower <= exact <= bound.upper
+    assert bound.gap < 1e-14
+
+
+def test_coulomb_limit_at_zero_velocity() -> None:
+    """With a negative viscous coefficient the supremum is the limit |c1| at qd -> 0+."""
+    bound = coulomb_viscous([1.0], [-3.0], [(0.0, 0.5)])
+    assert bound.lower <= 1.0 <= bound.upper
+    assert 0.0 < bound.witness["qd[1]"] < 1e-300
+
+
+def test_revised_friction_bracket_contains_samples() -> None:
+    K, scale = 3.0, 0.2
+    bound = revised_friction(C1, C2, VELOCITY, K, scale)
+    rng = np.random.default_rng(3)
+    lo, hi = np.array(VELOCITY).T
+    v = lo + rng.random((10_000, 2)) * (hi - lo)
+    tau = rng.uniform(-10, 10, (10_000, 2))
+    d = _friction(v)
+    t_r = np.clip(tau, -K, K)
+    d_r = d + (t_r - d) * np.exp(-((v / scale) ** 2))
+    assert np.linalg.norm(d_r, axis=1).max() <= bound.upper
+    assert bound.upper == pytest.approx(math.hypot(max(1.5, K), max(4.0, K)))
+    assert bound.lower <= bound.estimate <= bound.upper
+    # 0 lies in both ranges, where exp = 1 and |d_r| reaches K; joint 2 reaches |d| near 2.
+    assert bound.lower >= math.hypot(K, 4.0 * (1 - math.exp(-100))) * (1 - 1e-12)
+
+
+def test_tayebi() -> None:
+    assert tayebi(3, 10.0).lower <= math.sqrt(3) <= tayebi(3, 10.0).upper
+    short = tayebi(2, 0.5)
+    assert short.lower <= math.sqrt(2) * math.sin(0.5) <= short.upper
+    assert short.gap < 1e-14 and short.witness["t"] == 0.5
+    at_zero = tayebi(1, 0.0)
+    assert at_zero.lower == 0.0 and at_zero.upper < 1e-14  # sin widened by 2^-49
+
+
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda: coulomb_viscous([1.0, 2.0], [1.0], VELOCITY), "c2"),
+        (lambda: coulomb_viscous([math.nan, 1.0], C2, VELOCITY), "c1"),
+        (lambda: coulomb_viscous(C1, C2, [(1.0, 0.0), (0.0, 1.0)]), "velocity[1]"),
+        (lambda: coulomb_viscous(C1, C2, [(0.0, 1.0)]), "velocity"),
+        (lambda: revised_friction(C1, C2, VELOCITY, -1.0, 0.1), "K"),
+        (lambda: revised_friction(C1, C2, VELOCITY, 1.0, 0.0), "l"),
+        (lambda: tayebi(0, 1.0), "n"),
+        (lambda: tayebi(2, -1.0), "T"),
+        (lambda: tayebi(2, math.inf), "T"),
+    ],
+)
+def test_bad_arguments_raise_input_error(call, field) -> None:
+    with pytest.raises(InputError) as caught:
+        call()
+    assert caught.value.field == field

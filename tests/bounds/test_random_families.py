@@ -1,0 +1,81 @@
+"""Property tests: certified bounds never contradict 10^4 seeded samples.
+
+For a supremum, ``upper`` must be at least every sampled value; for an
+infimum, ``lower`` at most every sampled value.  Samples are evaluated in
+float arithmetic, so the comparison allows a relative 1e-12.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from verify.bounds import max_eigenvalue, maximize_expression, min_eigenvalue
+
+q1, q2 = sp.symbols("q1 q2", real=True)
+BOX = {q1: (-np.pi, np.pi), q2: (-1.0, 2.5)}
+SAMPLES = 10_000
+SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+coefficient = st.fractions(min_value=-5, max_value=5, max_denominator=20)
+frequency = st.integers(min_value=-2, max_value=2)
+term = st.tuples(coefficient, frequency, frequency, st.booleans())
+
+
+def _trig_polynomial(terms) -> sp.Expr:
+    expr = sp.Integer(0)
+    for c, k1, k2, use_sin in terms:
+        angle = k1 * q1 + k2 * q2
+        expr += sp.Rational(c.numerator, c.denominator) * (sp.sin if use_sin else sp.cos)(angle)
+    return expr
+
+
+def _samples(seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo = np.array([BOX[q1][0], BOX[q2][0]])
+    hi = np.array([BOX[q1][1], BOX[q2][1]])
+    return lo + rng.random((SAMPLES, 2)) * (hi - lo)
+
+
+@SETTINGS
+@given(st.lists(term, min_size=1, max_size=6), st.integers(0, 2**16))
+def test_trig_polynomial_bracket_contains_samples(terms, seed) -> None:
+    expr = _trig_polynomial(terms)
+    points = _samples(seed)
+    values = sp.lambdify((q1, q2), expr)(points[:, 0], points[:, 1]) * np.ones(SAMPLES)
+    scale = 1e-12 * (1 + np.abs(values).max())
+    top = maximize_expression(expr, BOX, tol=1e-3, budget=2.0)
+    bottom = maximize_expression(-expr, BOX, tol=1e-3, budget=2.0)
+    assert top.upper >= values.max() - scale
+    assert -bottom.upper <= values.min() + scale
+    assert top.lower <= top.upper and bottom.lower <= bottom.upper
+    if top.stopped_by == "tolerance":
+        assert top.gap <= 1e-3
+
+
+symmetric_entry = st.lists(term, min_size=0, max_size=2)
+
+
+@SETTINGS
+@given(st.integers(2, 3), st.data(), st.integers(0, 2**16))
+def test_symmetric_family_eigenvalue_brackets_contain_samples(n, data, seed) -> None:
+    entries = {}
+    for i in range(n):
+        for j in range(i, n):
+            constant = data.draw(coefficient)
+            entries[i, j] = sp.Rational(constant.numerator, constant.denominator) + (
+                _trig_polynomial(data.draw(symmetric_entry))
+            )
+    family = sp.Matrix(n, n, lambda i, j: entries[min(i, j), max(i, j)])
+    points = _samples(seed)
+    f = sp.lambdify((q1, q2), family)
+    matrices = np.array([np.array(f(*x), dtype=float) for x in points])
+    eigenvalues = np.linalg.eigvalsh(matrices)
+    scale = 1e-12 * (1 + np.abs(eigenvalues).max())
+    top = max_eigenvalue(family, BOX, tol=1e-3, budget=2.0)
+    bottom = min_eigenvalue(family, BOX, tol=1e-3, budget=2.0)
+    assert top.upper >= eigenvalues[:, -1].max() - scale
+    assert bottom.lower <= eigenvalues[:, 0].min() + scale
+    assert top.lower <= top.upper and bottom.lower <= bottom.upper

@@ -1,0 +1,81 @@
+"""Certified bounds of the dynamics constants of a robot model.
+
+For a :class:`~verify.model.RobotModel` and an :class:`Envelope` (boxes of
+joint positions, velocities and parameters), :func:`compute_constants`
+returns, for each of ``beta1``, ``beta2``, ``l_m``, ``g_m``, ``g_m_paper``,
+``l_g`` and ``k_c``, a :class:`Bound` whose ``lower <= true value <=
+upper`` is certified, floating-point rounding included.  The disturbance
+bounds ``l_d`` take plain numbers: :func:`coulomb_viscous`,
+:func:`revised_friction`, :func:`tayebi`.
+
+Layers, bottom up:
+
+``interval``
+    vectorised interval arithmetic with outward rounding;
+``compile``
+    sympy expressions to interval tapes with forward-mode derivatives;
+``spectral``
+    verified eigenvalue bounds of small symmetric interval matrices;
+``objective``
+    box bounds of scalar and eigenvalue objectives (natural, mean-value,
+    Taylor forms);
+``branch``
+    vectorised branch and bound to a relative gap or a time budget;
+``problem``
+    a constant as one supremum over a box, solved with outward rounding;
+``constants``, ``disturbance``
+    the constants themselves.
+"""
+
+from verify.bounds.constants import (
+    CONSTANT_NAMES,
+    beta1,
+    beta2,
+    compute_constants,
+    constant_problem,
+    g_m,
+    g_m_paper,
+    k_c,
+    l_g,
+    l_m,
+)
+from verify.bounds.disturbance import coulomb_viscous, revised_friction, tayebi
+from verify.bounds.envelope import DEFAULT_VELOCITY, Envelope
+from verify.bounds.problem import (
+    DEFAULT_BUDGET,
+    Problem,
+    ProgressCallback,
+    max_eigenvalue,
+    maximize_expression,
+    min_eigenvalue,
+    solve,
+    unit_combination_norm,
+)
+from verify.bounds.result import Bound
+
+__all__ = [
+    "CONSTANT_NAMES",
+    "DEFAULT_BUDGET",
+    "DEFAULT_VELOCITY",
+    "Bound",
+    "Envelope",
+    "Problem",
+    "ProgressCallback",
+    "beta1",
+    "beta2",
+    "compute_constants",
+    "constant_problem",
+    "coulomb_viscous",
+    "g_m",
+    "g_m_paper",
+    "k_c",
+    "l_g",
+    "l_m",
+    "max_eigenvalue",
+    "maximize_expression",
+    "min_eigenvalue",
+    "revised_friction",
+    "solve",
+    "tayebi",
+    "unit_combination_norm",
+]

@@ -1,0 +1,307 @@
+"""Vectorised branch and bound for certified suprema over a box.
+
+:func:`maximize` brackets ``sup_{x in box} phi(x)`` for an objective of
+:mod:`verify.bounds.objective`:
+
+1. *Estimate.*  Seeded uniform samples, then a bounded local optimisation
+   (L-BFGS-B) from the best few; the certified value at the best points is
+   the first lower bound ``L`` (a value of phi at a point never exceeds the
+   supremum).
+2. *Bound.*  The box is cut into a uniform starting grid of about 256 boxes;
+   then, step after step, the whole frontier is bounded at once.  A box whose
+   upper bound is at most ``L`` cannot hold a larger value and is dropped; a
+   box whose upper bound is within 0.9 of the tolerance of ``L`` is *resolved*
+   (only the largest such bound is remembered); every other box is bisected
+   at the midpoint of the variable with the largest width times sensitivity
+   (at most 2048 boxes per step, those of largest bound first; while a step
+   has fewer than 512 children they are bisected again, since a step has a
+   fixed cost of some thousand numpy calls), and the centres of the
+   children raise ``L``.
+3. *Stop* when ``(U - L) / min(|U|, |L|) <= tol``, with
+   ``U = max(L, resolved bounds, frontier bounds)``, or when the time budget
+   is spent.  ``L <= sup <= U`` holds at every step: each discarded part of
+   the box had its supremum bounded by ``L`` or by a remembered bound.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+from scipy.optimize import minimize
+
+from verify.bounds.result import GAP_FLOOR
+from verify.errors import ComputationError
+
+if TYPE_CHECKING:
+    from verify.bounds.objective import EigenObjective, ScalarObjective
+
+    Objective = ScalarObjective | EigenObjective
+
+__all__ = ["Maximum", "maximize", "relative_gap"]
+
+_TINY = float(np.finfo(float).tiny)
+_START_BOXES = 256
+_BATCH = 2048
+_SAMPLES = 2048
+_LOCAL_STARTS = 3
+_SMALL_STEP = 512  # fewer children than this in a step: bisect them again
+_RESOLVE = 0.9  # resolved boxes keep the final gap at most 0.9 tol
+
+
+def relative_gap(lower: float, upper: float) -> float:
+    """``(upper - lower) / max(min(|upper|, |lower|), GAP_FLOOR)``, the stopping measure.
+
+    It bounds the gap of the reported constant whichever of ``lower`` and
+    ``upper`` becomes its upper end (infima are negated suprema).
+    """
+    if not (math.isfinite(lower) and math.isfinite(upper)):
+        return math.inf
+    return (upper - lower) / max(min(abs(upper), abs(lower)), GAP_FLOOR)
+
+
+@dataclass(frozen=True)
+class Maximum:
+    """Outcome of :func:`maximize`.
+
+    Attributes
+    ----------
+    lower, upper : float
+        Certified bracket of the supremum.
+    estimate : float
+        Best float value of the objective found at a point.
+    point : numpy.ndarray
+        The point of ``estimate``.
+    stopped_by : {"tolerance", "budget"}
+    boxes : int
+        Number of boxes bounded.
+    iterations : int
+        Number of branch-and-bound steps.
+    """
+
+    lower: float
+    upper: float
+    estimate: float
+    point: np.ndarray
+    stopped_by: Literal["tolerance", "budget"]
+    boxes: int
+    iterations: int
+
+
+class _Best:
+    """The best certified lower bound and the best float estimate seen so far."""
+
+    def __init__(self, d: int) -> None:
+        self.lower = -math.inf
+        self.estimate = -math.inf
+        self.point = np.zeros(d)
+
+    def offer(self, points: np.ndarray, lower: np.ndarray, value: np.ndarray) -> None:
+        if lower.size:
+            self.lower = max(self.lower, float(lower.max()))
+            k = int(np.argmax(value))
+            if value[k] > self.estimate:
+                self.estimate = float(value[k])
+                self.point = points[k].copy()
+
+
+def _local_search(
+    objective: Objective, lo: np.ndarray, hi: np.ndarray, best: _Best, rng: np.random.Generator
+) -> None:
+    d = lo.shape[0]
+    samples = lo + rng.random((_SAMPLES, d)) * (hi - lo)
+    samples = np.vstack([samples, 0.5 * (lo + hi)])
+    values = objective.values(samples)
+    best.offer(samples, np.full(len(samples), -np.inf), values)
+    starts = samples[np.argsort(-values)[:_LOCAL_STARTS]]
+    step = 1e-7 * np.maximum(1.0, hi - lo)
+    eye = np.eye(d)
+
+    def negative_with_gradient(z: np.ndarray) -> tuple[float, np.ndarray]:
+        # Central differences, one-sided at the bounds, all points in one batch.
+        forward = np.minimum(z + step, hi)
+        backward = np.maximum(z - step, lo)
+        points = np.vstack([z, z + eye * (forward - z), z + eye * (backward - z)])
+        v = objective.values(points)
+        if not np.isfinite(v).all():
+            return math.inf, np.zeros(d)
+        spacing = np.where(forward > backward, forward - backward, 1.0)
+        return -float(v[0]), -(v[1 : d + 1] - v[d + 1 :]) / spacing
+
+    found = [starts]
+    for x0 in starts:
+        result = minimize(
+            negative_with_gradient,
+            x0,
+            jac=True,
+            method="L-BFGS-B",
+            bounds=list(zip(lo, hi, strict=True)),
+            options={"maxiter": 100},
+        )
+        found.append(np.clip(result.x, lo, hi)[None, :])
+    points = np.vstack(found)
+    best.offer(points, objective.lower_at(points), objective.values(points))
+
+
+def _grid(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    d = lo.shape[0]
+    pieces = max(1, math.ceil(_START_BOXES ** (1.0 / d)))
+    edges = [np.linspace(lo[j], hi[j], pieces + 1) for j in range(d)]
+    for j in range(d):  # linspace may miss the end points by rounding
+        edges[j][0], edges[j][-1] = lo[j], hi[j]
+    index = np.indices((pieces,) * d).reshape(d, -1).T
+    box_lo = np.stack([edges[j][index[:, j]] for j in range(d)], axis=1)
+    box_hi = np.stack([edges[j][index[:, j] + 1] for j in range(d)], axis=1)
+    return box_lo, box_hi
+
+
+def _bisect(lo, hi, sensitivity):
+    width = hi - lo
+    score = width * (sensitivity + 1e-12 * (sensitivity.max(axis=1, keepdims=True) + _TINY))
+    score = np.where(width > 0.0, score, -1.0)
+    axis = np.argmax(score, axis=1)
+    rows = np.arange(lo.shape[0])
+    middle = 0.5 * lo[rows, axis] + 0.5 * hi[rows, axis]
+    left_hi = hi.copy()
+    left_hi[rows, axis] = middle
+    right_lo = lo.copy()
+    right_lo[rows, axis] = middle
+    return np.vstack([lo, right_lo]), np.vstack([left_hi, hi])
+
+
+def maximize(
+    objective: Objective,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    *,
+    tol: float = 1e-3,
+    budget: float = 5.0,
+    progress: Callable[[float, float], None] | None = None,
+    seed: int = 0,
+) -> Maximum:
+    """Certified bracket of the supremum of ``objective`` over the box ``[lo, hi]``.
+
+    Parameters
+    ----------
+    objective : ScalarObjective or EigenObjective
+        Provides ``bounds``, ``values`` and ``lower_at`` (see
+        :mod:`verify.bounds.objective`).
+    lo, hi : numpy.ndarray, shape (d,)
+        The box (``lo <= hi``, finite).
+    tol : float
+        Relative gap at which to stop.
+    budget : float
+        Seconds after which to stop regardless of the gap.
+    progress : callable, optional
+        Called as ``progress(fraction, gap)`` after every step.
+    seed : int
+        Seed of the sampling.
+
+    Returns
+    -------
+    Maximum
+    """
+    start = time.perf_counter()
+    lo = np.asarray(lo, dtype=float)
+    hi = np.asarray(hi, dtype=float)
+    d = lo.shape[0]
+    best = _Best(d)
+    with np.errstate(all="ignore"):
+        if d:
+            _local_search(objective, lo, hi, best, np.random.default_rng(seed))
+            box_lo, box_hi = _grid(lo, hi)
+        else:
+            box_lo, box_hi = lo[None, :], hi[None, :]
+        return _branch(objective, box_lo, box_hi, best, tol, budget, progress, start)
+
+
+def _branch(
+    objective: Objective,
+    box_lo: np.ndarray,
+    box_hi: np.ndarray,
+    best: _Best,
+    tol: float,
+    budget: float,
+    progress: Callable[[float, float], None] | None,
+    start: float,
+) -> Maximum:
+    bounds = objective.bounds(box_lo, box_hi)
+    c = 0.5 * box_lo + 0.5 * box_hi
+    best.offer(c, bounds.lower, bounds.value)
+    upper, sensitivity = bounds.upper, bounds.sensitivity
+    resolved = -math.inf
+    boxes = box_lo.shape[0]
+    iterations = 0
+    first_gap = None
+    while True:
+        lower = best.lower
+        keep = upper > lower
+        threshold = lower + _RESOLVE * tol * max(abs(lower), GAP_FLOOR)
+        done = keep & (upper <= threshold)
+        if done.any():
+            resolved = max(resolved, float(upper[done].max()))
+        active = keep & ~done
+        box_lo, box_hi = box_lo[active], box_hi[active]
+        upper, sensitivity = upper[active], sensitivity[active]
+        total = max(lower, resolved, float(upper.max()) if upper.size else -math.inf)
+        gap = relative_gap(lower, total)
+        if progress is not None:
+            progress(_fraction(first_gap, gap, tol, time.perf_counter() - start, budget), gap)
+        if first_gap is None:
+            first_gap = gap
+        splittable = (box_hi > box_lo).any(axis=1)
+        if gap <= tol:
+            stopped_by = "tolerance"
+            break
+        if not splittable.any():
+            raise ComputationError(
+                f"the bracket [{lower}, {total}] cannot be narrowed: the objective has no "
+                "finite enclosure at a point of the box"
+            )
+        if time.perf_counter() - start > budget:
+            stopped_by = "budget"
+            break
+        order = np.flatnonzero(splittable)
+        if order.size > _BATCH:
+            order = order[np.argpartition(-upper[order], _BATCH)[:_BATCH]]
+        waiting = np.ones(upper.size, dtype=bool)
+        waiting[order] = False
+        child_lo, child_hi = _bisect(box_lo[order], box_hi[order], sensitivity[order])
+        child_sensitivity = np.vstack([sensitivity[order]] * 2)
+        # Few boxes: split further in the same step, trading some extra boxes for fewer
+        # steps (each step has a fixed cost of a few thousand numpy calls).
+        while child_lo.shape[0] < _SMALL_STEP:
+            child_lo, child_hi = _bisect(child_lo, child_hi, child_sensitivity)
+            child_sensitivity = np.vstack([child_sensitivity] * 2)
+        child = objective.bounds(child_lo, child_hi)
+        best.offer(0.5 * child_lo + 0.5 * child_hi, child.lower, child.value)
+        box_lo = np.vstack([box_lo[waiting], child_lo])
+        box_hi = np.vstack([box_hi[waiting], child_hi])
+        upper = np.concatenate([upper[waiting], child.upper])
+        sensitivity = np.vstack([sensitivity[waiting], child.sensitivity])
+        boxes += child_lo.shape[0]
+        iterations += 1
+    return Maximum(
+        lower=best.lower,
+        upper=total,
+        estimate=best.estimate,
+        point=best.point,
+        stopped_by=stopped_by,
+        boxes=boxes,
+        iterations=iterations,
+    )
+
+
+def _fraction(first_gap, gap, tol, elapsed, budget) -> float:
+    by_time = elapsed / budget if budget > 0 else 1.0
+    by_gap = 0.0
+    if first_gap is not None and math.isfinite(gap) and math.isfinite(first_gap):
+        if gap <= tol:
+            by_gap = 1.0
+        elif first_gap > tol and gap < first_gap:
+            by_gap = math.log(first_gap / gap) / math.log(first_gap / tol)
+    return min(1.0, max(by_gap, by_time))

@@ -1,0 +1,391 @@
+"""Certified bounds of the dynamics constants of a robot model.
+
+Every constant is a supremum (or, for ``beta1``, an infimum) over the
+envelope: the joint-position box, the parameter box (single-point
+intervals are substituted exactly, wider ones become box variables) and,
+where a unit vector is involved, the unit sphere.  :func:`constant_problem`
+reduces each to one :class:`~verify.bounds.problem.Problem`:
+
+``beta1 = inf_q lambda_min(M)``, ``beta2 = sup_q lambda_max(M)``
+    ``lambda_min``/``lambda_max`` of ``M_s = (M + M^T) / 2`` (``M`` itself
+    when it is structurally symmetric; for a nonsymmetric M these are the
+    constants of the quadratic form ``u^T M u``).
+``l_m = sup_{q, |u|=1} || sum_j u_j dM/dq_j ||``
+    a unit-combination norm of the ``dM/dq_j``.
+``k_c = sup_{q, |v|=1} || C(q, v) ||``
+    ``C`` is checked to be linear and homogeneous in the velocities,
+    ``C = sum_j qd_j C_j`` exactly; then a unit-combination norm of the ``C_j``.
+``g_m = sup_q || dG/dq ||``
+    ``sqrt(sup lambda_max(J^T J))`` with ``J = dG/dq``.
+``g_m_paper = n sup_{q, i, j} |dG_i/dq_j|``
+    the entrywise form quoted in the papers (it bounds ``g_m``, since
+    ``||J||_2 <= ||J||_F <= n max |J_ij|``).
+``l_g = sup_q || G ||``
+    ``sqrt(sup sum_i G_i^2)``.
+
+Constants whose defining matrix is structurally zero (``G = 0`` gives
+``l_g = g_m = 0``) are reported exactly, without search.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from fractions import Fraction
+from typing import TYPE_CHECKING
+
+import numpy as np
+import sympy as sp
+
+from verify.bounds import interval as ia
+from verify.bounds.envelope import Envelope
+from verify.bounds.problem import (
+    DEFAULT_BUDGET,
+    Problem,
+    ProgressCallback,
+    eigenvalue_problem,
+    expression_problem,
+    is_symmetric,
+    is_zero,
+    is_zero_matrix,
+    solve,
+    unit_combination_problem,
+)
+from verify.bounds.result import Bound
+from verify.errors import ComputationError
+
+if TYPE_CHECKING:
+    from verify.model.symbolic import RobotModel
+
+__all__ = [
+    "CONSTANT_NAMES",
+    "beta1",
+    "beta2",
+    "compute_constants",
+    "constant_problem",
+    "g_m",
+    "g_m_paper",
+    "k_c",
+    "l_g",
+    "l_m",
+]
+
+
+def _fraction(value: sp.Rational) -> Fraction:
+    return Fraction(int(value.p), int(value.q))
+
+
+def _diff(a: sp.MatrixBase, symbol: sp.Symbol) -> sp.Matrix:
+    # Entry by entry: sympy's matrix-derivative machinery is much slower.
+    return sp.Matrix(a.rows, a.cols, [e.diff(symbol) for e in a])
+
+
+class _Prepared:
+    """M, C, G with the fixed parameters substituted, and the box of the rest."""
+
+    def __init__(self, model: RobotModel, envelope: Envelope | None) -> None:
+        envelope = Envelope.from_model(model) if envelope is None else envelope
+        fixed: dict[sp.Symbol, sp.Rational] = {}
+        self.box: dict[sp.Symbol, tuple[float, float]] = {}
+        for q in model.q:
+            self.box[q] = envelope.joints[str(q)]
+        for p, symbol in zip(model.parameters, model.parameter_symbols, strict=True):
+            lo, hi = envelope.parameters[p.name]
+            if lo == hi:
+                fixed[symbol] = sp.Rational(lo)
+            else:
+                # Outward rounding: the float box contains the exact interval.
+                self.box[symbol] = (ia.const(_fraction(lo))[0], ia.const(_fraction(hi))[1])
+        self.model = model
+        self.M = sp.Matrix(model.M).xreplace(fixed)
+        self.C = sp.Matrix(model.C).xreplace(fixed)
+        self.G = sp.Matrix(model.G).xreplace(fixed)
+
+    def symmetric_inertia(self) -> sp.Matrix:
+        return self.M if is_symmetric(self.M) else (self.M + self.M.T) / 2
+
+    def gravity_jacobian(self) -> sp.Matrix:
+        return sp.Matrix(
+            self.G.rows, len(self.model.q), [g.diff(q) for g in self.G for q in self.model.q]
+        )
+
+
+def _beta1(p: _Prepared) -> Problem:
+    return eigenvalue_problem(p.symmetric_inertia(), p.box, largest=False, name="beta1")
+
+
+def _beta2(p: _Prepared) -> Problem:
+    return eigenvalue_problem(p.symmetric_inertia(), p.box, largest=True, name="beta2")
+
+
+def _l_m(p: _Prepared) -> Problem:
+    parts = [_diff(p.M, q) for q in p.model.q]
+    return unit_combination_problem(parts, p.box, name="l_m", label="u")
+
+
+def _k_c(p: _Prepared) -> Problem:
+    qd = p.model.qd
+    at_rest = p.C.xreplace(dict.fromkeys(qd, 0))
+    parts = [_diff(p.C, v) for v in qd]
+    second = [_diff(part, v) for part in parts for v in qd]
+    if not is_zero_matrix(at_rest) or not all(is_zero_matrix(s) for s in second):
+        raise ComputationError("C is not shown to be linear in the joint velocities")
+    return unit_combination_problem(parts, p.box, name="k_c", label="v")
+
+
+def _g_m(p: _Prepared) -> Problem:
+    jacobian = p.gravity_jacobian()
+    if is_zero_matrix(jacobian):
+        return Problem(name="g_m", method="dG/dq is identically zero", objective=None)
+    base = eigenvalue_problem(jacobian.T * jacobian, p.box, largest=True, name="g_m")
+    return Problem(
+        name="g_m",
+        method=f"sqrt of lambda_max of J^T J, J = dG/dq, by {base.method}",
+        objective=base.objective,
+        variables=base.variables,
+        lo=base.lo,
+        hi=base.hi,
+        transform="sqrt",
+    )
+
+
+def _g_m_paper(p: _Prepared) -> Problem:
+    jacobian = p.gravity_jacobian()
+    n = len(p.model.q)
+    entries = [(i, j) for i in range(n) for j in range(n) if not is_zero(jacobian[i, j])]
+    if not entries:
+        return Problem(name="g_m_paper", method="dG/dq is identically zero", objective=None)
+    base = expression_problem([jacobian[i, j] for i, j in entries], p.box, absolute=True)
+
+    def witness(point: np.ndarray) -> dict[str, float]:
+        found = base.point_witness(point)
+        k = int(base.objective.argmax_function(point[None, :])[0])
+        found["i"], found["j"] = float(entries[k][0] + 1), float(entries[k][1] + 1)
+        return found
+
+    return Problem(
+        name="g_m_paper",
+        method=f"n times the largest |dG_i/dq_j| (witness entry i, j), by {base.method}",
+        objective=base.objective,
+        variables=base.variables,
+        lo=base.lo,
+        hi=base.hi,
+        transform="scale",
+        factor=float(n),
+        witness=witness,
+    )
+
+
+def _l_g(p: _Prepared) -> Problem:
+    if is_zero_matrix(p.G):
+        return Problem(name="l_g", method="G is identically zero", objective=None)
+    square = sum((e**2 for e in p.G), sp.Integer(0))
+    base = expression_problem(square, p.box, name="l_g")
+    return Problem(
+        name="l_g",
+        method=f"sqrt of sup G^T G, by {base.method}",
+        objective=base.objective,
+        variables=base.variables,
+        lo=base.lo,
+        hi=base.hi,
+        transform="sqrt",
+    )
+
+
+_BUILDERS = {
+    "beta1": _beta1,
+    "beta2": _beta2,
+    "l_m": _l_m,
+    "g_m": _g_m,
+    "g_m_paper": _g_m_paper,
+    "l_g": _l_g,
+    "k_c": _k_c,
+}
+
+CONSTANT_NAMES = tuple(_BUILDERS)
+"""The constants :func:`compute_constants` knows, in its default order."""
+
+
+def constant_problem(name: str, model: RobotModel, envelope: Envelope | None = None) -> Problem:
+    """The branch-and-bound problem of one named constant (see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        For a name outside :data:`CONSTANT_NAMES`.
+    ComputationError
+        If the constant cannot be formulated (C not linear in the velocities,
+        an expression the interval arithmetic cannot enclose).
+    """
+    if name not in _BUILDERS:
+        raise ValueError(f"unknown constant {name!r}; known: {', '.join(CONSTANT_NAMES)}")
+    return _BUILDERS[name](_Prepared(model, envelope))
+
+
+def _compute(
+    name: str,
+    model: RobotModel,
+    envelope: Envelope | None,
+    tol: float,
+    budget: float,
+    progress: ProgressCallback | None,
+) -> Bound:
+    start = time.perf_counter()
+    problem = constant_problem(name, model, envelope)
+    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+
+
+def beta1(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """``inf lambda_min(M)`` over the envelope (the theorems use ``lower``).
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    """
+    return _compute("beta1", model, envelope, tol, budget, progress)
+
+
+def beta2(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """``sup lambda_max(M)`` over the envelope.
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    """
+    return _compute("beta2", model, envelope, tol, budget, progress)
+
+
+def l_m(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """Lipschitz constant of M: ``sup_{q, |u|=1} || sum_j u_j dM/dq_j ||``.
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    """
+    return _compute("l_m", model, envelope, tol, budget, progress)
+
+
+def k_c(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """``sup_{q, |v|=1} || C(q, v) ||`` for C linear in the velocities.
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+
+    Raises
+    ------
+    ComputationError
+        If C is not shown to be linear and homogeneous in the velocities.
+    """
+    return _compute("k_c", model, envelope, tol, budget, progress)
+
+
+def g_m(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """``sup_q || dG/dq ||_2`` over the envelope.
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    """
+    return _compute("g_m", model, envelope, tol, budget, progress)
+
+
+def g_m_paper(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """``n sup_{q, i, j} |dG_i/dq_j|``, the entrywise bound quoted in the papers.
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    """
+    return _compute("g_m_paper", model, envelope, tol, budget, progress)
+
+
+def l_g(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """``sup_q || G(q) ||`` over the envelope.
+
+    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    """
+    return _compute("l_g", model, envelope, tol, budget, progress)
+
+
+def compute_constants(
+    model: RobotModel,
+    envelope: Envelope | None = None,
+    names: Sequence[str] | None = None,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> dict[str, Bound]:
+    """Certified bounds of the dynamics constants of a model over an envelope.
+
+    Parameters
+    ----------
+    model : verify.model.RobotModel
+    envelope : Envelope, optional
+        Defaults to ``Envelope.from_model(model)``.
+    names : sequence of str, optional
+        Which of :data:`CONSTANT_NAMES` to compute (default all), in order.
+    tol : float
+        Relative gap ``(upper - lower) / |upper|`` to reach.
+    budget : float
+        Seconds per constant after which its branch and bound stops.
+    progress : callable, optional
+        ``progress(name, fraction, gap)``, see
+        :data:`verify.bounds.problem.ProgressCallback`.
+
+    Returns
+    -------
+    dict of str to Bound
+
+    Raises
+    ------
+    ValueError
+        For an unknown constant name or a nonpositive tolerance or budget.
+    ComputationError
+        If a constant cannot be bounded (e.g. C not linear in the velocities).
+    """
+    names = CONSTANT_NAMES if names is None else tuple(names)
+    unknown = [n for n in names if n not in _BUILDERS]
+    if unknown:
+        raise ValueError(f"unknown constants {unknown}; known: {', '.join(CONSTANT_NAMES)}")
+    if not tol > 0 or not budget > 0:
+        raise ValueError("tol and budget must be positive")
+    envelope = Envelope.from_model(model) if envelope is None else envelope
+    return {name: _compute(name, model, envelope, tol, budget, progress) for name in names}

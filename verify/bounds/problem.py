@@ -1,0 +1,450 @@
+"""A constant as one supremum over a box, and its certified solution.
+
+A :class:`Problem` holds an objective of :mod:`verify.bounds.objective`,
+the box of its variables and the monotone map from the objective's
+supremum to the constant (identity, negation for infima, square root for
+norms computed as ``sqrt(lambda_max(A^T A))``, a positive factor).
+:func:`solve` runs :func:`verify.bounds.branch.maximize` and maps the
+certified bracket with outward rounding.
+
+The builders here are generic (sympy expressions and matrices over a box);
+:mod:`verify.bounds.constants` builds the robot constants with them.
+
+Unit vectors
+------------
+``sup_{|u|=1} ||sum_j u_j A_j||`` only involves the ``A_j`` that are not
+structurally zero (the norm is homogeneous in u, so the other components
+of a maximiser vanish).  With k of them the sphere is parametrised by
+hyperspherical angles that join the box (an angle range slightly beyond
+``[0, pi]`` still maps onto the sphere):
+
+* all ``A_j`` symmetric and ``k >= 2``: ``||S|| = max(lambda_max(S),
+  lambda_max(-S))`` and ``S(-u) = -S(u)``, so the supremum of
+  ``lambda_max(sum_j u_j A_j)`` over the full sphere is the constant;
+* otherwise ``||A||^2 = lambda_max(A^T A)`` is even in u, so the
+  hemisphere (last angle in ``[0, pi]``) suffices, and the constant is
+  the square root of the supremum.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import sympy as sp
+
+from verify.bounds import interval as ia
+from verify.bounds.branch import Maximum, maximize
+from verify.bounds.objective import EigenObjective, ScalarObjective
+from verify.bounds.result import Bound
+from verify.errors import ComputationError
+
+__all__ = [
+    "DEFAULT_BUDGET",
+    "Box",
+    "Problem",
+    "ProgressCallback",
+    "eigenvalue_problem",
+    "expression_problem",
+    "max_eigenvalue",
+    "maximize_expression",
+    "min_eigenvalue",
+    "solve",
+    "unit_combination_norm",
+    "unit_combination_problem",
+]
+
+ProgressCallback = Callable[[str, float, float], None]
+"""``progress(name, fraction, gap)``: the constant being computed, the fraction of
+its work done (in [0, 1]; by gap or by budget, whichever is further) and its
+current relative gap."""
+
+DEFAULT_BUDGET = 5.0
+"""Seconds per constant."""
+
+Box = Mapping[sp.Symbol, tuple[float, float]]
+Transform = Literal["identity", "negate", "sqrt", "scale"]
+
+
+def is_zero(expr: sp.Expr) -> bool:
+    """Structural zero test: True is a proof, False only means "not shown to vanish"."""
+    return expr == 0 or sp.expand(expr) == 0
+
+
+def is_zero_matrix(a: sp.MatrixBase) -> bool:
+    """Whether every entry passes :func:`is_zero`."""
+    return all(is_zero(e) for e in a)
+
+
+def is_symmetric(a: sp.MatrixBase) -> bool:
+    """Whether ``a`` is square and structurally symmetric."""
+    n = a.shape[0]
+    return a.shape[0] == a.shape[1] and all(
+        is_zero(a[i, j] - a[j, i]) for i in range(n) for j in range(i + 1, n)
+    )
+
+
+def _variables(exprs: Iterable[sp.Expr], box: Box) -> tuple[sp.Symbol, ...]:
+    """The box variables the expressions depend on, in the box's order."""
+    free: set[sp.Symbol] = set()
+    for e in exprs:
+        free |= e.free_symbols
+    unknown = free - set(box)
+    if unknown:
+        names = ", ".join(sorted(str(s) for s in unknown))
+        raise ComputationError(f"no range for the symbol(s) {names}")
+    return tuple(v for v in box if v in free)
+
+
+def _upper_triangle(matrix: sp.MatrixBase) -> list[sp.Expr]:
+    n = matrix.shape[0]
+    return [matrix[i, j] for i in range(n) for j in range(i, n)]
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A constant reduced to ``transform(sup_{x in [lo, hi]} objective(x))``.
+
+    Attributes
+    ----------
+    name, method : str
+        The constant and a description of the formulation.
+    objective : ScalarObjective or EigenObjective or None
+        None when the constant is structurally zero.
+    variables : tuple of sympy.Symbol
+        The box variables, in the column order of ``lo`` and ``hi``.
+    lo, hi : numpy.ndarray
+        The box.
+    transform : {"identity", "negate", "sqrt", "scale"}
+        Map from the supremum to the constant (``scale`` multiplies by
+        ``factor > 0``).
+    witness : callable, optional
+        Maps the maximising point to the witness dict; by default the
+        variables by name.
+    """
+
+    name: str
+    method: str
+    objective: ScalarObjective | EigenObjective | None
+    variables: tuple[sp.Symbol, ...] = ()
+    lo: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    hi: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    transform: Transform = "identity"
+    factor: float = 1.0
+    witness: Callable[[np.ndarray], dict[str, float]] | None = None
+
+    def tolerance(self, tol: float) -> float:
+        """Tolerance for the supremum that gives relative gap ``tol`` on the constant."""
+        if self.transform == "sqrt":
+            # 1 - sqrt(L/U) <= tol  <=  1 - L/U <= tol (2 - tol); 0.999 absorbs rounding.
+            return 0.999 * tol * (2.0 - tol)
+        return tol
+
+    def bracket(self, m: Maximum) -> tuple[float, float, float]:
+        """``(lower, upper, estimate)`` of the constant from those of the supremum."""
+        if self.transform == "negate":
+            return -m.upper, -m.lower, -m.estimate
+        if self.transform == "sqrt":
+            lower = max(float(ia.down(math.sqrt(m.lower))), 0.0) if m.lower > 0 else 0.0
+            upper = float(ia.up(math.sqrt(max(m.upper, 0.0))))
+            return lower, upper, math.sqrt(max(m.estimate, 0.0))
+        if self.transform == "scale":
+            f = self.factor
+            return float(ia.down(f * m.lower)), float(ia.up(f * m.upper)), f * m.estimate
+        return m.lower, m.upper, m.estimate
+
+    def point_witness(self, point: np.ndarray) -> dict[str, float]:
+        """The variables at ``point``, by name."""
+        return {str(v): float(x) for v, x in zip(self.variables, point, strict=True)}
+
+
+def solve(
+    problem: Problem,
+    *,
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+    started: float | None = None,
+) -> Bound:
+    """Certified bound of the constant of ``problem``.
+
+    Parameters
+    ----------
+    problem : Problem
+    tol : float
+        Relative gap ``(upper - lower) / |upper|`` to reach.
+    budget : float
+        Seconds after which branch and bound stops regardless of the gap.
+    progress : callable, optional
+        ``progress(name, fraction, gap)``, see :data:`ProgressCallback`.
+    started : float, optional
+        ``time.perf_counter()`` when the problem started to be built, so that
+        ``seconds`` includes the symbolic work.
+
+    Returns
+    -------
+    Bound
+    """
+    start = time.perf_counter() if started is None else started
+    if problem.objective is None:
+        if progress is not None:
+            progress(problem.name, 1.0, 0.0)
+        return Bound(
+            name=problem.name,
+            estimate=0.0,
+            lower=0.0,
+            upper=0.0,
+            method=problem.method,
+            seconds=time.perf_counter() - start,
+        )
+    report = None
+    if progress is not None:
+
+        def report(fraction: float, gap: float) -> None:
+            progress(problem.name, fraction, gap)
+
+    m = maximize(
+        problem.objective,
+        problem.lo,
+        problem.hi,
+        tol=problem.tolerance(tol),
+        budget=budget,
+        progress=report,
+    )
+    lower, upper, estimate = problem.bracket(m)
+    witness = (problem.witness or problem.point_witness)(m.point)
+    return Bound(
+        name=problem.name,
+        estimate=min(max(estimate, lower), upper),
+        lower=lower,
+        upper=upper,
+        witness=witness,
+        method=f"{problem.method}; {m.boxes} boxes, {m.iterations} steps",
+        seconds=time.perf_counter() - start,
+        stopped_by=m.stopped_by,
+    )
+
+
+# -- generic builders ----------------------------------------------------------------------
+
+
+def expression_problem(
+    exprs: sp.Expr | Sequence[sp.Expr],
+    box: Box,
+    *,
+    absolute: bool = False,
+    name: str = "sup",
+) -> Problem:
+    """``sup_x max_k f_k(x)`` (or of ``|f_k|``) over a box.
+
+    With several functions the witness also holds ``"k"``, the index of the
+    maximising one.
+    """
+    exprs = [sp.sympify(exprs)] if isinstance(exprs, sp.Basic) else [sp.sympify(e) for e in exprs]
+    variables = _variables(exprs, box)
+    objective = ScalarObjective(exprs, variables, absolute=absolute)
+    problem = Problem(
+        name=name,
+        method="branch and bound, natural, mean-value and Taylor interval forms",
+        objective=objective,
+        variables=variables,
+        lo=np.array([box[v][0] for v in variables], dtype=float),
+        hi=np.array([box[v][1] for v in variables], dtype=float),
+    )
+    if len(exprs) == 1:
+        return problem
+
+    def witness(point: np.ndarray) -> dict[str, float]:
+        found = problem.point_witness(point)
+        found["k"] = float(objective.argmax_function(point[None, :])[0])
+        return found
+
+    return dataclasses.replace(problem, witness=witness)
+
+
+def eigenvalue_problem(
+    matrix: sp.MatrixBase, box: Box, *, largest: bool = True, name: str = "lambda"
+) -> Problem:
+    """``sup lambda_max(S)`` (``largest``) or ``inf lambda_min(S)`` over a box.
+
+    Only the upper triangle of the symmetric matrix ``S`` is read.
+    """
+    entries = _upper_triangle(matrix)
+    variables = _variables(entries, box)
+    sign = 1 if largest else -1
+    objective = EigenObjective(sign * sp.ImmutableMatrix(matrix), variables)
+    kind = "lambda_max" if largest else "lambda_min"
+    return Problem(
+        name=name,
+        method=f"branch and bound on {kind}: vertex-linearised Taylor form, verified eigenvalues",
+        objective=objective,
+        variables=variables,
+        lo=np.array([box[v][0] for v in variables], dtype=float),
+        hi=np.array([box[v][1] for v in variables], dtype=float),
+        transform="identity" if largest else "negate",
+    )
+
+
+def _sphere(k: int, hemisphere: bool):
+    """Angles, their ranges and the unit vector they parametrise (hyperspherical)."""
+    angles = [sp.Dummy(f"theta{i + 1}", real=True) for i in range(k - 1)]
+    vector = []
+    sines = sp.Integer(1)
+    for theta in angles:
+        vector.append(sines * sp.cos(theta))
+        sines = sines * sp.sin(theta)
+    vector.append(sines)
+    ranges = {theta: (0.0, ia.PI_HI) for theta in angles}
+    if angles and not hemisphere:
+        ranges[angles[-1]] = (0.0, 2.0 * ia.PI_HI)
+    return angles, ranges, vector
+
+
+def _unit_vector(angles: Sequence[float]) -> np.ndarray:
+    vector = []
+    sines = 1.0
+    for theta in angles:
+        vector.append(sines * math.cos(theta))
+        sines *= math.sin(theta)
+    vector.append(sines)
+    return np.array(vector)
+
+
+def unit_combination_problem(
+    matrices: Sequence[sp.MatrixBase], box: Box, *, name: str = "norm", label: str = "u"
+) -> Problem:
+    """``sup_{x, |u|=1} || sum_j u_j A_j(x) ||_2`` over a box (module docstring).
+
+    The witness holds the unit vector as ``"{label}[1]"``, ... .
+    """
+    nonzero = [j for j, a in enumerate(matrices) if not is_zero_matrix(a)]
+    if not nonzero:
+        return Problem(name=name, method="every matrix is identically zero", objective=None)
+    parts = [sp.Matrix(matrices[j]) for j in nonzero]
+    symmetric = len(parts) >= 2 and all(is_symmetric(a) for a in parts)
+    angles, angle_ranges, vector = _sphere(len(parts), hemisphere=not symmetric)
+    combination = sp.zeros(*parts[0].shape)
+    for u, a in zip(vector, parts, strict=True):
+        combination += u * a
+    matrix = combination if symmetric else combination.T * combination
+    full_box = {**box, **angle_ranges}
+    variables = _variables(_upper_triangle(matrix), full_box)
+    objective = EigenObjective(sp.ImmutableMatrix(matrix), variables)
+
+    def witness(point: np.ndarray) -> dict[str, float]:
+        values = dict(zip(variables, point, strict=True))
+        found = {str(v): float(x) for v, x in values.items() if v not in angle_ranges}
+        u = _unit_vector([float(values.get(theta, 0.0)) for theta in angles])
+        for j in range(len(matrices)):
+            found[f"{label}[{j + 1}]"] = float(u[nonzero.index(j)]) if j in nonzero else 0.0
+        return found
+
+    form = (
+        "lambda_max of the symmetric combination over the sphere"
+        if symmetric
+        else "sqrt of lambda_max of A(u)^T A(u) over the hemisphere"
+    )
+    return Problem(
+        name=name,
+        method=f"branch and bound on {form}: vertex-linearised Taylor form, verified eigenvalues",
+        objective=objective,
+        variables=variables,
+        lo=np.array([full_box[v][0] for v in variables], dtype=float),
+        hi=np.array([full_box[v][1] for v in variables], dtype=float),
+        transform="identity" if symmetric else "sqrt",
+        witness=witness,
+    )
+
+
+# -- one-call forms ------------------------------------------------------------------------
+
+
+def maximize_expression(
+    exprs: sp.Expr | Sequence[sp.Expr],
+    box: Box,
+    *,
+    absolute: bool = False,
+    name: str = "sup",
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """Certified ``sup_x max_k f_k(x)`` (or of ``|f_k|``) over a box.
+
+    Parameters
+    ----------
+    exprs : sympy.Expr or sequence of them
+        The functions.
+    box : mapping of sympy.Symbol to (float, float)
+        Range of every symbol the functions use.
+    absolute : bool
+        Maximise ``|f_k|``.
+    name, tol, budget, progress
+        As for :func:`solve`.
+    """
+    start = time.perf_counter()
+    problem = expression_problem(exprs, box, absolute=absolute, name=name)
+    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+
+
+def max_eigenvalue(
+    matrix: sp.MatrixBase,
+    box: Box,
+    *,
+    name: str = "lambda_max",
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """Certified ``sup_x lambda_max(S(x))`` of a symmetric matrix function over a box."""
+    start = time.perf_counter()
+    problem = eigenvalue_problem(matrix, box, largest=True, name=name)
+    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+
+
+def min_eigenvalue(
+    matrix: sp.MatrixBase,
+    box: Box,
+    *,
+    name: str = "lambda_min",
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """Certified ``inf_x lambda_min(S(x))`` of a symmetric matrix function over a box."""
+    start = time.perf_counter()
+    problem = eigenvalue_problem(matrix, box, largest=False, name=name)
+    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+
+
+def unit_combination_norm(
+    matrices: Sequence[sp.MatrixBase],
+    box: Box,
+    *,
+    name: str = "norm",
+    label: str = "u",
+    tol: float = 1e-3,
+    budget: float = DEFAULT_BUDGET,
+    progress: ProgressCallback | None = None,
+) -> Bound:
+    """Certified ``sup_{x, |u|=1} || sum_j u_j A_j(x) ||_2`` over a box.
+
+    Parameters
+    ----------
+    matrices : sequence of sympy.Matrix
+        The ``A_j``, all of one shape.
+    box : mapping of sympy.Symbol to (float, float)
+        Range of every symbol the matrices use.
+    label : str
+        Name of the unit vector in the witness.
+    name, tol, budget, progress
+        As for :func:`solve`.
+    """
+    start = time.perf_counter()
+    problem = unit_combination_problem(matrices, box, name=name, label=label)
+    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)

@@ -1,0 +1,237 @@
+"""Certified constants that depend on a case's desired trajectory.
+
+* sup over t in [0, T] of |qdot_d(t)|, |qddot_d(t)| (the V and A of the
+  Sadegh et al. derivation, Tayebi's sup |qdot_d|), as the square root of a
+  certified sup of the squared norm;
+* outer bounds of each component of a trajectory expression (for velocity
+  envelopes "desired velocity plus a margin");
+* the repetitive signal w_r(t) = M(x_d) xddot_d + C(x_d, xdot_d) xdot_d +
+  g(x_d) of Sadegh et al. (5.2): certified componentwise bounds over t and
+  the parameter box (5.3), and the bound of its discretisation error (6.10),
+  max_t |w_r(t) - w_r(t_jk)| <= dt sup_t |wdot_r(t)| by the mean-value
+  inequality, the estimate being the largest sampled error;
+* l_c = sup_{q, |u| = |v| = 1} |sum_j u_j dC(q, v)/dq_j|, the Lipschitz
+  constant of C(., v) per unit v.  Writing C(q, v) = sum_k v_k C_k(q),
+  |sum_jk u_j v_k dC_k/dq_j| <= sum_jk |u_j| |v_k| |dC_k/dq_j|_F <=
+  sqrt(sum_jk sup_q |dC_k/dq_j|_F^2) by Cauchy-Schwarz (sum_jk u_j^2 v_k^2 =
+  1): a certified but not tight upper bound; the lower end is the largest
+  value at seeded random (q, u, v), so the reported gap says how loose it is.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+import sympy as sp
+
+from verify.bounds import Bound, Envelope, maximize_expression
+from verify.bounds import interval as ia
+
+__all__ = [
+    "component_range",
+    "coriolis_lipschitz",
+    "discretisation_error",
+    "norm_sup",
+    "repetitive_signal",
+    "repetitive_signal_bounds",
+]
+
+
+def _sqrt_bound(square: Bound, name: str, what: str) -> Bound:
+    lo = float(ia.sqrt((np.asarray(max(square.lower, 0.0)), np.asarray(square.upper)))[0])
+    hi = float(ia.sqrt((np.asarray(max(square.lower, 0.0)), np.asarray(square.upper)))[1])
+    est = float(np.sqrt(max(square.estimate, 0.0)))
+    return Bound(
+        name,
+        min(max(est, lo), hi),
+        lo,
+        hi,
+        dict(square.witness),
+        f"square root of a certified sup of {what} ({square.method})",
+        square.seconds,
+        square.stopped_by,
+    )
+
+
+def norm_sup(
+    exprs: Sequence[sp.Expr], box: dict, name: str, tol: float = 1e-3, what: str = "|.|^2"
+) -> Bound:
+    """Certified sup over a box of the Euclidean norm of a vector of expressions."""
+    squared = sp.expand(sum(sp.expand(e) ** 2 for e in exprs))
+    if squared == 0:
+        return Bound(name, 0.0, 0.0, 0.0, {}, "identically zero")
+    # the square root halves the relative gap, so the square needs only 2 tol
+    square = maximize_expression(squared, box, name=name, tol=2 * tol)
+    return _sqrt_bound(square, name, what)
+
+
+def component_range(expr: sp.Expr, box: dict, tol: float = 1e-3) -> tuple[float, float]:
+    """Certified outer bounds (min lower end, max upper end) of one expression over a box."""
+    if not expr.free_symbols:
+        value = float(expr)
+        return value, value
+    top = maximize_expression(expr, box, tol=tol)
+    bottom = maximize_expression(-expr, box, tol=tol)
+    return -bottom.upper, top.upper
+
+
+def repetitive_signal(model, trajectory) -> sp.ImmutableMatrix:
+    """w_r(t) = M(x_d) xddot_d + C(x_d, xdot_d) xdot_d + g(x_d), in t and the parameters."""
+    at = dict(zip(model.q, trajectory.q, strict=True)) | dict(
+        zip(model.qd, trajectory.qd, strict=True)
+    )
+    w = model.M.xreplace(at) * trajectory.qdd + model.C.xreplace(at) * trajectory.qd
+    return sp.ImmutableMatrix(w + model.G.xreplace(at))
+
+
+def _box(trajectory, envelope: Envelope) -> dict:
+    box = {trajectory.t: (0.0, float(trajectory.T))}
+    for name, (lo, hi) in envelope.parameters.items():
+        if lo != hi:
+            box[sp.Symbol(name, real=True)] = (float(ia.const(lo)[0]), float(ia.const(hi)[1]))
+    return box
+
+
+def _nominal(expr: sp.Expr, envelope: Envelope) -> sp.Expr:
+    fixed = {sp.Symbol(k, real=True): lo for k, (lo, hi) in envelope.parameters.items() if lo == hi}
+    return expr.xreplace(fixed)
+
+
+def repetitive_signal_bounds(
+    model, trajectory, envelope: Envelope, tol: float = 1e-3
+) -> dict[str, Bound]:
+    """Certified bounds of each component of w_r(t) over [0, T] and the parameter box.
+
+    Returns ``w_r_max_i`` (sup of component i) and ``w_r_min_i`` (inf of it),
+    for i = 1 .. n.
+    """
+    box = _box(trajectory, envelope)
+    result = {}
+    for i, entry in enumerate(repetitive_signal(model, trajectory)):
+        expr = _nominal(entry, envelope)
+        if not expr.free_symbols:
+            value = float(expr)
+            for key in ("max", "min"):
+                result[f"w_r_{key}_{i + 1}"] = Bound(f"w_r_{key}_{i + 1}", value, value, value)
+            continue
+        top = maximize_expression(expr, box, name=f"w_r_max_{i + 1}", tol=tol)
+        bottom = maximize_expression(-expr, box, name=f"w_r_min_{i + 1}", tol=tol)
+        result[f"w_r_max_{i + 1}"] = top
+        result[f"w_r_min_{i + 1}"] = Bound(
+            f"w_r_min_{i + 1}",
+            -bottom.estimate,
+            -bottom.upper,
+            -bottom.lower,
+            dict(bottom.witness),
+            bottom.method,
+            bottom.seconds,
+            bottom.stopped_by,
+        )
+    return result
+
+
+def discretisation_error(
+    model, trajectory, envelope: Envelope, dt: float, tol: float = 1e-3, samples: int = 20
+) -> Bound:
+    """Bound of (6.10): max_t |w_r(t) - w_r(t_jk)| for a sample-and-hold of period dt.
+
+    The certified upper end is dt sup |wdot_r|; the estimate and lower end are
+    the largest error found at ``samples`` points inside every period of the
+    hold, at the nominal parameters.
+    """
+    start = time.perf_counter()
+    w = repetitive_signal(model, trajectory)
+    rate = norm_sup(
+        [_nominal(e, envelope).diff(trajectory.t) for e in w],
+        _box(trajectory, envelope),
+        "wdot_r",
+        tol,
+    )
+    upper = float(
+        ia.mul((np.asarray(rate.upper), np.asarray(rate.upper)), (np.asarray(dt), np.asarray(dt)))[
+            1
+        ]
+    )
+    nominal = w.xreplace(model.nominal_values())
+    funcs = [sp.lambdify(trajectory.t, e, modules="numpy") for e in nominal]
+    holds = np.arange(0.0, float(trajectory.T), dt)
+    offsets = np.linspace(0.0, dt, samples, endpoint=False)[1:]
+    times = (holds[:, None] + offsets[None, :]).ravel()
+    held = np.repeat(holds, len(offsets))
+
+    def evaluate(ts):
+        return np.stack([np.broadcast_to(f(ts), ts.shape) for f in funcs], axis=-1)
+
+    errors = np.linalg.norm(evaluate(times) - evaluate(held), axis=-1)
+    k = int(np.argmax(errors))
+    estimate = min(float(errors[k]), upper)
+    return Bound(
+        "dw_d",
+        estimate,
+        estimate,
+        upper,
+        {"t": float(times[k])},
+        f"upper: dt * certified sup |wdot_r| ({rate.upper:.6g}); lower: sampled",
+        time.perf_counter() - start,
+        rate.stopped_by,
+    )
+
+
+def coriolis_lipschitz(
+    model, envelope: Envelope, tol: float = 1e-3, samples: int = 4000, seed: int = 0
+) -> Bound:
+    """l_c = sup_{q,|u|=|v|=1} |sum_j u_j dC(q, v)/dq_j|: certified upper end (Cauchy-Schwarz)."""
+    start = time.perf_counter()
+    fixed = {sp.Symbol(k, real=True): lo for k, (lo, hi) in envelope.parameters.items() if lo == hi}
+    C = model.C.xreplace(fixed)
+    box = {sp.Symbol(k, real=True): v for k, v in envelope.joints.items()}
+    box |= {
+        sp.Symbol(k, real=True): (float(ia.const(lo)[0]), float(ia.const(hi)[1]))
+        for k, (lo, hi) in envelope.parameters.items()
+        if lo != hi
+    }
+    total = (np.asarray(0.0), np.asarray(0.0))
+    for vk in model.qd:
+        Ck = C.diff(vk)
+        for qj in model.q:
+            entries = [e for e in Ck.diff(qj) if e != 0]
+            if not entries:
+                continue
+            part = maximize_expression(sp.expand(sum(e**2 for e in entries)), box, tol=tol)
+            total = ia.add(total, (np.asarray(part.lower), np.asarray(part.upper)))
+    upper = float(ia.sqrt(total)[1])
+    rng = np.random.default_rng(seed)
+    values = model.nominal_values()
+    dC = [
+        sp.lambdify([*model.q, *model.qd], C.diff(qj).xreplace(values), modules="numpy")
+        for qj in model.q
+    ]
+    lows = np.array([envelope.joints[str(s)][0] for s in model.q])
+    highs = np.array([envelope.joints[str(s)][1] for s in model.q])
+    best, witness = 0.0, {}
+    for _ in range(samples):
+        q = rng.uniform(lows, highs)
+        u = rng.normal(size=model.n)
+        v = rng.normal(size=model.n)
+        u, v = u / np.linalg.norm(u), v / np.linalg.norm(v)
+        a = sum(uj * np.asarray(f(*q, *v), dtype=float) for uj, f in zip(u, dC, strict=True))
+        value = float(np.linalg.norm(a, 2))
+        if value > best:
+            best = value
+            witness = {str(s): float(x) for s, x in zip(model.q, q, strict=True)}
+            witness |= {f"u[{i + 1}]": float(x) for i, x in enumerate(u)}
+            witness |= {f"v[{i + 1}]": float(x) for i, x in enumerate(v)}
+    best = min(best, upper)
+    return Bound(
+        "l_c",
+        best,
+        best * (1 - 1e-9),
+        upper,
+        witness,
+        "upper: Cauchy-Schwarz over the unit vectors with certified sup |dC_k/dq_j|_F; "
+        f"lower: largest of {samples} seeded samples (nominal parameters)",
+        time.perf_counter() - start,
+        "tolerance",
+    )
