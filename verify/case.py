@@ -76,6 +76,7 @@ __all__ = [
     "EnvelopeSpec",
     "Trajectory",
     "bundled_cases",
+    "case_from_data",
     "load_case",
 ]
 
@@ -292,7 +293,15 @@ def load_case(name_or_path: str | os.PathLike[str]) -> Case:
         the field and the reason.
     """
     path = resolve_case(name_or_path)
-    return _CaseReader(read_toml(path), path).read()
+    return case_from_data(read_toml(path), path)
+
+
+def case_from_data(data: dict[str, Any], path: Path) -> Case:
+    """Build a Case from already-parsed TOML data (see the module docstring).
+
+    ``path`` is the file named in errors and the base of a relative model path.
+    """
+    return _CaseReader(data, path).read()
 
 
 class _CaseReader:

@@ -185,7 +185,8 @@ def _identity(
             # the canonical form is cheap and shows what is left after cancellation
             nonzero[label] = trig_normal_form(entry, angles) or entry
     # entries that were literally zero say nothing about how the others were decided
-    how = "decided by " + ", ".join(sorted(methods - {"literally zero"} or methods))
+    decided = methods - {"literally zero"}
+    how = "decided by " + ", ".join(sorted(decided)) if decided else "every entry is 0 as built"
     if not nonzero:
         return PropertyResult(pid, True, exact, f"{what}: holds identically ({how})")
     largest, witness = sampler.max_abs(nonzero, extra)

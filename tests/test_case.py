@@ -1,0 +1,162 @@
+"""Case files: the bundled cases load, and bad ones are rejected with file, field and reason."""
+
+from __future__ import annotations
+
+import contextlib
+import tomllib
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from verify.case import bundled_cases, case_from_data, load_case
+from verify.check import validate_case
+from verify.cli import main
+from verify.errors import InputError
+
+BUNDLED = [
+    "bouakrif-puma560",
+    "tayebi-thm1",
+    "tayebi-thm2",
+    "tayebi-thm3",
+    "tayebi-thm4",
+    "sadegh-scara",
+]
+
+CASE = """
+[case]
+name = "small"
+model = "planar2"
+theorems = ["ailc-2"]
+
+[gains]
+K_P = 10
+K_D = [10, 12]
+Gamma = [[10, 0], [0, 10]]
+
+[trajectory]
+T = 1
+q_d = ["sin(2*pi*t)", "cos(2*pi*t)"]
+
+[disturbance]
+kind = "tayebi"
+"""
+
+
+def write(tmp_path, text):
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    return path
+
+
+def test_bundled_cases_load_and_validate():
+    assert set(bundled_cases()) == set(BUNDLED)
+    for name in BUNDLED:
+        case = load_case(name)
+        assert validate_case(case)
+        assert case.sha256 and len(case.sha256) == 64
+
+
+def test_trajectory_derivatives_are_symbolic():
+    case = load_case("bouakrif-puma560")
+    t = case.trajectory.t
+    assert (
+        sp.simplify(case.trajectory.qd[1] - sp.Rational(2, 5) * sp.pi * sp.cos(2 * sp.pi * t)) == 0
+    )
+    values = case.trajectory.evaluate(np.array([0.0, 0.25]), 1)
+    assert values.shape == (2, 3)
+    assert values[0, 0] == pytest.approx(np.pi**2)
+
+
+def test_gain_shapes(tmp_path):
+    case = load_case(write(tmp_path, CASE))
+    assert np.array_equal(case.gain("K_P", 2, theorem="x"), 10 * np.eye(2))
+    assert np.array_equal(case.gain("K_D", 2, theorem="x"), np.diag([10.0, 12.0]))
+
+
+BAD = [
+    (CASE.replace("K_D = [10, 12]", "K_D = [10, 12, 13]"), "gains.K_D", "diagonal entries"),
+    (CASE.replace("K_P = 10", "K_P = nan"), "gains.K_P", "not finite"),
+    (CASE.replace("[[10, 0], [0, 10]]", "[[10, 1], [0, 10]]"), "gains.Gamma", "symmetric"),
+    (CASE.replace("[[10, 0], [0, 10]]", "[[1, 2], [2, 1]]"), "gains.Gamma", "positive definite"),
+    (CASE.replace("[[10, 0], [0, 10]]", "[[1, 2], [2]]"), "gains.Gamma", "square"),
+    (
+        CASE.replace('theorems = ["ailc-2"]', 'theorems = ["ailc-9"]'),
+        "case.theorems",
+        "unknown theorem",
+    ),
+    (CASE.replace("K_P = 10\n", ""), "gains.K_P", "missing"),
+    (CASE.replace('"sin(2*pi*t)"', '"sin(2*pi*s)"'), "trajectory.q_d[1]", "undeclared name 's'"),
+    (CASE.replace("T = 1", "T = 0"), "trajectory.T", "positive"),
+    (CASE.replace("T = 1", "T = -2.5"), "trajectory.T", "positive"),
+    (CASE.replace('"cos(2*pi*t)"]', '"cos(2*pi*t)", "t"]'), "trajectory.q_d", "2 expressions"),
+    (CASE.replace('model = "planar2"', 'model = "nope"'), "case.model", "unknown model"),
+    (CASE.replace('kind = "tayebi"', 'kind = "gremlins"'), "disturbance.kind", "expected"),
+    (CASE + "\n[envelope]\nvelocity = [[1, -1], [0, 1]]\n", "envelope.velocity[1]", "empty"),
+    (CASE + "\n[bogus]\n", "bogus", "unknown table"),
+    (CASE.replace('"sin(2*pi*t)"', "\"__import__('os')\""), "trajectory.q_d[1]", "not allowed"),
+]
+
+
+@pytest.mark.parametrize(("text", "field", "reason"), BAD)
+def test_bad_case_files(tmp_path, text, field, reason):
+    path = write(tmp_path, text)
+    with pytest.raises(InputError) as info:
+        validate_case(load_case(path))
+    assert info.value.file == str(path)
+    assert info.value.field == field, info.value
+    assert reason in info.value.reason
+
+
+@pytest.mark.parametrize(("text", "field", "reason"), BAD[:6])
+def test_bad_case_files_exit_2_from_check(tmp_path, capsys, text, field, reason):
+    path = write(tmp_path, text)
+    assert main(["check", str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and field in err and "Traceback" not in err
+
+
+_leaf = st.one_of(
+    st.integers(-3, 3),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=8),
+    st.booleans(),
+    st.lists(st.integers(-2, 2), max_size=3),
+    st.lists(st.lists(st.floats(-5, 5), max_size=3), max_size=3),
+)
+_paths = st.sampled_from(
+    [
+        ("gains", "K_P"),
+        ("gains", "K_D"),
+        ("gains", "Gamma"),
+        ("trajectory", "T"),
+        ("trajectory", "q_d"),
+        ("case", "model"),
+        ("case", "theorems"),
+        ("disturbance", "kind"),
+        ("disturbance", "amplitude"),
+        ("initial", "policy"),
+        ("initial", "q"),
+        ("envelope", "velocity"),
+        ("envelope", "velocity_margin"),
+        ("reported", "g_m"),
+    ]
+)
+
+
+@settings(
+    max_examples=300,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(edits=st.lists(st.tuples(_paths, _leaf), min_size=1, max_size=3))
+def test_fuzzed_case_files_never_traceback(tmp_path, edits):
+    data = tomllib.loads(CASE)
+    for (table, key), value in edits:
+        data.setdefault(table, {})[key] = value
+    path = tmp_path / "fuzz.toml"
+    path.write_text(CASE)
+    with contextlib.suppress(InputError):
+        validate_case(case_from_data(data, path))

@@ -1,0 +1,209 @@
+"""Checking cases: hand-computed margins, the bundled cases' real verdicts, Lemma 3.1."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from verify.case import load_case
+from verify.check import check_case
+from verify.cli import main
+from verify.theorems import Quantities, Value, get_theorem, verdict_of
+from verify.theorems.sadegh import lemma_residual
+
+
+def quantities(theorem, values, matrices):
+    q = Quantities({k: Value.exact(v) for k, v in values.items()}, matrices)
+    for quantity in theorem.quantities:
+        q[quantity.id] = Value.of(quantity.formula(q))
+    return q
+
+
+def evaluate(theorem, q, cid):
+    condition = next(c for c in theorem.conditions if c.id == cid)
+    return verdict_of(Value.of(condition.lhs(q)), Value.of(condition.rhs(q)), condition.relation)
+
+
+def test_doilc_margins_by_hand():
+    theorem = get_theorem("doilc")
+    # psi = 10/2 + 1 (20 + 20) / 4 = 15, so sigma^2 - 2 psi = 625 - 30
+    q = quantities(
+        theorem,
+        {"sigma": 25, "g_m": 10, "beta1": 2, "l_m": 1, "l_d": 20, "l_g": 20},
+        {"K_v": 30 * np.eye(2), "K_p": 750 * np.eye(2), "eta": np.diag([4.0, 6.0])},
+    )
+    verdict, margin, _ = evaluate(theorem, q, "sigma2_ge_2psi")
+    assert verdict == "holds" and margin.lo <= 595 <= margin.hi and margin.width < 1e-9
+    # lambda_min(K_v - sigma I) = 5 >= lambda_max(eta) / 2 = 3
+    verdict, margin, _ = evaluate(theorem, q, "kv_sigma_eta")
+    assert verdict == "holds" and margin.est == pytest.approx(2.0)
+    # eta = diag(4, 6) is not a multiple of K_v
+    assert evaluate(theorem, q, "eta_mu_kv")[0] == "fails"
+    assert evaluate(theorem, q, "kp_sigma_kv")[0] == "holds"
+
+
+def test_ailc3_alpha_by_hand():
+    theorem = get_theorem("ailc-3")
+    q = quantities(
+        theorem,
+        {"gamma": 10, "k_c": 0.2, "sup_qd": 2 * np.pi},
+        {"K_P": 10 * np.eye(2), "K_D": np.array([[3.0, 1.0], [1.0, 3.0]])},
+    )
+    verdict, margin, _ = evaluate(theorem, q, "KD_alpha_psd")
+    # lambda_min(K_D) = 2, alpha = 0.2 * 2 pi
+    assert verdict == "holds" and margin.est == pytest.approx(2 - 0.4 * np.pi)
+    assert margin.lo <= 2 - 0.4 * np.pi <= margin.hi
+
+
+def _sadegh(values):
+    theorem = get_theorem("dccl")
+    base = {
+        "sigma_n": 100,
+        "lambda_p": 1.0,
+        "beta1": 1.0,
+        "beta2": 2.0,
+        "k_c": 0.1,
+        "l_c": 0.1,
+        "l_m": 0.5,
+        "g_m": 1.0,
+        "sup_qd": 1.0,
+        "sup_qdd": 2.0,
+    }
+    base |= values
+    return theorem, quantities(theorem, base, {"F_v": 60 * np.eye(2), "F_p": 25 * np.eye(2)})
+
+
+def test_dccl_split_matches_brute_force():
+    theorem, q = _sadegh({})
+    # b1 = 0.1, b2 = 0.5*2 + 1 + 0.1 + 2*0.1 = 2.3, b3 = 0.1
+    assert q.b2.est == pytest.approx(2.3)
+    for cid in (
+        "sigma_n",
+        "split_exists",
+        "qbar_psd",
+        "sigma_v_bar_positive",
+        "lambda_p_bar_positive",
+    ):
+        assert evaluate(theorem, q, cid)[0] == "holds", cid
+    # the rate-optimal split from the closed form against a grid search over lambdatilde_p
+    lam, c, d, q12 = 1.0, q.c_split.est, q.d_split.est, q.Q12.est
+    grid = np.linspace(c + 1e-9, lam - 1e-9, 200001)
+    rate = np.minimum(d - q12**2 / (grid - c), lam - grid)
+    optimum = lam - c - q.x_star.est
+    # a grid can only approach the supremum from below
+    assert optimum - 1e-4 <= rate.max() <= optimum + 1e-12
+
+
+def test_dccl_without_split_fails():
+    theorem, q = _sadegh({"beta1": 0.01, "k_c": 5.0})
+    assert evaluate(theorem, q, "split_exists")[0] == "fails"
+
+
+@pytest.fixture(scope="module")
+def reports():
+    names = [
+        "bouakrif-puma560",
+        "tayebi-thm1",
+        "tayebi-thm2",
+        "tayebi-thm3",
+        "tayebi-thm4",
+        "sadegh-scara",
+    ]
+    return {n: check_case(load_case(n)) for n in names}
+
+
+def verdicts(report):
+    return {t.id: t.verdict for t in report.theorems}
+
+
+def conditions(report, tid):
+    t = next(t for t in report.theorems if t.id == tid)
+    return {c.id: c.verdict for c in t.conditions}, {a.id: a.verdict for a in t.assumptions}
+
+
+def test_bouakrif_published_gains_fail(reports):
+    r = reports["bouakrif-puma560"]
+    assert verdicts(r) == {"doilc": "fails"}
+    conds, assumptions = conditions(r, "doilc")
+    # sigma^2 = 625 against 2 psi of about 3000; condition 2 is met with equality (27 - 25 = 4/2)
+    assert conds == {
+        "sigma2_ge_2psi": "fails",
+        "kv_sigma_eta": "holds",
+        "kp_sigma_kv": "holds",
+        "eta_mu_kv": "holds",
+    }
+    assert assumptions["A1"] == "fails" and assumptions["A2"] == "holds"
+    tight = next(c for c in r.theorems[0].conditions if c.id == "kv_sigma_eta")
+    assert tight.tight
+    audit = {a.name: a.verdict for a in r.audit}
+    assert audit == {"g_m": "valid", "l_g": "invalid", "beta1": "invalid", "l_d": "invalid"}
+    for name in ("beta1", "beta2", "l_m", "g_m", "l_g"):
+        assert r.constants[name].gap <= 1e-3
+
+
+@pytest.mark.parametrize("name", ["tayebi-thm1", "tayebi-thm2", "tayebi-thm3", "tayebi-thm4"])
+def test_tayebi_cases_hold(reports, name):
+    r = reports[name]
+    assert all(v == "holds" for v in verdicts(r).values())
+
+
+def test_sadegh_published_gains_fail_on_the_stand_in(reports):
+    r = reports["sadegh-scara"]
+    assert verdicts(r) == dict.fromkeys(["dccl", "dcal", "rcl", "hrcl"], "fails")
+    conds, _ = conditions(r, "dccl")
+    assert conds["sigma_n"] == "fails" and conds["split_exists"] == "fails"
+    hrcl, assumptions = conditions(r, "hrcl")
+    assert hrcl["T_multiple_of_dt"] == "holds"
+    assert assumptions["periodic"] == "holds"
+
+
+def test_lemma_3_1_bound_holds_at_random_errors(reports):
+    case = load_case("sadegh-scara")
+    r = reports["sadegh-scara"]
+    c = {k: b.upper for k, b in r.constants.items()}
+    rng = np.random.default_rng(7)
+    lam = 2.0
+    b1 = c["k_c"] * c["sup_qd"]
+    b2 = (
+        c["l_m"] * c["sup_qdd"]
+        + c["g_m"]
+        + c["l_c"] * c["sup_qd"] ** 2
+        + 2 * lam * c["k_c"] * c["sup_qd"]
+    )
+    b3 = lam * c["k_c"]
+    worst = 0.0
+    for _ in range(300):
+        t = rng.uniform(0, case.trajectory.T)
+        e = rng.normal(size=2) * rng.choice([0.01, 0.3, 2.0])
+        ev = rng.normal(size=2) * rng.choice([0.01, 0.3, 2.0])
+        left = lemma_residual(case.model, case.trajectory, t, e, ev, lam)
+        ne, nv = np.linalg.norm(e), np.linalg.norm(ev)
+        right = b1 * nv + b2 * ne + b3 * (nv * ne + lam * ne**2)
+        assert left <= right * (1 + 1e-9) + 1e-9
+        worst = max(worst, left / right)
+    assert worst > 0.05  # the bound is not vacuous
+
+
+def test_check_cli_json_and_exit_codes(capsys):
+    assert main(["check", "tayebi-thm3", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["case"] == "tayebi-thm3" and data["model"] == "planar2"
+    theorem = data["theorems"][0]
+    assert theorem["id"] == "ailc-3" and theorem["verdict"] == "holds"
+    for condition in theorem["conditions"]:
+        assert set(condition) >= {"id", "latex", "lhs", "rhs", "margin", "verdict"}
+    for assumption in theorem["assumptions"]:
+        assert set(assumption) >= {"id", "verdict", "detail"}
+    assert {"estimate", "lower", "upper", "witness", "method", "seconds"} <= set(
+        data["constants"]["k_c"]
+    )
+    assert main(["check", "bouakrif-puma560"]) == 1
+    out = capsys.readouterr().out
+    assert "FAILS" in out and "sigma2_ge_2psi" in out
+
+
+def test_bad_tolerance_is_input_error(capsys):
+    assert main(["check", "tayebi-thm2", "--tol", "-1"]) == 2
+    assert "--tol" in capsys.readouterr().err

@@ -1,0 +1,181 @@
+"""Bouakrif, Boukhetala and Boudjema: disturbance-observer based ILC (``doilc``).
+
+Law (13)-(14):
+    tau = M(q)[qddot_d + K_v edot + K_p e] + C(q, qdot) qdot + dhat,
+    dhat_{k+1}(t) = M_{k+1} sum_{j=1}^{k} eta z_j(t),  z = edot + sigma e,
+with K_v = k_v I, K_p = k_p I, k_p = sigma k_v and eta = mu K_v.
+
+Theorem (Sec. 3): under A1-A2, if sigma^2 >= 2 psi and
+lambda_min(K_v - sigma I) >= lambda_max(eta) / 2, with
+psi = g_m / beta_1 + l_m (l_d + l_g) / beta_1^2, then e_k, edot_k -> 0.
+
+Reading of the paper
+--------------------
+* The proof subtracts the error equations of trials k and k+1 with the same
+  d(t) in both (21); A1 ("d is repetitive") is therefore taken literally: a
+  disturbance that depends on the trial's own motion, such as the friction
+  (30) of the paper's own Sec. 4, does not satisfy it.
+* The proof needs K_p = sigma K_v (21); that is checked as a condition
+  rather than assumed, and eta = mu K_v likewise.
+* Equation number (16) is used twice in the paper; (16) here is the limit
+  dhat -> d + G of the theorem.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from verify.theorems.core import (
+    Assumption,
+    AssumptionOutcome,
+    Condition,
+    GainSpec,
+    Quantities,
+    Quantity,
+    Theorem,
+    Value,
+    eigen_value,
+)
+
+__all__ = ["DOILC"]
+
+
+def _repetitive_disturbance(evidence) -> AssumptionOutcome:
+    kind = evidence.case.disturbance.kind
+    l_d = evidence.constants["l_d"]
+    if kind == "none":
+        return AssumptionOutcome("holds", "no disturbance: d = 0 is repetitive and bounded")
+    if kind == "friction":
+        return AssumptionOutcome(
+            "fails",
+            "the friction d(qdot_k) = c1 sign(qdot_k) + c2 qdot_k depends on the trial's own "
+            "velocity, so d is not the same function of t on every trial as A1 and the proof's "
+            f"step (21) require (it is bounded: |d| <= l_d <= {l_d.hi:.6g} on the envelope)",
+        )
+    return AssumptionOutcome(
+        "fails",
+        f"the {kind} disturbance changes from trial to trial (rand(k)), so it is not repetitive",
+    )
+
+
+def _matrix_gap(q: Quantities, a: str, b: str, factor: str | None) -> Value:
+    """-max|A - f B| / max|A| (zero exactly when A = f B)."""
+    A, B = q.m(a), q.m(b)
+    f = q[factor].est if factor else A[0, 0] / B[0, 0]
+    gap = float(np.max(np.abs(A - f * B))) / max(float(np.max(np.abs(A))), 1e-300)
+    return Value.exact(-gap)
+
+
+DOILC = Theorem(
+    id="doilc",
+    title="Disturbance observer based iterative learning control",
+    paper="F. Bouakrif, D. Boukhetala, F. Boudjema, Disturbance observer based iterative "
+    "learning control for robot manipulators",
+    source="Sec. 3, Theorem and proof (16)-(29)",
+    law="(13)-(14)",
+    gains=(
+        GainSpec("sigma", "scalar", "positive", "sigma of z = edot + sigma e", r"\sigma"),
+        GainSpec("K_v", "n", "pd", "velocity gain K_v = k_v I", "K_v"),
+        GainSpec("K_p", "n", "pd", "position gain K_p = k_p I", "K_p"),
+        GainSpec("eta", "n", "pd", "learning gain eta = mu K_v", r"\eta"),
+    ),
+    constants=("beta1", "beta2", "g_m", "l_m", "l_d", "l_g"),
+    quantities=(
+        Quantity(
+            "psi",
+            r"\psi = \beta_1^{-1} g_m + \beta_1^{-2} l_m (l_d + l_g)",
+            "Theorem, after (16); (28)",
+            lambda q: q.g_m / q.beta1 + q.l_m * (q.l_d + q.l_g) / q.beta1**2,
+        ),
+        Quantity(
+            "lmin_Kv_sigma",
+            r"\lambda_{\min}(K_v - \sigma I_n)",
+            "Theorem, condition 2",
+            lambda q: eigen_value(q.m("K_v") - q.sigma.est * np.eye(len(q.m("K_v"))), "min"),
+        ),
+        Quantity(
+            "lmax_eta",
+            r"\lambda_{\max}(\eta)",
+            "Theorem, condition 2",
+            lambda q: eigen_value(q.m("eta"), "max"),
+        ),
+    ),
+    assumptions=(
+        Assumption(
+            "A1",
+            r"d(t) \text{ repetitive}, \ \|d(t)\| \le l_d \ \forall t \in [0, T]",
+            "(11)",
+            _repetitive_disturbance,
+        ),
+        Assumption(
+            "A2",
+            r"\dot q_d(0) - \dot q_k(0) = q_d(0) - q_k(0) = 0 \ \forall k",
+            "(12)",
+            lambda ev: ev.resetting(),
+        ),
+        Assumption(
+            "P1",
+            r"0 < \beta_1 I \le M(q) \le \beta_2 I",
+            "(4)",
+            lambda ev: ev.inertia_bounded(),
+        ),
+        Assumption(
+            "P2-P3",
+            r"\|M(q_1) - M(q_2)\| \le l_m \|q_1 - q_2\|, \ "
+            r"\|G(q_1) - G(q_2)\| \le g_m \|q_1 - q_2\|, \ \|G\| \le l_g",
+            "(5)-(7)",
+            lambda ev: ev.finite(
+                "l_m",
+                "g_m",
+                "l_g",
+                meaning="certified Lipschitz and gravity bounds on the envelope",
+            ),
+        ),
+    ),
+    conditions=(
+        Condition(
+            "sigma2_ge_2psi",
+            r"\sigma^2 \ge 2\psi",
+            "Theorem, condition 1; (28)",
+            ("sigma", "psi"),
+            lambda q: q.sigma**2,
+            lambda q: 2 * q.psi,
+            numbers=r"{sigma}^2 \ge 2 \cdot {psi}",
+        ),
+        Condition(
+            "kv_sigma_eta",
+            r"\lambda_{\min}(K_v - \sigma I_n) \ge \tfrac12 \lambda_{\max}(\eta)",
+            "Theorem, condition 2; (28)",
+            ("K_v", "sigma", "eta"),
+            lambda q: q.lmin_Kv_sigma,
+            lambda q: q.lmax_eta / 2,
+            numbers=r"{lmin_Kv_sigma} \ge \tfrac12 \cdot {lmax_eta}",
+        ),
+        Condition(
+            "kp_sigma_kv",
+            r"K_p = \sigma K_v",
+            "(13); used in (21)",
+            ("K_p", "sigma", "K_v"),
+            lambda q: _matrix_gap(q, "K_p", "K_v", "sigma"),
+            lambda q: Value.exact(0.0),
+            numbers=r"-\max|K_p - \sigma K_v| / \max|K_p| = {lhs} \ge 0",
+        ),
+        Condition(
+            "eta_mu_kv",
+            r"\eta = \mu K_v,\ \mu > 0",
+            "(14)",
+            ("eta", "K_v"),
+            lambda q: _matrix_gap(q, "eta", "K_v", None),
+            lambda q: Value.exact(0.0),
+            numbers=r"-\max|\eta - \mu K_v| / \max|\eta| = {lhs} \ge 0",
+        ),
+    ),
+    conclusion=r"\lim_{k\to\infty} e_k(t) = \lim_{k\to\infty} \dot e_k(t) = 0,\ "
+    r"\lim_{k\to\infty} \hat d_k(t) = d(t) + G(t),\ t \in [0, T]",
+    reading=(
+        "A1 is read literally: a disturbance depending on the trial's own motion is not "
+        "repetitive (the proof's step (21) uses the same d on trials k and k+1)",
+        "the learning law (14) starts from an empty sum: the first trial runs without estimate",
+        "equation number (16) is used twice in the paper",
+    ),
+)

@@ -1,0 +1,138 @@
+"""What the assumptions of a theorem are decided on.
+
+An :class:`Evidence` is built by the check stage for one case: the case
+itself, the certified constants as :class:`~verify.theorems.core.Value`
+intervals, and lazily computed structural properties.  The assumption
+functions of the catalogue read it and return an
+:class:`~verify.theorems.core.AssumptionOutcome`; the helpers below are the
+decisions several theorems share.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from verify.case import Case
+from verify.model.algebra import is_zero
+from verify.properties import PropertyResult, check_properties, regressor, regressor_span
+from verify.theorems.core import AssumptionOutcome, Value
+
+__all__ = ["Evidence"]
+
+
+@dataclass
+class Evidence:
+    """The case and everything established about it that assumptions may use."""
+
+    case: Case
+    constants: dict[str, Value]
+    _properties: dict[str, PropertyResult] = field(default_factory=dict)
+
+    def property(self, pid: str) -> PropertyResult:
+        """A structural property of the case's model (computed once)."""
+        if pid not in self._properties:
+            report = check_properties(self.case.model, [pid], samples=200)
+            self._properties[pid] = report.properties[pid]
+        return self._properties[pid]
+
+    @functools.cached_property
+    def span(self) -> PropertyResult | None:
+        """Tayebi's P3 for the case's Psi, or None without a Psi."""
+        if self.case.psi is None:
+            return None
+        return regressor_span(self.case.model, self.case.psi)
+
+    @functools.cached_property
+    def regressor_columns(self) -> int | None:
+        """Number of parameters of Sadegh's W Theta, or None when no regressor exists."""
+        reg = regressor(self.case.model)
+        return None if reg is None else len(reg.theta)
+
+    # -- decisions shared by several theorems ---------------------------------
+
+    def exact_property(self, pid: str, meaning: str) -> AssumptionOutcome:
+        """An exact structural property as an assumption."""
+        result = self.property(pid)
+        if result.holds is None:
+            return AssumptionOutcome("undecided", f"{pid} does not apply: {result.detail}")
+        if not result.exact:
+            verdict = "fails" if result.holds is False else "undecided"
+            return AssumptionOutcome(
+                verdict, f"{meaning}: decided only numerically: {result.detail}"
+            )
+        return AssumptionOutcome(
+            "holds" if result.holds else "fails", f"{meaning}: {result.detail}"
+        )
+
+    def inertia_bounded(self) -> AssumptionOutcome:
+        """P1: M symmetric, and certified 0 < beta1 <= lambda(M) <= beta2 < inf."""
+        sym = self.property("inertia_symmetric")
+        beta1, beta2 = self.constants["beta1"], self.constants["beta2"]
+        text = f"certified beta1 in [{beta1.lo:.6g}, {beta1.hi:.6g}], beta2 <= {beta2.hi:.6g}"
+        if not sym.holds:
+            return AssumptionOutcome("fails", f"M is not symmetric: {sym.detail}")
+        if beta1.lo > 0 and math.isfinite(beta2.hi):
+            return AssumptionOutcome("holds", f"M symmetric and positive definite: {text}")
+        if beta1.hi <= 0:
+            return AssumptionOutcome("fails", f"M is not positive definite on the envelope: {text}")
+        return AssumptionOutcome("undecided", f"refine beta1: {text}")
+
+    def finite(self, *names: str, meaning: str) -> AssumptionOutcome:
+        """Constants with finite certified upper bounds."""
+        parts = [f"{n} <= {self.constants[n].hi:.6g}" for n in names]
+        ok = all(math.isfinite(self.constants[n].hi) for n in names)
+        return AssumptionOutcome("holds" if ok else "undecided", f"{meaning}: {', '.join(parts)}")
+
+    def resetting(self) -> AssumptionOutcome:
+        """A2: every trial starts on the desired trajectory."""
+        case = self.case
+        if case.initial_policy != "resetting":
+            return AssumptionOutcome(
+                "fails", f"the case uses the {case.initial_policy} policy, not resetting"
+            )
+        traj = case.trajectory
+        for label, given, desired in (
+            ("q", case.initial_q, traj.q),
+            ("qdot", case.initial_qd, traj.qd),
+        ):
+            if given is None:
+                continue
+            start = [float(e.subs(traj.t, 0)) for e in desired]
+            if any(abs(a - b) > 0 for a, b in zip(given, start, strict=True)):
+                return AssumptionOutcome(
+                    "fails", f"initial.{label} = {list(given)} differs from the desired {start}"
+                )
+        return AssumptionOutcome(
+            "holds", "resetting: each trial starts at q_d(0), qdot_d(0) (stated in the case)"
+        )
+
+    def alignment(self) -> AssumptionOutcome:
+        """Theorem 4's alignment: q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T), decided exactly."""
+        case = self.case
+        if case.initial_policy != "alignment":
+            return AssumptionOutcome(
+                "fails", "the case uses resetting; ailc-4 needs initial.policy = 'alignment'"
+            )
+        traj = case.trajectory
+        horizon = sp.nsimplify(traj.T, rational=True)
+        bad = []
+        for label, matrix in (("q_d", traj.q), ("qdot_d", traj.qd)):
+            for i, e in enumerate(matrix):
+                gap = e.subs(traj.t, horizon) - e.subs(traj.t, 0)
+                if not is_zero(gap, []).zero:
+                    bad.append(f"{label}[{i + 1}](T) - {label}[{i + 1}](0) = {sp.N(gap, 6)}")
+        if bad:
+            return AssumptionOutcome("fails", "the trajectory is not aligned: " + "; ".join(bad))
+        return AssumptionOutcome(
+            "holds", f"q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T) exactly (T = {traj.T:g})"
+        )
+
+    def bounded_trajectory(self) -> AssumptionOutcome:
+        """The desired trajectory's first and second derivatives are bounded on [0, T]."""
+        return self.finite(
+            "sup_qd", "sup_qdd", meaning="certified bounds of |qdot_d| and |qddot_d| on [0, T]"
+        )
