@@ -12,6 +12,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import sympy as sp
 
@@ -21,6 +22,7 @@ __all__ = ["main"]
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
+    from verify.case import bundled_cases, load_case
     from verify.model import bundled_models, load_model
 
     rows = []
@@ -28,7 +30,241 @@ def _cmd_models(args: argparse.Namespace) -> int:
         model = load_model(path)
         rows.append((name, str(model.n), model.form, model.title))
     print(_table(("model", "joints", "form", "title"), rows))
+    rows = []
+    for name, path in bundled_cases().items():
+        case = load_case(path)
+        rows.append((name, case.model.name, ", ".join(case.theorems), case.title))
+    print()
+    print(_table(("case", "model", "theorems", "title"), rows))
     return 0
+
+
+def _cmd_theorems(args: argparse.Namespace) -> int:
+    from verify.theorems import catalogue
+
+    for theorem in catalogue():
+        print(f"{theorem.id}: {theorem.title}")
+        print(f"  {theorem.paper}; {theorem.source}; law {theorem.law}")
+        for a in theorem.assumptions:
+            print(f"  assumption {a.id} ({a.source}): {a.latex}")
+        for c in theorem.conditions:
+            print(f"  condition {c.id} ({c.source}): {c.latex}")
+    return 0
+
+
+class _Progress:
+    """A one-line progress bar on stderr, drawn only for a terminal."""
+
+    def __init__(self) -> None:
+        self.active = sys.stderr.isatty()
+        self.drawn = False
+
+    def __call__(self, name: str, fraction: float, gap: float) -> None:
+        if not self.active:
+            return
+        filled = int(30 * min(max(fraction, 0.0), 1.0))
+        bar = "#" * filled + "." * (30 - filled)
+        sys.stderr.write(f"\r{name:>12} [{bar}] {100 * fraction:5.1f}%  gap {gap:.2e}")
+        sys.stderr.flush()
+        self.drawn = True
+
+    def close(self) -> None:
+        if self.drawn:
+            sys.stderr.write("\r" + " " * 70 + "\r")
+            sys.stderr.flush()
+
+
+def _load_model_or_case(name: str):
+    """A case when ``name`` is one, else a model; returns (model, case or None)."""
+    from verify.case import bundled_cases, load_case
+    from verify.model import load_model
+    from verify.model.files import read_toml, resolve_path
+
+    if name in bundled_cases():
+        case = load_case(name)
+        return case.model, case
+    path = resolve_path(name)
+    if "case" in read_toml(path):
+        case = load_case(path)
+        return case.model, case
+    return load_model(path), None
+
+
+def _cmd_bounds(args: argparse.Namespace) -> int:
+    from verify import bounds as bnd
+    from verify.check import CASE_CONSTANTS, case_constants
+
+    model, case = _load_model_or_case(args.target)
+    tol = _tolerance(args.tol)
+    known = list(bnd.CONSTANT_NAMES) + (list(CASE_CONSTANTS) if case else [])
+    names = None if case else known
+    if args.only:
+        names = [n.strip() for n in args.only.split(",") if n.strip()]
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise InputError(
+                "<command line>",
+                "--only",
+                f"unknown constant {unknown[0]!r} (known: {', '.join(known)})",
+            )
+    progress = _Progress()
+    try:
+        if case is None:
+            constants = bnd.compute_constants(model, None, names, tol=tol, progress=progress)
+        else:
+            constants = case_constants(case, names, tol=tol, progress=progress)[0]
+    finally:
+        progress.close()
+    if args.json:
+        data = {"model": model.name, "constants": {k: v.to_json() for k, v in constants.items()}}
+        if case is not None:
+            data["case"] = case.name
+        print(json.dumps(data, indent=2))
+        return 0
+    print(f"{model.name}: {model.title}" + (f" (envelope of case {case.name})" if case else ""))
+    print(_constants_table(constants))
+    return 0
+
+
+def _constants_table(constants) -> str:
+    rows = []
+    for name, b in constants.items():
+        witness = ", ".join(f"{k}={v:.4g}" for k, v in b.witness.items())
+        rows.append(
+            (
+                name,
+                f"{b.lower:.6g}",
+                f"{b.estimate:.6g}",
+                f"{b.upper:.6g}",
+                f"{b.gap:.1e}",
+                f"{b.seconds:.2f}",
+                b.stopped_by,
+                witness,
+            )
+        )
+    return _table(
+        ("constant", "lower", "estimate", "upper", "gap", "s", "stopped by", "witness"), rows
+    )
+
+
+def _tolerance(text: float) -> float:
+    if not (text > 0 and text < 1):
+        raise InputError("<command line>", "--tol", f"must be in (0, 1), got {text}")
+    return text
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from verify.case import load_case
+    from verify.check import check_case
+
+    case = load_case(args.case)
+    progress = _Progress()
+    try:
+        report = check_case(case, tol=_tolerance(args.tol), progress=progress)
+    finally:
+        progress.close()
+    if args.json:
+        print(json.dumps(report.to_json(), indent=2))
+    else:
+        print(_check_text(report))
+    return 0 if report.holds else 1
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from verify.case import load_case
+    from verify.simulate import plot, simulate
+
+    case = load_case(args.case)
+    if args.scheme is not None and args.scheme not in case.theorems:
+        raise InputError(
+            "<command line>",
+            "--scheme",
+            f"{args.scheme!r} is not a theorem of {case.name} ({', '.join(case.theorems)})",
+        )
+    bar = _Progress()
+    try:
+        result = simulate(
+            case,
+            args.iterations,
+            progress=lambda k, total: bar("trial", k / total, 0.0),
+            scheme=args.scheme,
+        )
+    finally:
+        bar.close()
+    figures = plot(result, Path(args.plots)) if args.plots else []
+    if args.json:
+        print(json.dumps(result.to_json(), indent=2))
+    else:
+        print(f"{case.name}: {result.title} ({result.scheme}, {result.equations})")
+        rows = [
+            (
+                str(t["k"]),
+                " ".join(f"{e:.3g}" for e in t["error_sup"]),
+                " ".join(f"{e:.3g}" for e in t["velocity_error_sup"]),
+                f"{t['lyapunov']:.6g}",
+            )
+            for t in result.to_json()["iterations"]
+        ]
+        print(
+            _table(
+                (
+                    "k",
+                    "sup |e| per joint",
+                    "sup |edot| per joint",
+                    f"Lyapunov [{result.lyapunov_unit}]",
+                ),
+                rows,
+            )
+        )
+        verdict = "non-increasing" if result.lyapunov_nonincreasing else "INCREASES"
+        print(f"Lyapunov-like sequence: {verdict} (largest rise {result.max_increase:.3g})")
+        integ = result.integrator
+        print(
+            f"integrator: {integ.get('method')}, step {integ.get('step')}; {result.seconds:.2f} s"
+        )
+        for path in figures:
+            print(f"figure: {path}")
+    if result.diverged is not None:
+        d = result.diverged
+        print(
+            f"verify: simulation stopped: trial {d.trial}, t = {d.time:.6g} s: {d.reason}",
+            file=sys.stderr,
+        )
+    return 0 if result.finished and result.lyapunov_nonincreasing else 1
+
+
+def _check_text(report) -> str:
+    case = report.case
+    out = [f"{case.name}: {case.title}", f"model: {case.model.name}"]
+    for t in report.theorems:
+        out.append("")
+        out.append(f"== {t.id}: {t.theorem.title} -> {t.verdict.upper()}")
+        out.append(f"   {t.theorem.paper}; {t.theorem.source}")
+        rows = [(a.id, a.verdict, a.detail) for a in t.assumptions]
+        out.append(_table(("assumption", "verdict", "detail"), rows))
+        rows = [
+            (c.id, f"{c.lhs.est:.6g}", f"{c.rhs.est:.6g}", f"{c.margin.lo:.6g}", c.verdict, c.note)
+            for c in t.conditions
+        ]
+        out.append(_table(("condition", "lhs", "rhs", "margin (worst)", "verdict", "note"), rows))
+        if t.quantities:
+            text = ", ".join(f"{k} = {v.est:.6g}" for k, v in t.quantities.items())
+            out.append(f"   quantities: {text}")
+    if report.audit:
+        out.append("")
+        out.append("reported constants (audit):")
+        rows = [(a.name, f"{a.reported:g}", a.kind, a.verdict, a.detail) for a in report.audit]
+        out.append(_table(("constant", "reported", "kind", "verdict", "detail"), rows))
+    out.append("")
+    out.append("certified constants:")
+    out.append(_constants_table(report.constants))
+    out.append("")
+    out.append("assumptions made about the case:")
+    out.extend(f"  - {a}" for a in report.assumptions_made)
+    verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.theorems)
+    out.append("")
+    out.append(f"verdict: {verdicts} ({report.seconds:.1f} s, tol {report.tol:g})")
+    return "\n".join(out)
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
@@ -110,6 +346,30 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("model", help="bundled model name or path to a model file")
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of ASCII art")
     p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("theorems", help="list the theorem catalogue")
+    p.set_defaults(func=_cmd_theorems)
+
+    p = sub.add_parser("bounds", help="certified bounds of the dynamics constants")
+    p.add_argument("target", metavar="MODEL_OR_CASE", help="bundled name or path")
+    p.add_argument("--tol", type=float, default=1e-3, help="relative gap to reach (default 1e-3)")
+    p.add_argument("--only", help="comma-separated constant names")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_bounds)
+
+    p = sub.add_parser("check", help="check a case against its theorems")
+    p.add_argument("case", help="bundled case name or path to a case file")
+    p.add_argument("--tol", type=float, default=1e-3, help="relative gap of the constants")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("simulate", help="simulate a case's closed loop over the trials")
+    p.add_argument("case", help="bundled case name or path to a case file")
+    p.add_argument("--iterations", type=_positive_int, help="trials or periods to run")
+    p.add_argument("--scheme", help="which of the case's theorems to simulate (default its first)")
+    p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("properties", help="check the structural properties of a model")
     p.add_argument("model", help="bundled model name or path to a model file")

@@ -1,0 +1,89 @@
+"""Accuracy of the fast path: the sign terms, convergence with the step, compiled vs interpreted."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from verify.simulate import simulate, simulate_reference
+
+TRIALS = 2
+
+
+@pytest.fixture(scope="module")
+def thm3(case, sampled_constants):
+    return case("tayebi-thm3"), sampled_constants("tayebi-thm3")
+
+
+def _positions(result) -> np.ndarray:
+    return np.array([t.signals["q"] for t in result.trials])
+
+
+def test_saturated_sign_converges_as_the_step_shrinks(thm3):
+    """Remark 7's saturation with eps = 0.05: fixed-step RK4 converges to CVODES.
+
+    Tayebi's law (22)-(23) has deltahat_k(t) sgn(qtildedot), whose estimate
+    grows over the trials; with the saturation of width eps the right-hand
+    side is Lipschitz (slope deltahat / eps), so RK4 converges to the CVODES
+    run of the same two trials (at tolerance 1e-12, so that its own error
+    stays below the smallest gap), here at about second order: the
+    saturation's corners cost RK4 its fourth.
+    """
+    case, constants = thm3
+    reference = simulate_reference(case, TRIALS, constants=constants, tolerance=1e-12)
+    gaps = []
+    for m in (4, 8, 16, 32):
+        result = simulate(case, TRIALS, constants=constants, substeps=m, check=False)
+        assert result.integrator["substeps"] == [m] * TRIALS
+        gaps.append(np.abs(_positions(result) - _positions(reference)).max())
+    ratios = np.array(gaps[:-1]) / np.array(gaps[1:])
+    assert np.all(ratios > 3)
+    assert gaps[-1] < 1e-9
+
+
+def test_a_narrow_saturation_makes_fixed_steps_chatter(thm3):
+    """With eps = 1e-4 (close to a true sign) fixed steps chatter, and the checks say so.
+
+    Inside the band |qtildedot_i| < eps the sign term has slope deltahat / eps,
+    about 5e5 1/s, far beyond what RK4 at 1 ms tolerates; the band is so
+    narrow that the sampled stiffness misses it, so the run keeps one step
+    per interval and chatters.  The half-step run and CVODES expose it with
+    deviations thousands of times those of the default eps, and the
+    verdict's tolerance grows with them.
+    """
+    case, constants = thm3
+    wide = simulate(case, TRIALS, constants=constants)
+    narrow = simulate(case, TRIALS, constants=constants, eps=1e-4)
+    assert narrow.integrator["eps"] == 1e-4
+    assert narrow.integrator["half_step_deviation"] > 1e3 * wide.integrator["half_step_deviation"]
+    assert narrow.integrator["cvodes_deviation"] > 1e3 * wide.integrator["cvodes_deviation"]
+    assert narrow.integrator["tolerance"] > 1e3 * wide.integrator["tolerance"]
+
+
+def test_compiled_and_interpreted_paths_agree(case, sampled_constants):
+    thm2 = case("tayebi-thm2")
+    constants = sampled_constants("tayebi-thm2")
+    compiled = simulate(thm2, 1, constants=constants, check=False)
+    interpreted = simulate(thm2, 1, constants=constants, check=False, compiled=False)
+    assert "compiled C" in compiled.integrator["method"]
+    assert "virtual machine" in interpreted.integrator["method"]
+    np.testing.assert_allclose(_positions(compiled), _positions(interpreted), rtol=0, atol=1e-12)
+    assert compiled.lyapunov[0] == pytest.approx(interpreted.lyapunov[0], rel=1e-12)
+
+
+def test_the_dead_zone_of_remark_2_is_a_discontinuity(case, sampled_constants):
+    """RCL with Remark 2's dead zone (eps = 0.05 rad/s) switches the torque by K_L eps.
+
+    The Lyapunov-like sequence still falls, but fixed steps chatter along the
+    switching surface: the half-step run differs a hundred times more than
+    without the dead zone, and CVODES gives up there, which the run records.
+    """
+    scara = case("sadegh-scara")
+    constants = sampled_constants("sadegh-scara")
+    plain = simulate(scara, 3, constants=constants, scheme="rcl")
+    zoned = simulate(scara, 3, constants=constants, scheme="rcl", dead_zone=0.05)
+    assert zoned.settings["dead_zone"] == 0.05
+    assert zoned.lyapunov_nonincreasing and np.all(np.diff(zoned.lyapunov) < 0)
+    ratio = zoned.integrator["half_step_deviation"] / plain.integrator["half_step_deviation"]
+    assert ratio > 100
+    assert "CV_TOO_MUCH_WORK" in zoned.integrator["cvodes_error"]

@@ -1,0 +1,89 @@
+"""The result object, its JSON, the figures, the progress callback and the constants."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import pytest
+
+from verify.errors import ComputationError, InputError
+from verify.simulate import constants as constants_module
+from verify.simulate import model_constants, plot, simulate
+
+
+@pytest.fixture(scope="module")
+def rcl(case, sampled_constants):
+    calls = []
+    result = simulate(
+        case("sadegh-scara"),
+        2,
+        lambda k, total: calls.append((k, total)),
+        sampled_constants("sadegh-scara"),
+        scheme="rcl",
+    )
+    return result, calls
+
+
+def test_json_has_exactly_the_documented_keys(rcl):
+    result, _ = rcl
+    document = json.loads(json.dumps(result.to_json()))
+    assert set(document) == {
+        "case",
+        "scheme",
+        "iterations",
+        "lyapunov_nonincreasing",
+        "max_increase",
+        "integrator",
+        "seconds",
+    }
+    assert document["case"] == "sadegh-scara" and document["scheme"] == "rcl"
+    assert [set(item) for item in document["iterations"]] == [
+        {"k", "error_sup", "velocity_error_sup", "lyapunov"}
+    ] * 2
+    assert [item["k"] for item in document["iterations"]] == [1, 2]
+    integrator = document["integrator"]
+    for key in ("method", "step", "eps", "cvodes_deviation", "tolerance"):
+        assert key in integrator
+    assert integrator["step"] == 0.001
+
+
+def test_progress_is_called_after_every_trial(rcl):
+    _, calls = rcl
+    assert calls == [(1, 2), (2, 2)]
+
+
+def test_plots_are_written(rcl, tmp_path):
+    result, _ = rcl
+    paths = plot(result, tmp_path / "figures")
+    names = {p.name for p in paths}
+    for figure in ("positions", "velocities", "position-errors", "error-sup", "lyapunov"):
+        assert f"sadegh-scara-rcl-{figure}.png" in names
+        assert f"sadegh-scara-rcl-{figure}.svg" in names
+    assert "sadegh-scara-rcl-errors-over-time.svg" in names
+    assert all(p.stat().st_size > 1000 for p in paths)
+    assert (tmp_path / "figures" / "sadegh-scara-rcl-positions.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_scheme_must_be_one_of_the_case(case):
+    with pytest.raises(InputError, match="not among the case's theorems"):
+        simulate(case("bouakrif-puma560"), 1, scheme="rcl")
+
+
+def test_missing_constants_are_named(case):
+    with pytest.raises(ValueError, match="beta"):
+        simulate(case("tayebi-thm3"), 1, constants={})
+
+
+def test_constants_without_the_bounds_stage(case, monkeypatch):
+    # A None entry in sys.modules makes the import fail as if the stage were absent.
+    monkeypatch.setitem(sys.modules, "verify.bounds.constants", None)
+    with pytest.raises(ComputationError, match=r"verify\.bounds.*constants="):
+        model_constants(case("tayebi-thm3"), ["beta"])
+    # A scheme that needs no constant does not need the bounds stage either.
+    assert model_constants(case("bouakrif-puma560"), []) == {}
+
+
+def test_beta_needs_a_friction_bound(case):
+    with pytest.raises(ComputationError, match="friction"):
+        constants_module._sup_disturbance(case("bouakrif-puma560"))

@@ -1,0 +1,146 @@
+"""Every scheme on its bundled case for a few trials: what actually happens.
+
+Tayebi's and Sadegh's Lyapunov-like quantities need model constants; they
+are the densely sampled ones of ``conftest.py`` (the two-link arms are
+small enough for that).  The assertions state the outcome the simulation
+finds, with the reason where it is not the obvious one.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from verify.simulate import simulate
+
+RUNS = {
+    "doilc": ("bouakrif-puma560", 3),
+    "ailc-1": ("tayebi-thm1", 3),
+    "ailc-2": ("tayebi-thm2", 3),
+    "ailc-3": ("tayebi-thm3", 3),
+    "ailc-4": ("tayebi-thm4", 3),
+    "dccl": ("sadegh-scara", 3),
+    "dcal": ("sadegh-scara", 4),
+    "rcl": ("sadegh-scara", 4),
+    "hrcl": ("sadegh-scara", 4),
+}
+
+
+@pytest.fixture(scope="module")
+def run(case, sampled_constants):
+    @functools.cache
+    def result(scheme: str):
+        name, trials = RUNS[scheme]
+        constants = {} if scheme == "doilc" else sampled_constants(name)
+        return simulate(case(name), iterations=trials, scheme=scheme, constants=constants)
+
+    return result
+
+
+@pytest.mark.parametrize("scheme", sorted(RUNS))
+def test_runs_to_the_end_and_the_sequence_does_not_rise(run, scheme):
+    result = run(scheme)
+    assert result.finished
+    assert result.scheme == scheme
+    assert len(result.trials) == RUNS[scheme][1]
+    # Every scheme's Lyapunov-like sequence is non-increasing on its case; all
+    # but DCCL's (constant at rounding level, below) strictly decrease.
+    assert result.lyapunov_nonincreasing
+    if scheme != "dccl":
+        assert np.all(np.diff(result.lyapunov) < 0)
+        assert result.max_increase == 0.0
+
+
+@pytest.mark.parametrize("scheme", sorted(RUNS))
+def test_fast_path_agrees_with_cvodes(run, scheme):
+    """Two estimates of the fast path's error agree: CVODES and the half-step run.
+
+    For a method of order p >= 1 the half-step difference is at least half
+    the error, so the CVODES deviation is at most twice it, plus CVODES's
+    own error: below 1e-7 (HRCL's reference restarts 300 times per period
+    at tolerance 1e-10, on states of order one).
+    """
+    integrator = run(scheme).integrator
+    assert integrator["cvodes_trials"] == [1, RUNS[scheme][1]]
+    assert integrator["cvodes_deviation"] <= 2 * integrator["half_step_deviation"] + 1e-7
+    assert integrator["cvodes_position_deviation"] <= integrator["cvodes_deviation"]
+
+
+def test_doilc_reduces_every_joint_error_every_trial(run):
+    sup = run("doilc").error_sup()
+    assert np.all(np.diff(sup, axis=0) < 0)
+    # Friction dominates the first trial (no estimate yet): joint 3 is 0.48 rad off.
+    assert 0.4 < sup[0, 2] < 0.6
+    assert run("doilc").integrator["eps"] is None  # the revised friction (33) is continuous
+
+
+@pytest.mark.parametrize("scheme", ["ailc-1", "ailc-2", "ailc-3"])
+def test_tayebi_laws_reduce_the_error(run, scheme):
+    result = run(scheme)
+    sup = result.error_sup()
+    assert np.all(np.diff(sup, axis=0) < 0)
+    # The sign terms are smoothed (Remark 7), and the run says with what width.
+    assert result.integrator["eps"] == 0.05
+    assert result.integrator["smoothed"]
+
+
+def test_alignment_starts_each_trial_where_the_last_ended(run):
+    result = run("ailc-4")
+    first, second = result.trials[0], result.trials[1]
+    np.testing.assert_allclose(second.signals["q"][0], first.signals["q"][-1])
+    np.testing.assert_allclose(second.signals["qd"][0], first.signals["qd"][-1])
+    # The first trial starts at rest at the origin, 1 rad from q_d2(0) = 1.
+    assert first.error_sup[1] == pytest.approx(1.0, abs=1e-3)
+    assert np.all(result.error_sup()[-1] < 0.07)
+
+
+def test_dccl_compensates_exactly(run):
+    """With nominal W Theta and a start on the trajectory the error stays at rounding level.
+
+    There is no disturbance in the case, so DCCL's feedforward is exact and
+    V of (3.17) stays at about 5e-18; its tiny changes are within the
+    floating-point tolerance of the verdict.
+    """
+    result = run("dccl")
+    assert np.all(result.error_sup() < 1e-9)
+    assert np.all(result.lyapunov < 1e-15)
+
+
+def test_dcal_adaptation_reduces_the_error(run):
+    sup = run("dcal").error_sup()
+    # Theta_hat starts from zero; the error falls by half or more every period.
+    assert np.all(sup[1:] < 0.65 * sup[:-1])
+
+
+def test_rcl_reduces_the_error_over_the_periods(run):
+    result = run("rcl")
+    sup = result.error_sup()
+    # Axis 1's sup error is about the same in periods 1 and 2 (0.255 and 0.256:
+    # the second period starts off the trajectory, where the first ended),
+    # then it halves period by period; V of (5.10) decreases throughout.
+    assert sup[1, 0] == pytest.approx(sup[0, 0], rel=0.01)
+    assert np.all(np.diff(sup[1:], axis=0) < 0)
+    assert np.all(sup[-1] < 0.3 * sup[0])
+    assert result.settings["dead_zone"] == 0.0
+
+
+def test_hrcl_learns_slowly(run):
+    """HRCL updates what_d by K_L int e_v over dt_L = 10 ms, 0.4 e_v per sample.
+
+    That is a hundredth of RCL's K_L e_v, against a feedforward w_r of up to
+    about 100 N m, so the error falls by about one percent per period; the
+    second period, which starts off the trajectory where the first ended,
+    has the largest error.  The Lyapunov sequence (6.11) decreases all along.
+    """
+    result = run("hrcl")
+    sup = result.error_sup()
+    assert np.all(sup[1] > sup[0])
+    assert np.all(np.diff(sup[1:], axis=0) < 0)
+    assert np.all(sup[-1] > 0.95 * sup[1])
+    settings = result.settings
+    assert settings["split"].startswith("limit")
+    assert settings["dead_zone"] == pytest.approx(
+        settings["w_r_discretisation"] / settings["lambda_v"]
+    )

@@ -1,0 +1,155 @@
+"""CasADi Functions compiled to C with gcc, cached by hash, called through ctypes.
+
+CasADi's code generator turns the per-trial integrator (an RK4 step
+accumulated over the grid with ``Function.mapaccum``) into plain C; gcc
+compiles it into a shared library kept under the temporary directory,
+keyed by the SHA-256 of the generated source, the compiler flags and the
+compiler's version, so the same closed loop is compiled once per machine.
+
+The library is called through :mod:`ctypes` with numpy buffers, not through
+``casadi.external``: CasADi's own call converts every numpy input element
+by element, which for a 3000-step trial costs more than the integration.
+A dense CasADi matrix of shape (r, c) is stored column by column, which is
+the memory layout of a C-contiguous numpy array of shape (c, r): inputs and
+outputs are exchanged in that "one row per column" layout.
+
+When gcc is missing or fails, :func:`compile_functions` returns None and
+the caller evaluates the same Functions in CasADi's virtual machine.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["CompiledFunction", "cache_dir", "compile_functions"]
+
+_FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden")
+# Exported entry points keep default visibility; every helper of the generated
+# file becomes hidden, so calls to them are direct (inlinable) instead of via the PLT.
+_DEFINES = ("-DGCC_HASCLASSVISIBILITY",)
+
+_c_double_p = ctypes.POINTER(ctypes.c_double)
+
+
+def cache_dir() -> Path:
+    """Folder of the compiled libraries (``$TMPDIR/verify-simulate``)."""
+    return Path(tempfile.gettempdir()) / "verify-simulate"
+
+
+class CompiledFunction:
+    """One function of a compiled library, called with numpy arrays.
+
+    Parameters
+    ----------
+    library : ctypes.CDLL
+    function : casadi.Function
+        The function that was generated (for its name and dense shapes).
+    """
+
+    def __init__(self, library: ctypes.CDLL, function: ca.Function) -> None:
+        name = function.name()
+        self.name = name
+        self._entry = getattr(library, name)
+        self._entry.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        self._entry.restype = ctypes.c_int
+        sizes = [ctypes.c_longlong() for _ in range(4)]
+        work = getattr(library, f"{name}_work")
+        work(*[ctypes.byref(s) for s in sizes])
+        n_arg, n_res, n_iw, n_w = (s.value for s in sizes)
+        self._arg = (_c_double_p * max(n_arg, 1))()
+        self._res = (_c_double_p * max(n_res, 1))()
+        self._iw = (ctypes.c_longlong * max(n_iw, 1))()
+        self._w = np.zeros(max(n_w, 1))
+        self.in_shapes = [
+            (function.size2_in(i), function.size1_in(i)) for i in range(function.n_in())
+        ]
+        self.out_shapes = [
+            (function.size2_out(i), function.size1_out(i)) for i in range(function.n_out())
+        ]
+
+    def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """Evaluate; inputs and outputs in the (columns, rows) layout described above."""
+        keep = []
+        for i, (value, shape) in enumerate(zip(inputs, self.in_shapes, strict=True)):
+            array = np.ascontiguousarray(value, dtype=float)
+            if array.size != shape[0] * shape[1]:
+                raise ValueError(f"{self.name}: input {i} has {array.size} values, needs {shape}")
+            keep.append(array)
+            self._arg[i] = array.ctypes.data_as(_c_double_p)
+        outputs = [np.empty(shape) for shape in self.out_shapes]
+        for i, array in enumerate(outputs):
+            self._res[i] = array.ctypes.data_as(_c_double_p)
+        status = self._entry(self._arg, self._res, self._iw, self._w.ctypes.data, 0)
+        if status != 0:
+            raise RuntimeError(f"{self.name}: evaluation failed with status {status}")
+        return outputs
+
+
+def _compiler_version(compiler: str) -> str:
+    done = subprocess.run([compiler, "--version"], capture_output=True, text=True, check=False)
+    return done.stdout.splitlines()[0] if done.stdout else ""
+
+
+def compile_functions(
+    functions: Sequence[ca.Function], stem: str
+) -> tuple[list[CompiledFunction], str] | tuple[None, str]:
+    """Generate C for ``functions``, compile it (or reuse the cached library) and load it.
+
+    Parameters
+    ----------
+    functions : sequence of casadi.Function
+        Functions with distinct names; all inputs and outputs dense.
+    stem : str
+        Prefix of the generated file's name (for humans reading the cache).
+
+    Returns
+    -------
+    (list of CompiledFunction, str) or (None, str)
+        The loaded functions and a description of the compilation, or None
+        and the reason when no C compiler could be used.
+    """
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        return None, "no C compiler found"
+    stem = re.sub(r"\W", "_", stem)
+    if not stem[:1].isalpha():
+        stem = f"f_{stem}"
+    generator = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
+    for function in functions:
+        generator.add(function)
+    source = generator.dump()
+    flags = (*_FLAGS, *_DEFINES)
+    key = hashlib.sha256(
+        "\n".join([source, " ".join(flags), _compiler_version(compiler)]).encode()
+    ).hexdigest()[:24]
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    library = folder / f"{stem}-{key}.so"
+    how = f"{Path(compiler).name} {' '.join(_FLAGS)}, cached {library}"
+    if not library.is_file():
+        c_file = folder / f"{stem}-{key}.c"
+        c_file.write_text(source)
+        # Compile under a private name and rename: concurrent runs never load a half-written file.
+        partial = folder / f"{stem}-{key}.{os.getpid()}.so"
+        done = subprocess.run(
+            [compiler, *flags, "-o", str(partial), str(c_file), "-lm"],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if done.returncode != 0:
+            return None, f"C compilation failed: {done.stderr.strip()[:500]}"
+        os.replace(partial, library)
+    loaded = ctypes.CDLL(str(library))
+    return [CompiledFunction(loaded, f) for f in functions], how

@@ -1,0 +1,204 @@
+"""The closed loop of a scheme as one ODE, ready for the integrators.
+
+A scheme (:mod:`verify.simulate.schemes`) writes its control law and its
+internal dynamics in CasADi SX; :func:`closed_loop` assembles them with the
+plant into
+
+    xdot = f(t, x, u, p, s),   x = [q, qdot, extra, quad],
+
+where ``u`` is the learning input stored on the time grid (interpolated
+linearly between grid points, or held constant for a sampled law), ``p``
+the trial's random disturbance level, and ``s`` the *time signals*: every
+quantity that depends on time only (q_d and its derivatives, sin t of
+Tayebi's disturbance, Sadegh's w_r(t) and W(t), Tayebi's zeta(t)).  The fast
+path tabulates ``s`` once at the RK4 stage times instead of recomputing its
+trigonometric functions at every step of every trial; CVODES evaluates
+``s(t)`` itself.  ``extra`` are states of the controller (Sadegh's adaptive
+Theta_hat) and ``quad`` the integrals of the Lyapunov-like quantities,
+integrated along with the motion by the same method and reset at the start
+of every trial.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from verify.simulate.plant import Plant
+
+__all__ = ["ClosedLoop", "Context", "Law", "Signals", "closed_loop"]
+
+
+class Signals:
+    """Registry of time-only quantities: a placeholder symbol for each expression in t."""
+
+    def __init__(self, t: ca.SX) -> None:
+        self.t = t
+        self._exprs: list[ca.SX] = []
+        self._syms: list[ca.SX] = []
+
+    def add(self, name: str, expr: ca.SX) -> ca.SX:
+        """Register ``expr`` (any shape, a function of t only); returns its placeholder."""
+        expr = ca.SX(expr)
+        flat = ca.vec(expr)
+        others = [v for v in ca.symvar(flat) if not ca.is_equal(v, self.t)]
+        if others:
+            raise ValueError(f"signal {name} depends on {others[0]}, not on time only")
+        sym = ca.SX.sym(name, flat.numel())
+        self._exprs.append(flat)
+        self._syms.append(sym)
+        return ca.reshape(sym, expr.size1(), expr.size2())
+
+    @property
+    def expression(self) -> ca.SX:
+        """All signals stacked, as expressions of t."""
+        return ca.vertcat(*self._exprs) if self._exprs else ca.SX(0, 1)
+
+    @property
+    def symbol(self) -> ca.SX:
+        """All placeholders stacked."""
+        return ca.vertcat(*self._syms) if self._syms else ca.SX(0, 1)
+
+
+@dataclass
+class Context:
+    """What a scheme's control law may use, in SX.
+
+    ``q_d, qd_d, qdd_d`` are placeholders of the desired trajectory (time
+    signals); ``extra`` and ``quad`` the scheme's own states; ``u`` the
+    learning input at the current time; ``draw`` the trial's random level.
+    """
+
+    t: ca.SX
+    q: ca.SX
+    qd: ca.SX
+    extra: ca.SX
+    quad: ca.SX
+    u: ca.SX
+    draw: ca.SX
+    q_d: ca.SX
+    qd_d: ca.SX
+    qdd_d: ca.SX
+    signals: Signals
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """The assembled ODE and its outputs.
+
+    Attributes
+    ----------
+    f : casadi.Function
+        ``(t, x, u, p, s) -> xdot``.
+    outputs : casadi.Function
+        ``(t, x, u, p, s) -> y``, the signals recorded on the grid.
+    stiffness : casadi.Function
+        ``(t, x, u, p, s) -> ||J||_inf``, the largest absolute row sum of
+        the Jacobian of the dynamic states' derivatives (plant and extra
+        states; the integrals feed back into nothing, so they add only zero
+        eigenvalues).  It bounds the spectral radius of the Jacobian, which
+        decides the step at which explicit RK4 stays stable.
+    signals : casadi.Function
+        ``t -> s``.
+    layout : dict of str to slice
+        Where each named output sits in ``y``.
+    nx, nu, ns, n_extra, n_quad : int
+        Sizes; the plant occupies ``x[:2n]``.
+    hold : bool
+        Whether ``u`` is held constant over a grid interval (else linear).
+    """
+
+    f: ca.Function
+    outputs: ca.Function
+    stiffness: ca.Function
+    signals: ca.Function
+    layout: dict[str, slice]
+    nx: int
+    nu: int
+    ns: int
+    n_extra: int
+    n_quad: int
+    hold: bool
+
+
+@dataclass
+class Law:
+    """A scheme's control law and internal dynamics, in SX.
+
+    Attributes
+    ----------
+    tau : casadi.SX
+        Applied joint torque (n x 1).
+    extra_dot, quad_dot : casadi.SX
+        Time derivatives of the scheme's extra states and of its integrals.
+    outputs : dict of str to casadi.SX
+        Signals to record on the grid (column vectors).
+    """
+
+    tau: ca.SX
+    extra_dot: ca.SX
+    quad_dot: ca.SX
+    outputs: dict[str, ca.SX]
+
+
+def closed_loop(plant: Plant, scheme) -> ClosedLoop:
+    """Assemble plant and scheme into the ODE ``xdot = f(t, x, u, p, s)``.
+
+    Parameters
+    ----------
+    plant : Plant
+    scheme : verify.simulate.schemes.Scheme
+        Provides ``n_extra``, ``n_quad``, ``n_input``, ``hold`` and
+        ``law(context) -> Law``.
+
+    Returns
+    -------
+    ClosedLoop
+    """
+    n = plant.n
+    t = ca.SX.sym("t")
+    signals = Signals(t)
+    desired = plant.desired(t)
+    q_d, qd_d, qdd_d = (
+        signals.add(name, v) for name, v in zip(("q_d", "qd_d", "qdd_d"), desired, strict=True)
+    )
+    nx = 2 * n + scheme.n_extra + scheme.n_quad
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u", scheme.n_input)
+    p = ca.SX.sym("p")
+    q, qd = x[:n], x[n : 2 * n]
+    extra = x[2 * n : 2 * n + scheme.n_extra]
+    quad = x[2 * n + scheme.n_extra :]
+    context = Context(t, q, qd, extra, quad, u, p, q_d, qd_d, qdd_d, signals)
+    law = scheme.law(context)
+    sin_t = signals.add("sin_t", ca.sin(t)) if plant.case.disturbance.kind == "tayebi" else None
+    qdd = plant.acceleration(sin_t, q, qd, law.tau, p)
+    rhs = ca.cse(ca.vertcat(qd, qdd, law.extra_dot, law.quad_dot))
+    named = {"q": q, "qd": qd, "q_d": q_d, "qd_d": qd_d, **law.outputs}
+    layout = {}
+    start = 0
+    for name, value in named.items():
+        layout[name] = slice(start, start + value.numel())
+        start += value.numel()
+    y = ca.cse(ca.vertcat(*(ca.vec(v) for v in named.values())))
+    dynamic = 2 * n + scheme.n_extra
+    jacobian = ca.jacobian(rhs[:dynamic], x[:dynamic])
+    row_sums = ca.sum2(ca.fabs(jacobian))
+    norm = row_sums[0]
+    for i in range(1, dynamic):
+        norm = ca.fmax(norm, row_sums[i])
+    s = signals.symbol
+    return ClosedLoop(
+        f=ca.Function("f", [t, x, u, p, s], [rhs]),
+        outputs=ca.Function("y", [t, x, u, p, s], [y]),
+        stiffness=ca.Function("stiffness", [t, x, u, p, s], [ca.cse(norm)]),
+        signals=ca.Function("s", [t], [signals.expression]),
+        layout=layout,
+        nx=nx,
+        nu=scheme.n_input,
+        ns=s.numel(),
+        n_extra=scheme.n_extra,
+        n_quad=scheme.n_quad,
+        hold=scheme.hold,
+    )

@@ -1,0 +1,176 @@
+"""The simulated plant: the case's robot at nominal parameters, with its disturbance.
+
+The model's sympy M, C, G (parameters at their nominal values) and the
+desired trajectory q_d(t) are rebuilt as CasADi SX graphs by
+:mod:`verify.simulate.expressions`.  The plant integrated by every scheme is
+
+    M(q) qddot + C(q, qdot) qdot + G(q) = tau - d_f(qdot, tau) + d_k(t),
+
+where the two disturbance terms follow the two papers' sign conventions:
+
+* ``friction`` (Bouakrif et al. (1), (30)-(34)): d_f opposes the motion on
+  the torque side, ``d = c1 sgn(qdot) + c2 qdot``; with ``l`` and ``K`` the
+  revised model (33)-(34) ``d_r = d + (T_r - d) exp(-(qdot/l)^2)`` with
+  ``T_r = sat_K(tau)`` componentwise (``tau`` the applied torque) is used.
+  ``sgn`` appears there multiplied by ``1 - exp(-(qdot/l)^2)``, which
+  vanishes at qdot = 0, so d_r is continuous and ``sgn`` is kept exact.
+  Without ``l`` and ``K`` the plain model (30) is discontinuous and its
+  ``sgn`` is replaced by Remark 7's saturation (:func:`saturate`) with the
+  run's eps;
+* ``tayebi`` (Tayebi (1), Sec. 4): ``d_k(t) = r_k a sin(t)`` on every joint,
+  added to the torque, with ``r_k`` uniform in [0, 1], one draw per trial
+  (the per-trial parameter of the plant) and ``a`` the case's amplitude;
+* ``none``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from verify.case import T_SYMBOL, Case
+from verify.simulate.expressions import matrix_to_casadi
+
+__all__ = ["Plant", "saturate", "spd_solve"]
+
+_EXP_FLOOR = 700.0
+
+
+def saturate(x: ca.SX, eps: float) -> ca.SX:
+    """Remark 7's continuous stand-in for sgn: ``x_i / max(eps, |x_i|)`` componentwise.
+
+    Tayebi (Remark 7) writes ``x / max(eps, ||x||)``; applied to each
+    component, as the sign function it replaces is, the norm is the
+    absolute value.  It equals sgn(x_i) where ``|x_i| >= eps`` and is
+    linear in between, so it is Lipschitz with constant 1/eps.
+    """
+    return x / ca.fmax(eps, ca.fabs(x))
+
+
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """``A^{-1} b`` for a symmetric positive definite ``A`` by an LDL^T factorisation.
+
+    No square roots and no pivoting: M(q) is symmetric (model files are
+    rejected otherwise) and positive definite (P1), where LDL^T without
+    pivoting is stable.  Written out in SX it is cheaper than CasADi's
+    symbolic QR, which matters inside the RK4 stages.  Should M lose
+    definiteness, a pivot d_i <= 0 yields non-finite or wild states, which
+    the divergence check reports.
+    """
+    n = A.size1()
+    L = [[ca.SX(0)] * n for _ in range(n)]
+    d = [ca.SX(0)] * n
+    for j in range(n):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    y = [ca.SX(0)] * n
+    for i in range(n):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    x = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """The robot of a case as CasADi expressions.
+
+    Attributes
+    ----------
+    n : int
+        Number of joints.
+    M, C, G : casadi.Function
+        ``M(q)``, ``C(q, qdot)``, ``G(q)`` at the nominal parameters.
+    desired : casadi.Function
+        ``t -> (q_d, qdot_d, qddot_d)``.
+    case : Case
+    eps : float
+        Width of the saturation standing in for discontinuous sign terms.
+    smoothed : list of str
+        What :meth:`smooth_sign` has been applied to, so a run can say
+        whether its eps matters.
+    """
+
+    n: int
+    M: ca.Function
+    C: ca.Function
+    G: ca.Function
+    desired: ca.Function
+    case: Case
+    eps: float
+    smoothed: list[str] = field(default_factory=list)
+
+    @classmethod
+    def from_case(cls, case: Case, eps: float) -> Plant:
+        """Build the plant of a case (nominal parameters) with saturation width ``eps``."""
+        model = case.model
+        n = model.n
+        q = ca.SX.sym("q", n)
+        qd = ca.SX.sym("qd", n)
+        t = ca.SX.sym("t")
+        M_sym, C_sym, G_sym = model.at_nominal()
+        symbols = {s: q[i] for i, s in enumerate(model.q)}
+        symbols |= {s: qd[i] for i, s in enumerate(model.qd)}
+        M = ca.Function("M", [q], [matrix_to_casadi(M_sym, symbols)])
+        C = ca.Function("C", [q, qd], [matrix_to_casadi(C_sym, symbols)])
+        G = ca.Function("G", [q], [matrix_to_casadi(G_sym, symbols)])
+        traj = case.trajectory
+        tsym = {T_SYMBOL: t}
+        desired = ca.Function(
+            "desired",
+            [t],
+            [matrix_to_casadi(m, tsym) for m in (traj.q, traj.qd, traj.qdd)],
+        )
+        return cls(n, M, C, G, desired, case, eps)
+
+    def smooth_sign(self, x: ca.SX, what: str) -> ca.SX:
+        """:func:`saturate` with the plant's eps, in place of ``sgn(x)`` in ``what``."""
+        if what not in self.smoothed:
+            self.smoothed.append(what)
+        return saturate(x, self.eps)
+
+    def disturbance(self, sin_t: ca.SX | None, qd: ca.SX, tau: ca.SX, draw: ca.SX) -> ca.SX:
+        """The disturbance torque on the actuator side: ``-d_f + d_k`` (see module doc).
+
+        Parameters
+        ----------
+        sin_t : sin(t), for ``tayebi`` (a time signal, so it can be tabulated)
+        qd : joint velocities
+        tau : applied torque
+        draw : the trial's random level r_k (used by ``tayebi`` only)
+        """
+        dist = self.case.disturbance
+        if dist.kind == "none":
+            return ca.SX.zeros(self.n)
+        if dist.kind == "tayebi":
+            return dist.amplitude * draw * sin_t * ca.SX.ones(self.n)
+        c1 = ca.SX(np.array(dist.c1))
+        c2 = ca.SX(np.array(dist.c2))
+        if dist.l is None:
+            return -(c1 * self.smooth_sign(qd, "friction (30)") + c2 * qd)
+        coulomb = c1 * ca.sign(qd) + c2 * qd
+        # sat_K(tau) = (|tau + K| - |tau - K|) / 2: fabs compiles to one instruction,
+        # fmin/fmax to library calls (they must honour NaN), inside every RK4 stage.
+        stiction = 0.5 * (ca.fabs(tau + dist.K) - ca.fabs(tau - dist.K))
+        ratio = (qd / dist.l) ** 2
+        # exp(-min(ratio, 700)): beyond 700 the weight is below 1e-304, so its effect on
+        # d_r is below 1e-301 N m, but libm's exp takes a slow path for underflowing
+        # results, which would otherwise dominate the cost of every fast trial.
+        weight = ca.exp(-0.5 * (ratio + _EXP_FLOOR - ca.fabs(ratio - _EXP_FLOOR)))
+        return -(coulomb + (stiction - coulomb) * weight)
+
+    def acceleration(
+        self, sin_t: ca.SX | None, q: ca.SX, qd: ca.SX, tau: ca.SX, draw: ca.SX
+    ) -> ca.SX:
+        """qddot of the plant under the applied torque ``tau``."""
+        rhs = tau + self.disturbance(sin_t, qd, tau, draw) - self.C(q, qd) @ qd - self.G(q)
+        return spd_solve(self.M(q), rhs)
+
+    def desired_on(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q_d, qdot_d, qddot_d on a time grid: three arrays of shape (len(times), n)."""
+        values = self.desired.map(len(times))(np.asarray(times, dtype=float)[None, :])
+        return tuple(np.asarray(v).T for v in values)

@@ -1,0 +1,178 @@
+"""Figures of a simulation, after the papers' (PNG and SVG, Agg backend).
+
+* ``positions`` and ``velocities``: desired and actual joint positions and
+  velocities at the first and the last trial (Bouakrif et al. Figs. 1-6
+  and 10-15);
+* ``position-errors``: the position error of every joint at the first and
+  the last trial (Bouakrif et al. Figs. 7-9);
+* ``error-sup``: sup-norm of the position error against the trial number
+  (Tayebi Figs. 1-4);
+* ``lyapunov``: the theorem's Lyapunov-like sequence, rises beyond the
+  tolerance marked;
+* for the laws run period after period (Sadegh et al.): ``errors-over-time``,
+  the position error, the auxiliary velocity error e_v and, for the
+  repetitive laws, the feedforward estimation error w_r - what_r of every
+  axis over all periods (Sadegh et al. Figs. 3-8).
+
+Figures are drawn with matplotlib's object-oriented API on the Agg canvas,
+so plotting never changes pyplot's global backend.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from verify.simulate.result import SimulationResult
+
+__all__ = ["plot"]
+
+
+def _figure(rows: int, cols: int) -> tuple[Figure, np.ndarray]:
+    width = 5.0 * cols if cols > 1 else 8.0
+    figure = Figure(figsize=(width, 2.4 * rows + 0.8), layout="constrained")
+    FigureCanvasAgg(figure)
+    axes = np.asarray(figure.subplots(rows, cols, squeeze=False))
+    return figure, axes
+
+
+def _save(figure: Figure, folder: Path, stem: str) -> list[Path]:
+    paths = []
+    for suffix in ("png", "svg"):
+        path = folder / f"{stem}.{suffix}"
+        figure.savefig(path, dpi=120)
+        paths.append(path)
+    return paths
+
+
+def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: str, what: str):
+    first, last = result.trials[0], result.trials[-1]
+    shown = [first] if first is last else [first, last]
+    n = len(result.joints)
+    figure, axes = _figure(n, len(shown))
+    for col, trial in enumerate(shown):
+        for i in range(n):
+            ax = axes[i, col]
+            ax.plot(result.times, trial.signals[desired][:, i], "k--", label="desired")
+            ax.plot(result.times, trial.signals[actual][:, i], "C0", label="actual")
+            ax.set_title(f"{what} of joint {result.joints[i]}, trial k = {trial.k}")
+            ax.set_xlabel("time t [s]")
+            ax.set_ylabel(f"{what} [{unit}]")
+            ax.legend(loc="best", fontsize="small")
+    figure.suptitle(f"{result.title}: {what}s, first and last trial", fontsize="medium")
+    return figure
+
+
+def _errors(result: SimulationResult):
+    first, last = result.trials[0], result.trials[-1]
+    n = len(result.joints)
+    figure, axes = _figure(n, 1)
+    for i in range(n):
+        ax = axes[i, 0]
+        for trial, style in ((first, "C3"), (last, "C0")):
+            error = trial.signals["q_d"][:, i] - trial.signals["q"][:, i]
+            ax.plot(result.times, error, style, label=f"k = {trial.k}")
+        ax.set_title(f"position error of joint {result.joints[i]}")
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel("q_d - q [rad]")
+        ax.legend(loc="best", fontsize="small")
+    figure.suptitle(f"{result.title}: position errors, first and last trial", fontsize="medium")
+    return figure
+
+
+def _error_sup(result: SimulationResult):
+    figure, axes = _figure(1, 1)
+    ax = axes[0, 0]
+    ks = [t.k for t in result.trials]
+    sup = result.error_sup()
+    for i, name in enumerate(result.joints):
+        ax.semilogy(ks, sup[:, i], "o-", label=f"joint {name}")
+    ax.set_xlabel("trial k")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylabel("sup_t |q_d - q| [rad]")
+    ax.set_title("sup-norm of the tracking error against the trial")
+    figure.suptitle(result.title, fontsize="medium")
+    ax.legend(loc="best", fontsize="small")
+    return figure
+
+
+def _lyapunov(result: SimulationResult):
+    figure, axes = _figure(1, 1)
+    ax = axes[0, 0]
+    ks = np.array([t.k for t in result.trials])
+    values = result.lyapunov
+    if np.all(values > 0):
+        ax.set_yscale("log")
+    ax.plot(ks, values, "o-", label=result.equations)
+    rises = [item["k"] for item in result.increases if item["significant"]]
+    if rises:
+        ax.plot(
+            rises, values[np.array(rises) - 1], "rx", markersize=10, label="rise beyond tolerance"
+        )
+    ax.set_xlabel("trial k")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylabel(f"Lyapunov-like value [{result.lyapunov_unit}]")
+    verdict = "non-increasing" if result.lyapunov_nonincreasing else "increases"
+    ax.set_title(f"Lyapunov-like sequence ({verdict})")
+    figure.suptitle(result.title, fontsize="medium")
+    ax.legend(loc="best", fontsize="small")
+    return figure
+
+
+def _over_time(result: SimulationResult):
+    T = result.times[-1]
+    rows = [("position error e = x_p - x_d", "rad", lambda s: s["q"] - s["q_d"])]
+    rows.append(("auxiliary velocity error e_v", "rad/s", lambda s: s["ev"]))
+    if "w_error" in result.trials[0].signals:
+        rows.append(("feedforward error w_r - what_r", "N m", lambda s: -s["w_error"]))
+    n = len(result.joints)
+    figure, axes = _figure(len(rows), n)
+    for r, (label, unit, signal) in enumerate(rows):
+        for i in range(n):
+            ax = axes[r, i]
+            for trial in result.trials:
+                t = (trial.k - 1) * T + result.times
+                ax.plot(t, signal(trial.signals)[:, i], "C0", linewidth=0.8)
+            ax.set_title(f"axis {result.joints[i]}: {label}")
+            ax.set_xlabel("time t [s]")
+            ax.set_ylabel(f"[{unit}]")
+    figure.suptitle(f"{result.title}: errors over {len(result.trials)} periods", fontsize="medium")
+    return figure
+
+
+def plot(result: SimulationResult, folder: str | os.PathLike[str]) -> list[Path]:
+    """Draw the figures of a simulation into ``folder`` (created if needed).
+
+    Parameters
+    ----------
+    result : SimulationResult
+    folder : path
+
+    Returns
+    -------
+    list of pathlib.Path
+        The PNG and SVG files written (none when no trial completed).
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    if not result.trials:
+        return []
+    stem = f"{result.case}-{result.scheme}"
+    figures = {
+        "positions": _trials_compared(result, "q", "q_d", "rad", "position"),
+        "velocities": _trials_compared(result, "qd", "qd_d", "rad/s", "velocity"),
+        "position-errors": _errors(result),
+        "error-sup": _error_sup(result),
+        "lyapunov": _lyapunov(result),
+    }
+    if "ev" in result.trials[0].signals:
+        figures["errors-over-time"] = _over_time(result)
+    paths = []
+    for name, figure in figures.items():
+        paths.extend(_save(figure, folder, f"{stem}-{name}"))
+    return paths

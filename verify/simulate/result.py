@@ -1,0 +1,172 @@
+"""What a simulation run returns."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SimulationDiverged", "SimulationResult", "TrialRecord", "json_number"]
+
+
+def json_number(x: float) -> float | str:
+    """A float for JSON; infinities and NaN (not valid JSON) are spelled as strings."""
+    x = float(x)
+    if math.isfinite(x):
+        return x
+    return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+
+
+@dataclass(frozen=True)
+class SimulationDiverged:
+    """Where a run stopped because its state became non-finite or left the stated bound.
+
+    Attributes
+    ----------
+    trial : int
+        Trial (or period) number, from 1.
+    time : float
+        Time within the trial, s: the first grid point with a bad state.
+    reason : str
+    """
+
+    trial: int
+    time: float
+    reason: str
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain dict."""
+        return {"trial": self.trial, "time": self.time, "reason": self.reason}
+
+
+@dataclass
+class TrialRecord:
+    """One completed trial (or period).
+
+    Attributes
+    ----------
+    k : int
+        Trial number, from 1.
+    error_sup, velocity_error_sup : numpy.ndarray
+        ``sup_t |q_d,i - q_i|`` and ``sup_t |qdot_d,i - qdot_i|`` per joint, over the grid.
+    lyapunov : float
+        The theorem's Lyapunov-like value at the end of the trial.
+    signals : dict of str to numpy.ndarray
+        The recorded signals (shape (N + 1, width)) the plots use.
+    """
+
+    k: int
+    error_sup: np.ndarray
+    velocity_error_sup: np.ndarray
+    lyapunov: float
+    signals: dict[str, np.ndarray] = field(repr=False)
+
+
+@dataclass
+class SimulationResult:
+    """Outcome of :func:`verify.simulate.simulate`.
+
+    Attributes
+    ----------
+    case, scheme : str
+        Case name and scheme (theorem id).
+    title : str
+        The case's title.
+    equations : str
+        Which equations of which paper were simulated.
+    lyapunov_unit : str
+        Unit of the Lyapunov-like values.
+    joints : list of str
+        Joint names, for plot labels.
+    times : numpy.ndarray
+        The grid of one trial, s.
+    requested : int
+        Number of trials asked for.
+    trials : list of TrialRecord
+        The completed trials.
+    lyapunov_nonincreasing : bool
+        Whether every rise of the Lyapunov-like sequence stays within the
+        tolerance of its two trials (see ``increases``).
+    max_increase : float
+        Largest rise ``V_{k+1} - V_k`` (0 when the sequence never rose).
+    increases : list of dict
+        Every rise: ``{"k": k + 1, "rise", "tolerance", "significant"}``.
+    integrator : dict
+        Method, step, eps, the CVODES and half-step deviations and the
+        per-trial tolerances of the verdict (see :func:`verify.simulate.simulate`).
+    seconds : float
+        Wall-clock time of the whole run (checks included).
+    diverged : SimulationDiverged or None
+    settings : dict
+        Scheme settings and model constants the run used.
+    timings : dict of str to float
+        Seconds spent on building, compiling, the fast path and the checks.
+    """
+
+    case: str
+    scheme: str
+    title: str
+    equations: str
+    lyapunov_unit: str
+    joints: list[str]
+    times: np.ndarray
+    requested: int
+    trials: list[TrialRecord]
+    lyapunov_nonincreasing: bool
+    max_increase: float
+    increases: list[dict[str, Any]]
+    integrator: dict[str, Any]
+    seconds: float
+    diverged: SimulationDiverged | None
+    settings: dict[str, Any]
+    timings: dict[str, float]
+
+    @property
+    def finished(self) -> bool:
+        """True when every requested trial ran without diverging."""
+        return self.diverged is None and len(self.trials) == self.requested
+
+    @property
+    def lyapunov(self) -> np.ndarray:
+        """The Lyapunov-like sequence, one value per completed trial."""
+        return np.array([t.lyapunov for t in self.trials])
+
+    def error_sup(self) -> np.ndarray:
+        """Sup-norm position errors, shape (trials, joints)."""
+        return np.array([t.error_sup for t in self.trials]).reshape(len(self.trials), -1)
+
+    def to_json(self) -> dict[str, Any]:
+        """The result as plain JSON types, with exactly the documented keys."""
+        return {
+            "case": self.case,
+            "scheme": self.scheme,
+            "iterations": [
+                {
+                    "k": t.k,
+                    "error_sup": [json_number(v) for v in t.error_sup],
+                    "velocity_error_sup": [json_number(v) for v in t.velocity_error_sup],
+                    "lyapunov": json_number(t.lyapunov),
+                }
+                for t in self.trials
+            ],
+            "lyapunov_nonincreasing": bool(self.lyapunov_nonincreasing),
+            "max_increase": json_number(self.max_increase),
+            "integrator": _plain(self.integrator),
+            "seconds": json_number(self.seconds),
+        }
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_plain(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return json_number(value)
+    return value

@@ -1,0 +1,605 @@
+"""The trial loop, its accuracy checks and the Lyapunov verdict.
+
+:func:`simulate` runs the trials (or periods) of a case's scheme on the
+fast path, storing each trial's signals on the time grid.  Each trial takes
+the fewest RK4 steps per grid interval (a power of two, usually one) that
+keep ``h ||J||_inf`` inside RK4's stability region along the computed
+motion (:meth:`verify.simulate.integrate.FastPath.stable_run`).  Then it
+measures how far the numbers can be trusted:
+
+* the **half-step run** repeats every trial with twice the RK4 steps the
+  main run took (same learning grid, same draws).  For a method of order
+  p >= 1, ``|V(h) - V(h/2)| = (1 - 2^-p) |error of V(h)|`` to leading
+  order, so ``2 |V(h) - V(h/2)|`` bounds the integration error of each
+  Lyapunov-like value;
+* the **CVODES check** integrates chosen trials (by default the first and
+  the last) again with CVODES at tolerance 1e-10 from the same initial
+  state under the same learning input, and reports the largest deviation
+  of the fast path's positions, velocities and Lyapunov-like value;
+* the floating-point floor ``N eps |V|`` (N steps, eps the machine
+  epsilon) covers the rounding of the accumulated integrals.
+
+The tolerance of trial k is the largest of these; a rise
+``V_{k+1} - V_k`` counts against "non-increasing" only when it exceeds
+the sum of the two trials' tolerances.
+
+Divergence: after every trial the states are checked; the first grid point
+where a state is NaN or infinite, or a position error exceeds
+:data:`POSITION_BOUND` or a velocity error :data:`VELOCITY_BOUND`, stops the
+run and is recorded as a :class:`~verify.simulate.result.SimulationDiverged`
+(no exception reaches the caller).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from verify.case import Case
+from verify.errors import InputError
+from verify.simulate.constants import model_constants
+from verify.simulate.integrate import (
+    CVODES_TOLERANCE,
+    MAX_SUBSTEPS,
+    STABILITY,
+    CvodesPath,
+    FastPath,
+    Functions,
+    sample_indices,
+)
+from verify.simulate.loop import ClosedLoop, closed_loop
+from verify.simulate.plant import Plant
+from verify.simulate.result import SimulationDiverged, SimulationResult, TrialRecord
+from verify.simulate.schemes import Scheme, make_scheme, periodic, required_constants
+
+__all__ = [
+    "DEFAULT_EPS",
+    "DEFAULT_ITERATIONS",
+    "DEFAULT_STEP",
+    "POSITION_BOUND",
+    "VELOCITY_BOUND",
+    "simulate",
+    "simulate_reference",
+]
+
+DEFAULT_STEP = 1e-3
+"""Grid step (s) when the case's ``simulation.dt`` is absent."""
+
+DEFAULT_EPS = 0.05
+"""Width (rad/s) of Remark 7's saturation when the case's ``simulation.eps`` is absent.
+
+Remark 7 leaves eps free: the error converges to a neighbourhood that
+shrinks with it.  0.05 rad/s lies well below the velocity errors of the
+first trials of Tayebi's experiments (0.1 to 2 rad/s), while the slope 1/eps
+it gives the sign terms (a feedback gain of deltahat / eps) keeps the
+stiffness control at a few RK4 steps per 1 ms interval."""
+
+DEFAULT_ITERATIONS = 10
+"""Trials when neither the call nor the case says how many."""
+
+POSITION_BOUND = 100.0
+"""A position error above this (rad) counts as divergence."""
+
+VELOCITY_BOUND = 1.0e4
+"""A velocity error above this (rad/s) counts as divergence."""
+
+Progress = Callable[[int, int], None]
+Integrate = Callable[[int, np.ndarray, np.ndarray, float, int], tuple[np.ndarray, int, float]]
+
+
+@dataclass
+class _Trial:
+    """One integrated trial: its start, input, grid states and outputs."""
+
+    k: int
+    x0: np.ndarray
+    U: np.ndarray
+    draw: float
+    X: np.ndarray
+    Y: dict[str, np.ndarray]
+    U_next: np.ndarray
+    V: float
+    substeps: int = 1
+    stiffness: float = float("nan")
+
+
+class _Runner:
+    """The trial loop of one scheme on one integrator."""
+
+    def __init__(
+        self,
+        scheme: Scheme,
+        loop: ClosedLoop,
+        record: FastPath,
+        desired: np.ndarray,
+        start: np.ndarray,
+        draws: np.ndarray,
+    ) -> None:
+        self.scheme = scheme
+        self.loop = loop
+        self.record_path = record
+        self.times = record.times
+        self.desired = desired
+        self.start = start
+        self.draws = draws
+        self.n = scheme.n
+        self._last: tuple[np.ndarray, int, SimulationDiverged | None] | None = None
+
+    def outputs(self, X: np.ndarray, U: np.ndarray, draw: float) -> dict[str, np.ndarray]:
+        raw = self.record_path.record(X, U, draw)
+        return {name: raw[:, part] for name, part in self.loop.layout.items()}
+
+    def divergence(self, k: int, X: np.ndarray) -> SimulationDiverged | None:
+        """Where the states ``X`` of trial k diverged, or None."""
+        if self._last is not None and self._last[0] is X and self._last[1] == k:
+            return self._last[2]
+        found = self._divergence(k, X)
+        # The stiffness control has usually just checked these very states.
+        self._last = (X, k, found)
+        return found
+
+    def _divergence(self, k: int, X: np.ndarray) -> SimulationDiverged | None:
+        n = self.n
+        error = np.abs(X[:, : 2 * n] - self.desired)
+        # One flat pass decides the common case; the row-wise search runs only on failure.
+        with np.errstate(invalid="ignore"):
+            if (
+                np.isfinite(X).all()
+                and error[:, :n].max() <= POSITION_BOUND
+                and error[:, n:].max() <= VELOCITY_BOUND
+            ):
+                return None
+        finite = np.all(np.isfinite(X), axis=1)
+        with np.errstate(invalid="ignore"):
+            position = np.max(error[:, :n], axis=1) > POSITION_BOUND
+            velocity = np.max(error[:, n:], axis=1) > VELOCITY_BOUND
+        bad = ~finite | position | velocity
+        i = int(np.argmax(bad))
+        if not finite[i]:
+            reason = "the state is not finite (NaN or infinite)"
+        elif position[i]:
+            j = int(np.nanargmax(error[i, :n]))
+            reason = (
+                f"position error {error[i, j]:.3g} rad of joint {j + 1} exceeds "
+                f"{POSITION_BOUND:g} rad"
+            )
+        else:
+            j = int(np.nanargmax(error[i, n:]))
+            reason = (
+                f"velocity error {error[i, n + j]:.3g} rad/s of joint {j + 1} exceeds "
+                f"{VELOCITY_BOUND:g} rad/s"
+            )
+        return SimulationDiverged(k, float(self.times[i]), reason)
+
+    def finish(self, k: int, x0, U, draw, X) -> _Trial:
+        Y = self.outputs(X, U, draw)
+        U_next = self.scheme.next_input(U, Y)
+        return _Trial(k, x0, U, draw, X, Y, U_next, self.scheme.lyapunov(Y, U_next))
+
+    def run(
+        self, integrate: Integrate, trials: int, progress: Progress | None = None
+    ) -> tuple[list[_Trial], SimulationDiverged | None]:
+        """Run the trials, each integrated by ``integrate(k, x0, U, draw, m)``.
+
+        ``integrate`` returns the grid states, the RK4 substeps it used and
+        the sampled stiffness; ``m`` is the previous trial's substeps.
+        """
+        n = self.n
+        scheme = self.scheme
+        plant_state = self.start.copy()
+        extra = scheme.initial_extra()
+        U = scheme.initial_input()
+        done: list[_Trial] = []
+        m = 1
+        for k in range(1, trials + 1):
+            x0 = np.concatenate([plant_state, extra, np.zeros(scheme.n_quad)])
+            draw = float(self.draws[k - 1])
+            X, m, rho = integrate(k, x0, U, draw, m)
+            diverged = self.divergence(k, X)
+            if diverged is not None:
+                return done, diverged
+            trial = self.finish(k, x0, U, draw, X)
+            trial.substeps, trial.stiffness = m, rho
+            done.append(trial)
+            end = X[-1]
+            extra = end[2 * n : 2 * n + scheme.n_extra]
+            if scheme.policy != "resetting":
+                plant_state = end[: 2 * n]
+            U = trial.U_next
+            if progress is not None:
+                progress(k, trials)
+        return done, None
+
+
+def _draws(case: Case, trials: int) -> np.ndarray:
+    """Tayebi's rand(k): one uniform draw in [0, 1] per trial from the case's seed."""
+    if case.disturbance.kind != "tayebi":
+        return np.zeros(trials)
+    return np.random.default_rng(case.disturbance.seed).random(trials)
+
+
+def _grid(case: Case) -> tuple[np.ndarray, float]:
+    T = case.trajectory.T
+    dt = float(case.simulation.get("dt", DEFAULT_STEP))
+    steps = round(T / dt)
+    if steps < 2 or abs(steps * dt - T) > 1e-9 * T:
+        raise InputError(
+            str(case.path),
+            "simulation.dt",
+            f"the step {dt:g} s must divide the horizon T = {T:g} s into whole steps",
+        )
+    return np.linspace(0.0, T, steps + 1), T / steps
+
+
+def _trials(case: Case, scheme: Scheme, iterations: int | None) -> int:
+    if iterations is not None:
+        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+            raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+        return iterations
+    key = "periods" if scheme.policy == "continuous" else "iterations"
+    return int(case.simulation.get(key, DEFAULT_ITERATIONS))
+
+
+def _start(case: Case, times: np.ndarray) -> np.ndarray:
+    q0 = case.trajectory.evaluate(times[:1], 0)[0]
+    qd0 = case.trajectory.evaluate(times[:1], 1)[0]
+    if case.initial_q is not None:
+        q0 = case.initial_q
+    if case.initial_qd is not None:
+        qd0 = case.initial_qd
+    return np.concatenate([q0, qd0]).astype(float)
+
+
+def _verdict(values: np.ndarray, tolerances: np.ndarray) -> tuple[bool, float, list[dict]]:
+    rises = np.diff(values)
+    allowed = tolerances[:-1] + tolerances[1:]
+    increases = [
+        {
+            "k": int(k + 2),
+            "rise": float(rises[k]),
+            "tolerance": float(allowed[k]),
+            "significant": bool(rises[k] > allowed[k]),
+        }
+        for k in range(len(rises))
+        if rises[k] > 0
+    ]
+    nonincreasing = not any(item["significant"] for item in increases)
+    largest = float(max(rises.max(initial=0.0), 0.0)) if len(rises) else 0.0
+    return nonincreasing, largest, increases
+
+
+def _sup(values: np.ndarray) -> np.ndarray:
+    return np.max(np.abs(values), axis=0)
+
+
+@dataclass
+class _Setup:
+    """Everything a run needs, built once from the case."""
+
+    scheme_id: str
+    times: np.ndarray
+    dt: float
+    eps: float
+    constants: dict[str, float]
+    plant: Plant
+    law: Scheme
+    loop: ClosedLoop
+    trials: int
+    draws: np.ndarray
+
+
+def _setup(
+    case: Case,
+    scheme: str | None,
+    iterations: int | None,
+    constants: Mapping[str, float] | None,
+    eps: float | None,
+    dead_zone: float | None,
+) -> _Setup:
+    scheme_id = scheme or case.theorems[0]
+    if scheme_id not in case.theorems:
+        raise InputError(
+            str(case.path),
+            "case.theorems",
+            f"scheme {scheme_id!r} is not among the case's theorems ({', '.join(case.theorems)})",
+        )
+    times, dt = _grid(case)
+    width = float(eps if eps is not None else case.simulation.get("eps", DEFAULT_EPS))
+    if not width > 0:
+        raise ValueError(f"eps must be positive, got {width!r}")
+    if constants is None:
+        constants = model_constants(case, required_constants(case, scheme_id))
+    plant = Plant.from_case(case, width)
+    law = make_scheme(case, scheme_id, plant, times, constants, dead_zone)
+    if law.policy == "continuous" and not periodic(case):
+        raise InputError(
+            str(case.path),
+            "trajectory.q_d",
+            f"{scheme_id} runs period after period: q_d and its derivatives must agree at 0 and T",
+        )
+    trials = _trials(case, law, iterations)
+    loop = closed_loop(plant, law)
+    return _Setup(
+        scheme_id, times, dt, width, dict(constants), plant, law, loop, trials, _draws(case, trials)
+    )
+
+
+def _runner(setup: _Setup, case: Case, record: FastPath) -> _Runner:
+    q_d, qd_d, _ = setup.plant.desired_on(setup.times)
+    return _Runner(
+        setup.law,
+        setup.loop,
+        record,
+        np.hstack([q_d, qd_d]),
+        _start(case, setup.times),
+        setup.draws,
+    )
+
+
+def _result(
+    case: Case,
+    setup: _Setup,
+    main: list[_Trial],
+    diverged: SimulationDiverged | None,
+    tolerances: np.ndarray,
+    integrator: dict[str, Any],
+    clock: float,
+    timings: dict[str, float],
+) -> SimulationResult:
+    values = np.array([t.V for t in main])
+    nonincreasing, largest, increases = _verdict(values, tolerances)
+    integrator["tolerance"] = float(tolerances.max()) if len(tolerances) else 0.0
+    integrator["tolerances"] = tolerances.tolist()
+    integrator["diverged"] = diverged.to_json() if diverged else None
+    law = setup.law
+    records = [
+        TrialRecord(
+            k=t.k,
+            error_sup=_sup(t.Y["q_d"] - t.Y["q"]),
+            velocity_error_sup=_sup(t.Y["qd_d"] - t.Y["qd"]),
+            lyapunov=t.V,
+            signals={name: t.Y[name] for name in law.plot_signals},
+        )
+        for t in main
+    ]
+    settings = {"constants": setup.constants, "draws": setup.draws[: len(main)].tolist()}
+    settings |= law.settings()
+    return SimulationResult(
+        case=case.name,
+        scheme=setup.scheme_id,
+        title=case.title,
+        equations=law.equations,
+        lyapunov_unit=law.lyapunov_unit,
+        joints=[j.name for j in case.model.joints],
+        times=setup.times,
+        requested=setup.trials,
+        trials=records,
+        lyapunov_nonincreasing=nonincreasing,
+        max_increase=largest,
+        increases=increases,
+        integrator=integrator,
+        seconds=time.perf_counter() - clock,
+        diverged=diverged,
+        settings=settings,
+        timings=timings,
+    )
+
+
+def simulate(
+    case: Case,
+    iterations: int | None = None,
+    progress: Progress | None = None,
+    constants: Mapping[str, float] | None = None,
+    *,
+    scheme: str | None = None,
+    eps: float | None = None,
+    dead_zone: float | None = None,
+    check: bool = True,
+    cvodes_trials: Sequence[int] | None = None,
+    substeps: int = 1,
+    compiled: bool = True,
+) -> SimulationResult:
+    """Simulate a case's scheme trial by trial and judge its Lyapunov-like sequence.
+
+    Parameters
+    ----------
+    case : Case
+    iterations : int, optional
+        Trials (ILC) or periods (repetitive and adaptive laws); default the
+        case's ``simulation.iterations`` / ``simulation.periods``, else
+        :data:`DEFAULT_ITERATIONS`.
+    progress : callable, optional
+        ``progress(k, total)`` after each trial of the main run.
+    constants : mapping of str to float, optional
+        Model constants of the Lyapunov-like quantity
+        (:func:`verify.simulate.schemes.required_constants`; for HRCL also
+        the optional ``lambda_v`` and ``lambda_bar_p``).  When None they are
+        computed by :func:`verify.simulate.constants.model_constants`.
+    scheme : str, optional
+        Which theorem of the case to run (default its first).
+    eps : float, optional
+        Width of the saturation replacing sign terms (Remark 7); default the
+        case's ``simulation.eps``, else :data:`DEFAULT_EPS`.
+    dead_zone : float, optional
+        Width of Remark 2's dead zone for RCL (default none).
+    check : bool
+        Run the half-step and CVODES checks (default True).  Without them
+        the verdict's tolerance is the floating-point floor only.
+    cvodes_trials : sequence of int, optional
+        Trials to check with CVODES (default the first and the last).
+    substeps : int
+        Fewest RK4 steps per grid interval (default 1); the stiffness
+        control takes more where the loop is stiff.
+    compiled : bool
+        Compile the fast path to C (default True; False uses CasADi's
+        virtual machine, which is slower and gives the same numbers).
+
+    Returns
+    -------
+    SimulationResult
+        ``integrator`` holds ``method``, ``step`` (s), ``substeps`` (per
+        trial), ``eps`` (None when no sign was smoothed),
+        ``cvodes_deviation`` (largest |state| deviation of the checked
+        trials, positions and velocities), ``cvodes_position_deviation``
+        (rad), ``cvodes_lyapunov_deviation``, ``half_step_deviation``,
+        ``tolerance`` (largest per-trial tolerance), ``tolerances`` and
+        ``diverged``.
+
+    Raises
+    ------
+    InputError
+        For a case the simulator cannot run (unknown scheme, grid not
+        dividing the horizon, a repetitive law on a non-periodic trajectory).
+    ComputationError
+        When constants are needed and cannot be computed.
+    """
+    clock = time.perf_counter()
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    setup = _setup(case, scheme, iterations, constants, eps, dead_zone)
+    timings = {"build": time.perf_counter() - clock}
+    mark = time.perf_counter()
+    steps = len(setup.times) - 1
+    functions = Functions(
+        setup.loop, steps, len(sample_indices(steps)), f"{case.name}-{setup.scheme_id}", compiled
+    )
+    fast = FastPath(setup.loop, setup.times, functions)
+    timings["compile"] = time.perf_counter() - mark
+    runner = _runner(setup, case, fast)
+
+    def stable(k, x0, U, draw, m):
+        def bad(X):
+            return runner.divergence(k, X) is not None
+
+        return fast.stable_run(x0, U, draw, max(m, substeps), bad)
+
+    mark = time.perf_counter()
+    main, diverged = runner.run(stable, setup.trials, progress)
+    timings["fast"] = time.perf_counter() - mark
+
+    values = np.array([t.V for t in main])
+    tolerances = np.finfo(float).eps * steps * np.abs(values)
+    integrator: dict[str, Any] = {
+        "method": functions.method,
+        "step": setup.dt,
+        "substeps": [t.substeps for t in main],
+        "stiffness": [t.stiffness for t in main],
+        "stability_limit": STABILITY,
+        "max_substeps": MAX_SUBSTEPS,
+        "eps": setup.eps if setup.plant.smoothed else None,
+        "smoothed": list(setup.plant.smoothed),
+        "cvodes_tolerance": CVODES_TOLERANCE,
+        "cvodes_trials": [],
+        "cvodes_deviation": None,
+        "cvodes_position_deviation": None,
+        "cvodes_lyapunov_deviation": None,
+        "half_step_deviation": None,
+        "half_step_diverged": None,
+        "divergence_bounds": {"position_error": POSITION_BOUND, "velocity_error": VELOCITY_BOUND},
+    }
+    if check and main:
+        mark = time.perf_counter()
+        tolerances = _half_step(runner, fast, main, values, tolerances, integrator)
+        timings["half_step"] = time.perf_counter() - mark
+        mark = time.perf_counter()
+        chosen = sorted({1, len(main)} if cvodes_trials is None else set(cvodes_trials))
+        tolerances = _cvodes(runner, setup, main, chosen, values, tolerances, integrator)
+        timings["cvodes"] = time.perf_counter() - mark
+    return _result(case, setup, main, diverged, tolerances, integrator, clock, timings)
+
+
+def simulate_reference(
+    case: Case,
+    iterations: int | None = None,
+    progress: Progress | None = None,
+    constants: Mapping[str, float] | None = None,
+    *,
+    scheme: str | None = None,
+    eps: float | None = None,
+    dead_zone: float | None = None,
+    tolerance: float = CVODES_TOLERANCE,
+) -> SimulationResult:
+    """The same trials with CVODES as the integrator of every trial (a slow reference).
+
+    The learning updates use CVODES's own states, so comparing the signals
+    of this result with those of :func:`simulate` gives the fast path's
+    deviation including its propagation through the learning.  Parameters
+    as for :func:`simulate`; ``tolerance`` is CVODES's abstol and reltol.
+    The verdict's tolerance is the floating-point floor only.
+    """
+    clock = time.perf_counter()
+    setup = _setup(case, scheme, iterations, constants, eps, dead_zone)
+    steps = len(setup.times) - 1
+    functions = Functions(
+        setup.loop, steps, len(sample_indices(steps)), f"{case.name}-{setup.scheme_id}"
+    )
+    runner = _runner(setup, case, FastPath(setup.loop, setup.times, functions))
+    reference = CvodesPath(setup.loop, setup.times, tolerance, setup.law.restart)
+    timings = {"build": time.perf_counter() - clock}
+
+    def integrate(k, x0, U, draw, m):
+        return reference.run(x0, U, draw), 0, float("nan")
+
+    mark = time.perf_counter()
+    main, diverged = runner.run(integrate, setup.trials, progress)
+    timings["cvodes"] = time.perf_counter() - mark
+    values = np.array([t.V for t in main])
+    integrator = {"method": reference.method, "step": setup.dt, "cvodes_tolerance": tolerance}
+    integrator["eps"] = setup.eps if setup.plant.smoothed else None
+    tolerances = np.finfo(float).eps * steps * np.abs(values)
+    return _result(case, setup, main, diverged, tolerances, integrator, clock, timings)
+
+
+def _half_step(runner, fast, main, values, tolerances, integrator):
+    def halved(k, x0, U, draw, m):
+        twice = 2 * main[k - 1].substeps
+        return fast.run(x0, U, draw, twice), twice, float("nan")
+
+    finer, diverged = runner.run(halved, len(main))
+    if diverged is not None:
+        integrator["half_step_diverged"] = diverged.to_json()
+    n = runner.n
+    deviation = 0.0
+    for coarse, fine in zip(main, finer, strict=False):
+        deviation = max(deviation, float(np.max(np.abs(coarse.X[:, : 2 * n] - fine.X[:, : 2 * n]))))
+        i = coarse.k - 1
+        tolerances[i] = max(tolerances[i], 2.0 * abs(values[i] - fine.V))
+    integrator["half_step_deviation"] = deviation
+    return tolerances
+
+
+def _cvodes(runner, setup, main, chosen, values, tolerances, integrator):
+    reference = CvodesPath(setup.loop, setup.times, segment=setup.law.restart)
+    n = runner.n
+    state = position = lyap = 0.0
+    checked = []
+    for k in chosen:
+        if not 1 <= k <= len(main):
+            raise ValueError(f"cvodes_trials: no trial {k} (ran {len(main)})")
+        trial = main[k - 1]
+        try:
+            X = reference.run(trial.x0, trial.U, trial.draw)
+        except RuntimeError as exc:
+            integrator["cvodes_error"] = f"trial {k}: {exc}"
+            continue
+        if not np.all(np.isfinite(X)):
+            integrator["cvodes_error"] = f"trial {k}: CVODES returned non-finite states"
+            continue
+        ref = runner.finish(k, trial.x0, trial.U, trial.draw, X)
+        diff = np.abs(trial.X[:, : 2 * n] - X[:, : 2 * n])
+        state = max(state, float(diff.max()))
+        position = max(position, float(diff[:, :n].max()))
+        gap = abs(trial.V - ref.V)
+        lyap = max(lyap, gap)
+        tolerances[k - 1] = max(tolerances[k - 1], gap)
+        checked.append(k)
+    integrator["cvodes_trials"] = checked
+    if checked:
+        integrator["cvodes_deviation"] = state
+        integrator["cvodes_position_deviation"] = position
+        integrator["cvodes_lyapunov_deviation"] = lyap
+    return tolerances

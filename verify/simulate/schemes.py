@@ -1,0 +1,670 @@
+"""The control laws of the three papers, their learning updates and Lyapunov-like values.
+
+Each scheme writes its control law in CasADi SX (:meth:`Scheme.law`, used
+inside the integrated ODE), says how the learning input stored on the grid
+changes from one trial (or period) to the next (:meth:`Scheme.next_input`,
+numpy) and evaluates the Lyapunov-like quantity of its theorem at the end
+of a trial (:meth:`Scheme.lyapunov`).  Integrals in those quantities are
+integrated with the motion (the ``quad`` states), so the fast path and
+CVODES integrate them alike.
+
+Trials are numbered k = 1, 2, ... here.  Tayebi counts from k = 0, so the
+paper's W_k is this module's trial k + 1.
+
+Decisions on the transcription slips (``/work/shared/seeds/README.md``):
+
+* Tayebi, Theorems 1-3: the sign terms act on the velocity error
+  ``qtildedot_k`` as in the proofs (8)-(10) and (17)-(21), not on
+  ``qddot_k`` (Theorem 1) or ``qtilde_k`` (Theorem 2) as printed; W_k of
+  (24) integrates ``(delta - deltahat_k)^2``.
+* Tayebi, Remark 7: every sign of a control law is replaced by the
+  saturation :func:`verify.simulate.plant.saturate` of width eps.
+* Bouakrif et al.: the sum in (14) is empty on the first trial, so it runs
+  without an estimate.
+* Sadegh et al.: the Lyapunov function is (3.17) with ``M^{1/2} e_v`` (not
+  the printed ``M^2 e_v`` of (3.15)); W(x_d, xdot_d, xddot_d) is
+  W(x_d, xdot_d, xdot_d, xddot_d) of (2.9); the bounds in (5.6) are the
+  componentwise lower and upper bounds of w_r.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Mapping
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from verify.case import T_SYMBOL, Case
+from verify.errors import ComputationError, InputError
+from verify.model.expr import parse_expression
+from verify.properties import regressor, regressor_span
+from verify.simulate.expressions import matrix_to_casadi
+from verify.simulate.loop import Context, Law
+from verify.simulate.plant import Plant
+
+__all__ = [
+    "SCHEMES",
+    "DoIlc",
+    "SadeghDcal",
+    "SadeghDccl",
+    "SadeghHrcl",
+    "SadeghRcl",
+    "Scheme",
+    "TayebiLaw",
+    "make_scheme",
+    "periodic",
+    "required_constants",
+]
+
+Policy = Literal["resetting", "alignment", "continuous"]
+
+_FINE = 10
+"""Sampling of time-only suprema and bounds: this many points per grid interval."""
+
+
+def _quadratic(x: ca.SX, matrix: np.ndarray) -> ca.SX:
+    return ca.dot(x, ca.DM(matrix) @ x)
+
+
+class Scheme(abc.ABC):
+    """Common part of the schemes.
+
+    Parameters
+    ----------
+    case : Case
+    plant : Plant
+    times : numpy.ndarray
+        The grid of one trial.
+    constants : mapping of str to float
+        Model constants the Lyapunov-like quantity needs
+        (:func:`required_constants`).
+    """
+
+    id = ""
+    equations = ""
+    lyapunov_unit = "J"
+    needs: tuple[str, ...] = ()
+    n_input = 0
+    n_extra = 0
+    n_quad = 0
+    hold = False
+    restart: int | None = None
+    policy: Policy = "resetting"
+    plot_signals: tuple[str, ...] = ()
+
+    def __init__(
+        self, case: Case, plant: Plant, times: np.ndarray, constants: Mapping[str, float]
+    ) -> None:
+        self.case = case
+        self.plant = plant
+        self.times = times
+        self.n = plant.n
+        missing = [name for name in self.needs if name not in constants]
+        if missing:
+            raise ValueError(f"{self.id} needs the model constants {', '.join(missing)}")
+        self.constants = {name: float(constants[name]) for name in self.needs}
+
+    def gain(self, name: str, size: int | None = None) -> np.ndarray:
+        """A gain of the case as a square matrix (n x n unless ``size``)."""
+        return self.case.gain(name, size or self.n, theorem=self.id)
+
+    def scalar(self, name: str) -> float:
+        """A scalar gain of the case."""
+        return self.case.scalar(name, theorem=self.id)
+
+    @abc.abstractmethod
+    def law(self, ctx: Context) -> Law:
+        """The control law and internal dynamics in SX."""
+
+    def initial_input(self) -> np.ndarray:
+        """The learning input of the first trial, shape (N + 1, n_input): no estimate yet."""
+        return np.zeros((len(self.times), self.n_input))
+
+    def initial_extra(self) -> np.ndarray:
+        """Initial value of the scheme's extra states."""
+        return np.zeros(self.n_extra)
+
+    def next_input(self, U: np.ndarray, Y: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The learning input of the next trial from this trial's input and outputs."""
+        return U
+
+    def lyapunov(self, Y: Mapping[str, np.ndarray], U_next: np.ndarray) -> float:
+        """The Lyapunov-like value at the end of the trial (the ``lyap`` output at t = T)."""
+        return float(Y["lyap"][-1, 0])
+
+    def settings(self) -> dict[str, float | str | list]:
+        """Values the run depends on beyond the case (for the report)."""
+        return {"equations": self.equations}
+
+    def sup_norm(self, order: int) -> float:
+        """sup over [0, T] of the Euclidean norm of the ``order``-th derivative of q_d.
+
+        Sampled on a grid ``_FINE`` times finer than the simulation's.
+        """
+        fine = np.linspace(self.times[0], self.times[-1], _FINE * (len(self.times) - 1) + 1)
+        values = self.plant.desired_on(fine)[order]
+        return float(np.max(np.linalg.norm(values, axis=1)))
+
+
+class DoIlc(Scheme):
+    """Bouakrif et al.'s disturbance observer based ILC, (13)-(14).
+
+    ``tau = M(q) [qddot_d + K_v edot + K_p e + S_k(t)] + C(q, qdot) qdot``
+    with ``dhat_k(t) = M(q_k(t)) S_k(t)``, ``S_k = sum_{j<k} eta z_j`` (14),
+    ``z_j = edot_j + sigma e_j``, ``e = q_d - q``.  ``S_k`` is the learning
+    input: stored on the grid, linear in between; empty (zero) on the first
+    trial.  Lyapunov-like value: ``V_k(T) = int_0^T z_k^T eta z_k`` (22).
+    K_p is the case's (the paper has K_p = sigma K_v; sigma K_v is used when
+    K_p is absent).
+    """
+
+    id = "doilc"
+    equations = "Bouakrif et al. (13)-(14), V_k(T) of (22)"
+    lyapunov_unit = "rad^2/s^2"
+    n_quad = 1
+    plot_signals = ("q", "qd", "q_d", "qd_d")
+
+    def __init__(self, case, plant, times, constants) -> None:
+        super().__init__(case, plant, times, constants)
+        self.n_input = self.n
+        self.sigma = self.scalar("sigma")
+        self.K_v = self.gain("K_v")
+        self.K_p = self.gain("K_p") if "K_p" in case.gains else self.sigma * self.K_v
+        self.eta = self.gain("eta")
+
+    def law(self, ctx: Context) -> Law:
+        e = ctx.q_d - ctx.q
+        ed = ctx.qd_d - ctx.qd
+        a = ctx.qdd_d + ca.DM(self.K_v) @ ed + ca.DM(self.K_p) @ e + ctx.u
+        tau = self.plant.M(ctx.q) @ a + self.plant.C(ctx.q, ctx.qd) @ ctx.qd
+        z = ed + self.sigma * e
+        return Law(tau, ca.SX(0, 1), _quadratic(z, self.eta), {"z": z, "lyap": ctx.quad[0]})
+
+    def next_input(self, U, Y):
+        return U + Y["z"] @ self.eta.T
+
+
+class TayebiLaw(Scheme):
+    """Tayebi's adaptive ILC laws (2)-(3), (15)-(16) and (22)-(23).
+
+    With ``qtilde = q_d - q`` and ``f`` the Remark 7 saturation standing in
+    for sgn (of the velocity error, as in the proofs):
+
+    * law 1, (2)-(3): ``tau = K_P qtilde + K_D qtildedot + phi thetahat_k``,
+      ``phi = [Psi(q, qdot), f(qtildedot)]``,
+      ``thetahat_k = thetahat_{k-1} + Gamma phi^T qtildedot``;
+      theta = [zeta(t); beta] with zeta of P3 (``regressor_span``);
+    * law 2, (15)-(16): the same with ``eta = [qtildedot, f(qtildedot)]``
+      (n x 2), theta = [alpha, delta] of (18);
+    * law 3, (22)-(23): ``tau = K_P qtilde + K_D qtildedot + deltahat_k f``,
+      ``deltahat_k = deltahat_{k-1} + gamma qtildedot^T f``; theta = delta.
+
+    ``thetahat_{k-1}(t)`` is the learning input (zero before the first
+    trial, ``thetahat_{-1} = 0``).  Lyapunov-like value: W_k(T) of (4)-(5),
+    ``1/2 qtildedot^T M(q) qtildedot + 1/2 qtilde^T K_P qtilde`` at T plus
+    ``1/2 int_0^T (theta - thetahat_k)^T Gamma^{-1} (theta - thetahat_k)``,
+    with alpha = k_c sup|qdot_d| and delta = beta + k_g + k_c sup|qdot_d|^2.
+
+    The policy is the case's (resetting, A2), or alignment for ailc-4
+    (Theorem 4: each trial starts where the previous one ended).
+    """
+
+    plot_signals = ("q", "qd", "q_d", "qd_d")
+    n_quad = 1
+
+    def __init__(self, case, plant, times, constants, law: int, theorem: str) -> None:
+        self.id = theorem
+        self.needs = ("beta",) if law == 1 else ("beta", "k_c", "k_g")
+        super().__init__(case, plant, times, constants)
+        self.law_number = law
+        self.equations = {
+            1: "Tayebi (2)-(3), W_k of (4)-(5)",
+            2: "Tayebi (15)-(16), W_k of (4)-(5)",
+            3: "Tayebi (22)-(23), W_k of (24) with (delta - deltahat_k)^2",
+        }[law]
+        if theorem == "ailc-4":
+            self.equations += "; alignment condition of Theorem 4"
+            self.policy = "alignment"
+        else:
+            self.policy = case.initial_policy
+        self.K_P = self.gain("K_P")
+        self.K_D = self.gain("K_D")
+        if law == 1:
+            if case.psi is None:
+                raise InputError(str(case.path), "regressor.Psi", f"missing ({theorem} needs it)")
+            self.m = case.psi.shape[1] + 1
+        else:
+            self.m = 2 if law == 2 else 1
+        self.n_input = self.m
+        self.Gamma = self.gain("Gamma", self.m) if law != 3 else np.array([[self.scalar("gamma")]])
+        self.Gamma_inv = np.linalg.inv(self.Gamma)
+        c = self.constants
+        if law != 1:
+            speed = self.sup_norm(1)
+            self.alpha = c["k_c"] * speed
+            self.delta = c["beta"] + c["k_g"] + c["k_c"] * speed**2
+
+    def _zeta(self, t: ca.SX) -> ca.SX:
+        """zeta(t) of P3 at the nominal parameters, as a function of time."""
+        model = self.case.model
+        span = regressor_span(model, self.case.psi)
+        if not span.holds:
+            raise ComputationError(f"P3 fails for {self.case.name}: {span.detail}")
+        traj = self.case.trajectory
+        names: dict[str, sp.Expr] = {f"qdot_d{i + 1}": traj.qd[i] for i in range(model.n)}
+        names |= {p.name: p.nominal for p in model.parameters}
+        rows = [
+            parse_expression(text, names, file=str(self.case.path), field="zeta")
+            for text in span.data["zeta"]
+        ]
+        return matrix_to_casadi(sp.ImmutableMatrix(rows), {T_SYMBOL: t})
+
+    def law(self, ctx: Context) -> Law:
+        qt = ctx.q_d - ctx.q
+        qtd = ctx.qd_d - ctx.qd
+        f = self.plant.smooth_sign(qtd, f"sgn(qtildedot) of {self.equations.split(',')[0]}")
+        if self.law_number == 1:
+            model = self.case.model
+            symbols = {s: ctx.q[i] for i, s in enumerate(model.q)}
+            symbols |= {s: ctx.qd[i] for i, s in enumerate(model.qd)}
+            phi = ca.horzcat(matrix_to_casadi(self.case.psi, symbols), f)
+            zeta = ctx.signals.add("zeta", self._zeta(ctx.signals.t))
+            theta = ca.vertcat(zeta, self.constants["beta"])
+        elif self.law_number == 2:
+            phi = ca.horzcat(qtd, f)
+            theta = ca.DM([self.alpha, self.delta])
+        else:
+            phi = f
+            theta = ca.DM([self.delta])
+        theta_hat = ctx.u + ca.DM(self.Gamma) @ (phi.T @ qtd)
+        tau = ca.DM(self.K_P) @ qt + ca.DM(self.K_D) @ qtd + phi @ theta_hat
+        error = theta - theta_hat
+        energy = 0.5 * ca.dot(qtd, self.plant.M(ctx.q) @ qtd) + 0.5 * _quadratic(qt, self.K_P)
+        return Law(
+            tau,
+            ca.SX(0, 1),
+            _quadratic(error, self.Gamma_inv),
+            {"theta_hat": theta_hat, "lyap": energy + 0.5 * ctx.quad[0]},
+        )
+
+    def next_input(self, U, Y):
+        return Y["theta_hat"].copy()
+
+    def settings(self):
+        out = super().settings()
+        if self.law_number != 1:
+            out |= {"alpha": self.alpha, "delta": self.delta}
+        return out
+
+
+class _Sadegh(Scheme):
+    """Common part of Sadegh et al.'s laws.
+
+    ``e = x_p - x_d``, ``v_p = xdot_d - lambda_p e`` (3.2), ``e_v = xdot_p -
+    v_p`` (3.3), ``q_n = sigma_n |e|^2 e_v`` (3.9), F_p and F_v the case's
+    matrices (F_p = sigma_p^2 I in the paper).  ``d_m`` of (3.7): the
+    Coulomb and viscous friction c1 f(xdot_p) + c2 xdot_p when the case
+    models friction, zero otherwise.  Lyapunov function (3.17):
+    ``1/2 e_v^T M(x_p) e_v + 1/2 e^T (F_p + lambdahat_m^2 lambda_p^2 I) e``
+    with ``lambdahat_m^2 = (beta1 + beta2) / 2`` (3.16), beta1 and beta2
+    the extreme eigenvalues of M ((3.14): lambda_m underlined and barred,
+    squared).  Trials are periods of continuous operation.
+    """
+
+    needs = ("beta1", "beta2")
+    policy: Policy = "continuous"
+    plot_signals = ("q", "qd", "q_d", "qd_d", "ev")
+
+    def __init__(self, case, plant, times, constants) -> None:
+        super().__init__(case, plant, times, constants)
+        self.F_v = self.gain("F_v")
+        self.F_p = self.gain("F_p")
+        self.sigma_n = self.scalar("sigma_n")
+        self.lambda_p = self.scalar("lambda_p")
+        hat = 0.5 * (self.constants["beta1"] + self.constants["beta2"])
+        self.P = self.F_p + hat * self.lambda_p**2 * np.eye(self.n)
+        fine = np.linspace(times[0], times[-1], _FINE * (len(times) - 1) + 1)
+        self.w_fine = self.w_r_on(fine)
+        self.w_lower = self.w_fine.min(axis=0)
+        self.w_upper = self.w_fine.max(axis=0)
+
+    def w_r_expression(self, t: ca.SX) -> ca.SX:
+        """w_r(t) = M(x_d) xddot_d + C(x_d, xdot_d) xdot_d + g(x_d), (3.8) and (5.2)."""
+        x, v, a = self.plant.desired(t)
+        return self.plant.M(x) @ a + self.plant.C(x, v) @ v + self.plant.G(x)
+
+    def w_r_on(self, times: np.ndarray) -> np.ndarray:
+        """w_r at the given times, shape (len(times), n)."""
+        t = ca.SX.sym("t")
+        f = ca.Function("w_r", [t], [self.w_r_expression(t)])
+        return np.asarray(f.map(len(times))(np.asarray(times)[None, :])).T
+
+    def errors(self, ctx: Context) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """(e, e_v, the feedback part -F_v e_v - F_p e + d_m - q_n of (3.7))."""
+        e = ctx.q - ctx.q_d
+        ev = ctx.qd - ctx.qd_d + self.lambda_p * e
+        qn = self.sigma_n * ca.dot(e, e) * ev
+        dist = self.case.disturbance
+        dm = ca.SX.zeros(self.n)
+        if dist.kind == "friction":
+            coulomb = self.plant.smooth_sign(ctx.qd, "Coulomb friction compensation d_m")
+            dm = ca.DM(dist.c1) * coulomb + ca.DM(dist.c2) * ctx.qd
+        feedback = -ca.DM(self.F_v) @ ev - ca.DM(self.F_p) @ e + dm - qn
+        return e, ev, feedback
+
+    def energy(self, ctx: Context, e: ca.SX, ev: ca.SX) -> ca.SX:
+        """ebar^T ebar = e_v^T M e_v + e^T (F_p + lambdahat^2 lambda_p^2 I) e, twice (3.17)."""
+        return ca.dot(ev, self.plant.M(ctx.q) @ ev) + _quadratic(e, self.P)
+
+    def settings(self):
+        return super().settings() | {
+            "w_r_lower": self.w_lower.tolist(),
+            "w_r_upper": self.w_upper.tolist(),
+        }
+
+
+class SadeghDccl(_Sadegh):
+    """The desired compensation control law DCCL, (3.7)-(3.9).
+
+    ``q = W(x_d, xdot_d, xdot_d, xddot_d) Theta - F_v e_v - F_p e + d_m - q_n``,
+    ``W Theta = M(x_d) xddot_d + C(x_d, xdot_d) xdot_d + g(x_d)`` at the
+    nominal parameters (exact compensation along the desired trajectory).
+    Lyapunov-like value: (3.17) at the end of each period.
+    """
+
+    id = "dccl"
+    equations = "Sadegh et al. (3.7)-(3.9), V of (3.17)"
+
+    def law(self, ctx: Context) -> Law:
+        e, ev, feedback = self.errors(ctx)
+        w_r = ctx.signals.add("w_r", self.w_r_expression(ctx.signals.t))
+        lyap = 0.5 * self.energy(ctx, e, ev)
+        return Law(w_r + feedback, ca.SX(0, 1), ca.SX(0, 1), {"ev": ev, "lyap": lyap})
+
+
+class SadeghDcal(_Sadegh):
+    """DCAL (4.1)-(4.2): DCCL with an estimate, ``dTheta_hat/dt = -Gamma W^T e_v``.
+
+    W(t) = W(x_d, xdot_d, xdot_d, xddot_d) from the model's linear
+    parametrization (:func:`verify.properties.regressor`), Theta its
+    parameter combinations at the nominal values; Theta_hat starts from
+    zero and runs continuously across periods.  Lyapunov-like value: (3.17)
+    plus ``1/2 Theta_tilde^T Gamma^{-1} Theta_tilde`` at the end of each period.
+    """
+
+    id = "dcal"
+    equations = "Sadegh et al. (4.1)-(4.2), V of (3.17) + Theta_tilde^T Gamma^-1 Theta_tilde / 2"
+
+    def __init__(self, case, plant, times, constants) -> None:
+        super().__init__(case, plant, times, constants)
+        reg = regressor(case.model)
+        if reg is None:
+            raise ComputationError(f"{case.model.name} has no linear parametrization for DCAL")
+        self.regressor = reg
+        values = case.model.nominal_values()
+        self.theta = np.array([float(sp.sympify(th).xreplace(values)) for th in reg.theta])
+        self.n_extra = len(self.theta)
+        self.Gamma = self.gain("Gamma", self.n_extra)
+        self.Gamma_inv = np.linalg.inv(self.Gamma)
+
+    def law(self, ctx: Context) -> Law:
+        e, ev, feedback = self.errors(ctx)
+        x, v, a = self.plant.desired(ctx.signals.t)
+        model = self.case.model
+        symbols = {s: x[i] for i, s in enumerate(model.q)}
+        symbols |= {s: v[i] for i, s in enumerate(model.qd)}
+        symbols |= {s: v[i] for i, s in enumerate(self.regressor.v)}
+        symbols |= {s: a[i] for i, s in enumerate(self.regressor.a)}
+        W = ctx.signals.add("W", matrix_to_casadi(self.regressor.Y, symbols))
+        theta_hat = ctx.extra
+        error = theta_hat - ca.DM(self.theta)
+        lyap = 0.5 * self.energy(ctx, e, ev) + 0.5 * _quadratic(error, self.Gamma_inv)
+        return Law(
+            W @ theta_hat + feedback,
+            -ca.DM(self.Gamma) @ (W.T @ ev),
+            ca.SX(0, 1),
+            {"ev": ev, "theta_hat": theta_hat, "lyap": lyap},
+        )
+
+
+def _project(w, lower, upper, delta):
+    """The projection (5.6): pass inside the bounds widened by delta, else clip to the bounds."""
+    if isinstance(w, np.ndarray):
+        return np.where(w < lower - delta, lower, np.where(w > upper + delta, upper, w))
+    lo, hi = ca.DM(lower), ca.DM(upper)
+    return ca.if_else(w < lo - delta, lo, ca.if_else(w > hi + delta, hi, w))
+
+
+class SadeghRcl(_Sadegh):
+    """RCL (5.4)-(5.6) with the dead zone of Remark 2.
+
+    ``q = what_r(t) - F_v e_v - F_p e + d_m - q_n`` with
+    ``what_r(t) = pi(what_r(t - T) - K_L e_v(t))`` (5.5), or
+    ``what_r(t - T)`` while ``|e_v(t)| < eps`` (Remark 2, (5.19)).
+    ``what_r(t - T)`` is a delay line over one period on the grid (linear in
+    between), zero before the first period; pi is (5.6) with the case's
+    margin delta around the componentwise bounds of w_r, computed from the
+    trajectory.  Lyapunov-like value: V of (5.10) at the end of each period.
+
+    The dead zone switches the torque by K_L e_v where |e_v| crosses eps, a
+    jump the motion then slides along; it is simulated as written, so fixed
+    steps chatter there by up to the jump and the half-step check measures
+    it, and CVODES may give up (recorded as ``cvodes_error``).
+    """
+
+    id = "rcl"
+    equations = "Sadegh et al. (5.4)-(5.6), dead zone of Remark 2, V of (5.10)"
+    n_quad = 1
+    plot_signals = ("q", "qd", "q_d", "qd_d", "ev", "w_error")
+
+    def __init__(self, case, plant, times, constants, dead_zone: float = 0.0) -> None:
+        super().__init__(case, plant, times, constants)
+        self.n_input = self.n
+        self.K_L = self.gain("K_L")
+        self.K_L_inv = np.linalg.inv(self.K_L)
+        self.delta = self.scalar("delta") if "delta" in case.gains else 0.0
+        self.dead_zone = dead_zone
+
+    def law(self, ctx: Context) -> Law:
+        e, ev, feedback = self.errors(ctx)
+        w_r = ctx.signals.add("w_r", self.w_r_expression(ctx.signals.t))
+        learned = _project(ctx.u - ca.DM(self.K_L) @ ev, self.w_lower, self.w_upper, self.delta)
+        w_hat = learned
+        if self.dead_zone > 0:
+            w_hat = ca.if_else(ca.norm_2(ev) < self.dead_zone, ctx.u, learned)
+        w_error = w_hat - w_r
+        lyap = 0.5 * self.energy(ctx, e, ev) + 0.5 * ctx.quad[0]
+        return Law(
+            w_hat + feedback,
+            ca.SX(0, 1),
+            _quadratic(w_error, self.K_L_inv),
+            {"ev": ev, "w_hat": w_hat, "w_error": w_error, "lyap": lyap},
+        )
+
+    def next_input(self, U, Y):
+        return Y["w_hat"].copy()
+
+    def settings(self):
+        return super().settings() | {"dead_zone": self.dead_zone, "delta": self.delta}
+
+
+class SadeghHrcl(_Sadegh):
+    """HRCL (6.3)-(6.7): the repetitive estimate updated every dt_L from integrated errors.
+
+    ``q = what_r(t) - F_v e_v - F_p e + d_m - q_n`` (6.3), ``what_r`` held at
+    ``what_d(j, k)`` on ``[t_jk, t_j(k+1))`` (6.4);
+    ``what_d(j+1, k) = pi(what_d(j, k) - K_L e_v*(j, k))`` (6.5) with
+    ``e_v*(j, k) = int e_v`` over the interval (6.6a), unless
+    ``ebar*^2(j, k) = int (e_v^T e_v + kappa_p e^T F_p e) <= eps^2 dt_L``
+    (6.6b-c, 6.7), when ``what_d(j+1, k) = what_d(j, k)``.
+    ``kappa_p = lambdabar_p / lambda_v``; ``eps = max |w_r(t) - w_r(t_jk)| /
+    lambda_v`` (6.10), (6.15), with ``lambda_v = sigma_min(F_v1 - dt_L K_L / 2)``
+    (6.13).  The split (3.22), (3.24) of lambda_p and F_v is the theorem
+    checker's; given as the constants ``lambda_v`` and ``lambda_bar_p`` it is
+    used, otherwise the limit F_v1 = F_v, lambdabar_p = lambda_p (the
+    narrowest dead zone the split allows) is, and reported.  Lyapunov-like
+    value: the sequence (6.11) at the start of the next period,
+    ``V(j+1, 0) = 1/2 ebar^T ebar + 1/2 sum_s wtilde_d(j+1, s)^T K_L^{-1}
+    wtilde_d(j+1, s)`` over the N samples of a period, ``wtilde_d = w_r(s dt_L)
+    - what_d``; (5.10) does not fit the sampled law (its integral weighs the
+    samples with dt_L, (6.11) does not).
+    """
+
+    id = "hrcl"
+    equations = "Sadegh et al. (6.3)-(6.7), V(j, 0) of (6.11)"
+    hold = True
+    plot_signals = ("q", "qd", "q_d", "qd_d", "ev", "w_error")
+
+    def __init__(self, case, plant, times, constants) -> None:
+        super().__init__(case, plant, times, constants)
+        self.n_input = self.n
+        self.n_quad = self.n + 1
+        self.K_L = self.gain("K_L")
+        self.K_L_inv = np.linalg.inv(self.K_L)
+        self.delta = self.scalar("delta") if "delta" in case.gains else 0.0
+        self.dt_L = self.scalar("dt")
+        steps = len(times) - 1
+        dt = (times[-1] - times[0]) / steps
+        ratio = self.dt_L / dt
+        self.L = round(ratio)
+        if self.L < 1 or abs(ratio - self.L) > 1e-9 * ratio or steps % self.L:
+            raise InputError(
+                str(case.path),
+                "gains.dt",
+                f"the learning period {self.dt_L:g} s must be a whole number of simulation "
+                f"steps ({dt:g} s) dividing the period",
+            )
+        self.samples = steps // self.L
+        # The held input jumps every L grid intervals; CVODES restarts there.
+        self.restart = self.L
+        given = {k: float(v) for k, v in constants.items() if k in ("lambda_v", "lambda_bar_p")}
+        self.split = "given" if given else "limit F_v1 = F_v, lambda_bar_p = lambda_p"
+        self.lambda_v = given.get(
+            "lambda_v",
+            float(np.min(np.linalg.svd(self.F_v - 0.5 * self.dt_L * self.K_L, compute_uv=False))),
+        )
+        if not self.lambda_v > 0:
+            raise ComputationError(f"lambda_v = {self.lambda_v:g} is not positive (6.13)")
+        self.kappa_p = given.get("lambda_bar_p", self.lambda_p) / self.lambda_v
+        fine = np.linspace(times[0], times[-1], _FINE * steps + 1)
+        sample_of = np.minimum(np.floor((fine - times[0]) / self.dt_L + 1e-9), self.samples - 1)
+        held = self.w_r_on(times[0] + sample_of * self.dt_L)
+        self.discretisation = float(np.max(np.linalg.norm(self.w_fine - held, axis=1)))
+        self.eps = self.discretisation / self.lambda_v
+        self.w_d = self.w_r_on(times[0] + self.dt_L * np.arange(self.samples))
+
+    def law(self, ctx: Context) -> Law:
+        e, ev, feedback = self.errors(ctx)
+        w_r = ctx.signals.add("w_r", self.w_r_expression(ctx.signals.t))
+        energy = self.energy(ctx, e, ev)
+        es = ca.dot(ev, ev) + self.kappa_p * _quadratic(e, self.F_p)
+        return Law(
+            ctx.u + feedback,
+            ca.SX(0, 1),
+            ca.vertcat(ev, es),
+            {
+                "ev": ev,
+                "w_error": ctx.u - w_r,
+                "energy": energy,
+                "ev_int": ctx.quad[: self.n],
+                "es_int": ctx.quad[self.n],
+            },
+        )
+
+    def _samples_of(self, U: np.ndarray) -> np.ndarray:
+        return U[: -1 : self.L]
+
+    def next_input(self, U, Y):
+        w_d = self._samples_of(U)
+        edges = np.arange(self.samples + 1) * self.L
+        ev_star = np.diff(Y["ev_int"][edges], axis=0)
+        es_star = np.diff(Y["es_int"][edges, 0])
+        learned = _project(w_d - ev_star @ self.K_L.T, self.w_lower, self.w_upper, self.delta)
+        update = es_star > self.eps**2 * self.dt_L
+        w_next = np.where(update[:, None], learned, w_d)
+        held = np.repeat(w_next, self.L, axis=0)
+        return np.vstack([held, held[-1:]])
+
+    def lyapunov(self, Y, U_next):
+        error = self.w_d - self._samples_of(U_next)
+        learning = np.einsum("si,ij,sj->", error, self.K_L_inv, error)
+        return float(0.5 * Y["energy"][-1, 0] + 0.5 * learning)
+
+    def settings(self):
+        return super().settings() | {
+            "dt_L": self.dt_L,
+            "lambda_v": self.lambda_v,
+            "kappa_p": self.kappa_p,
+            "split": self.split,
+            "w_r_discretisation": self.discretisation,
+            "dead_zone": self.eps,
+            "delta": self.delta,
+        }
+
+
+SCHEMES = ("doilc", "ailc-1", "ailc-2", "ailc-3", "ailc-4", "dccl", "dcal", "rcl", "hrcl")
+"""Scheme ids, as the theorem ids of the cases."""
+
+
+def required_constants(case: Case, scheme: str) -> tuple[str, ...]:
+    """Names of the model constants the scheme's Lyapunov-like quantity needs."""
+    if scheme == "doilc":
+        return ()
+    if scheme.startswith("ailc-"):
+        base = case.base_law if scheme == "ailc-4" else scheme
+        return ("beta",) if base == "ailc-1" else ("beta", "k_c", "k_g")
+    if scheme in ("dccl", "dcal", "rcl", "hrcl"):
+        return ("beta1", "beta2")
+    raise ValueError(f"unknown scheme {scheme!r} (known: {', '.join(SCHEMES)})")
+
+
+def make_scheme(
+    case: Case,
+    scheme: str,
+    plant: Plant,
+    times: np.ndarray,
+    constants: Mapping[str, float],
+    dead_zone: float | None = None,
+) -> Scheme:
+    """The scheme object for a theorem id of the case.
+
+    Parameters
+    ----------
+    case, plant, times, constants
+        See :class:`Scheme`.
+    scheme : str
+        One of :data:`SCHEMES`; ``ailc-4`` runs ``case.base_law`` with alignment.
+    dead_zone : float, optional
+        RCL only: the width eps of Remark 2's dead zone (default 0: none, the
+        law of Theorem 5.1).
+    """
+    if scheme == "doilc":
+        return DoIlc(case, plant, times, constants)
+    if scheme.startswith("ailc-") and scheme in SCHEMES:
+        base = case.base_law if scheme == "ailc-4" else scheme
+        if base is None:
+            raise InputError(str(case.path), "case.base_law", "ailc-4 needs the law it runs")
+        return TayebiLaw(case, plant, times, constants, int(base[-1]), scheme)
+    if scheme == "dccl":
+        return SadeghDccl(case, plant, times, constants)
+    if scheme == "dcal":
+        return SadeghDcal(case, plant, times, constants)
+    if scheme == "rcl":
+        return SadeghRcl(case, plant, times, constants, dead_zone or 0.0)
+    if scheme == "hrcl":
+        return SadeghHrcl(case, plant, times, constants)
+    raise ValueError(f"unknown scheme {scheme!r} (known: {', '.join(SCHEMES)})")
+
+
+def periodic(case: Case, tolerance: float = 1e-9) -> bool:
+    """Whether q_d and its first two derivatives agree at 0 and T (alignment, (5.1))."""
+    T = case.trajectory.T
+    for order in range(3):
+        start, end = case.trajectory.evaluate(np.array([0.0, T]), order)
+        if not np.allclose(start, end, rtol=0.0, atol=tolerance * max(1.0, math.fabs(T))):
+            return False
+    return True
