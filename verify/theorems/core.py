@@ -335,14 +335,18 @@ def eigen_value(matrix: np.ndarray, which: Literal["min", "max"]) -> Value:
         return Value.exact(x)
     eig = np.linalg.eigvalsh(a)
     x = float(eig[0] if which == "min" else eig[-1])
-    slack = 16 * a.shape[0] * np.finfo(float).eps * float(np.linalg.norm(a)) + 1e-300
+    slack = _rounding_slack(a)
     return Value(x - slack, x + slack, x)
+
+
+def _rounding_slack(a: np.ndarray) -> float:
+    """Distance within which a backward-stable LAPACK eigen/singular value lies of the truth."""
+    return 16 * a.shape[0] * np.finfo(float).eps * float(np.linalg.norm(a)) + 1e-300
 
 
 def singular_min(matrix: np.ndarray) -> Value:
     """Smallest singular value with a rounding enclosure (backward-stable SVD, as above)."""
     a = np.asarray(matrix, dtype=float)
-    s = np.linalg.svd(a, compute_uv=False)
-    x = float(s[-1])
-    slack = 16 * a.shape[0] * np.finfo(float).eps * float(np.linalg.norm(a)) + 1e-300
+    x = float(np.linalg.svd(a, compute_uv=False)[-1])
+    slack = _rounding_slack(a)
     return Value(max(x - slack, 0.0), x + slack, x)
