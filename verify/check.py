@@ -21,6 +21,7 @@ conditions hold, fails when any fails, and is undecided otherwise.
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +44,7 @@ __all__ = [
     "CheckReport",
     "ConditionResult",
     "TheoremResult",
+    "base_values",
     "case_constants",
     "check_case",
     "envelope_of",
@@ -255,13 +257,24 @@ def _time_box(case: Case) -> dict:
     return {case.trajectory.t: (0.0, float(case.trajectory.T))}
 
 
-def _width(values: dict[str, Value], n: int) -> Value:
-    """max_i (sup w_r,i - inf w_r,i) as an interval."""
-    widths = [values[f"w_r_max_{i}"] - values[f"w_r_min_{i}"] for i in range(1, n + 1)]
-    result = widths[0]
-    for w in widths[1:]:
-        result = result.maximum(w)
-    return result
+def base_values(constants: dict[str, bnd.Bound], case: Case) -> dict[str, Value]:
+    """The values the theorems are evaluated on: every constant as an interval Value,
+    the horizon ``T`` and, when the repetitive signal is bounded,
+    ``w_r_width = max_i (sup w_r,i - inf w_r,i)``.
+    """
+    values = {k: Value(b.lower, b.upper, b.estimate) for k, b in constants.items()}
+    values["T"] = Value.exact(case.trajectory.T)
+    widths = [
+        values[f"w_r_max_{i}"] - values[f"w_r_min_{i}"]
+        for i in range(1, case.model.n + 1)
+        if f"w_r_max_{i}" in values
+    ]
+    if widths:
+        width = widths[0]
+        for w in widths[1:]:
+            width = width.maximum(w)
+        values["w_r_width"] = width
+    return values
 
 
 def envelope_of(case: Case, tol: float = 1e-3) -> tuple[bnd.Envelope, list[str]]:
@@ -388,13 +401,14 @@ def _audit(case: Case, constants: dict[str, bnd.Bound]) -> tuple[AuditResult, ..
 # -- evaluation -----------------------------------------------------------------
 
 
+_PLACEHOLDER = re.compile(r"\{([A-Za-z_]\w*)\}")
+
+
 def _fill(template: str, q: Quantities, lhs: Value, rhs: Value) -> str:
+    """Replace each ``{name}`` of a known value by its estimate; LaTeX braces stay as they are."""
     values = {k: f"{v.est:.6g}" for k, v in q.items()}
     values |= {"lhs": f"{lhs.est:.6g}", "rhs": f"{rhs.est:.6g}"}
-    try:
-        return template.format(**values)
-    except (KeyError, IndexError, ValueError):
-        return template
+    return _PLACEHOLDER.sub(lambda m: values.get(m.group(1), m.group(0)), template)
 
 
 def _most_sensitive(
@@ -583,11 +597,7 @@ def check_case(
     constants, envelope, stated = case_constants(
         case, needed, tol=tol, budget=budget, progress=progress
     )
-    traj = case.trajectory
-    values = {k: Value(b.lower, b.upper, b.estimate) for k, b in constants.items()}
-    values["T"] = Value.exact(traj.T)
-    if "w_r" in needed:
-        values["w_r_width"] = _width(values, case.model.n)
+    values = base_values(constants, case)
     evidence = Evidence(case, values)
     results = tuple(_evaluate(t, case, values, evidence) for t in catalogue)
     return CheckReport(

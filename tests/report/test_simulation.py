@@ -1,0 +1,27 @@
+"""The simulation section, from a real run (the one report test that simulates)."""
+
+from __future__ import annotations
+
+import re
+
+
+def test_simulation_section(report_of):
+    # simulate=None: on, because the case has a [simulation] table
+    report = report_of("tayebi-thm2", simulate=None)
+    (result,) = report.simulations
+    assert result.scheme == "ailc-2" and result.finished
+    assert report.data["simulation"] == [result.to_json()]
+    html = report.html
+    ids = re.findall(r'<section id="([^"]+)"', html)
+    assert ids[-1] == "simulation"
+    section = html[html.index('<section id="simulation"') :]
+    figures = re.findall(r'<figure class="plot" data-figure="([^"]+)"><svg class="figure"', section)
+    assert figures == ["positions", "velocities", "position-errors", "error-sup", "lyapunov"]
+    verdict = "non-increasing" if result.lyapunov_nonincreasing else "increasing"
+    assert f'data-lyapunov="{verdict}"' in section
+    assert section.count('<tr class="trial') == len(result.trials) == result.requested
+    for label in ("method", "step", "CVODES deviation (state)", "half-step deviation (state)"):
+        assert f'<th scope="row">{label}</th>' in section
+    assert f"{result.integrator['cvodes_deviation']:.6g}" in section
+    assert "run for ailc-2" in report.data["provenance"]["simulation"]
+    assert not re.search(r"[A-Za-z][A-Za-z0-9+.-]*://", html)

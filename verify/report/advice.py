@@ -1,0 +1,379 @@
+"""What to change when a condition fails: the summary box's advice, in words and numbers.
+
+For a failed (or undecided) condition the advice states both sides with
+their certified ends, then searches, for every gain and derived quantity
+the condition uses, the value at which the condition holds with the
+certified intervals of the constants unchanged ("raise sigma to at least
+54.8").  The search re-evaluates the theorem's own formulas on the same
+interval values the check used, so a threshold it reports is one at which
+the certified verdict is ``holds``, not an estimate: the value found by
+bisection is rounded outward to three significant digits and checked
+again.  A gain is varied with every derived quantity recomputed from it
+(and the other conditions of the theorem checked at the new value, since
+one gain often enters several); a derived quantity such as psi is varied
+on its own, which says how far the dynamics would have to move.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Literal, TypeVar
+
+import numpy as np
+
+from verify.check import CheckReport, ConditionResult, TheoremResult
+from verify.check import base_values as check_base_values
+from verify.theorems import Quantities, Value, verdict_of
+from verify.theorems.core import Condition
+
+__all__ = ["Advice", "Remedy", "TheoremModel", "advise", "base_values"]
+
+_T = TypeVar("_T")
+
+_STEPS = 40  # doublings tried in each direction: a factor of 2^40 covers any sensible gain
+_RESOLUTION = 1e-6  # relative width at which the bisection stops
+
+
+def base_values(check: CheckReport) -> dict[str, Value]:
+    """The values :func:`verify.check.check_case` evaluated the theorems on."""
+    return check_base_values(check.constants, check.case)
+
+
+class TheoremModel:
+    """A theorem's quantities and conditions on a case, re-evaluable with other gains.
+
+    Parameters
+    ----------
+    check : CheckReport
+    result : TheoremResult
+        One theorem of ``check``.
+    """
+
+    def __init__(self, check: CheckReport, result: TheoremResult) -> None:
+        self.theorem = result.theorem
+        self.result = result
+        self.case = check.case
+        self.base = base_values(check)
+        self.scalars: dict[str, float] = {}
+        self.matrices: dict[str, np.ndarray] = {}
+        self.written_as_scalar: set[str] = set()
+        # an m x m gain written as a scalar needs the theorem's parameter count, which for
+        # dcal derives the regressor (seconds of sympy); it is sized only if a formula uses it
+        self.pending: set[str] = set()
+        for spec in self.theorem.gains:
+            if spec.size == "scalar":
+                self.scalars[spec.name] = self.case.scalar(spec.name, theorem=self.theorem.id)
+                continue
+            written = self.case.gains[spec.name]
+            if written.ndim == 0:
+                self.written_as_scalar.add(spec.name)
+            if spec.size == "m" and written.ndim == 0:
+                self.pending.add(spec.name)
+            else:
+                size = self.case.model.n if spec.size == "n" else len(written)
+                self.matrices[spec.name] = self.case.gain(spec.name, size, theorem=self.theorem.id)
+        self.derived = {x.id for x in self.theorem.quantities}
+        self.current = self.quantities()
+
+    def _on_demand(self, evaluate: Callable[[], _T]) -> _T:
+        """Run ``evaluate``, sizing the pending gains it turns out to need."""
+        while True:
+            try:
+                return evaluate()
+            except KeyError as exc:
+                name = exc.args[0] if exc.args else None
+                if name not in self.pending:
+                    raise
+                size = self.theorem.parameter_count(self.case)
+                self.matrices[name] = self.case.gain(name, size, theorem=self.theorem.id)
+                self.pending.discard(name)
+
+    def quantities(
+        self,
+        scalars: dict[str, float] | None = None,
+        matrices: dict[str, np.ndarray] | None = None,
+    ) -> Quantities:
+        """Gains (the case's, with the given replacements) and every derived quantity."""
+        q = Quantities(self.base)
+        for name, value in (self.scalars | (scalars or {})).items():
+            q[name] = Value.exact(value)
+        for quantity in self.theorem.quantities:
+
+            def derive(quantity=quantity) -> Value:
+                q.matrices = self.matrices | (matrices or {})
+                return Value.of(quantity.formula(q))
+
+            q[quantity.id] = self._on_demand(derive)
+        return q
+
+    def condition(self, condition_id: str) -> Condition:
+        """The catalogue entry of a condition."""
+        return next(c for c in self.theorem.conditions if c.id == condition_id)
+
+    def evaluate(self, q: Quantities, condition: Condition) -> tuple[str, Value]:
+        """Certified verdict and margin of one condition on ``q``."""
+
+        def sides() -> tuple[Value, Value]:
+            for name, matrix in self.matrices.items():
+                q.matrices.setdefault(name, matrix)
+            return Value.of(condition.lhs(q)), Value.of(condition.rhs(q))
+
+        lhs, rhs = self._on_demand(sides)
+        verdict, margin, _ = verdict_of(lhs, rhs, condition.relation)
+        return verdict, margin
+
+    def verdict(self, q: Quantities, condition: Condition) -> str:
+        """Certified verdict of one condition on ``q``."""
+        return self.evaluate(q, condition)[0]
+
+    @property
+    def consistent(self) -> bool:
+        """True when re-evaluation reproduces every verdict of the check."""
+        return all(
+            self.verdict(self.current, self.condition(c.id)) == c.verdict
+            for c in self.result.conditions
+        )
+
+
+@dataclass(frozen=True)
+class Remedy:
+    """One change that makes a failed condition hold.
+
+    Attributes
+    ----------
+    variable : str
+        Gain (as named in the case file) or derived quantity.
+    kind : {"gain", "matrix", "quantity"}
+        A scalar gain, a matrix gain scaled by a factor, or a derived quantity.
+    direction : {"raise", "lower"}
+    value : float
+        The new value (gain, quantity) or the factor (matrix gain), rounded outward.
+    further : bool
+        Whether the condition also holds further in that direction (checked
+        at a factor 2 and 10 beyond), which is what "at least" promises.
+    breaks : tuple of str
+        Conditions of the theorem that hold now and would not after this change alone.
+    text : str
+    """
+
+    variable: str
+    kind: Literal["gain", "matrix", "quantity"]
+    direction: Literal["raise", "lower"]
+    value: float
+    further: bool
+    breaks: tuple[str, ...]
+    text: str
+
+
+@dataclass(frozen=True)
+class Advice:
+    """What a failed or undecided condition needs."""
+
+    theorem: str
+    condition: str
+    verdict: str
+    text: str
+    remedies: tuple[Remedy, ...]
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def _side(v: Value) -> str:
+    if _fmt(v.lo) == _fmt(v.hi):
+        return _fmt(v.est)
+    return f"{_fmt(v.est)} (certified [{_fmt(v.lo)}, {_fmt(v.hi)}])"
+
+
+def _round_outward(x: float, x0: float, up: bool, digits: int) -> float:
+    """``x`` rounded away from ``x0`` to ``digits`` significant digits.
+
+    Digits of ``x`` itself, unless ``x`` is tiny next to the change it asks
+    for (a margin crossing 0), where digits of the change are taken so that
+    the threshold reads 1e-05 rather than 7.78e-62.
+    """
+    if not math.isfinite(x) or x == x0:
+        return x
+    change = abs(x - x0)
+    scale = abs(x) if abs(x) >= 1e-3 * change else change
+    step = 10.0 ** (math.floor(math.log10(scale)) - digits + 1)
+    k = math.ceil(x / step) if up else math.floor(x / step)
+    return float(f"{k * step:.{digits + 3}g}")
+
+
+def _candidates(x0: float, up: bool, multiplicative: bool) -> Iterator[float]:
+    scale = max(abs(x0), 1.0)
+    for k in range(1, _STEPS + 1):
+        if multiplicative:
+            yield x0 * 2.0**k if up else x0 / 2.0**k
+        else:
+            yield x0 + scale * (2.0 ** (k - 4)) * (1 if up else -1)
+
+
+def _threshold(
+    evaluate: Callable[[float], tuple[str, Value]], x0: float, up: bool, multiplicative: bool
+) -> float | None:
+    """Nearest value from ``x0`` in one direction at which the condition holds, rounded outward.
+
+    None when none is found within :data:`_STEPS` doublings, or when the
+    first two steps leave the margin exactly where it was (the variable
+    does not enter it, or not in that direction).
+    """
+
+    def holds(x: float) -> bool:
+        return evaluate(x)[0] == "holds"
+
+    reference = evaluate(x0)[1]
+    previous = x0
+    for k, x in enumerate(_candidates(x0, up, multiplicative)):
+        verdict, margin = evaluate(x)
+        if verdict == "holds":
+            bad, good = previous, x
+            break
+        if k == 1 and margin == reference and evaluate(previous)[1] == reference:
+            return None
+        previous = x
+    else:
+        return None
+    # bisection to far below the rounding that follows; each step re-derives the theorem
+    while abs(good - bad) > _RESOLUTION * max(abs(good), abs(good - x0)):
+        middle = (bad + good) / 2
+        if holds(middle):
+            good = middle
+        else:
+            bad = middle
+    for digits in (3, 6):
+        rounded = _round_outward(good, x0, up, digits)
+        if holds(rounded):
+            return rounded
+    return good
+
+
+def _further(holds: Callable[[float], bool], x0: float, x: float, up: bool, mult: bool) -> bool:
+    if mult:
+        return all(holds(x * f if up else x / f) for f in (2.0, 10.0))
+    return all(holds(x + f * (x - x0)) for f in (1.0, 9.0))
+
+
+def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
+    condition = model.condition(result.id)
+    others = [c for c in model.result.conditions if c.id != result.id and c.verdict == "holds"]
+    remedies = []
+    for name in condition.needs:
+        if name in model.scalars:
+            kind, x0, mult = "gain", model.scalars[name], True
+
+            def build(x: float, name=name) -> Quantities:
+                return model.quantities(scalars={name: x})
+
+        elif name in model.matrices:
+            kind, x0, mult = "matrix", 1.0, True
+
+            def build(x: float, name=name) -> Quantities:
+                return model.quantities(matrices={name: model.matrices[name] * x})
+
+        elif name in model.derived:
+            kind, x0 = "quantity", model.current[name].est
+            mult = x0 > 0
+
+            def build(x: float, name=name) -> Quantities:
+                q = Quantities(model.current, model.current.matrices)
+                q[name] = Value.exact(x)
+                return q
+
+        else:
+            continue
+
+        def evaluate(x: float, build=build) -> tuple[str, Value]:
+            return model.evaluate(build(x), condition)
+
+        def holds(x: float, build=build) -> bool:
+            return evaluate(x)[0] == "holds"
+
+        for up in (True, False):
+            x = _threshold(evaluate, x0, up, mult)
+            if x is None:
+                continue
+            further = _further(holds, x0, x, up, mult)
+            q = build(x)
+            breaks = tuple(
+                c.id for c in others if model.verdict(q, model.condition(c.id)) != "holds"
+            )
+            remedies.append(_remedy(model, name, kind, up, x, further, breaks))
+    return remedies
+
+
+def _remedy(
+    model: TheoremModel,
+    name: str,
+    kind: Literal["gain", "matrix", "quantity"],
+    up: bool,
+    x: float,
+    further: bool,
+    breaks: tuple[str, ...],
+) -> Remedy:
+    direction = "raise" if up else "lower"
+    bound = ("at least " if up else "at most ") if further else ""
+    if kind == "matrix" and name in model.written_as_scalar:
+        value = float(model.matrices[name][0, 0]) * x
+        text = f"{direction} {name} to {bound}{_fmt(value)}"
+    elif kind == "matrix":
+        text = f"scale {name} by a factor of {bound}{_fmt(x)}"
+    elif kind == "gain":
+        text = f"{direction} {name} to {bound}{_fmt(x)}"
+    else:
+        text = f"{'bring' if not up else 'raise'} {name} to {bound}{_fmt(x)}"
+        text += " (a derived quantity: the dynamics or other gains must move it)"
+    if not further:
+        text += " (this value; beyond it the condition was not seen to hold)"
+    if breaks:
+        text += f"; on its own this makes {', '.join(breaks)} fail"
+    return Remedy(name, kind, direction, x, further, breaks, text)
+
+
+def _statement(result: ConditionResult) -> str:
+    relation = "exceed" if result.relation == ">" else "reach"
+    if result.verdict == "undecided":
+        return (
+            f"{result.id} is undecided: the margin lies in [{_fmt(result.margin.lo)}, "
+            f"{_fmt(result.margin.hi)}], which contains 0"
+            + (f"; {result.note.removeprefix('undecided: ')}" if result.note else "")
+        )
+    text = (
+        f"{result.id} fails: the left side {_side(result.lhs)} must {relation} "
+        f"the right side {_side(result.rhs)}"
+    )
+    if result.tight:
+        return text + " (they are equal, and the inequality is strict)"
+    return text + f", short by {_fmt(-result.margin.est)}"
+
+
+def advise(check: CheckReport) -> list[Advice]:
+    """Advice for every condition of ``check`` that does not hold.
+
+    Parameters
+    ----------
+    check : CheckReport
+
+    Returns
+    -------
+    list of Advice
+        In the order of the theorems and their conditions.  Remedies are
+        searched only where re-evaluating the theorem reproduces the
+        check's verdicts (so a threshold is never computed on formulas
+        other than those that decided the verdict).
+    """
+    advice = []
+    for result in check.theorems:
+        failing = [c for c in result.conditions if c.verdict != "holds"]
+        if not failing:
+            continue
+        model = TheoremModel(check, result)
+        searchable = model.consistent
+        for c in failing:
+            remedies = tuple(_remedies(model, c)) if searchable and c.verdict == "fails" else ()
+            advice.append(Advice(result.id, c.id, c.verdict, _statement(c), remedies))
+    return advice

@@ -1,0 +1,675 @@
+"""Assemble a report: check the case, gather provenance, render the one HTML document.
+
+:func:`build_report` runs the checks (or takes results already computed),
+turns them into the context of the Jinja2 template ``templates/report.html.j2``
+shipped inside the package, and returns a :class:`Report` holding the HTML
+and the same content as plain data.  The HTML is self-contained: the
+stylesheet is inlined, every equation and figure is an inline SVG drawn by
+matplotlib, and nothing refers to a file or a network address, so the page
+opens offline and WeasyPrint prints it to the PDF unchanged.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import importlib.metadata
+import math
+import os
+import platform
+import re
+import shlex
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import jinja2
+import numpy as np
+from markupsafe import Markup
+
+from verify.case import Case, load_case
+from verify.check import CheckReport, check_case
+from verify.errors import InputError
+from verify.model.files import file_sha256
+from verify.properties import PropertyReport, check_properties
+from verify.report.advice import Advice, advise
+from verify.report.equations import MathRenderer, expression_latex
+from verify.report.svg import inline_svg
+
+if TYPE_CHECKING:
+    from verify.simulate import SimulationResult
+
+__all__ = ["Report", "build_report"]
+
+TOOLKIT = "verify"
+
+_ENV = jinja2.Environment(
+    loader=jinja2.PackageLoader("verify.report", "templates"),
+    autoescape=jinja2.select_autoescape(["html", "j2"], default_for_string=True),
+    undefined=jinja2.StrictUndefined,
+    trim_blocks=True,
+    lstrip_blocks=True,
+)
+
+
+@dataclass(frozen=True)
+class Report:
+    """A built report: the HTML document and the data it shows.
+
+    Attributes
+    ----------
+    case : Case
+    html : str
+        The self-contained HTML document (also the source of the PDF).
+    data : dict
+        The report's content as JSON types: ``case``, ``summary`` (verdicts,
+        tightest margins and the advice), ``provenance``, ``check``
+        (:meth:`CheckReport.to_json`), ``properties``, ``simulation`` (a list
+        of :meth:`SimulationResult.to_json`, or None when not simulated) and
+        ``simulation_skipped`` (the theorems the simulator could not run, why).
+    check : CheckReport
+    properties : PropertyReport
+    simulations : tuple of SimulationResult
+    seconds : float
+        Wall-clock time of :func:`build_report`, checks included.
+    """
+
+    case: Case
+    html: str
+    data: dict[str, Any]
+    check: CheckReport
+    properties: PropertyReport
+    simulations: tuple[SimulationResult, ...]
+    seconds: float
+
+
+# -- formatting -----------------------------------------------------------------
+
+
+def _num(x: float | None, digits: int = 6) -> str:
+    """A number as the report prints it (six significant digits, infinities spelled)."""
+    if x is None:
+        return "-"
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return f"{x + 0.0:.{digits}g}"  # + 0.0 turns -0.0 into 0.0
+
+
+def _interval(lo: float, hi: float) -> str:
+    """``[lo, hi]``, or one number when the ends agree to the digits printed."""
+    low, high = _num(lo), _num(hi)
+    return low if low == high else f"[{low}, {high}]"
+
+
+def _gain_text(value: np.ndarray) -> str:
+    """A gain as written in the case: scalar (times I), diagonal list, or rows."""
+    if value.ndim == 0:
+        return _num(float(value))
+    if value.ndim == 1:
+        return "diag(" + ", ".join(_num(v) for v in value) + ")"
+    return "[" + "; ".join(", ".join(_num(v) for v in row) for row in value) + "]"
+
+
+# -- provenance -------------------------------------------------------------------
+
+
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
+def _versions() -> list[tuple[str, str]]:
+    """The toolkit's own version and those of its declared (non-extra) dependencies."""
+    rows = [(TOOLKIT, importlib.metadata.version(TOOLKIT))]
+    for requirement in importlib.metadata.requires(TOOLKIT) or []:
+        if "extra ==" in requirement:
+            continue
+        match = _NAME.match(requirement)
+        if match is None:
+            continue
+        name = match.group(0)
+        try:
+            rows.append((name, importlib.metadata.version(name)))
+        except importlib.metadata.PackageNotFoundError:
+            rows.append((name, "not installed"))
+    return rows
+
+
+def _provenance(case: Case, command: str | None, simulated: str) -> dict[str, Any]:
+    model = case.model
+    files = [{"role": "case", "path": str(case.path), "sha256": case.sha256}]
+    if model.path is not None:
+        files.append(
+            {"role": "model", "path": str(model.path), "sha256": file_sha256(Path(model.path))}
+        )
+    return {
+        "versions": [{"name": n, "version": v} for n, v in _versions()],
+        "python": f"{platform.python_implementation()} {platform.python_version()}",
+        "platform": platform.platform(),
+        "files": files,
+        "command": command if command is not None else shlex.join(sys.argv),
+        "date": dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
+        "simulation": simulated,
+    }
+
+
+# -- sections ---------------------------------------------------------------------
+
+
+def _summary(check: CheckReport, advice: list[Advice]) -> dict[str, Any]:
+    theorems = []
+    for t in check.theorems:
+        tight = t.tightest
+        theorems.append(
+            {
+                "id": t.id,
+                "title": t.theorem.title,
+                "verdict": t.verdict,
+                "tightest": None
+                if tight is None
+                else {
+                    "id": tight.id,
+                    "verdict": tight.verdict,
+                    "margin": tight.margin.lo,
+                    "relative": tight.to_json()["relative_margin"],
+                },
+            }
+        )
+    assumptions = [
+        {"theorem": t.id, "id": a.id, "verdict": a.verdict, "detail": a.detail}
+        for t in check.theorems
+        for a in t.assumptions
+        if a.verdict != "holds"
+    ]
+    audit = {v: sum(a.verdict == v for a in check.audit) for v in ("valid", "invalid", "undecided")}
+    failed = [t.id for t in check.theorems if t.verdict == "fails"]
+    open_ = [t.id for t in check.theorems if t.verdict == "undecided"]
+    if not failed and not open_:
+        headline = "Every theorem holds for these gains."
+    else:
+        parts = []
+        if failed:
+            parts.append(f"{', '.join(failed)} {'fails' if len(failed) == 1 else 'fail'}")
+        if open_:
+            parts.append(f"{', '.join(open_)} undecided")
+        headline = "; ".join(parts) + "."
+    return {
+        "headline": headline,
+        "holds": check.holds,
+        "theorems": theorems,
+        "assumptions": assumptions,
+        "advice": _grouped(advice),
+        "audit": audit if check.audit else None,
+    }
+
+
+def _grouped(advice: list[Advice]) -> list[dict[str, Any]]:
+    """The advice, with the theorems that share a condition word for word listed together.
+
+    The laws of one paper often share their conditions (Sadegh et al.'s
+    four laws all carry the DCCL conditions), and one item per theorem
+    would repeat the same sentence.
+    """
+    groups: dict[tuple, dict[str, Any]] = {}
+    for a in advice:
+        remedies = [r.text for r in a.remedies]
+        key = (a.condition, a.verdict, a.text, tuple(remedies))
+        if key in groups:
+            groups[key]["theorems"].append(a.theorem)
+            continue
+        groups[key] = {
+            "theorems": [a.theorem],
+            "condition": a.condition,
+            "verdict": a.verdict,
+            "text": a.text,
+            "remedies": remedies,
+        }
+    return list(groups.values())
+
+
+def _model_view(case: Case, render: MathRenderer) -> dict[str, Any]:
+    model = case.model
+    entries = []
+    for label, matrix in (("M", model.M), ("C", model.C), ("G", model.G)):
+        rows = []
+        for i in range(matrix.rows):
+            for j in range(matrix.cols):
+                index = f"{i + 1}" if matrix.cols == 1 else f"{i + 1}{j + 1}"
+                latex = f"{label}_{{{index}}} = {expression_latex(matrix[i, j], model)}"
+                rows.append(render(latex))
+        entries.append({"label": label, "rows": rows})
+    trajectory = [
+        render(f"q_{{d,{i + 1}}}(t) = {expression_latex(e)}")
+        for i, e in enumerate(case.trajectory.q)
+    ]
+    env = case.envelope
+    envelope = []
+    if env.joints is not None:
+        envelope.append(("joints", ", ".join(_interval(*b) for b in env.joints)))
+    if env.velocity is not None:
+        envelope.append(("velocity", ", ".join(_interval(*b) for b in env.velocity)))
+    if env.velocity_margin is not None:
+        envelope.append(("velocity margin", _num(env.velocity_margin)))
+    envelope.append(("parameters", env.parameters))
+    d = case.disturbance
+    disturbance = [("kind", d.kind)]
+    if d.kind == "friction":
+        disturbance += [
+            ("c1 (Coulomb)", ", ".join(_num(v) for v in d.c1)),
+            ("c2 (viscous)", ", ".join(_num(v) for v in d.c2)),
+        ]
+        if d.l is not None:
+            disturbance += [("l", _num(d.l)), ("K", _num(d.K))]
+    elif d.kind == "tayebi":
+        disturbance += [("amplitude", _num(d.amplitude)), ("seed", str(d.seed))]
+    if d.description:
+        disturbance.append(("description", d.description))
+    initial = [("policy", case.initial_policy)]
+    if case.initial_q is not None:
+        initial.append(("q(0)", ", ".join(_num(v) for v in case.initial_q)))
+    if case.initial_qd is not None:
+        initial.append(("qdot(0)", ", ".join(_num(v) for v in case.initial_qd)))
+    return {
+        "name": model.name,
+        "title": model.title,
+        "source": model.source,
+        "form": model.form,
+        "c_origin": model.c_origin,
+        "notes": list(model.notes),
+        "joints": [
+            {
+                "name": j.name,
+                "velocity": j.velocity,
+                "kind": j.kind,
+                "range": _interval(j.lower, j.upper),
+            }
+            for j in model.joints
+        ],
+        "parameters": [
+            {
+                "name": p.name,
+                "nominal": _num(float(p.nominal)),
+                "interval": _interval(float(p.lower), float(p.upper)),
+                "unit": p.unit,
+                "description": p.description,
+            }
+            for p in model.parameters
+        ],
+        "entries": entries,
+        "case": {
+            "facts": _case_facts(case, envelope, disturbance, initial),
+            "trajectory": trajectory,
+            "notes": list(case.notes),
+        },
+    }
+
+
+def _case_facts(case: Case, envelope, disturbance, initial) -> list[tuple[str, str]]:
+    theorems = ", ".join(case.theorems)
+    if case.base_law:
+        theorems += f" (base law {case.base_law})"
+    facts = [
+        ("title", case.title),
+        ("source", case.source),
+        ("theorems", theorems),
+        ("gains", "; ".join(f"{k} = {_gain_text(v)}" for k, v in case.gains.items())),
+        ("horizon", f"T = {_num(case.trajectory.T)} s"),
+    ]
+    facts += [(f"envelope: {k}", v) for k, v in envelope]
+    facts += [(f"disturbance: {k}", v) for k, v in disturbance]
+    facts += [(f"initial: {k}", v) for k, v in initial]
+    if case.reported:
+        facts.append(("reported", "; ".join(f"{k} = {_num(v)}" for k, v in case.reported.items())))
+    return facts
+
+
+def _properties_view(properties: PropertyReport) -> list[dict[str, Any]]:
+    rows = []
+    for pid, p in properties.properties.items():
+        verdict = {True: "holds", False: "fails", None: "n/a"}[p.holds]
+        rows.append(
+            {
+                "id": pid,
+                "verdict": verdict,
+                "method": "exact" if p.exact else "sampled",
+                "max_residual": _num(p.max_residual),
+                "detail": p.detail,
+                "residual": sorted(p.residual.items()),
+            }
+        )
+    return rows
+
+
+def _constants_view(check: CheckReport) -> list[dict[str, Any]]:
+    return [
+        {
+            "name": name,
+            "interval": f"[{_num(b.lower)}, {_num(b.upper)}]",
+            "estimate": _num(b.estimate),
+            "gap": _num(b.gap, 3),
+            "witness": ", ".join(f"{k} = {_num(v)}" for k, v in b.witness.items()),
+            "method": b.method,
+            "seconds": f"{b.seconds:.3f}",
+            "stopped_by": b.stopped_by,
+        }
+        for name, b in check.constants.items()
+    ]
+
+
+def _theorem_views(check: CheckReport, render: MathRenderer) -> list[dict[str, Any]]:
+    views = []
+    for t in check.theorems:
+        theorem = t.theorem
+        gains = []
+        for spec in theorem.gains:
+            value = check.case.gains.get(spec.name)
+            gains.append(
+                {
+                    "name": spec.name,
+                    "math": render(spec.latex) if spec.latex else None,
+                    "description": spec.description,
+                    "requirement": spec.requirement or "",
+                    "value": _gain_text(value) if value is not None else "-",
+                }
+            )
+        quantities = [
+            {
+                "id": quantity.id,
+                "math": render(quantity.latex),
+                "source": quantity.source,
+                "interval": _interval(t.quantities[quantity.id].lo, t.quantities[quantity.id].hi),
+                "estimate": _num(t.quantities[quantity.id].est),
+            }
+            for quantity in theorem.quantities
+            if quantity.id in t.quantities
+        ]
+        assumptions = [
+            {
+                "id": a.id,
+                "math": render(a.latex),
+                "source": a.source,
+                "verdict": a.verdict,
+                "detail": a.detail,
+            }
+            for a in t.assumptions
+        ]
+        conditions = []
+        for c in t.conditions:
+            numbers = c.numbers
+            conditions.append(
+                {
+                    "id": c.id,
+                    "math": render(c.latex),
+                    "numbers": render(numbers) if numbers else None,
+                    "source": c.source,
+                    "relation": c.relation,
+                    "lhs": _interval(c.lhs.lo, c.lhs.hi),
+                    "rhs": _interval(c.rhs.lo, c.rhs.hi),
+                    "margin": _interval(c.margin.lo, c.margin.hi),
+                    "relative": _num(c.to_json()["relative_margin"]),
+                    "verdict": c.verdict,
+                    "tight": c.tight,
+                    "note": c.note,
+                }
+            )
+        views.append(
+            {
+                "id": t.id,
+                "title": theorem.title,
+                "paper": theorem.paper,
+                "source": theorem.source,
+                "law": theorem.law,
+                "verdict": t.verdict,
+                "conclusion": render(theorem.conclusion),
+                "gains": gains,
+                "constants": ", ".join(theorem.constants),
+                "quantities": quantities,
+                "assumptions": assumptions,
+                "conditions": conditions,
+                "reading": list(theorem.reading),
+            }
+        )
+    return views
+
+
+# -- simulation -------------------------------------------------------------------
+
+
+def _simulate(case: Case) -> tuple[list[SimulationResult], list[str]]:
+    """Simulate every theorem of the case; the reasons for those the simulator cannot run."""
+    # imported here: the simulation stage (CasADi, a C compiler) is only needed with --simulate
+    from verify.simulate import simulate
+
+    results, skipped = [], []
+    for theorem in case.theorems:
+        try:
+            results.append(simulate(case, scheme=theorem))
+        except InputError as exc:
+            skipped.append(f"{theorem}: {exc.reason}")
+    return results, skipped
+
+
+def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
+    from verify.simulate import plot
+
+    with tempfile.TemporaryDirectory(prefix="verify-report-") as folder:
+        # in plot's order: the trials first, then the sequences over the trials
+        paths = [p for p in plot(result, folder) if p.suffix == ".svg"]
+        stem = f"{result.case}-{result.scheme}-"
+        figures = []
+        for n, path in enumerate(paths):
+            name = path.stem.removeprefix(stem)
+            label = f"{result.title}: {name.replace('-', ' ')}"
+            svg = inline_svg(path.read_bytes(), f"f{index}-{n}-", label=label)
+            figures.append(
+                {"name": name, "svg": Markup(svg.replace("<svg ", '<svg class="figure" ', 1))}
+            )
+    return figures
+
+
+def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
+    integ = result.integrator
+    tolerances = integ.get("tolerances") or []
+    rises = {r["k"]: r for r in result.increases}
+    trials = []
+    for i, t in enumerate(result.trials):
+        rise = rises.get(t.k)
+        trials.append(
+            {
+                "k": t.k,
+                "error": ", ".join(_num(v) for v in t.error_sup),
+                "velocity_error": ", ".join(_num(v) for v in t.velocity_error_sup),
+                "lyapunov": _num(t.lyapunov),
+                "tolerance": _num(tolerances[i]) if i < len(tolerances) else "-",
+                "rise": "" if rise is None else _num(rise["rise"]),
+                "significant": bool(rise and rise.get("significant")),
+            }
+        )
+    substeps = integ.get("substeps") or []
+    integrator = [
+        ("method", str(integ.get("method"))),
+        ("step", f"{_num(integ.get('step'))} s"),
+        ("substeps per step", f"{min(substeps)} to {max(substeps)}" if substeps else "-"),
+        (
+            "sign smoothed",
+            f"saturation of width eps = {_num(integ['eps'])}: {', '.join(integ['smoothed'])}"
+            if integ.get("eps") is not None
+            else "no sign term smoothed",
+        ),
+        ("half-step deviation (state)", _num(integ.get("half_step_deviation"))),
+        (
+            "CVODES check",
+            f"trials {', '.join(str(k) for k in integ.get('cvodes_trials') or []) or 'none'}, "
+            f"tolerance {_num(integ.get('cvodes_tolerance'))}",
+        ),
+        ("CVODES deviation (state)", _num(integ.get("cvodes_deviation"))),
+        ("CVODES deviation (positions)", _num(integ.get("cvodes_position_deviation"))),
+        ("CVODES deviation (Lyapunov-like value)", _num(integ.get("cvodes_lyapunov_deviation"))),
+        ("largest per-trial tolerance of the verdict", _num(integ.get("tolerance"))),
+    ]
+    if integ.get("cvodes_error"):
+        integrator.append(("CVODES error", str(integ["cvodes_error"])))
+    constants = result.settings.get("constants", {})
+    if constants:
+        integrator.append(
+            (
+                "model constants of the Lyapunov-like value",
+                ", ".join(f"{k} = {_num(v)}" for k, v in constants.items()),
+            )
+        )
+    if result.lyapunov_nonincreasing:
+        verdict = "non-increasing"
+        detail = (
+            "every rise of the sequence stays within the integration tolerance of its trials"
+            if result.increases
+            else "the sequence never rose"
+        )
+    else:
+        verdict = "increasing"
+        detail = f"largest rise {_num(result.max_increase)} exceeds the integration tolerance"
+    return {
+        "scheme": result.scheme,
+        "equations": result.equations,
+        "joints": ", ".join(result.joints),
+        "completed": len(result.trials),
+        "requested": result.requested,
+        "diverged": None
+        if result.diverged is None
+        else f"trial {result.diverged.trial} at t = {_num(result.diverged.time)} s: "
+        f"{result.diverged.reason}",
+        "verdict": verdict,
+        "detail": detail,
+        "max_increase": _num(result.max_increase),
+        "trials": trials,
+        "integrator": integrator,
+        "seconds": f"{result.seconds:.1f}",
+        "figures": _figures(result, index),
+    }
+
+
+# -- the report ---------------------------------------------------------------------
+
+
+def _stylesheet() -> Markup:
+    return Markup(_ENV.loader.get_source(_ENV, "report.css")[0])
+
+
+def build_report(
+    case: Case | str | os.PathLike[str],
+    *,
+    simulate: bool | None = None,
+    command: str | None = None,
+    check: CheckReport | None = None,
+    properties: PropertyReport | None = None,
+    tol: float = 1e-3,
+) -> Report:
+    """Check a case and build its report.
+
+    Parameters
+    ----------
+    case : Case, or a bundled case name or case file path
+    simulate : bool, optional
+        Simulate the case's schemes and show the figures; default: when the
+        case has a ``[simulation]`` table.
+    command : str, optional
+        The command line to record; default the running process's arguments.
+    check : CheckReport, optional
+        Results of :func:`verify.check.check_case` for ``case``, to reuse.
+    properties : PropertyReport, optional
+        Results of :func:`verify.properties.check_properties` for the case's
+        model, to reuse.
+    tol : float
+        Relative gap of the constants when ``check`` is computed here.
+
+    Returns
+    -------
+    Report
+
+    Raises
+    ------
+    InputError
+        For a case the checks cannot take.  A theorem the simulator cannot
+        run raises nothing: the report says why it was not simulated.
+    ValueError
+        When ``check`` or ``properties`` belong to another case or model.
+    """
+    start = time.perf_counter()
+    if not isinstance(case, Case):
+        case = load_case(case)
+    if check is None:
+        check = check_case(case, tol=tol)
+    elif check.case is not case:
+        raise ValueError("check was computed for another case")
+    if properties is None:
+        properties = check_properties(case.model)
+    elif properties.model != case.model.name:
+        raise ValueError("properties were computed for another model")
+    run = bool(case.simulation) if simulate is None else simulate
+    if not run:
+        simulated = (
+            "not run (the case has no [simulation] table)"
+            if simulate is None
+            else "not run (switched off: --no-simulate)"
+        )
+        simulations, skipped = [], []
+    else:
+        simulations, skipped = _simulate(case)
+        simulated = f"run for {', '.join(r.scheme for r in simulations) or 'no scheme'}"
+    math_renderer = MathRenderer()
+    advice = advise(check)
+    summary = _summary(check, advice)
+    provenance = _provenance(case, command, simulated)
+    context = {
+        "title": case.title,
+        "case_name": case.name,
+        "stylesheet": _stylesheet(),
+        "summary": summary,
+        "provenance": provenance,
+        "dependencies": ", ".join(
+            f"{v['name']} {v['version']}" for v in provenance["versions"][1:]
+        ),
+        "check": {
+            "tol": _num(check.tol),
+            "seconds": f"{check.seconds:.2f}",
+            "assumptions_made": list(check.assumptions_made),
+        },
+        "model": _model_view(case, math_renderer),
+        "properties": _properties_view(properties),
+        "property_sampling": f"{properties.samples} samples, seed {properties.seed}",
+        "constants": _constants_view(check),
+        "audit": [
+            {
+                "name": a.name,
+                "reported": _num(a.reported),
+                "kind": a.kind,
+                "verdict": a.verdict,
+                "detail": a.detail,
+            }
+            for a in check.audit
+        ],
+        "theorems": _theorem_views(check, math_renderer),
+        "simulations": [_simulation_view(r, i) for i, r in enumerate(simulations)] if run else None,
+        "simulation_skipped": skipped,
+    }
+    html = _ENV.get_template("report.html.j2").render(context)
+    data = {
+        "case": case.name,
+        "summary": summary,
+        "provenance": provenance,
+        "check": check.to_json(),
+        "properties": properties.to_json(),
+        "simulation": [r.to_json() for r in simulations] if run else None,
+        "simulation_skipped": skipped,
+    }
+    return Report(
+        case=case,
+        html=html,
+        data=data,
+        check=check,
+        properties=properties,
+        simulations=tuple(simulations),
+        seconds=time.perf_counter() - start,
+    )
