@@ -233,6 +233,37 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if result.finished and result.lyapunov_nonincreasing else 1
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from verify.report import (
+        build_report,
+        report_paths,
+        write_bundled_reports,
+        write_html,
+        write_pdf,
+    )
+
+    command = " ".join(["verify", *sys.argv[1:]]) if sys.argv else "verify report"
+    if args.all:
+        if args.case or args.html or args.pdf:
+            raise InputError("<command line>", "--all", "takes no CASE, --html or --pdf")
+        for path in write_bundled_reports(simulate=args.simulate, command=command):
+            print(f"wrote {path}")
+        return 0
+    if not args.case:
+        raise InputError("<command line>", "CASE", "name a case, or give --all")
+    from verify.case import load_case
+
+    case = load_case(args.case)
+    html, pdf = report_paths(case.name, args.html, args.pdf)
+    report = build_report(case, simulate=args.simulate, command=command)
+    for path, write in ((html, write_html), (pdf, write_pdf)):
+        if path is not None:
+            print(f"wrote {write(report, path)}")
+    verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.check.theorems)
+    print(f"{case.name}: {verdicts} ({report.seconds:.1f} s)")
+    return 0
+
+
 def _check_text(report) -> str:
     case = report.case
     out = [f"{case.name}: {case.title}", f"model: {case.model.name}"]
@@ -370,6 +401,23 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("report", help="write the HTML and PDF report of a case")
+    p.add_argument("case", nargs="?", help="bundled case name or path to a case file")
+    p.add_argument("--html", metavar="FILE", help="write the HTML here")
+    p.add_argument("--pdf", metavar="FILE", help="write the PDF here")
+    p.add_argument(
+        "--simulate",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="include the simulation (default: when the case has [simulation])",
+    )
+    p.add_argument(
+        "--all",
+        action="store_true",
+        help="regenerate the reports of every bundled case under reports/",
+    )
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("properties", help="check the structural properties of a model")
     p.add_argument("model", help="bundled model name or path to a model file")

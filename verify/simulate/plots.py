@@ -64,7 +64,8 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
             ax.set_xlabel("time t [s]")
             ax.set_ylabel(f"{what} [{unit}]")
             ax.legend(loc="best", fontsize="small")
-    figure.suptitle(f"{result.title}: {what}s, first and last trial", fontsize="medium")
+    plural = {"position": "positions", "velocity": "velocities"}.get(what, what)
+    figure.suptitle(f"{result.title}: {plural}, first and last trial", fontsize="medium")
     return figure
 
 
