@@ -72,3 +72,36 @@ def test_hostile_model_file(capsys, tmp_path, monkeypatch):
 def test_debug_shows_traceback(capsys):
     with pytest.raises(Exception, match="unknown model"):
         main(["--debug", "properties", "no-such-model"])
+
+
+def test_simulate_json(capsys):
+    assert main(["simulate", "tayebi-thm3", "--iterations", "2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data) >= {
+        "case",
+        "scheme",
+        "iterations",
+        "lyapunov_nonincreasing",
+        "max_increase",
+        "integrator",
+        "seconds",
+    }
+    assert [i["k"] for i in data["iterations"]] == [1, 2]
+
+
+def test_simulate_unknown_scheme_is_input_error(capsys):
+    assert main(["simulate", "tayebi-thm3", "--scheme", "dccl"]) == 2
+    assert "--scheme" in capsys.readouterr().err
+
+
+def test_report_html_only(capsys, tmp_path):
+    target = tmp_path / "out" / "r.html"
+    target.parent.mkdir()
+    assert main(["report", "tayebi-thm2", "--no-simulate", "--html", str(target)]) == 0
+    assert target.read_text().startswith("<!DOCTYPE html>")
+    assert sorted(p.name for p in target.parent.iterdir()) == ["r.html"]
+    assert "ailc-2: holds" in capsys.readouterr().out
+
+
+def test_report_needs_a_case(capsys):
+    assert main(["report"]) == 2
