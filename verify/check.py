@@ -47,8 +47,10 @@ __all__ = [
     "base_values",
     "case_constants",
     "check_case",
+    "derive_quantities",
     "envelope_of",
     "validate_case",
+    "validate_gains",
 ]
 
 # Constants that enter the theorems as lower bounds (the rest are upper bounds).
@@ -215,8 +217,15 @@ class CheckReport:
 # -- gains --------------------------------------------------------------------
 
 
-def _gains(case: Case, theorem: Theorem, q: Quantities) -> None:
-    """Validate the gains of a theorem and put them into ``q``."""
+def validate_gains(case: Case, theorem: Theorem, q: Quantities) -> None:
+    """Validate the gains of a theorem and put them into ``q`` (scalars as Values, matrices).
+
+    Raises
+    ------
+    InputError
+        For a gain missing, of the wrong size, not symmetric or not as definite as the law
+        requires.
+    """
     file = str(case.path)
     for spec in theorem.gains:
         field_name = f"gains.{spec.name}"
@@ -421,22 +430,23 @@ def _most_sensitive(
             continue
         trial = Quantities(q, q.matrices)
         trial[name] = Value.exact(q[name].est)
-        _derive(theorem, trial)
+        derive_quantities(theorem, trial)
         margin = Value.of(condition.lhs(trial)) - Value.of(condition.rhs(trial))
         if margin.width < best_width:
             best, best_width = name, margin.width
     return best
 
 
-def _derive(theorem: Theorem, q: Quantities) -> None:
+def derive_quantities(theorem: Theorem, q: Quantities) -> None:
+    """Evaluate the theorem's derived quantities, in order, into ``q``."""
     for quantity in theorem.quantities:
         q[quantity.id] = Value.of(quantity.formula(q))
 
 
 def _evaluate(theorem: Theorem, case: Case, values: dict[str, Value], evidence: Evidence):
     q = Quantities(values)
-    _gains(case, theorem, q)
-    _derive(theorem, q)
+    validate_gains(case, theorem, q)
+    derive_quantities(theorem, q)
     conditions = []
     for c in theorem.conditions:
         lhs, rhs = Value.of(c.lhs(q)), Value.of(c.rhs(q))
@@ -547,7 +557,7 @@ def validate_case(case: Case, theorems: Sequence[str] | None = None) -> list[The
     ids = tuple(theorems) if theorems else case.theorems
     catalogue = [get_theorem(i, base_law=case.base_law, file=str(case.path)) for i in ids]
     for theorem in catalogue:
-        _gains(case, theorem, Quantities())
+        validate_gains(case, theorem, Quantities())
     if "hrcl" in ids:
         dt = case.scalar("dt", theorem="hrcl")
         if dt >= case.trajectory.T:

@@ -73,6 +73,10 @@ d = sigma_v - lambda_p - (4 b1 + b3)/(4 beta_1) and a = lambda_p - c,
 
     x* = ((a - d) + sqrt((a - d)^2 + 4 Q12^2)) / 2  <  a,
 
+that is (squaring, for a > 0) when d - Q12^2 / a > 0: the form the
+condition is evaluated in, because x* - a subtracts two nearly equal large
+terms when d is large, so its interval would be too wide to certify
+anything (found while tuning F_v), while d - Q12^2 / a has no cancellation;
 and lambdatilde_p = c + x*, sigmatilde_v = sigma_v - (a - x*) is the split
 that maximises the rate gamma = min(sigmabar_v, lambdabar_p) = a - x*
 (Qbar is then singular: the boundary).  The split reported backs off to
@@ -99,6 +103,7 @@ are written beta1_hrcl, beta2_hrcl here.)
 from __future__ import annotations
 
 import dataclasses
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -147,12 +152,21 @@ def _split(q: Quantities) -> tuple[float, float]:
     return c + x_mid, float(sigma_t)
 
 
-def _qbar_min_eig(q: Quantities) -> Value:
-    lam_t, sig_t = q.lambda_p_tilde.est, q.sigma_v_tilde.est
-    q11 = sig_t - q.lambda_p - (4 * q.b1 + q.b3) / (4 * q.beta1)
-    q22 = lam_t - q.c_split
-    half_gap = ((q11 - q22) / 2) ** 2 + q.Q12**2
-    return (q11 + q22) / 2 - half_gap.sqrt()
+def _qbar_11(q: Quantities) -> Value:
+    return q.sigma_v_tilde.est - q.lambda_p - (4 * q.b1 + q.b3) / (4 * q.beta1)
+
+
+def _qbar_schur(q: Quantities) -> Value:
+    # Qbar >= 0 iff Qbar_11 > 0 and the Schur complement Qbar_22 - Q12^2 / Qbar_11 >= 0; this
+    # form has no cancellation of large terms, unlike lambda_min of the 2 x 2 matrix.  Where
+    # Qbar_11 < 0 Qbar is not semidefinite, which Qbar_11 itself (negative) reports; where its
+    # sign is not certified neither is the verdict.
+    q11 = q.qbar_11
+    if q11.hi < 0:
+        return q11
+    if q11.lo <= 0:
+        return Value(-math.inf, math.inf, q11.est)
+    return q.lambda_p_tilde.est - q.c_split - q.Q12**2 / q11
 
 
 def _dccl_quantities() -> tuple[Quantity, ...]:
@@ -228,10 +242,16 @@ def _dccl_quantities() -> tuple[Quantity, ...]:
             lambda q: Value.exact(_split(q)[1]),
         ),
         Quantity(
-            "qbar_min_eig",
-            r"\lambda_{\min}(\bar Q)",
+            "qbar_11",
+            r"\bar Q_{11} = \tilde\sigma_v - \lambda_p - (4 b_1 + b_3)/(4 \beta_1)",
             "(3.21) at the reported split",
-            _qbar_min_eig,
+            _qbar_11,
+        ),
+        Quantity(
+            "qbar_schur",
+            r"\bar Q_{22} - \bar Q_{12}^2 / \bar Q_{11}",
+            "(3.21) at the reported split",
+            _qbar_schur,
         ),
     )
 
@@ -283,25 +303,46 @@ _DCCL_CONDITIONS = (
         numbers=r"{sigma_n} \ge (1 + {lambda_p}) \cdot {b3}",
     ),
     Condition(
+        "split_a_positive",
+        r"a = \lambda_p - \lambda_p b_3 / (4 \bar\sigma_p^2) > 0",
+        "(3.21), derived",
+        ("lambda_p", "c_split"),
+        lambda q: q.lambda_p - q.c_split,
+        lambda q: 0.0,
+        relation=">",
+        numbers=r"a = {lambda_p} - {c_split} > 0",
+    ),
+    Condition(
         "split_exists",
         r"\exists\ \text{split (3.22)}: \bar Q \succeq 0,\ \bar\sigma_v, \bar\lambda_p > 0"
-        r"\iff \lambda_p - c > x^*",
+        r"\iff d - \bar Q_{12}^2 / a > 0",
         "(3.20)-(3.22), derived",
-        ("lambda_p", "c_split", "x_star"),
-        lambda q: q.lambda_p - q.c_split,
-        lambda q: q.x_star,
+        ("d_split", "Q12", "lambda_p", "c_split"),
+        lambda q: q.d_split - q.Q12**2 / (q.lambda_p - q.c_split),
+        lambda q: 0.0,
         relation=">",
-        numbers=r"{lambda_p} - {c_split} > x^* = {x_star}",
+        numbers=r"d - \bar Q_{12}^2 / a = {d_split} - {Q12}^2 / ({lambda_p} - {c_split}) > 0",
+    ),
+    Condition(
+        "qbar_11_positive",
+        r"\bar Q_{11}(\tilde\sigma_v) > 0",
+        "(3.21) at the reported split",
+        ("sigma_v_tilde", "b1", "b3", "beta1"),
+        lambda q: q.qbar_11,
+        lambda q: 0.0,
+        relation=">",
+        numbers=r"\bar Q_{11} = {qbar_11} > 0 \text{ at } \tilde\sigma_v = {sigma_v_tilde}",
     ),
     Condition(
         "qbar_psd",
-        r"\bar Q(\tilde\sigma_v, \tilde\lambda_p) \succeq 0",
+        r"\bar Q(\tilde\sigma_v, \tilde\lambda_p) \succeq 0 \iff "
+        r"\bar Q_{22} - \bar Q_{12}^2 / \bar Q_{11} \ge 0",
         "(3.21) at the reported split",
         ("sigma_v_tilde", "lambda_p_tilde", "b1", "b2", "b3"),
-        lambda q: q.qbar_min_eig,
+        lambda q: q.qbar_schur,
         lambda q: 0.0,
-        numbers=r"\lambda_{\min}(\bar Q) = {qbar_min_eig} \ge 0 \text{ at } "
-        r"\tilde\sigma_v = {sigma_v_tilde},\ \tilde\lambda_p = {lambda_p_tilde}",
+        numbers=r"\bar Q_{22} - \bar Q_{12}^2 / \bar Q_{11} = {qbar_schur} \ge 0 \text{ at } "
+        r"\tilde\lambda_p = {lambda_p_tilde}",
     ),
     Condition(
         "sigma_v_bar_positive",
