@@ -105,3 +105,23 @@ def test_report_html_only(capsys, tmp_path):
 
 def test_report_needs_a_case(capsys):
     assert main(["report"]) == 2
+
+
+def test_tune_writes_a_verified_case(capsys, tmp_path):
+    out = tmp_path / "tuned.toml"
+    assert main(["tune", "tayebi-thm3", "--theorem", "ailc-3", "--out", str(out)]) == 0
+    assert "verified" in capsys.readouterr().out
+    assert main(["check", str(out)]) == 0
+
+
+def test_tune_infeasible_caps_exit_1_and_write_nothing(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = ["tune", "tayebi-thm3", "--theorem", "ailc-3", "--cap", "K_D=0.5"]
+    assert main(argv) == 1
+    assert "KD_alpha_psd" in capsys.readouterr().out
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_tune_bad_cap_is_input_error(capsys):
+    assert main(["tune", "tayebi-thm3", "--theorem", "ailc-3", "--cap", "K_D"]) == 2
+    assert "--cap" in capsys.readouterr().err

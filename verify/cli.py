@@ -233,6 +233,53 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if result.finished and result.lyapunov_nonincreasing else 1
 
 
+def _caps(items: Sequence[str] | None) -> dict[str, float] | None:
+    if not items:
+        return None
+    caps = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = float("nan")
+        if not sep or not name or not (number > 0 and number < float("inf")):
+            raise InputError("<command line>", "--cap", f"expected NAME=VALUE > 0, got {item!r}")
+        caps[name] = number
+    return caps
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from verify.case import load_case
+    from verify.tune import tune, write_case
+
+    case = load_case(args.case)
+    result = tune(
+        case,
+        args.theorem,
+        objective=args.objective,
+        margin=args.margin,
+        caps=_caps(args.cap),
+        tol=_tolerance(args.tol),
+        free_lambda_p=args.free_lambda_p,
+    )
+    written = None
+    if result.verified:
+        target = args.out or f"{case.name}-{args.theorem}-tuned.toml"
+        written = write_case(result, target)
+    if args.json:
+        data = result.to_json()
+        data["written"] = str(written) if written else None
+        print(json.dumps(data, indent=2, default=str))
+    else:
+        print(result.summary())
+        if written:
+            print(f"wrote {written} (re-checked: {args.theorem} holds)")
+        else:
+            print(f"no case file written: {result.status}, not verified by a re-check")
+    return 0 if result.verified else 1
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from verify.report import (
         build_report,
@@ -401,6 +448,36 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("tune", help="find gains the checker certifies (convex programs)")
+    p.add_argument("case", help="bundled case name or path to a case file")
+    p.add_argument("--theorem", required=True, help="theorem id of the case to tune for")
+    p.add_argument(
+        "--objective",
+        default="gains",
+        help="gains (max eigenvalue), trace, torque or margin (default gains)",
+    )
+    p.add_argument(
+        "--margin",
+        type=float,
+        default=1e-3,
+        help="how strictly each condition must hold (default 1e-3)",
+    )
+    p.add_argument(
+        "--cap",
+        action="append",
+        metavar="NAME=VALUE",
+        help="largest eigenvalue allowed for a gain (repeatable)",
+    )
+    p.add_argument("--tol", type=float, default=1e-3, help="relative gap of the constants")
+    p.add_argument(
+        "--free-lambda-p", action="store_true", help="also search lambda_p (Sadegh et al.'s laws)"
+    )
+    p.add_argument(
+        "--out", metavar="FILE", help="tuned case file (default CASE-THEOREM-tuned.toml)"
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_tune)
 
     p = sub.add_parser("report", help="write the HTML and PDF report of a case")
     p.add_argument("case", nargs="?", help="bundled case name or path to a case file")

@@ -1,0 +1,848 @@
+"""Stage 6: gains the checker certifies, found by convex programs.
+
+:func:`tune` states the conditions of one theorem as a convex program over
+the gains the theorem lets an engineer choose (:mod:`verify.tune.programs`
+writes each program out), solves it with Clarabel, writes a new case file
+with only its ``[gains]`` table replaced, and re-checks that file with
+:func:`verify.check.check_case`: the re-check, not the program, has the
+final word (``verified``).
+
+Objectives
+----------
+``"gains"``
+    the smallest gains: minimise the sum over the tuned gains of their
+    largest eigenvalues (a scalar gain counts as itself);
+``"trace"``
+    minimise the sum of their traces;
+``"torque"``
+    minimise the bound ``lambda_max(K_P) e_max + lambda_max(K_D) edot_max``
+    on the law's feedback (PD) torque over the error envelope ``|e| <= e_max,
+    |edot| <= edot_max`` (for doilc times beta2, the PD part sitting inside
+    ``M(q)[.]``; for the Sadegh laws ``F_v e_v + F_p e + sigma_n |e|^2 e_v``),
+    the gains outside the PD part being minimised beside it; the envelope
+    is ``errors``, by default ``e_max = 0.1`` rad and ``edot_max`` the case's
+    ``velocity_margin`` (the velocity error its bounds already assume) or
+    1 rad/s;
+``"margin"``
+    the largest margin ``m >= margin`` under ``caps`` (required).
+
+Searches
+--------
+doilc's program is convex only for a fixed sigma (K_p = sigma K_v is
+bilinear), so sigma is searched: the feasible sigmas form an interval
+(sigma^2 >= 2 psi (1 + m) from below, the caps through K_v >= sigma / (1 -
+mu/2) from above), found by bracketing and bisection on feasibility; on it
+the optimal value v(sigma) of the inner program is unimodal: for the
+gains, trace and torque objectives it increases with sigma (every term grows
+with sigma and with the smallest admissible K_v, which grows with sigma),
+and for the margin objective -m*(sigma) is the negative of the minimum of
+an increasing term (condition 1) and a nonincreasing one (condition 2 under
+the caps).  Golden-section search finds the minimum of a unimodal function
+without derivatives, which the inner optimal value does not offer.
+
+For the Sadegh laws the checker evaluates Q-bar (and for hrcl F_v1,
+lambda_v) at the split it reports, which the program does not restate; when
+the checker's own conditions do not all hold at the program's F_v, F_v is
+scaled up by the smallest factor (bracketing, then bisection) at which
+they do on the constants' intervals widened by tol (so that they hold on the
+re-check's own enclosures too), times (1 + margin), under any cap on F_v.
+
+With ``free_lambda_p`` the Sadegh programs are solved over lambda_p too, by
+a grid and a golden-section refinement around its best point
+(:func:`_search_lambda_p`); otherwise lambda_p, F_p and dt are the case's.
+
+The margin objective is lexicographic: the largest margin m* first, then
+the smallest gains (the ``"gains"`` objective) at the margin m* (1 - 1e-6),
+since the gains that do not bind m* are otherwise left anywhere below their
+caps.
+
+Gains are finally rounded to six significant digits (to nearest, else up)
+when the checker's conditions and the caps still hold for the rounded
+values; otherwise they are written in full precision.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tempfile
+import time
+import tomllib
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from decimal import ROUND_CEILING, Decimal
+from pathlib import Path
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from verify import bounds as bnd
+from verify.case import Case, case_from_data
+from verify.check import (
+    CheckReport,
+    base_values,
+    case_constants,
+    check_case,
+    derive_quantities,
+    validate_gains,
+)
+from verify.errors import InputError
+from verify.theorems import Quantities, Theorem, Value, get_theorem, verdict_of
+from verify.theorems.core import eigen_value
+from verify.tune.programs import Context, Formulation, formulate
+from verify.tune.tomltext import format_value, replace_table
+
+__all__ = [
+    "OBJECTIVES",
+    "ConditionSummary",
+    "Solution",
+    "TuneResult",
+    "case_text",
+    "optimise",
+    "tune",
+    "tuning_constants",
+    "write_case",
+]
+
+OBJECTIVES = ("gains", "trace", "torque", "margin")
+_SIG = 6  # significant digits of the written gains
+_REL = 1e-9  # relative resolution of the scalar searches
+# tighter than Clarabel's 1e-8 defaults, so that an optimum sitting on a margin rounds up
+# onto it rather than a few 1e-9 below it
+_CLARABEL = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11}
+
+
+@dataclass(frozen=True)
+class ConditionSummary:
+    """What bound one condition met in the re-check (unfavourable ends)."""
+
+    id: str
+    verdict: str
+    lhs: float
+    rhs: float
+    margin: float
+    relation: str
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Outcome of the programs alone, before any case is written or re-checked.
+
+    Attributes
+    ----------
+    status : str
+        Clarabel's status through cvxpy (``optimal``, ``infeasible``, ...), or
+        ``oracle_failed`` when the checker's conditions could not be met under the caps.
+    gains : dict of str to numpy.ndarray
+        The whole ``[gains]`` table, the tuned entries replaced.
+    tuned : tuple of str
+    objective_value : float or None
+    conflicts : tuple of str
+        When infeasible: the conditions (or ``cap:NAME``) whose removal makes it feasible.
+    notes : tuple of str
+    seconds : float
+    """
+
+    status: str
+    gains: dict[str, np.ndarray]
+    tuned: tuple[str, ...]
+    objective_value: float | None
+    conflicts: tuple[str, ...]
+    notes: tuple[str, ...]
+    seconds: float
+
+    @property
+    def found(self) -> bool:
+        """True when gains meeting the program (and the checker's conditions) were found."""
+        return self.status in ("optimal", "optimal_inaccurate")
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """Tuned gains, the case file that carries them and its re-check.
+
+    Attributes
+    ----------
+    case, theorem, objective : str
+    status : str
+        See :class:`Solution`.
+    gains : dict of str to numpy.ndarray
+        The whole ``[gains]`` table of the new case.
+    tuned : tuple of str
+        The gains the tuner chose (the others are kept from the case).
+    text : str or None
+        TOML of the new case (the original with ``[gains]`` replaced).
+    recheck : verify.check.CheckReport or None
+    verified : bool
+        True iff the re-check gives ``holds`` for the theorem.
+    conditions : tuple of ConditionSummary
+    failing_assumptions : tuple of (str, str)
+        Assumptions the re-check does not find to hold, with the reason: no
+        gains can mend these.
+    conflicts : tuple of str
+    notes : tuple of str
+    objective_value : float or None
+    seconds : float
+        Time of the programs and searches (not the constants, not the re-check).
+    source : pathlib.Path
+        The original case file (base of a relative model path).
+    """
+
+    case: str
+    theorem: str
+    objective: str
+    status: str
+    gains: dict[str, np.ndarray]
+    tuned: tuple[str, ...]
+    text: str | None
+    recheck: CheckReport | None
+    verified: bool
+    conditions: tuple[ConditionSummary, ...]
+    failing_assumptions: tuple[tuple[str, str], ...]
+    conflicts: tuple[str, ...]
+    notes: tuple[str, ...]
+    objective_value: float | None
+    seconds: float
+    source: Path
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form (gains as nested lists, the re-check's theorem result in full)."""
+        theorem = None
+        if self.recheck is not None:
+            theorem = next(t for t in self.recheck.theorems if t.id == self.theorem).to_json()
+        return {
+            "case": self.case,
+            "theorem": self.theorem,
+            "objective": self.objective,
+            "status": self.status,
+            "verified": self.verified,
+            "gains": {k: np.asarray(v).tolist() for k, v in self.gains.items()},
+            "tuned": list(self.tuned),
+            "conditions": [c.to_json() for c in self.conditions],
+            "failing_assumptions": [{"id": a, "detail": d} for a, d in self.failing_assumptions],
+            "conflicts": list(self.conflicts),
+            "notes": list(self.notes),
+            "objective_value": self.objective_value,
+            "seconds": self.seconds,
+            "recheck": theorem,
+            "case_text": self.text,
+        }
+
+    def summary(self) -> str:
+        """Plain-text report for the command line."""
+        word = "verified" if self.verified else "NOT verified"
+        lines = [f"{self.case} / {self.theorem} ({self.objective}): {self.status}, {word}"]
+        for name in self.tuned:
+            lines.append(f"  {name} = {format_value(np.vectorize(_nearest)(self.gains[name]))}")
+        for c in self.conditions:
+            lines.append(
+                f"  [{c.verdict}] {c.id}: {c.lhs:.6g} {c.relation} {c.rhs:.6g} "
+                f"(margin {c.margin:.3g})"
+            )
+        for aid, detail in self.failing_assumptions:
+            lines.append(f"  assumption {aid} does not hold (no gains can mend it): {detail}")
+        if self.conflicts:
+            lines.append(f"  conflicting conditions: {', '.join(self.conflicts)}")
+        lines.extend(f"  note: {n}" for n in self.notes)
+        lines.append(f"  {self.seconds:.3f} s")
+        return "\n".join(lines)
+
+
+# -- constants ------------------------------------------------------------------------
+
+
+def tuning_constants(case: Case, theorem_id: str, *, tol: float = 1e-3) -> dict[str, bnd.Bound]:
+    """The certified constants a theorem's conditions and assumptions use, computed once."""
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    constants, _, _ = case_constants(case, set(theorem.constants), tol=tol)
+    return constants
+
+
+# -- the checker as oracle -------------------------------------------------------------
+
+
+def _oracle(
+    case: Case, theorem: Theorem, values: dict[str, Value], gains: dict[str, np.ndarray]
+) -> dict[str, str]:
+    """Verdict of each of the theorem's conditions for candidate gains, by the checker's code."""
+    candidate = dataclasses.replace(case, gains=gains)
+    q = Quantities(values)
+    try:
+        validate_gains(candidate, theorem, q)
+    except InputError:
+        return {c.id: "fails" for c in theorem.conditions}
+    derive_quantities(theorem, q)
+    return {
+        c.id: verdict_of(Value.of(c.lhs(q)), Value.of(c.rhs(q)), c.relation)[0]
+        for c in theorem.conditions
+    }
+
+
+def _holds(verdicts: dict[str, str]) -> bool:
+    return all(v == "holds" for v in verdicts.values())
+
+
+def _largest_eigenvalue(value: np.ndarray) -> float:
+    if value.ndim == 0:
+        return float(value)
+    if value.ndim == 1:
+        return float(np.max(value))
+    return eigen_value(value, "max").hi
+
+
+# -- solving -----------------------------------------------------------------------------
+
+
+@dataclass
+class _Setup:
+    ctx: Context
+    objective: str
+    margin: float
+    caps: dict[str, float]
+    tol: float
+
+
+def _objective(f: Formulation, objective: str, m: cp.Variable):
+    if objective == "margin":
+        return cp.Maximize(m)
+    if objective == "trace":
+        return cp.Minimize(sum(f.trace.values()))
+    if objective == "torque":
+        rest = [v for k, v in f.lmax.items() if k not in f.torque_gains]
+        return cp.Minimize(f.torque + sum(rest))
+    return cp.Minimize(sum(f.lmax.values()))
+
+
+class _Program:
+    """The compiled program of one setup, without one dropped condition."""
+
+    def __init__(self, setup: _Setup, drop: str | None) -> None:
+        self.m = cp.Variable(nonneg=True, name="margin")
+        self.f = formulate(setup.ctx, self.m)
+        f = self.f
+        tagged = list(f.constraints)
+        search = f.search.name if f.search else None
+        for name, cap in setup.caps.items():
+            if name not in f.lmax:
+                raise InputError("<arguments>", "--cap", f"{name} is not a gain tune chooses here")
+            if not (cap > 0 and math.isfinite(cap)):
+                raise InputError("<arguments>", "--cap", f"{name}: must be a positive number")
+            if name != search:
+                tagged.append((f"cap:{name}", f.lmax[name] <= cap))
+        self.tags = [t for t, _ in tagged] + list(f.impossible)
+        if search and search in setup.caps:
+            self.tags.append(f"cap:{search}")
+        self.search_cap = setup.caps.get(search) if search and drop != f"cap:{search}" else None
+        self.blocked = any(t != drop for t in f.impossible)
+        cons = [c for t, c in tagged if t != drop]
+        if setup.objective == "margin":
+            cons.append(self.m >= setup.margin)
+        else:
+            cons.append(self.m == setup.margin)
+        self.problem = cp.Problem(_objective(f, setup.objective, self.m), cons)
+
+    def solve(self, s: float | None = None) -> tuple[str, float | None]:
+        if self.blocked:
+            return "infeasible", None
+        if s is not None:
+            self.f.search.param.value = s
+            self.f.search.square.value = s * s
+        try:
+            with warnings.catch_warnings():
+                # an inaccurate solution is reported by the status; the oracle then decides
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=cp.CLARABEL, **_CLARABEL)
+        except cp.SolverError:
+            return "solver_error", None
+        status = self.problem.status
+        value = self.problem.value if status in ("optimal", "optimal_inaccurate") else None
+        return status, value
+
+    def values(self) -> dict[str, np.ndarray]:
+        return {k: g.value() for k, g in self.f.free.items()}
+
+
+def _ok(status: str) -> bool:
+    return status in ("optimal", "optimal_inaccurate")
+
+
+def _bisect(pred: Callable[[float], bool], bad: float, good: float, rel: float = _REL) -> float:
+    """The point where ``pred`` turns true, to relative ``rel``, from the ``good`` side."""
+    while abs(good - bad) > rel * abs(good):
+        mid = math.sqrt(bad * good) if bad > 0 and good > 0 else (bad + good) / 2
+        if pred(mid):
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+def _golden(value: Callable[[float], float], lo: float, hi: float, tol: float) -> float:
+    """Minimiser of a unimodal function on [lo, hi] by golden-section search, to ``tol``."""
+    ratio = (math.sqrt(5) - 1) / 2
+    a, b = lo, hi
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = value(c), value(d)
+    while b - a > tol:
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = value(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = value(d)
+    return min((lo, hi, c, d), key=value)
+
+
+def _searched(program: _Program) -> tuple[str, float | None]:
+    """Solve over the searched scalar: bracket the feasible interval, then golden section."""
+    start, cap = program.f.search.start, program.search_cap
+    if cap is not None:
+        start = min(start, cap)
+
+    def feasible(s: float) -> bool:
+        return (cap is None or s <= cap) and _ok(program.solve(s)[0])
+
+    seed = next(
+        (s for k in range(60) for s in (start * 2.0**k, start * 2.0**-k) if feasible(s)), None
+    )
+    if seed is None:
+        return program.solve(start)[0] if cap is None else "infeasible", None
+    low = seed
+    while low > 1e-12 and feasible(low / 2):
+        low /= 2
+    lo = _bisect(feasible, low / 2, low)
+    high = seed
+    for _ in range(20):
+        if not feasible(high * 2):
+            high = _bisect(feasible, high * 2, high)
+            break
+        high *= 2
+
+    def value(s: float) -> float:
+        status, v = program.solve(s)
+        if not _ok(status):
+            return math.inf
+        return v if program.problem.objective.NAME == "minimize" else -v
+
+    best = _golden(value, lo, high, _REL * high)
+    status, _ = program.solve(best)
+    return status, best
+
+
+def _run(
+    setup: _Setup, drop: str | None = None, at: float | None = None
+) -> tuple[_Program, str, float | None]:
+    """Solve a setup: searching the scalar the program leaves out, or at ``at`` when given."""
+    program = _Program(setup, drop)
+    if program.f.search is None or at is not None:
+        status, _ = program.solve(at)
+        return program, status, at
+    status, s = _searched(program)
+    return program, status, s
+
+
+# -- finishing: checker oracle, scale search, rounding ------------------------------------
+
+_CAP_TOL = 1e-6  # relative slack on a cap, covering the solver's accuracy
+
+
+def _ceil(x: float) -> float:
+    """``x`` rounded up to ``_SIG`` significant digits."""
+    if x == 0 or not math.isfinite(x):
+        return x
+    d = Decimal(repr(float(x)))
+    step = Decimal(1).scaleb(d.adjusted() - (_SIG - 1))
+    return float(d.quantize(step, rounding=ROUND_CEILING))
+
+
+def _nearest(x: float) -> float:
+    """``x`` rounded to ``_SIG`` significant digits."""
+    return float(f"{x:.{_SIG}g}")
+
+
+def _within(gains: dict[str, np.ndarray], caps: dict[str, float]) -> bool:
+    return all(_largest_eigenvalue(gains[k]) <= c * (1 + _CAP_TOL) for k, c in caps.items())
+
+
+def _finish(
+    setup: _Setup, theorem: Theorem, program: _Program, s: float | None
+) -> tuple[str, dict[str, np.ndarray], tuple[str, ...], list[str]]:
+    """Status, gains, failing conditions and notes after the checker's oracle has spoken."""
+    ctx, f = setup.ctx, program.f
+    free = program.values()
+
+    def table(values: dict[str, np.ndarray], scalar: float | None) -> dict[str, np.ndarray]:
+        return {**ctx.case.gains, **f.finish(values, scalar)}
+
+    def good(values: dict[str, np.ndarray], scalar: float | None) -> bool:
+        gains = table(values, scalar)
+        return _within(gains, setup.caps) and _holds(_oracle(ctx.case, theorem, ctx.values, gains))
+
+    # Any other certified enclosure of a constant to the same relative gap tol (the
+    # re-check's) lies within tol |x| of this one, so conditions that hold on the intervals
+    # widened by that much hold on the re-check's too (up to the reported split, which the
+    # checker takes at the estimates; constants not bounded to tol, such as l_c, come out
+    # of the same computation again).
+    widened = {
+        k: Value(
+            v.lo - setup.tol * max(abs(v.lo), abs(v.hi)),
+            v.hi + setup.tol * max(abs(v.lo), abs(v.hi)),
+            v.est,
+        )
+        for k, v in ctx.values.items()
+    }
+
+    def robust(values: dict[str, np.ndarray], scalar: float | None) -> bool:
+        gains = table(values, scalar)
+        return _within(gains, setup.caps) and _holds(_oracle(ctx.case, theorem, widened, gains))
+
+    notes: list[str] = []
+    if not good(free, s) and f.scale is not None:
+
+        def scaled(k: float) -> dict[str, np.ndarray]:
+            return {**free, f.scale: free[f.scale] * k}
+
+        k = 1.0
+        while not robust(scaled(k), s) and k < 2.0**20:
+            k *= 1.5
+        if robust(scaled(k), s):
+            # to a tenth of the margin the factor is then backed off by
+            k = _bisect(lambda x: robust(scaled(x), s), k / 1.5, k, setup.margin / 10)
+            # the smallest factor sits on the boundary: back off by the margin
+            k = k * (1 + setup.margin) if robust(scaled(k * (1 + setup.margin)), s) else k
+            free = scaled(k)
+            notes.append(
+                f"{f.scale} scaled by {k:.6g} beyond the program's value so that the checker's "
+                "conditions at the split it reports hold (checker as oracle)"
+            )
+    if not good(free, s):
+        verdicts = _oracle(ctx.case, theorem, ctx.values, table(free, s))
+        failing = tuple(k for k, v in verdicts.items() if v != "holds")
+        if not _within(table(free, s), setup.caps):
+            failing += tuple(f"cap:{k}" for k in setup.caps)
+        return "oracle_failed", table(free, s), failing, notes
+    # nearest first: an optimum on a round number stays on it; up when nearest breaks it
+    for how, step in (("to", _nearest), ("up to", _ceil)):
+        rounded = {k: np.vectorize(step)(v) for k, v in free.items()}
+        s_rounded = None if s is None else step(s)
+        if good(rounded, s_rounded):
+            free, s = rounded, s_rounded
+            notes.append(f"gains rounded {how} {_SIG} significant digits")
+            break
+    for k, g in f.free.items():
+        g.var.value = free[k] if free[k].ndim else float(free[k])
+    if f.search is not None:
+        f.search.param.value, f.search.square.value = s, s * s
+    return "optimal", table(free, s), (), notes
+
+
+def _default_errors(case: Case) -> tuple[float, float]:
+    margin = case.envelope.velocity_margin
+    return 0.1, margin if margin else 1.0
+
+
+def optimise(
+    case: Case,
+    theorem_id: str,
+    constants: Mapping[str, bnd.Bound],
+    *,
+    objective: str = "gains",
+    margin: float = 1e-3,
+    caps: Mapping[str, float] | None = None,
+    errors: tuple[float, float] | None = None,
+    tol: float = 1e-3,
+    free_lambda_p: bool = False,
+) -> Solution:
+    """Solve the tuning program of one theorem on given constants (no file, no re-check).
+
+    Parameters
+    ----------
+    case : Case
+    theorem_id : str
+    constants : mapping of str to verify.bounds.Bound
+        From :func:`tuning_constants`.
+    objective : {"gains", "trace", "torque", "margin"}
+    margin : float
+        Positive: relative on the scalar conditions, absolute on the eigenvalue ones.
+    caps : mapping of str to float, optional
+        Gain name -> largest allowed lambda_max.
+    errors : (float, float), optional
+        ``(e_max, edot_max)`` of the torque objective (module docstring).
+    tol : float
+        The relative gap the constants were computed to (that of the re-check).
+    free_lambda_p : bool
+        Sadegh laws: search lambda_p as well (:func:`_search_lambda_p`) instead of
+        keeping the case's.
+
+    Returns
+    -------
+    Solution
+
+    Raises
+    ------
+    InputError
+        For an unknown objective, a margin that is not positive, or a cap on a gain
+        the tuner does not choose.
+    """
+    where = "<arguments>"
+    if objective not in OBJECTIVES:
+        raise InputError(where, "--objective", f"expected one of {', '.join(OBJECTIVES)}")
+    if not (margin > 0 and math.isfinite(margin)):
+        raise InputError(where, "--margin", f"must be a positive number, got {margin}")
+    caps = {k: float(v) for k, v in (caps or {}).items()}
+    if objective == "margin" and not caps:
+        raise InputError(where, "--cap", "the margin objective needs caps on the gains")
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    if theorem.parameter_count is not None:
+        # the size m may take a symbolic regressor to find (dcal): find it once, not per oracle call
+        count = theorem.parameter_count(case)
+        theorem = dataclasses.replace(theorem, parameter_count=lambda _case: count)
+    values = base_values(dict(constants), case)
+    errors = errors or _default_errors(case)
+    start = time.perf_counter()
+    if free_lambda_p:
+        if "lambda_p" not in {g.name for g in theorem.gains} or objective == "margin":
+            raise InputError(
+                where, "--free-lambda-p", "searches lambda_p of the Sadegh laws, not with margin"
+            )
+        sol = _search_lambda_p(case, theorem, values, objective, margin, caps, errors, tol)
+    else:
+        sol = _fixed(case, theorem, values, objective, margin, caps, errors, tol)
+    return dataclasses.replace(sol, seconds=time.perf_counter() - start)
+
+
+def _fixed(
+    case: Case,
+    theorem: Theorem,
+    values: dict[str, Value],
+    objective: str,
+    margin: float,
+    caps: dict[str, float],
+    errors: tuple[float, float],
+    tol: float,
+    outer: tuple[str, ...] = (),
+) -> Solution:
+    """:func:`optimise` with every gain outside the program (``outer`` aside) kept."""
+    q = Quantities(values)
+    validate_gains(case, theorem, q)
+    derive_quantities(theorem, q)
+    ctx = Context(case, theorem, values, q, errors, outer)
+    setup = _Setup(ctx, objective, margin, caps, tol)
+    program, status, s = _run(setup)
+    best = None
+    if objective == "margin" and _ok(status):
+        # the largest margin leaves the gains that do not bind it free: take the smallest
+        best = float(program.m.value)
+        # at the margin-optimal searched scalar, whose feasible set at m* is a single point
+        program, status, s = _run(_Setup(ctx, "gains", best * (1 - 1e-6), caps, tol), at=s)
+    notes = list(program.f.notes)
+    if objective == "torque":
+        notes.append(f"torque bound over |e| <= {errors[0]:g} rad, |edot| <= {errors[1]:g} rad/s")
+    notes.extend(f"{k}: {v}" for k, v in program.f.impossible.items())
+    if not _ok(status):
+        conflicts = ()
+        if status.startswith("infeasible"):
+            conflicts = tuple(t for t in program.tags if _ok(_run(setup, drop=t)[1]))
+        return Solution(status, dict(case.gains), (), None, conflicts, tuple(notes), 0.0)
+    status, gains, failing, more = _finish(setup, theorem, program, s)
+    if status == "oracle_failed":
+        more.append(
+            "the program's constraints hold at the unfavourable ends of the constants, but the "
+            f"checker's interval evaluation does not certify {', '.join(failing)} with the "
+            "constants' present widths under the caps: a smaller tol narrows them"
+        )
+    # the objective at the gains written (after any oracle scaling and rounding)
+    value = best if best is not None else float(program.problem.objective.value)
+    tuned = tuple(k for k in (*outer, *program.f.lmax) if k in gains)
+    return Solution(status, gains, tuned, value, failing, tuple(notes + more), 0.0)
+
+
+def _search_lambda_p(
+    case: Case,
+    theorem: Theorem,
+    values: dict[str, Value],
+    objective: str,
+    margin: float,
+    caps: dict[str, float],
+    errors: tuple[float, float],
+    tol: float,
+) -> Solution:
+    """The Sadegh program over lambda_p too: a grid, then golden section around its best point.
+
+    lambda_p enters b2, b3, Q12 and c nonlinearly, so for each lambda_p the
+    program (and the oracle's scaling of F_v) is solved with it fixed; the
+    value is the objective at the gains written plus lambda_p itself.  The
+    grid lambda_case 2^(k/2), k = -8..8, locates the best region; golden section on
+    log lambda_p between the best point's neighbours refines it.  This is a
+    local refinement: the value is not known to be unimodal in lambda_p.
+    """
+    start_value = float(case.gains["lambda_p"])
+    cache: dict[float, Solution] = {}
+
+    def attempt(lam: float) -> Solution:
+        lam = _nearest(lam)
+        if lam not in cache:
+            trial = dataclasses.replace(case, gains={**case.gains, "lambda_p": np.array(lam)})
+            cache[lam] = _fixed(
+                trial, theorem, values, objective, margin, caps, errors, tol, ("lambda_p",)
+            )
+        return cache[lam]
+
+    def score(lam: float) -> float:
+        sol = attempt(lam)
+        return sol.objective_value + _nearest(lam) if sol.found else math.inf
+
+    grid = [start_value * 2.0 ** (k / 2) for k in range(-8, 9)]
+    scores = [score(lam) for lam in grid]
+    i = int(np.argmin(scores))
+    if not math.isfinite(scores[i]):
+        return attempt(start_value)
+    lo, hi = math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])
+    best = math.exp(_golden(lambda x: score(math.exp(x)), lo, hi, 1e-3))
+    sol = min((attempt(best), attempt(grid[i])), key=lambda x: x.objective_value)
+    note = (
+        "lambda_p searched: grid lambda_case 2^(k/2), k = -8..8, then golden section on "
+        "log lambda_p (a local refinement)"
+    )
+    return dataclasses.replace(sol, notes=(*sol.notes, note))
+
+
+# -- the case file ------------------------------------------------------------------------
+
+
+def case_text(case: Case, gains: Mapping[str, np.ndarray], comment: str = "") -> str:
+    """The case file's text with its ``[gains]`` table replaced, everything else verbatim."""
+    return replace_table(case.path.read_text(encoding="utf-8"), "gains", gains, comment)
+
+
+def tune(
+    case: Case,
+    theorem_id: str,
+    *,
+    objective: str = "gains",
+    margin: float = 1e-3,
+    caps: Mapping[str, float] | None = None,
+    tol: float = 1e-3,
+    constants: Mapping[str, bnd.Bound] | None = None,
+    errors: tuple[float, float] | None = None,
+    free_lambda_p: bool = False,
+) -> TuneResult:
+    """Gains for one theorem that the checker certifies, with the case file that carries them.
+
+    Parameters
+    ----------
+    case : Case
+    theorem_id : str
+    objective : {"gains", "trace", "torque", "margin"}
+        See the module docstring.
+    margin : float
+        Positive; relative on scalar conditions, absolute on eigenvalue conditions.
+    caps : mapping of str to float, optional
+        Gain name -> largest allowed lambda_max (required by ``"margin"``).
+    tol : float
+        Relative gap of the certified constants (also of the re-check).
+    constants : mapping of str to Bound, optional
+        Precomputed :func:`tuning_constants` (computed here when not given).
+    errors : (float, float), optional
+        Error envelope of the torque objective.
+    free_lambda_p : bool
+        Sadegh laws: search lambda_p too instead of keeping the case's.
+
+    Returns
+    -------
+    TuneResult
+        ``verified`` is True iff :func:`verify.check.check_case` on the new case
+        file gives ``holds`` for the theorem.
+    """
+    if constants is None:
+        constants = tuning_constants(case, theorem_id, tol=tol)
+    sol = optimise(
+        case,
+        theorem_id,
+        constants,
+        objective=objective,
+        margin=margin,
+        caps=caps,
+        errors=errors,
+        tol=tol,
+        free_lambda_p=free_lambda_p,
+    )
+    text, report, conditions, failing = None, None, (), ()
+    verified = False
+    if sol.found:
+        comment = (
+            f"tuned by verify tune for {theorem_id} (objective {objective}, margin {margin:g}); "
+            f"tuned: {', '.join(sol.tuned)}"
+        )
+        text = case_text(case, sol.gains, comment)
+        tuned_case = case_from_data(tomllib.loads(text), case.path)
+        report = check_case(tuned_case, tol=tol, theorems=[theorem_id])
+        result = report.theorems[0]
+        verified = result.verdict == "holds"
+        conditions = tuple(
+            ConditionSummary(c.id, c.verdict, c.lhs.lo, c.rhs.hi, c.margin.lo, c.relation)
+            for c in result.conditions
+        )
+        failing = tuple((a.id, a.detail) for a in result.assumptions if a.verdict != "holds")
+    return TuneResult(
+        case=case.name,
+        theorem=theorem_id,
+        objective=objective,
+        status=sol.status,
+        gains=sol.gains,
+        tuned=sol.tuned,
+        text=text,
+        recheck=report,
+        verified=verified,
+        conditions=conditions,
+        failing_assumptions=failing,
+        conflicts=sol.conflicts,
+        notes=sol.notes,
+        objective_value=sol.objective_value,
+        seconds=sol.seconds,
+        source=case.path,
+    )
+
+
+def write_case(result: TuneResult, path: str | os.PathLike[str]) -> Path:
+    """Write the tuned case atomically; refuse a case the re-check did not verify.
+
+    Raises
+    ------
+    ValueError
+        If the result is not verified, or the case names its model by a relative
+        path that would not resolve from the new file's folder.
+    """
+    if not result.verified or result.text is None:
+        raise ValueError(
+            f"refusing to write the tuned {result.case} case: the re-check did not verify "
+            f"{result.theorem} (status {result.status})"
+        )
+    target = Path(path)
+    model = tomllib.loads(result.text)["case"]["model"]
+    relative = model.endswith(".toml") or "/" in model
+    if relative and target.resolve().parent != result.source.resolve().parent:
+        raise ValueError(
+            f"the case names its model by the relative path {model!r}; write the tuned case "
+            f"next to {result.source} so that it still resolves"
+        )
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.resolve().parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(result.text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target

@@ -1,0 +1,358 @@
+r"""The convex programs whose solutions are the tuned gains, one family of theorems each.
+
+Every program is stated over the gains the theorem lets the tuner choose,
+written the way the case writes them: a scalar gain ``g`` of an n x n matrix
+is the variable ``g I``, a list is a diagonal variable, rows a full
+symmetric variable (its eigenvalue bounds are then LMIs).  The constants
+come from the checker's own quantities (:mod:`verify.theorems`) evaluated on
+the certified intervals, taken at their unfavourable end: for the monotone
+formulas (psi, alpha, b3) that is the formula at the upper ends of the
+upper-type constants and the lower end of beta1; for Q12 of Sadegh et al.,
+which has beta2 in numerator and denominator, it is the interval
+enclosure's upper end, which is more conservative still.  A margin ``m``
+makes every condition strict: ``lhs >= rhs (1 + m)`` on the scalar
+conditions and ``lambda >= bound + m`` on the eigenvalue conditions.
+
+Tayebi, ailc-1 .. ailc-4 (ailc-4 as its base law), an SDP (an LP for
+scalar and diagonal gains)::
+
+    min  objective   s.t.  lambda_min(K_P), lambda_min(K_D), lambda_min(Gamma) >= m
+                           [ailc-3]  gamma >= m,  lambda_min(K_D) >= alpha + m
+
+Bouakrif et al., doilc, with K_p = sigma K_v and eta = mu K_v (mu kept at
+the case's ratio eta / K_v): for a fixed sigma an SDP in K_v::
+
+    min  objective   s.t.  sigma^2 >= 2 psi (1 + m)
+                           lambda_min(K_v) - sigma >= mu lambda_max(K_v) / 2 + m
+
+It is not jointly convex in (sigma, K_v) because K_p = sigma K_v is
+bilinear, so sigma is searched (:mod:`verify.tune`).
+
+Sadegh et al., dccl/dcal/rcl/hrcl, with lambda_p, F_p (and dt) kept from the
+case, an LP (an SDP for a full F_v) in F_v, sigma_n and the learning gains::
+
+    min  objective   s.t.  sigma_n >= (1 + lambda_p) b3 (1 + m)
+                           lambda_min(F_v) >= beta2 s_v (1 + m)
+                           [dcal] lambda_min(Gamma) >= m,  [rcl, hrcl] lambda_min(K_L), delta >= m
+
+with ``s_v = lambda_p + (4 b1 + b3)/(4 beta1) + Q12^2 / (lambda_p - c)``: the
+derivation of :mod:`verify.theorems.sadegh` shows that a split (3.22)
+exists iff ``Q12^2 < a d`` with ``a = lambda_p - c`` and ``d = sigma_v -
+lambda_p - (4 b1 + b3)/(4 beta1)``, i.e. iff sigma_v exceeds ``s_v``, and
+sigma_v = lambda_min(F_v) / beta2, so the condition is linear in
+lambda_min(F_v).  The conditions on the split the checker reports (Q-bar
+definite on the intervals, and for hrcl F_v1 > 0 and lambda_v > 0, which
+depend on that split) are not restated: the checker's own conditions are
+the oracle of a 1-D search on the scale of F_v (:mod:`verify.tune`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cvxpy as cp
+import numpy as np
+
+from verify.case import Case
+from verify.theorems import Quantities, Theorem, Value
+from verify.theorems.core import GainSpec
+
+__all__ = ["Context", "Formulation", "Gain", "Search", "formulate"]
+
+Form = Literal["scalar", "diagonal", "full"]
+
+
+@dataclass(frozen=True)
+class Context:
+    """What every program is built from.
+
+    Attributes
+    ----------
+    case : Case
+    theorem : Theorem
+    values : dict of str to Value
+        The certified constants as intervals, as the checker hands them on.
+    quantities : Quantities
+        The theorem's quantities evaluated on ``values`` with the case's gains.
+    errors : tuple of float
+        ``(e_max, edot_max)``, the error envelope of the torque objective.
+    outer : tuple of str
+        Gains searched outside the program (fixed in it, not kept from the case).
+    """
+
+    case: Case
+    theorem: Theorem
+    values: dict[str, Value]
+    quantities: Quantities
+    errors: tuple[float, float]
+    outer: tuple[str, ...] = ()
+
+    def size(self, spec: GainSpec) -> int:
+        """Matrix size of a gain (1 for a scalar gain)."""
+        if spec.size == "scalar":
+            return 1
+        if spec.size == "n":
+            return self.case.model.n
+        return self.theorem.parameter_count(self.case)
+
+    def worst(self, quantity: str) -> float:
+        """A quantity's unfavourable (upper) end, for one that bounds a gain from below."""
+        return self.quantities[quantity].hi
+
+
+@dataclass
+class Gain:
+    """A decision gain in the form the case writes it."""
+
+    name: str
+    form: Form
+    size: int
+    var: cp.Variable
+    lmin: cp.Expression
+    lmax: cp.Expression
+    trace: cp.Expression
+
+    def value(self) -> np.ndarray:
+        """The solution in the case's form (0-d, 1-d or 2-d array)."""
+        v = np.asarray(self.var.value, dtype=float)
+        if self.form == "full":
+            return (v + v.T) / 2
+        return v if self.form == "diagonal" else np.array(float(v))
+
+
+def form_of(written: np.ndarray | None) -> Form:
+    """How a case writes a gain (a missing gain is taken as a scalar)."""
+    if written is None or written.ndim == 0:
+        return "scalar"
+    return "diagonal" if written.ndim == 1 else "full"
+
+
+def make_gain(name: str, form: Form, size: int) -> Gain:
+    """The cvxpy variable of a gain with its eigenvalue bounds and trace."""
+    if form == "scalar" or size == 1:
+        s = cp.Variable(name=name)
+        return Gain(name, "scalar", size, s, s, s, size * s)
+    if form == "diagonal":
+        v = cp.Variable(size, name=name)
+        return Gain(name, form, size, v, cp.min(v), cp.max(v), cp.sum(v))
+    x = cp.Variable((size, size), symmetric=True, name=name)
+    return Gain(name, form, size, x, cp.lambda_min(x), cp.lambda_max(x), cp.trace(x))
+
+
+@dataclass(frozen=True)
+class Search:
+    """A scalar gain searched outside the convex program (it enters as a parameter)."""
+
+    name: str
+    param: cp.Parameter
+    square: cp.Parameter
+    start: float
+
+
+@dataclass
+class Formulation:
+    """A program over the gains of one theorem, its constraints tagged with condition ids.
+
+    Attributes
+    ----------
+    free : dict of str to Gain
+        Decision gains.
+    constraints : list of (str, constraint)
+        Each tagged with the theorem condition (or the law's requirement on a gain,
+        ``NAME_pd`` / ``NAME_positive``) it states.
+    lmax, trace : dict of str to expression
+        Largest eigenvalue and trace of every tuned gain, decided or derived.
+    torque : expression
+        Bound on the feedback (PD) torque over the error envelope.
+    torque_gains : set of str
+        The gains the torque bound involves; the others are minimised beside it.
+    finish : callable
+        Free values (and the searched scalar) -> every tuned gain in the case's form.
+    search : Search or None
+    scale : str or None
+        The gain scaled by the oracle search when the checker's conditions on the
+        reported split need more than the program states.
+    impossible : dict of str to str
+        Conditions no choice of the free gains can meet, with the reason.
+    notes : list of str
+    """
+
+    free: dict[str, Gain]
+    constraints: list[tuple[str, cp.Constraint]]
+    lmax: dict[str, cp.Expression]
+    trace: dict[str, cp.Expression]
+    torque: cp.Expression
+    torque_gains: set[str]
+    finish: Callable[[dict[str, np.ndarray], float | None], dict[str, np.ndarray]]
+    search: Search | None = None
+    scale: str | None = None
+    impossible: dict[str, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+def _free(ctx: Context, names: list[str]) -> dict[str, Gain]:
+    specs = {s.name: s for s in ctx.theorem.gains}
+    return {
+        k: make_gain(k, form_of(ctx.case.gains.get(k)), ctx.size(specs[k]))
+        for k in names
+        if k in specs
+    }
+
+
+def _requirements(ctx: Context, free: dict[str, Gain], m: cp.Variable):
+    """The law's own requirements on the free gains, strictly by the margin."""
+    out = []
+    for spec in ctx.theorem.gains:
+        if spec.name in free and spec.requirement in ("pd", "positive"):
+            tag = f"{spec.name}_pd" if spec.requirement == "pd" else f"{spec.name}_positive"
+            out.append((tag, free[spec.name].lmin >= m))
+    return out
+
+
+def _values(free: dict[str, Gain]) -> Callable:
+    def finish(values: dict[str, np.ndarray], _: float | None) -> dict[str, np.ndarray]:
+        return {k: values[k] for k in free}
+
+    return finish
+
+
+def _tayebi(ctx: Context, m: cp.Variable) -> Formulation:
+    names = [s.name for s in ctx.theorem.gains]
+    free = _free(ctx, names)
+    cons = _requirements(ctx, free, m)
+    ids = {c.id for c in ctx.theorem.conditions}
+    if "KD_alpha_psd" in ids:
+        cons.append(("KD_alpha_psd", free["K_D"].lmin >= ctx.worst("alpha") + m))
+    e, ed = ctx.errors
+    return Formulation(
+        free=free,
+        constraints=cons,
+        lmax={k: g.lmax for k, g in free.items()},
+        trace={k: g.trace for k, g in free.items()},
+        torque=free["K_P"].lmax * e + free["K_D"].lmax * ed,
+        torque_gains={"K_P", "K_D"},
+        finish=_values(free),
+    )
+
+
+def exact_multiple(base: np.ndarray, mu: float) -> np.ndarray:
+    """``mu base`` nudged so that the checker's ratio test ``A = (A00 / B00) B`` is exact.
+
+    The checker takes ``f = A[0,0] / B[0,0]`` and asks ``max|A - f B| = 0`` in
+    floating point; ``A = f B`` with ``f`` chosen so that ``f B00`` rounds back
+    to ``A00`` satisfies it exactly.
+    """
+    a0 = mu * base[0, 0]
+    for _ in range(64):
+        f = a0 / base[0, 0]
+        if f * base[0, 0] == a0:
+            break
+        a0 = float(np.nextafter(a0, np.inf))
+    return f * base
+
+
+def as_form(matrix: np.ndarray, form: Form) -> np.ndarray:
+    """A matrix in the case's form when that form can hold it, else the next general one."""
+    off = matrix - np.diag(np.diag(matrix))
+    diag = np.diag(matrix)
+    if np.any(off != 0):
+        return matrix
+    if form == "scalar" and np.all(diag == diag[0]):
+        return np.array(float(diag[0]))
+    return diag if form != "full" else matrix
+
+
+def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
+    case, n = ctx.case, ctx.case.model.n
+    free = _free(ctx, ["K_v"])
+    kv = free["K_v"]
+    kv_case = case.gain("K_v", n, theorem="doilc")
+    mu = float(case.gain("eta", n, theorem="doilc")[0, 0] / kv_case[0, 0])
+    sigma = cp.Parameter(nonneg=True, name="sigma")
+    square = cp.Parameter(nonneg=True, name="sigma_squared")
+    psi = ctx.worst("psi")
+    cons = [
+        ("sigma2_ge_2psi", 2 * psi * (1 + m) <= square),
+        ("kv_sigma_eta", kv.lmin - sigma >= mu / 2 * kv.lmax + m),
+        *_requirements(ctx, free, m),
+    ]
+    e, ed = ctx.errors
+    beta2 = ctx.values["beta2"].hi
+    forms = {k: form_of(case.gains.get(k)) for k in ("K_p", "eta")}
+
+    def finish(values: dict[str, np.ndarray], s: float | None) -> dict[str, np.ndarray]:
+        kv_value = values["K_v"]
+        matrix = kv_value * np.eye(n) if kv_value.ndim == 0 else kv_value
+        matrix = np.diag(matrix) if matrix.ndim == 1 else matrix
+        eta = exact_multiple(matrix, mu)
+        return {
+            "sigma": np.array(float(s)),
+            "K_v": kv_value,
+            "K_p": as_form(float(s) * matrix, forms["K_p"]),
+            "eta": as_form(eta, forms["eta"]),
+        }
+
+    return Formulation(
+        free=free,
+        constraints=cons,
+        lmax={"sigma": sigma, "K_v": kv.lmax, "K_p": sigma * kv.lmax, "eta": mu * kv.lmax},
+        trace={"sigma": sigma, "K_v": kv.trace, "K_p": sigma * kv.trace, "eta": mu * kv.trace},
+        # the law's PD part sits inside M(q)[K_v edot + K_p e]: |.| <= beta2 (...)
+        torque=beta2 * (sigma * kv.lmax * e + kv.lmax * ed),
+        torque_gains={"sigma", "K_v", "K_p", "eta"},
+        finish=finish,
+        search=Search("sigma", sigma, square, case.scalar("sigma", theorem="doilc")),
+        notes=[
+            f"K_p = sigma K_v and eta = mu K_v with mu = {mu:.6g} kept at the case's ratio",
+        ],
+    )
+
+
+def _sadegh(ctx: Context, m: cp.Variable) -> Formulation:
+    case, q = ctx.case, ctx.quantities
+    free = _free(ctx, ["F_v", "sigma_n", "Gamma", "K_L", "delta"])
+    lam = q.lambda_p
+    a = lam - q.c_split
+    cons = [
+        ("sigma_n", free["sigma_n"].lmin >= ((1 + lam) * q.b3).hi * (1 + m)),
+        *_requirements(ctx, free, m),
+    ]
+    impossible = {}
+    if a.lo > 0:
+        s_v = lam + (4 * q.b1 + q.b3) / (4 * q.beta1) + q.Q12**2 / a
+        threshold = (q.beta2 * s_v).hi
+        cons.append(("split_exists", free["F_v"].lmin >= threshold * (1 + m)))
+    else:
+        impossible["split_exists"] = (
+            f"lambda_p - c = {a.lo:.6g} <= 0: no F_v gives a split for lambda_p = {lam.est:g}"
+        )
+    e, ed = ctx.errors
+    ev = ed + lam.est * e
+    fp = float(np.max(np.linalg.eigvalsh(case.gain("F_p", case.model.n, theorem=ctx.theorem.id))))
+    names = {s.name for s in ctx.theorem.gains}
+    kept = [k for k in ("lambda_p", "F_p", "dt") if k in names and k not in ctx.outer]
+    return Formulation(
+        free=free,
+        constraints=cons,
+        lmax={k: g.lmax for k, g in free.items()},
+        trace={k: g.trace for k, g in free.items()},
+        # F_v e_v + F_p e + sigma_n |e|^2 e_v with e_v = edot + lambda_p e
+        torque=free["F_v"].lmax * ev + fp * e + free["sigma_n"].lmax * e**2 * ev,
+        torque_gains={"F_v", "sigma_n"},
+        finish=_values(free),
+        scale="F_v",
+        impossible=impossible,
+        notes=[f"{', '.join(kept)} kept from the case"],
+    )
+
+
+def formulate(ctx: Context, m: cp.Variable) -> Formulation:
+    """The program of the context's theorem (ailc-4 as its base law)."""
+    tid = ctx.theorem.id
+    if tid.startswith("ailc"):
+        return _tayebi(ctx, m)
+    if tid == "doilc":
+        return _doilc(ctx, m)
+    return _sadegh(ctx, m)
