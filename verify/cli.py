@@ -291,8 +291,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     command = " ".join(["verify", *sys.argv[1:]]) if sys.argv else "verify report"
     if args.all:
-        if args.case or args.html or args.pdf:
-            raise InputError("<command line>", "--all", "takes no CASE, --html or --pdf")
+        if args.case or args.html or args.pdf or args.tune:
+            raise InputError("<command line>", "--all", "takes no CASE, --html, --pdf or --tune")
         for path in write_bundled_reports(simulate=args.simulate, command=command):
             print(f"wrote {path}")
         return 0
@@ -302,7 +302,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     case = load_case(args.case)
     html, pdf = report_paths(case.name, args.html, args.pdf)
-    report = build_report(case, simulate=args.simulate, command=command)
+    if args.tune is not None and args.tune not in case.theorems:
+        raise InputError(
+            "<command line>",
+            "--tune",
+            f"{args.tune!r} is not a theorem of {case.name} ({', '.join(case.theorems)})",
+        )
+    report = build_report(case, simulate=args.simulate, tune=args.tune, command=command)
     for path, write in ((html, write_html), (pdf, write_pdf)):
         if path is not None:
             print(f"wrote {write(report, path)}")
@@ -489,6 +495,7 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="include the simulation (default: when the case has [simulation])",
     )
+    p.add_argument("--tune", metavar="THEOREM", help="also tune the gains for this theorem")
     p.add_argument(
         "--all",
         action="store_true",

@@ -16,9 +16,8 @@ reading order the report holds
 5. the certified constants and the audit of the constants the paper reports;
 6. each theorem: gains, derived quantities, assumptions, conditions as
    formulas and with their numbers, margins, verdicts, and how the paper was read;
-7. the simulation, when run: figures, the Lyapunov-like sequence, the integrator.
-
-Gain tuning is not part of the toolkit yet, so the report has no tuning section.
+7. the tuned gains, when asked for (``tune=THEOREM``), beside the case's, with the re-check;
+8. the simulation, when run: figures, the Lyapunov-like sequence, the integrator.
 """
 
 from verify.report.build import Report, build_report

@@ -557,10 +557,61 @@ def _stylesheet() -> Markup:
     return Markup(_ENV.loader.get_source(_ENV, "report.css")[0])
 
 
+def _tuning_view(case: Case, theorem: str, tol: float) -> dict[str, Any]:
+    """Gains tuned for one theorem of the case, side by side with the case's, and the re-check."""
+    from verify.tune import tune
+
+    result = tune(case, theorem, tol=tol)
+    rows = []
+    for name in result.tuned:
+        given = case.gains.get(name)
+        rows.append(
+            {
+                "name": name,
+                "given": _gain_text(given) if given is not None else "(not given)",
+                "tuned": _gain_text(result.gains[name]),
+            }
+        )
+    conditions = [
+        {
+            "id": c.id,
+            "lhs": _num(c.lhs),
+            "relation": c.relation,
+            "rhs": _num(c.rhs),
+            "margin": _num(c.margin),
+            "verdict": c.verdict,
+        }
+        for c in result.conditions
+    ]
+    return {
+        "theorem": theorem,
+        "objective": result.objective,
+        "status": result.status,
+        "verified": result.verified,
+        "gains": rows,
+        "conditions": conditions,
+        "conflicts": list(result.conflicts),
+        "failing_assumptions": [f"{a}: {why}" for a, why in result.failing_assumptions],
+        "notes": list(result.notes),
+        "seconds": f"{result.seconds:.3f}",
+        "json": result.to_json(),
+    }
+
+
+def _gain_text(value) -> str:
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0:
+        return _num(float(array))
+    if array.ndim == 2 and np.count_nonzero(array - np.diag(np.diag(array))) == 0:
+        array = np.diag(array)
+    return "[" + ", ".join(_gain_text(v) for v in array) + "]"
+
+
 def build_report(
     case: Case | str | os.PathLike[str],
     *,
     simulate: bool | None = None,
+    tune: str | None = None,
     command: str | None = None,
     check: CheckReport | None = None,
     properties: PropertyReport | None = None,
@@ -574,6 +625,10 @@ def build_report(
     simulate : bool, optional
         Simulate the case's schemes and show the figures; default: when the
         case has a ``[simulation]`` table.
+    tune : str, optional
+        A theorem of the case to tune the gains for (:func:`verify.tune.tune`,
+        smallest gains); the tuned gains are shown beside the case's with the
+        re-check of every condition.
     command : str, optional
         The command line to record; default the running process's arguments.
     check : CheckReport, optional
@@ -618,6 +673,7 @@ def build_report(
     else:
         simulations, skipped = _simulate(case)
         simulated = f"run for {', '.join(r.scheme for r in simulations) or 'no scheme'}"
+    tuning = _tuning_view(case, tune, check.tol) if tune else None
     math_renderer = MathRenderer()
     advice = advise(check)
     summary = _summary(check, advice)
@@ -653,6 +709,7 @@ def build_report(
         "theorems": _theorem_views(check, math_renderer),
         "simulations": [_simulation_view(r, i) for i, r in enumerate(simulations)] if run else None,
         "simulation_skipped": skipped,
+        "tuning": tuning,
     }
     html = _ENV.get_template("report.html.j2").render(context)
     data = {
@@ -663,6 +720,7 @@ def build_report(
         "properties": properties.to_json(),
         "simulation": [r.to_json() for r in simulations] if run else None,
         "simulation_skipped": skipped,
+        "tuning": tuning["json"] if tuning else None,
     }
     return Report(
         case=case,
