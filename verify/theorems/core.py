@@ -227,6 +227,13 @@ class Condition:
     relation: Literal[">=", ">"] = ">="
     numbers: str = ""
 
+    @classmethod
+    def positive(cls, cid: str, latex: str, source: str, quantity: str, numbers: str) -> Condition:
+        """The condition ``quantity > 0`` on one named quantity or gain."""
+        return cls(
+            cid, latex, source, (quantity,), lambda q: q[quantity], lambda q: 0.0, ">", numbers
+        )
+
 
 @dataclass(frozen=True)
 class AssumptionOutcome:

@@ -323,15 +323,12 @@ _DCCL_CONDITIONS = (
         relation=">",
         numbers=r"d - \bar Q_{12}^2 / a = {d_split} - {Q12}^2 / ({lambda_p} - {c_split}) > 0",
     ),
-    Condition(
+    Condition.positive(
         "qbar_11_positive",
         r"\bar Q_{11}(\tilde\sigma_v) > 0",
         "(3.21) at the reported split",
-        ("sigma_v_tilde", "b1", "b3", "beta1"),
-        lambda q: q.qbar_11,
-        lambda q: 0.0,
-        relation=">",
-        numbers=r"\bar Q_{11} = {qbar_11} > 0 \text{ at } \tilde\sigma_v = {sigma_v_tilde}",
+        "qbar_11",
+        r"\bar Q_{11} = {qbar_11} > 0 \text{ at } \tilde\sigma_v = {sigma_v_tilde}",
     ),
     Condition(
         "qbar_psd",
@@ -574,25 +571,19 @@ HRCL = dataclasses.replace(
             lambda q: 1.0,
             numbers=r"N = T/\Delta t = {N} \ge 1 \text{ (integer; -1 when not)}",
         ),
-        Condition(
+        Condition.positive(
             "F_v1_positive",
             r"F_{v1} = F_v - F_{v2} \succ 0",
             "(3.24)",
-            ("F_v1_min",),
-            lambda q: q.F_v1_min,
-            lambda q: 0.0,
-            relation=">",
-            numbers=r"\lambda_{\min}(F_{v1}) = {F_v1_min} > 0",
+            "F_v1_min",
+            r"\lambda_{\min}(F_{v1}) = {F_v1_min} > 0",
         ),
-        Condition(
+        Condition.positive(
             "lambda_v_positive",
             r"\lambda_v = \sigma_{\min}(F_{v1} - \tfrac12 \Delta t K_L) > 0",
             "(6.13)",
-            ("lambda_v",),
-            lambda q: q.lambda_v,
-            lambda q: 0.0,
-            relation=">",
-            numbers=r"\lambda_v = {lambda_v} > 0",
+            "lambda_v",
+            r"\lambda_v = {lambda_v} > 0",
         ),
     ),
     conclusion=r"\overline{\lim}_{j\to\infty} \bar e^{*2}(t_{jk}) \le \beta_1 \epsilon^2 + "

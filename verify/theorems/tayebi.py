@@ -48,15 +48,12 @@ _KD = GainSpec("K_D", "n", "pd", "derivative gain", "K_D")
 
 def _pd_condition(name: str, latex: str, source: str) -> Condition:
     key = f"lmin_{name}"
-    return Condition(
+    return Condition.positive(
         f"{name}_pd",
         rf"{latex} = {latex}^T > 0",
         source,
-        (name,),
-        lambda q: q[key],
-        lambda q: 0.0,
-        relation=">",
-        numbers=rf"\lambda_{{\min}}({latex}) = {{{key}}} > 0",
+        key,
+        rf"\lambda_{{\min}}({latex}) = {{{key}}} > 0",
     )
 
 
@@ -190,16 +187,7 @@ AILC3 = Theorem(
     conditions=(
         _pd_condition("K_P", "K_P", "Theorem 3"),
         _pd_condition("K_D", "K_D", "Theorem 3"),
-        Condition(
-            "gamma_positive",
-            r"\gamma > 0",
-            "Theorem 3",
-            ("gamma",),
-            lambda q: q.gamma,
-            lambda q: 0.0,
-            relation=">",
-            numbers=r"{gamma} > 0",
-        ),
+        Condition.positive("gamma_positive", r"\gamma > 0", "Theorem 3", "gamma", r"{gamma} > 0"),
         Condition(
             "KD_alpha_psd",
             r"K_D - \alpha I \succeq 0",
