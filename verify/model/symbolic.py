@@ -23,7 +23,7 @@ potential energy: see :func:`link_dynamics`.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -277,8 +277,3 @@ def link_dynamics(
     G = sp.ImmutableMatrix([reduce(sp.expand(sp.diff(potential, qi))) for qi in q])
     C = christoffel_matrix(M, q, qd).applyfunc(lambda e: reduce(e))
     return M, sp.ImmutableMatrix(C), G
-
-
-def substitute(expr: sp.Expr, values: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
-    """Substitute values into an expression or matrix (xreplace: exact, no evaluation)."""
-    return expr.xreplace(dict(values))
