@@ -18,7 +18,7 @@ import sympy as sp
 
 from verify.case import Case
 from verify.model.algebra import is_zero
-from verify.properties import PropertyResult, check_properties, regressor, regressor_span
+from verify.properties import PropertyResult, check_properties, regressor_span
 from verify.theorems.core import AssumptionOutcome, Value
 
 __all__ = ["Evidence"]
@@ -45,12 +45,6 @@ class Evidence:
         if self.case.psi is None:
             return None
         return regressor_span(self.case.model, self.case.psi)
-
-    @functools.cached_property
-    def regressor_columns(self) -> int | None:
-        """Number of parameters of Sadegh's W Theta, or None when no regressor exists."""
-        reg = regressor(self.case.model)
-        return None if reg is None else len(reg.theta)
 
     # -- decisions shared by several theorems ---------------------------------
 
