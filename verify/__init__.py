@@ -3,9 +3,10 @@
 The data flow one way, one subpackage or module per stage::
 
     model file -> verify.model      (RobotModel, symbolic M, C, G)
-    case file  -> verify.case       (Case: gains, trajectory, envelope, disturbance)
                   verify.properties (exact structural properties)
                   verify.bounds     (certified constants)
+                  verify.disturbance (disturbance models: reading, l_d, torque)
+    case file  -> verify.case       (Case: gains, trajectory, envelope, disturbance)
                   verify.theorems   (the catalogue: declarative theorems)
                   verify.check      (verdicts of a case)
                   verify.simulate   (closed-loop simulation over the trials)

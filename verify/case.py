@@ -27,7 +27,7 @@ data (TOML), read through the whitelisting parser.  Layout::
     velocity = [[-11, 11], ...]     # or: velocity_margin = 1.0 around the desired velocity
     parameters = "model"            # the model's parameter intervals (default)
 
-    [disturbance]
+    [disturbance]                   # a model of verify.disturbance, by its kind:
     kind = "friction"               # "none", "friction" (Bouakrif (30)-(34)) or "tayebi"
     c1 = [100, 100, 100]            # Coulomb level (friction)
     c2 = [30, 30, 30]               # viscous coefficient (friction)
@@ -68,6 +68,7 @@ from typing import Any, Literal
 import numpy as np
 import sympy as sp
 
+from verify.disturbance import Disturbance, read_disturbance
 from verify.errors import InputError
 from verify.model.expr import parse_expression
 from verify.model.files import (
@@ -105,7 +106,6 @@ _TOP = {
 }
 _CASE = {"name", "title", "source", "model", "theorems", "base_law", "law_parameters", "notes"}
 _ENVELOPE = {"joints", "velocity", "velocity_margin", "parameters"}
-_DISTURBANCE = {"kind", "c1", "c2", "l", "K", "amplitude", "seed", "description"}
 _INITIAL = {"policy", "q", "qd"}
 _SIMULATION = {"iterations", "dt", "periods", "eps", "seed"}
 MAX_MAGNITUDE = 1e100
@@ -163,20 +163,6 @@ class EnvelopeSpec:
     velocity: tuple[tuple[float, float], ...] | None
     velocity_margin: float | None
     parameters: Literal["model", "nominal"]
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """The disturbance model of a case."""
-
-    kind: Literal["none", "friction", "tayebi"]
-    c1: tuple[float, ...] = ()
-    c2: tuple[float, ...] = ()
-    l: float | None = None  # noqa: E741 - the paper's name
-    K: float | None = None
-    amplitude: float = 1.0
-    seed: int = 0
-    description: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -611,38 +597,8 @@ class _CaseReader:
         return EnvelopeSpec(joints, velocity, margin, params)
 
     def read_disturbance(self, n: int) -> Disturbance:
-        table = self.table("disturbance", _DISTURBANCE)
-        kind = table.get("kind", "none")
-        if kind not in ("none", "friction", "tayebi"):
-            raise self.fail("disturbance.kind", f"expected none, friction or tayebi, got {kind!r}")
-        description = str(table.get("description", ""))
-        if kind == "none":
-            extra = sorted(set(table) - {"kind", "description"})
-            if extra:
-                raise self.fail(f"disturbance.{extra[0]}", "not used by kind = 'none'")
-            return Disturbance("none", description=description)
-        if kind == "friction":
-            for key in ("c1", "c2"):
-                if key not in table:
-                    raise self.fail(f"disturbance.{key}", "missing (friction needs c1 and c2)")
-            c1 = self.vector(table["c1"], "disturbance.c1", n)
-            c2 = self.vector(table["c2"], "disturbance.c2", n)
-            if np.any(c1 < 0) or np.any(c2 < 0):
-                raise self.fail("disturbance.c1", "friction coefficients must not be negative")
-            width = (
-                self.number(table["l"], "disturbance.l", positive=True) if "l" in table else None
-            )
-            sat = self.number(table["K"], "disturbance.K", positive=True) if "K" in table else None
-            if (width is None) != (sat is None):
-                raise self.fail("disturbance.K", "the revised friction model needs both l and K")
-            return Disturbance(
-                "friction", tuple(c1), tuple(c2), width, sat, description=description
-            )
-        amplitude = self.number(table.get("amplitude", 1.0), "disturbance.amplitude")
-        seed = table.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise self.fail("disturbance.seed", "expected an integer")
-        return Disturbance("tayebi", amplitude=amplitude, seed=seed, description=description)
+        # the model's own keys are checked by the model's class, once its kind is known
+        return read_disturbance(self.table("disturbance", set()), self, n)
 
     def read_initial(self, n: int) -> dict[str, Any]:
         table = self.table("initial", _INITIAL)

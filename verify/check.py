@@ -504,31 +504,12 @@ def _require_inside(case: Case, envelope: bnd.Envelope) -> None:
 
 def _disturbance_bound(case: Case, envelope: bnd.Envelope) -> tuple[bnd.Bound, list[str]]:
     """Certified sup |d| of the case's disturbance, with its stated assumptions."""
-    dist = case.disturbance
-    source = str(case.path)
-    if dist.kind == "none":
-        return bnd.Bound("l_d", 0.0, 0.0, 0.0, {}, "no disturbance"), []
-    if dist.kind == "tayebi":
-        unit = bnd.tayebi(case.model.n, case.trajectory.T, source=source)
-        a = Value.exact(dist.amplitude)
-        scaled = Value(unit.lower, unit.upper, unit.estimate) * a
-        bound = bnd.Bound(
-            "l_d",
-            scaled.est,
-            scaled.lo,
-            scaled.hi,
-            dict(unit.witness),
-            f"{unit.method}; times the amplitude {dist.amplitude:g}",
-            unit.seconds,
-        )
-        return bound, [
-            f"the disturbance {dist.amplitude:g} rand(k) sin t has rand(k) in [0, 1] on every joint"
-        ]
-    velocity = [envelope.velocity[j.velocity] for j in case.model.joints]
-    if dist.K is not None:
-        bound = bnd.revised_friction(dist.c1, dist.c2, velocity, dist.K, dist.l, source=source)
-        return bound, [f"revised friction (33)-(34) with l = {dist.l:g}, saturation K = {dist.K:g}"]
-    return bnd.coulomb_viscous(dist.c1, dist.c2, velocity, source=source), []
+    return case.disturbance.bound(
+        n=case.model.n,
+        T=case.trajectory.T,
+        velocity=[envelope.velocity[j.velocity] for j in case.model.joints],
+        source=str(case.path),
+    )
 
 
 def _audit(case: Case, constants: dict[str, bnd.Bound]) -> tuple[AuditResult, ...]:

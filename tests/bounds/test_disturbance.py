@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from verify.bounds import coulomb_viscous, revised_friction, tayebi
+from verify.bounds.disturbance import scaled
 from verify.errors import InputError
 
 C1 = [1.0, 2.0]
@@ -60,6 +61,29 @@ def test_tayebi() -> None:
     assert short.gap < 1e-14 and short.witness["t"] == 0.5
     at_zero = tayebi(1, 0.0)
     assert at_zero.lower == 0.0 and at_zero.upper < 1e-14  # sin widened by 2^-49
+
+
+@pytest.mark.parametrize("factor", [1.0, 0.3, 2.5, 0.0])
+def test_a_scaled_bound_contains_the_scaled_value(factor) -> None:
+    """Tayebi's amplitude times sqrt(2) sin 0.5: the product of the ends, rounded outward."""
+    unit = tayebi(2, 0.5)
+    bound = scaled(unit, factor, "the amplitude")
+    exact = factor * math.sqrt(2) * math.sin(0.5)
+    assert bound.lower <= exact <= bound.upper
+    # the unit's width times the factor; each end's product rounded (half an ulp) and then
+    # widened by 2^-51 of itself and 2^-1022 (verify.bounds.interval): under 3 * 2^-51 of the
+    # end and 2^-1021 in all
+    width = factor * (unit.upper - unit.lower) * (1 + 2.0**-52)
+    assert bound.upper - bound.lower <= width + 3 * 2.0**-51 * factor * unit.upper + 2.0**-1021
+    assert bound.lower >= 0.0  # the bound of a norm
+    assert bound.method.endswith(f"; times the amplitude {factor:g}")
+    assert bound.estimate == unit.estimate * factor
+
+
+def test_only_a_nonnegative_factor_scales_a_bound() -> None:
+    """A bound is of a norm: a negative factor is a caller's error, never a negative l_d."""
+    with pytest.raises(ValueError, match="nonnegative"):
+        scaled(tayebi(2, 0.5), -2.5, "the amplitude")
 
 
 @pytest.mark.parametrize(

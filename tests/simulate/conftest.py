@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from verify.case import load_case
+from verify.disturbance import RandomSine
 from verify.model.workspace import ModelData, sample_states
 
 SAMPLES = 50_000
@@ -39,7 +40,7 @@ def _sampled_constants(name: str) -> dict[str, float]:
     times = np.linspace(0.0, case.trajectory.T, 20_001)
     acceleration = float(np.max(np.linalg.norm(case.trajectory.evaluate(times, 2), axis=1)))
     disturbance = 0.0
-    if case.disturbance.kind == "tayebi":
+    if isinstance(case.disturbance, RandomSine):
         sine = float(np.max(np.abs(np.sin(times))))
         disturbance = abs(case.disturbance.amplitude) * math.sqrt(model.n) * sine
     beta2 = float(eig.max())

@@ -27,7 +27,8 @@ Revised friction, ``d_r,i = d_i + (T_r,i - d_i) e_i`` with ``e_i = exp(-(qd_i/l)
 Tayebi's disturbance, ``d_k(t) = rand(k) sin t`` on ``[0, T]`` with ``rand`` in [0, 1]
     Every component may reach ``sup_t |sin t|``, so ``sup ||d|| =
     sqrt(n) sup_{t in [0, T]} |sin t|``, which is ``sqrt(n)`` once
-    ``T >= pi/2`` and ``sqrt(n) sin T`` before.
+    ``T >= pi/2`` and ``sqrt(n) sin T`` before; for ``a rand(k) sin t`` it is
+    ``|a|`` times that, by :func:`scaled`.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from verify.bounds import interval as ia
 from verify.bounds.result import Bound
 from verify.errors import InputError
 
-__all__ = ["coulomb_viscous", "revised_friction", "tayebi"]
+__all__ = ["coulomb_viscous", "revised_friction", "scaled", "tayebi"]
 
 _GRID = 4001
 
@@ -274,4 +275,41 @@ def tayebi(n: int, T: float, *, source: str = "<arguments>") -> Bound:
         method="closed form: sqrt(n) times the largest |sin t| on [0, T]",
         seconds=time.perf_counter() - start,
         stopped_by="tolerance",
+    )
+
+
+def scaled(bound: Bound, factor: float, what: str) -> Bound:
+    """The bound of a norm times an exactly known float ``factor`` >= 0, outward-rounded.
+
+    Parameters
+    ----------
+    bound : Bound
+    factor : float
+        Finite and nonnegative (the magnitude of an amplitude, say).
+    what : str
+        What the factor is, for the method (``"; times <what> <factor>"``).
+
+    Raises
+    ------
+    ValueError
+        For a negative or non-finite factor (a programming error: the caller
+        passes a magnitude).
+    """
+    if not (math.isfinite(factor) and factor >= 0.0):
+        raise ValueError(f"a norm is scaled by a nonnegative factor, not {factor!r}")
+    with np.errstate(all="ignore"):
+        lo, hi = ia.sanitize(
+            ia.mul(
+                (np.asarray(bound.lower, dtype=float), np.asarray(bound.upper, dtype=float)),
+                (np.asarray(factor, dtype=float), np.asarray(factor, dtype=float)),
+            )
+        )
+    return Bound(
+        bound.name,
+        bound.estimate * factor,
+        max(float(lo), 0.0),  # a norm's
+        float(hi),
+        dict(bound.witness),
+        f"{bound.method}; times {what} {factor:g}",
+        bound.seconds,
     )

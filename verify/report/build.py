@@ -256,19 +256,13 @@ def _model_view(case: Case, render: MathRenderer) -> dict[str, Any]:
     if env.velocity_margin is not None:
         envelope.append(("velocity margin", _num(env.velocity_margin)))
     envelope.append(("parameters", env.parameters))
-    d = case.disturbance
-    disturbance = [("kind", d.kind)]
-    if d.kind == "friction":
-        disturbance += [
-            ("c1 (Coulomb)", ", ".join(_num(v) for v in d.c1)),
-            ("c2 (viscous)", ", ".join(_num(v) for v in d.c2)),
-        ]
-        if d.l is not None:
-            disturbance += [("l", _num(d.l)), ("K", _num(d.K))]
-    elif d.kind == "tayebi":
-        disturbance += [("amplitude", _num(d.amplitude)), ("seed", str(d.seed))]
-    if d.description:
-        disturbance.append(("description", d.description))
+    disturbance = [
+        (
+            label,
+            value if isinstance(value, str) else ", ".join(_num(v) for v in np.atleast_1d(value)),
+        )
+        for label, value in case.disturbance.rows()
+    ]
     initial = [("policy", case.initial_policy)]
     if case.initial_q is not None:
         initial.append(("q(0)", ", ".join(_num(v) for v in case.initial_q)))
@@ -782,6 +776,7 @@ def build_report(
     html = _ENV.get_template("report.html.j2").render(context)
     data = {
         "case": case.name,
+        "disturbance": case.disturbance.to_json(),
         "summary": summary,
         "provenance": provenance,
         "check": check.to_json(),

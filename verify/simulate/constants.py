@@ -213,12 +213,12 @@ def _sup_acceleration(case: Case) -> float:
 
 def _sup_disturbance(case: Case) -> float:
     dist = case.disturbance
-    if dist.kind == "none":
-        return 0.0
-    if dist.kind == "tayebi":
-        times = np.linspace(0.0, case.trajectory.T, _SAMPLES)
-        return abs(dist.amplitude) * math.sqrt(case.model.n) * float(np.max(np.abs(np.sin(times))))
-    raise ComputationError(
-        "Tayebi's beta bounds ||M qddot_d - d_k||; no bound of the friction torque is "
-        "available, so pass beta explicitly"
-    )
+    times = np.linspace(0.0, case.trajectory.T, _SAMPLES)
+    sup = dist.sup_on(case.model.n, times)
+    if sup is None:
+        raise ComputationError(
+            f"Tayebi's beta bounds ||M qddot_d - d_k||; the {dist.kind} disturbance depends on "
+            f"the motion, so no bound of the {dist.kind} torque along the trajectory is "
+            "available: pass beta explicitly"
+        )
+    return sup

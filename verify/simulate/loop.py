@@ -172,8 +172,10 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
     quad = x[2 * n + scheme.n_extra :]
     context = Context(t, q, qd, extra, quad, u, p, q_d, qd_d, qdd_d, signals)
     law = scheme.law(context)
-    sin_t = signals.add("sin_t", ca.sin(t)) if plant.case.disturbance.kind == "tayebi" else None
-    qdd = plant.acceleration(sin_t, q, qd, law.tau, p)
+    time = {
+        name: signals.add(name, e) for name, e in plant.case.disturbance.time_signals(t).items()
+    }
+    qdd = plant.acceleration(time, q, qd, law.tau, p)
     rhs = ca.cse(ca.vertcat(qd, qdd, law.extra_dot, law.quad_dot))
     named = {"q": q, "qd": qd, "q_d": q_d, "qd_d": qd_d, **law.outputs}
     layout = {}

@@ -6,27 +6,16 @@ desired trajectory q_d(t) are rebuilt as CasADi SX graphs by
 
     M(q) qddot + C(q, qdot) qdot + G(q) = tau - d_f(qdot, tau) + d_k(t),
 
-where the two disturbance terms follow the two papers' sign conventions:
-
-* ``friction`` (Bouakrif et al. (1), (30)-(34)): d_f opposes the motion on
-  the torque side, ``d = c1 sgn(qdot) + c2 qdot``; with ``l`` and ``K`` the
-  revised model (33)-(34) ``d_r = d + (T_r - d) exp(-(qdot/l)^2)`` with
-  ``T_r = sat_K(tau)`` componentwise (``tau`` the applied torque) is used.
-  ``sgn`` appears there multiplied by ``1 - exp(-(qdot/l)^2)``, which
-  vanishes at qdot = 0, so d_r is continuous and ``sgn`` is kept exact.
-  Without ``l`` and ``K`` the plain model (30) is discontinuous and its
-  per-joint ``sgn`` is replaced by the per-joint ramp :func:`smooth_sign`
-  with the run's eps (each joint's friction opposes that joint's own
-  velocity, so the smoothing is per component, not Remark 7's vector
-  saturation);
-* ``tayebi`` (Tayebi (1), Sec. 4): ``d_k(t) = r_k a sin(t)`` on every joint,
-  added to the torque, with ``r_k`` uniform in [0, 1], one draw per trial
-  (the per-trial parameter of the plant) and ``a`` the case's amplitude;
-* ``none``.
+where ``-d_f(qdot, tau) + d_k(t)`` is the case's disturbance model's own
+CasADi expression (:meth:`verify.disturbance.Disturbance.torque`: the
+friction of Bouakrif et al. opposes the motion on the torque side, Tayebi's
+``d_k`` is added to it), with the plant's per-joint :func:`smooth_sign` for
+the discontinuous ``sgn`` it may need.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -36,8 +25,6 @@ from verify.case import T_SYMBOL, Case
 from verify.simulate.expressions import matrix_to_casadi
 
 __all__ = ["Plant", "saturate", "smooth_sign", "spd_solve"]
-
-_EXP_FLOOR = 700.0
 
 
 def saturate(x: ca.SX, eps: float) -> ca.SX:
@@ -177,41 +164,29 @@ class Plant:
         self._smoothed(f"{what} (per joint: x_i / max(eps, |x_i|))")
         return smooth_sign(x, self.eps)
 
-    def disturbance(self, sin_t: ca.SX | None, qd: ca.SX, tau: ca.SX, draw: ca.SX) -> ca.SX:
-        """The disturbance torque on the actuator side: ``-d_f + d_k`` (see module doc).
+    def disturbance(
+        self, signals: Mapping[str, ca.SX], qd: ca.SX, tau: ca.SX, draw: ca.SX
+    ) -> ca.SX:
+        """The disturbance torque on the actuator side: the case's model's own expression.
 
         Parameters
         ----------
-        sin_t : sin(t), for ``tayebi`` (a time signal, so it can be tabulated)
+        signals : the model's time signals (``Disturbance.time_signals``), tabulated
         qd : joint velocities
         tau : applied torque
-        draw : the trial's random level r_k (used by ``tayebi`` only)
+        draw : the trial's random level (``Disturbance.draws``)
         """
-        dist = self.case.disturbance
-        if dist.kind == "none":
-            return ca.SX.zeros(self.n)
-        if dist.kind == "tayebi":
-            return dist.amplitude * draw * sin_t * ca.SX.ones(self.n)
-        c1 = ca.SX(np.array(dist.c1))
-        c2 = ca.SX(np.array(dist.c2))
-        if dist.l is None:
-            return -(c1 * self.smooth_sign(qd, "friction (30)") + c2 * qd)
-        coulomb = c1 * ca.sign(qd) + c2 * qd
-        # sat_K(tau) = (|tau + K| - |tau - K|) / 2: fabs compiles to one instruction,
-        # fmin/fmax to library calls (they must honour NaN), inside every RK4 stage.
-        stiction = 0.5 * (ca.fabs(tau + dist.K) - ca.fabs(tau - dist.K))
-        ratio = (qd / dist.l) ** 2
-        # exp(-min(ratio, 700)): beyond 700 the weight is below 1e-304, so its effect on
-        # d_r is below 1e-301 N m, but libm's exp takes a slow path for underflowing
-        # results, which would otherwise dominate the cost of every fast trial.
-        weight = ca.exp(-0.5 * (ratio + _EXP_FLOOR - ca.fabs(ratio - _EXP_FLOOR)))
-        return -(coulomb + (stiction - coulomb) * weight)
+        return self.case.disturbance.torque(
+            qd=qd, tau=tau, draw=draw, signals=signals, sign=self.smooth_sign
+        )
 
     def acceleration(
-        self, sin_t: ca.SX | None, q: ca.SX, qd: ca.SX, tau: ca.SX, draw: ca.SX
+        self, signals: Mapping[str, ca.SX], q: ca.SX, qd: ca.SX, tau: ca.SX, draw: ca.SX
     ) -> ca.SX:
         """qddot of the plant under the applied torque ``tau``."""
-        rhs = tau + self.disturbance(sin_t, qd, tau, draw) - self.coriolis_vector(q, qd) - self.G(q)
+        rhs = (
+            tau + self.disturbance(signals, qd, tau, draw) - self.coriolis_vector(q, qd) - self.G(q)
+        )
         return spd_solve(self.M(q), rhs)
 
     def desired_on(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

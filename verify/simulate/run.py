@@ -301,9 +301,7 @@ class _Collector:
 
 def _draws(case: Case, trials: int) -> np.ndarray:
     """Tayebi's rand(k): one uniform draw in [0, 1] per trial from the case's seed."""
-    if case.disturbance.kind != "tayebi":
-        return np.zeros(trials)
-    return np.random.default_rng(case.disturbance.seed).random(trials)
+    return case.disturbance.draws(trials)
 
 
 def _grid_field(case: Case) -> str:

@@ -362,11 +362,7 @@ class _Sadegh(Scheme):
         e = ctx.q - ctx.q_d
         ev = ctx.qd - ctx.qd_d + self.lambda_p * e
         qn = self.sigma_n * ca.dot(e, e) * ev
-        dist = self.case.disturbance
-        dm = ca.SX.zeros(self.n)
-        if dist.kind == "friction":
-            coulomb = self.plant.smooth_sign(ctx.qd, "Coulomb friction compensation d_m")
-            dm = ca.DM(dist.c1) * coulomb + ca.DM(dist.c2) * ctx.qd
+        dm = self.case.disturbance.known_part(ctx.qd, self.plant.smooth_sign)
         feedback = -ca.DM(self.F_v) @ ev - ca.DM(self.F_p) @ e + dm - qn
         return e, ev, feedback
 

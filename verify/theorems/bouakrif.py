@@ -43,21 +43,8 @@ __all__ = ["DOILC"]
 
 
 def _repetitive_disturbance(evidence) -> AssumptionOutcome:
-    kind = evidence.case.disturbance.kind
-    l_d = evidence.constants["l_d"]
-    if kind == "none":
-        return AssumptionOutcome("holds", "no disturbance: d = 0 is repetitive and bounded")
-    if kind == "friction":
-        return AssumptionOutcome(
-            "fails",
-            "the friction d(qdot_k) = c1 sign(qdot_k) + c2 qdot_k depends on the trial's own "
-            "velocity, so d is not the same function of t on every trial as A1 and the proof's "
-            f"step (21) require (it is bounded: |d| <= l_d <= {l_d.hi:.6g} on the envelope)",
-        )
-    return AssumptionOutcome(
-        "fails",
-        f"the {kind} disturbance changes from trial to trial (rand(k)), so it is not repetitive",
-    )
+    holds, detail = evidence.case.disturbance.repetition(evidence.constants["l_d"].hi)
+    return AssumptionOutcome("holds" if holds else "fails", detail)
 
 
 def _matrix_gap(q: Quantities, a: str, b: str, factor: str | None) -> Value:

@@ -344,26 +344,8 @@ def _fp_scalar(ev) -> AssumptionOutcome:
 
 def _no_unmodelled_disturbance(ev) -> AssumptionOutcome:
     """d_u = 0: every disturbance is the known d_m the law (3.7) compensates exactly."""
-    dist = ev.case.disturbance
-    if dist.kind == "none":
-        return AssumptionOutcome("holds", "d_u = 0: the case has no disturbance")
-    if dist.kind == "friction" and dist.K is None:
-        return AssumptionOutcome(
-            "holds",
-            "d_u = 0: the friction c1 sgn(xdot_p) + c2 xdot_p is the known d_m of (3.7), which "
-            "the law compensates exactly",
-        )
-    if dist.kind == "friction":
-        return AssumptionOutcome(
-            "fails",
-            "d_u != 0: the revised friction (33)-(34) saturates at K and is not the d_m = "
-            "c1 sgn(xdot_p) + c2 xdot_p the law (3.7) compensates",
-        )
-    return AssumptionOutcome(
-        "fails",
-        f"d_u != 0: the {dist.kind} disturbance (rand(k) sin t) is unknown to the law, which "
-        "compensates only a known d_m",
-    )
+    holds, detail = ev.case.disturbance.compensation()
+    return AssumptionOutcome("holds" if holds else "fails", detail)
 
 
 def _exact_compensation(ev) -> AssumptionOutcome:
