@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 
 CASES = ("bouakrif-puma560", "tayebi-thm2")
-GOAL = 10.0  # seconds per bundled case (issue 15)
+GOAL = 10.0  # seconds per bundled case: the figure the report must stay within
 COMMAND = [sys.executable, "-c", "from verify.cli import main; raise SystemExit(main())"]
 
 

@@ -12,7 +12,8 @@ import flint
 import pytest
 import sympy as sp
 
-from verify.model.symbolic import Joint, Parameter, RobotModel, christoffel_matrix
+from verify.model import load_model
+from verify.model.symbolic import Joint, Parameter, RobotModel
 
 PLANAR_VALUES = {
     "m1": sp.Integer(1),
@@ -34,7 +35,7 @@ def _joints(n: int) -> tuple[Joint, ...]:
 
 
 def planar_arm(intervals: dict[str, tuple[sp.Rational, sp.Rational]] | None = None) -> RobotModel:
-    """The two-link planar arm of the brief, with exact parameters (optionally intervals)."""
+    """The two-link planar arm of Tayebi's Sec. 4, with exact parameters (optionally intervals)."""
     intervals = intervals or {}
     parameters = tuple(
         Parameter(name, value, *intervals.get(name, (value, value)))
@@ -66,39 +67,6 @@ def planar_arm(intervals: dict[str, tuple[sp.Rational, sp.Rational]] | None = No
                 m2 * lc2 * g * sp.cos(q1 + q2),
             ]
         ),
-    )
-
-
-def puma_direct() -> RobotModel:
-    """PUMA 560, three joints, M and G from the brief, C the Christoffel matrix of M."""
-    q = sp.symbols("q1 q2 q3", real=True)
-    qd = sp.symbols("qd1 qd2 qd3", real=True)
-    _, q2, q3 = q
-    s2, c2, s3, c3 = sp.sin(q2), sp.cos(q2), sp.sin(q3), sp.cos(q3)
-    s23, c23 = sp.sin(q2 + q3), sp.cos(q2 + q3)
-    r = sp.Rational
-    m11 = r("2.57") + r("1.38") * c2**2 + r("0.30") * s2 * s3 + r("0.744") * c2 * s23
-    m12 = r("0.690") * s2 - r("0.134") * c23 + r("0.0238") * c2
-    m13 = -r("0.134") * c23 - r("0.00397") * s23
-    m22 = r("6.79") + r("0.744") * s3
-    m23 = r("0.333") + r("0.372") * s3 - r("0.011") * c3
-    m33 = r("1.16")
-    M = sp.ImmutableMatrix([[m11, m12, m13], [m12, m22, m23], [m13, m23, m33]])
-    G = sp.ImmutableMatrix(
-        [0, -r("37.2") * c2 - r("8.4") * s23 + r("1.02") * s2, -r("8.4") * s23 - r("0.25") * c23]
-    )
-    return RobotModel(
-        name="puma-test",
-        title="PUMA 560, three joints",
-        source="tests",
-        form="closed",
-        joints=_joints(3),
-        parameters=(),
-        q=q,
-        qd=qd,
-        M=M,
-        C=christoffel_matrix(M, q, qd),
-        G=G,
     )
 
 
@@ -158,8 +126,13 @@ def planar():
 
 @pytest.fixture(scope="session")
 def puma():
-    """The PUMA 560 three-joint model of the brief, C the Christoffel matrix of M."""
-    return puma_direct()
+    """PUMA 560, three joints: M and G of ``models/puma560-3.toml``, C the Christoffel matrix.
+
+    Read from the model file (the one place the printed entries are written),
+    not typed again here; the file's C as printed is replaced, so the
+    constants that depend on C are those of a C consistent with M.
+    """
+    return load_model("puma560-3").christoffel_variant()
 
 
 @pytest.fixture(scope="session")
@@ -176,21 +149,7 @@ def referee():
     return flint_eval
 
 
-@functools.cache
-def _loaded(name: str):
-    from verify.model import load_model
-
-    return load_model(name)
-
-
 @pytest.fixture(scope="session")
 def loaded():
-    """A bundled model by name; the test is skipped while the loader cannot provide it."""
-
-    def get(name: str):
-        try:
-            return _loaded(name)
-        except Exception as exc:  # the loader is developed concurrently
-            pytest.skip(f"load_model({name!r}) not available: {exc}")
-
-    return get
+    """A bundled model by name, each loaded once (a loader error fails the test)."""
+    return functools.cache(load_model)

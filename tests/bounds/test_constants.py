@@ -119,9 +119,9 @@ def test_joint_range_override(planar) -> None:
     assert bound.witness["q2"] == pytest.approx(0.5, abs=1e-9)
 
 
-@pytest.mark.parametrize("source", ["loaded", "direct"])
+@pytest.mark.parametrize("source", ["given C", "Christoffel C"])
 def test_puma_constants_reach_the_tolerance(source, puma_constants, loaded) -> None:
-    if source == "loaded":
+    if source == "given C":
         results = compute_constants(loaded("puma560-3"), tol=TOL)
     else:
         results = puma_constants

@@ -118,7 +118,7 @@ def test_without_theorem_constants_the_schemes_say_they_are_outside(scara):
 def test_the_checkers_lambda_v_is_cross_checked(scara):
     case, sampled = scara
     theorem = {"F_v2_scale": 40.0148, "lambda_p_tilde": 2.0, "dw_d": 6.0} | ENDS
-    # A singular-value lambda_v (the reading issue 10 corrects) does not contain -0.2148.
+    # A singular-value lambda_v ((6.13) as printed; the proof needs lambda_min) misses -0.2148.
     wrong = _scheme(case, sampled | theorem | {"lambda_v_lo": 0.2148, "lambda_v_hi": 0.2148})
     assert "does not contain" in wrong.settings()["theorem"]
     right = _scheme(case, sampled | theorem | {"lambda_v_lo": -0.215, "lambda_v_hi": -0.2147})
