@@ -63,6 +63,7 @@ import numpy as np
 from verify.bounds.constants import compute_constants
 from verify.bounds.envelope import Envelope
 from verify.case import Case
+from verify.check import case_constants, check_case
 from verify.errors import ComputationError
 
 __all__ = ["CONSTANTS", "HRCL_QUANTITIES", "hrcl_split", "model_constants", "w_r_names"]
@@ -123,8 +124,6 @@ def _theorem_constants(case: Case, names: set[str]) -> tuple[dict[str, float], d
     Returns the values, the certified bounds computed on the way (name ->
     Bound) and the envelope they are over.
     """
-    from verify.check import case_constants, check_case
-
     if names & set(HRCL_QUANTITIES):
         report = check_case(case, theorems=["hrcl"])
         bounds, envelope = report.constants, report.envelope
