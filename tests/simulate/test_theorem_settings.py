@@ -209,8 +209,8 @@ def test_model_constants_take_the_outer_ends_and_compute_nothing_twice(scara, mo
     envelope = _nominal_envelope(case) if nominal else verify.check.envelope_of(case)[0]
     calls = []
     check_case, case_constants = _fake_check(case, envelope, calls)
-    monkeypatch.setattr(verify.check, "check_case", check_case)
-    monkeypatch.setattr(verify.check, "case_constants", case_constants)
+    monkeypatch.setattr(constants_module, "check_case", check_case)
+    monkeypatch.setattr(constants_module, "case_constants", case_constants)
     computed = []
     real = constants_module.compute_constants
 
