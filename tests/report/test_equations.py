@@ -85,9 +85,21 @@ def test_every_model_entry_renders(bundled, name):
 
 @pytest.mark.parametrize("name", sorted(bundled_cases()))
 def test_every_trajectory_renders(name):
+    """Each q_d,i is printed with its functions and t, and drawn as glyphs; distinct entries
+    draw distinct pictures (a renderer that drew nothing, or one formula for all, fails)."""
     case = load_case(name)
+    pictures = {}
     for entry in case.trajectory.q:
-        render_svg(expression_latex(entry))
+        latex = expression_latex(entry)
+        for function, command in ((sp.sin, r"\sin"), (sp.cos, r"\cos"), (sp.pi, r"\pi")):
+            assert entry.has(function) == (command in latex), (entry, latex)
+        # the variable t, not the letter t of a command such as \right or \sqrt
+        assert entry.has(case.trajectory.t) == ("t" in re.sub(r"\\[A-Za-z]+", "", latex)), latex
+        document, depth = render_svg(latex)
+        assert document.lstrip().startswith("<?xml") and "<path" in document
+        assert depth >= 0
+        pictures[str(entry)] = document
+    assert len(set(pictures.values())) == len(pictures)
 
 
 def test_expression_latex_prints_the_decimals_of_the_file_exactly(bundled):
