@@ -54,6 +54,9 @@ _DEFINES = ("-DGCC_HASCLASSVISIBILITY",)
 
 _c_double_p = ctypes.POINTER(ctypes.c_double)
 
+LIBRARY_MODE = 0o700
+"""Mode of a compiled library in the cache: the owner's only, like the cache folder."""
+
 
 def cache_dir() -> Path:
     """Folder of the compiled libraries (``simulate/`` of :func:`verify.cache.cache_dir`)."""
@@ -84,28 +87,30 @@ def _load(data: bytes, library: Path) -> ctypes.CDLL:
 
 
 def _build(compiler: str, flags: Sequence[str], source: str, library: Path) -> str | None:
-    """Compile ``source`` into ``library`` and record its digest; the error text on failure."""
+    """Compile ``source`` into ``library`` and record its digest; the error text on failure.
+
+    gcc writes its output under a name of its own; it does so in a private
+    scratch folder inside the cache folder, and the finished bytes are put
+    in place by the one atomic writer (:func:`verify.atomic.atomic_write`)
+    after their digest is recorded, so no reader sees a half-written
+    library or one without its digest.
+    """
     folder = library.parent
     c_file = folder / f"{library.stem}.c"
     atomic_write(c_file, source.encode(), mode=PRIVATE, field=cache.FIELD)
-    # Compile under a private name and rename: concurrent runs never load a half-written file.
-    fd, partial = tempfile.mkstemp(prefix=f".{library.stem}.", suffix=".so", dir=folder)
-    os.close(fd)
-    try:
+    with tempfile.TemporaryDirectory(prefix=f".{library.stem}.", dir=folder) as scratch:
+        built = Path(scratch) / library.name
         done = subprocess.run(
-            [compiler, *flags, "-o", partial, str(c_file), "-lm"],
+            [compiler, *flags, "-o", str(built), str(c_file), "-lm"],
             capture_output=True,
             text=True,
             check=False,
         )
         if done.returncode != 0:
             return done.stderr.strip()[:500] or f"exit status {done.returncode}"
-        os.chmod(partial, 0o700)
-        # The digest is recorded under the final name before the library appears there.
-        cache.record_digest(library, Path(partial))
-        os.replace(partial, library)
-    finally:
-        Path(partial).unlink(missing_ok=True)
+        data = built.read_bytes()
+        cache.record_digest(library, built)
+    atomic_write(library, data, mode=LIBRARY_MODE, field=cache.FIELD)
     return None
 
 
