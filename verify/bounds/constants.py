@@ -55,8 +55,8 @@ from verify.bounds.problem import (
     eigenvalue_problem,
     expression_problem,
     is_symmetric,
-    is_zero,
     is_zero_matrix,
+    shown_zero,
     solve,
     unit_combination_problem,
 )
@@ -172,7 +172,7 @@ def _g_m(p: _Prepared) -> Problem:
 def _g_m_paper(p: _Prepared) -> Problem:
     jacobian = p.gravity_jacobian()
     n = len(p.model.q)
-    entries = [(i, j) for i in range(n) for j in range(n) if not is_zero(jacobian[i, j])]
+    entries = [(i, j) for i in range(n) for j in range(n) if not shown_zero(jacobian[i, j])]
     if not entries:
         zero = Problem(name="g_m_paper", method="dG/dq is identically zero", objective=None)
         return _guarded(zero, p.G, "G", p)

@@ -69,21 +69,27 @@ Box = Mapping[sp.Symbol, tuple[float, float]]
 Transform = Literal["identity", "negate", "sqrt", "scale"]
 
 
-def is_zero(expr: sp.Expr) -> bool:
-    """Structural zero test: True is a proof, False only means "not shown to vanish"."""
+def shown_zero(expr: sp.Expr) -> bool:
+    """Whether expansion alone shows ``expr`` to vanish identically.
+
+    True is a proof; False only means "not shown" (never a refutation): a
+    cheap structural test for skipping work, unlike
+    :func:`verify.model.algebra.is_zero`, which decides (proved, refuted with
+    a witness, or undecided) at the cost of a trigonometric normal form.
+    """
     return expr == 0 or sp.expand(expr) == 0
 
 
 def is_zero_matrix(a: sp.MatrixBase) -> bool:
-    """Whether every entry passes :func:`is_zero`."""
-    return all(is_zero(e) for e in a)
+    """Whether every entry passes :func:`shown_zero`."""
+    return all(shown_zero(e) for e in a)
 
 
 def is_symmetric(a: sp.MatrixBase) -> bool:
     """Whether ``a`` is square and structurally symmetric."""
     n = a.shape[0]
     return a.shape[0] == a.shape[1] and all(
-        is_zero(a[i, j] - a[j, i]) for i in range(n) for j in range(i + 1, n)
+        shown_zero(a[i, j] - a[j, i]) for i in range(n) for j in range(i + 1, n)
     )
 
 
