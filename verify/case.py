@@ -69,7 +69,7 @@ import numpy as np
 import sympy as sp
 
 from verify.disturbance import Disturbance, read_disturbance
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 from verify.model.expr import parse_expression
 from verify.model.files import (
     existing_file,
@@ -304,9 +304,9 @@ class Case:
 
 
 def _printed_decimal(x: float) -> sp.Rational:
-    """The exact rational of the decimal a float prints as (ValueError for NaN/infinity)."""
+    """The exact rational of the decimal a float prints as (ArgumentError for NaN/infinity)."""
     if not math.isfinite(x):
-        raise ValueError(f"gain {x} is not a finite number")
+        raise ArgumentError("gains", f"gain {x} is not a finite number")
     return sp.Rational(repr(float(x)))
 
 

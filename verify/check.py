@@ -41,7 +41,7 @@ from verify.bounds import cached
 from verify.bounds import trajectory as trj
 from verify.bounds.constants import model_parts
 from verify.case import Case
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 from verify.theorems import Quantities, Theorem, Value, get_theorem, verdict_of
 from verify.theorems.evidence import Evidence
 
@@ -880,7 +880,7 @@ def check_case(
     """
     start = time.perf_counter()
     if not tol > 0 or not math.isfinite(tol):
-        raise InputError("<command line>", "--tol", f"must be a positive number, got {tol}")
+        raise ArgumentError("tol", f"must be a positive number, got {tol}")
     catalogue = validate_case(case, theorems)
 
     needed = {c for t in catalogue for c in t.constants} | set(case.reported)

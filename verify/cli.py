@@ -22,7 +22,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from verify.errors import InputError, VerifyError
+from verify.errors import ARGUMENTS, COMMAND_LINE, ArgumentError, InputError, VerifyError
 from verify.resources import format_bytes, memory_limit, parse_bytes, set_memory_limit
 
 __all__ = ["main"]
@@ -980,8 +980,8 @@ def _memory_option(parser: argparse.ArgumentParser, default) -> None:
 def _size(text: str) -> int:
     try:
         return parse_bytes(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+    except ArgumentError as exc:
+        raise argparse.ArgumentTypeError(exc.reason) from None
 
 
 def _positive_int(text: str) -> int:
@@ -992,6 +992,25 @@ def _positive_int(text: str) -> int:
     if value <= 0:
         raise argparse.ArgumentTypeError(f"{text!r} is not positive")
     return value
+
+
+PARAMETER_FLAGS = {
+    "tol": "--tol",
+    "budget": "--budget",
+    "iterations": "--iterations",
+    "scheme": "--scheme",
+    "names": "--only",
+    "nbytes": "--max-memory",
+}
+"""The flag that sets each library parameter: the library names the parameter, this prints the
+flag (an error about a parameter no flag sets is printed as the library states it)."""
+
+
+def _as_typed(exc: InputError) -> InputError:
+    """A library call's argument error as the command line states it: the flag, not the name."""
+    if exc.file == ARGUMENTS and exc.field in PARAMETER_FLAGS:
+        return InputError(COMMAND_LINE, PARAMETER_FLAGS[exc.field], exc.reason)
+    return exc
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -1026,7 +1045,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         if args.debug:
             raise
-        print(f"verify: error: {exc}", file=sys.stderr)
+        print(f"verify: error: {_as_typed(exc)}", file=sys.stderr)
         return 2
     except VerifyError as exc:
         if args.debug:

@@ -3,16 +3,34 @@
 Every failure caused by what a user handed us (a model file, a case file, a
 command-line value) is an :class:`InputError`: it names the file, the field
 and the reason, and the command-line interface prints it as one line and
-exits with code 2.  Everything else that can go wrong in a computation is a
+exits with code 2.  A bad argument of a library call is an
+:class:`ArgumentError`, an InputError that names the *parameter* (``tol``),
+never a command-line flag; its file is :data:`ARGUMENTS`, and the command
+line prints the flag that sets the parameter (``--tol``) instead.
+Everything else that can go wrong in a computation is a
 :class:`ComputationError`.
 """
 
 from __future__ import annotations
 
-__all__ = ["MAX_REASON", "ComputationError", "InputError", "VerifyError"]
+__all__ = [
+    "ARGUMENTS",
+    "COMMAND_LINE",
+    "MAX_REASON",
+    "ArgumentError",
+    "ComputationError",
+    "InputError",
+    "VerifyError",
+]
 
 MAX_REASON = 500
 """Longest reason an InputError carries, and twice the longest field (one readable line)."""
+
+ARGUMENTS = "<arguments>"
+"""The "file" of an :class:`ArgumentError`: the arguments of a library call."""
+
+COMMAND_LINE = "<command line>"
+"""The "file" of an error in a command-line value."""
 
 
 def _cut(text: str, limit: int) -> str:
@@ -43,6 +61,29 @@ class InputError(VerifyError):
         self.field = _cut(str(field), MAX_REASON // 2)
         self.reason = _cut(" ".join(str(reason).split()), MAX_REASON)
         super().__init__(f"{self.file}: {self.field}: {self.reason}")
+
+
+class ArgumentError(InputError, ValueError):
+    """A bad argument of a library call (``tol=-1``): names the parameter, not a flag.
+
+    It is an :class:`InputError` (one line, exit code 2 on the command line)
+    and, being a wrong value of an argument, a :class:`ValueError`.
+
+    Parameters
+    ----------
+    parameter : str
+        The parameter's name as the function spells it (``"tol"``).
+    reason : str
+        Why the value is rejected, in one sentence.
+
+    Attributes
+    ----------
+    parameter : str
+    """
+
+    def __init__(self, parameter: str, reason: str) -> None:
+        self.parameter = str(parameter)
+        super().__init__(ARGUMENTS, self.parameter, reason)
 
 
 class ComputationError(VerifyError):

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from verify.errors import ArgumentError
 from verify.model.algebra import is_zero, trig_coefficients, trig_normal_form
 from verify.model.chain import by_construction
 from verify.model.symbolic import RobotModel, christoffel_matrix, inertia_derivative
@@ -539,7 +540,7 @@ def regressor_span(
     pid = "regressor_span"
     n, p = psi.shape
     if n != model.n:
-        raise ValueError(f"Psi has {n} rows, the model has {model.n} joints")
+        raise ArgumentError("psi", f"Psi has {n} rows, the model has {model.n} joints")
     vd = list(qdot_d) if qdot_d else [sp.Symbol(f"qdot_d{i + 1}", real=True) for i in range(n)]
     zeta = [sp.Symbol(f"zeta{j + 1}") for j in range(p)]
     target = model.G + model.C * sp.Matrix(vd)

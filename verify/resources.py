@@ -16,7 +16,7 @@ import os
 import re
 import resource
 
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 
 __all__ = [
     "DEFAULT_FRACTION",
@@ -54,7 +54,7 @@ def set_memory_limit(nbytes: int | None) -> None:
     """Set the limit of :func:`memory_limit` (None restores the default)."""
     global _limit
     if nbytes is not None and nbytes <= 0:
-        raise ValueError(f"memory limit must be positive, got {nbytes}")
+        raise ArgumentError("nbytes", f"memory limit must be positive, got {nbytes}")
     _limit = nbytes
 
 
@@ -63,15 +63,15 @@ def parse_bytes(text: str) -> int:
 
     Raises
     ------
-    ValueError
-        For anything else, or a size that is not positive.
+    ArgumentError
+        For anything else, or a size that is not positive (parameter ``text``).
     """
     found = re.fullmatch(r"\s*(\d+(?:\.\d*)?)\s*([KMGT]?)(?:i?B)?\s*", text, re.IGNORECASE)
     if not found:
-        raise ValueError(f"{text!r} is not a size (e.g. 512M, 4G)")
+        raise ArgumentError("text", f"{text!r} is not a size (e.g. 512M, 4G)")
     value = float(found.group(1)) * _UNITS[found.group(2).upper()]
     if not 1 <= value < 1 << 62:
-        raise ValueError(f"{text!r} is not a positive size below 4 EiB")
+        raise ArgumentError("text", f"{text!r} is not a positive size below 4 EiB")
     return int(value)
 
 

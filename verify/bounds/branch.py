@@ -55,6 +55,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from verify.bounds.result import GAP_FLOOR
+from verify.errors import ArgumentError
 
 if TYPE_CHECKING:
     from verify.bounds.objective import EigenObjective, ScalarObjective
@@ -243,7 +244,7 @@ def maximize(
     Maximum
     """
     if not budget > 0:
-        raise ValueError(f"the budget must be a positive number of boxes, got {budget}")
+        raise ArgumentError("budget", f"must be a positive number of boxes, got {budget}")
     lo = np.asarray(lo, dtype=float)
     hi = np.asarray(hi, dtype=float)
     d = lo.shape[0]

@@ -61,7 +61,7 @@ from verify.bounds.problem import (
     unit_combination_problem,
 )
 from verify.bounds.result import Bound
-from verify.errors import ComputationError
+from verify.errors import ArgumentError, ComputationError
 
 if TYPE_CHECKING:
     from verify.model.symbolic import RobotModel
@@ -235,14 +235,16 @@ def constant_problem(name: str, model: RobotModel, envelope: Envelope | None = N
 
     Raises
     ------
-    ValueError
-        For a name outside :data:`CONSTANT_NAMES`.
+    ArgumentError
+        For a name outside :data:`CONSTANT_NAMES` (parameter ``name``).
     ComputationError
         If the constant cannot be formulated (C not linear in the velocities,
         an expression the interval arithmetic cannot enclose).
     """
     if name not in _BUILDERS:
-        raise ValueError(f"unknown constant {name!r}; known: {', '.join(CONSTANT_NAMES)}")
+        raise ArgumentError(
+            "name", f"unknown constant {name!r}; known: {', '.join(CONSTANT_NAMES)}"
+        )
     return _BUILDERS[name](_Prepared(model, envelope))
 
 
@@ -438,17 +440,22 @@ def compute_constants(
 
     Raises
     ------
-    ValueError
-        For an unknown constant name or a nonpositive tolerance or budget.
+    ArgumentError
+        For an unknown constant name or a nonpositive tolerance or budget
+        (naming the parameter: ``names``, ``tol``, ``budget``).
     ComputationError
         If a constant cannot be bounded (e.g. C not linear in the velocities).
     """
     names = CONSTANT_NAMES if names is None else tuple(names)
     unknown = [n for n in names if n not in _BUILDERS]
     if unknown:
-        raise ValueError(f"unknown constants {unknown}; known: {', '.join(CONSTANT_NAMES)}")
-    if not tol > 0 or not budget > 0:
-        raise ValueError("tol and budget must be positive")
+        raise ArgumentError(
+            "names", f"unknown constants {unknown}; known: {', '.join(CONSTANT_NAMES)}"
+        )
+    if not tol > 0:
+        raise ArgumentError("tol", f"must be positive, got {tol!r}")
+    if not budget > 0:
+        raise ArgumentError("budget", f"must be positive, got {budget!r}")
     budget = int(budget)
     envelope = Envelope.from_model(model) if envelope is None else envelope
     if model.dynamics is not None:

@@ -31,7 +31,7 @@ from markupsafe import Markup
 
 from verify.case import Case, load_case
 from verify.check import CheckReport, check_case
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 from verify.model.files import file_sha256
 from verify.properties import PropertyReport, check_properties
 from verify.report.advice import Advice, advise
@@ -709,7 +709,7 @@ def build_report(
     InputError
         For a case the checks cannot take.  A theorem the simulator cannot
         run raises nothing: the report says why it was not simulated.
-    ValueError
+    ArgumentError
         When ``check`` or ``properties`` belong to another case or model.
     """
     start = time.perf_counter()
@@ -718,11 +718,11 @@ def build_report(
     if check is None:
         check = check_case(case, tol=tol)
     elif check.case is not case:
-        raise ValueError("check was computed for another case")
+        raise ArgumentError("check", "was computed for another case")
     if properties is None:
         properties = check_properties(case.model)
     elif properties.model != case.model.name:
-        raise ValueError("properties were computed for another model")
+        raise ArgumentError("properties", "were computed for another model")
     run = bool(case.simulation) if simulate is None else simulate
     if not run:
         simulated = (

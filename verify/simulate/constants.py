@@ -64,7 +64,7 @@ from verify.bounds.constants import compute_constants
 from verify.bounds.envelope import Envelope
 from verify.case import Case
 from verify.check import case_constants, check_case
-from verify.errors import ComputationError
+from verify.errors import ArgumentError, ComputationError
 
 __all__ = ["CONSTANTS", "HRCL_QUANTITIES", "hrcl_split", "model_constants", "w_r_names"]
 
@@ -163,16 +163,17 @@ def model_constants(case: Case, names: Sequence[str] | None = None) -> dict[str,
     ComputationError
         When a constant cannot be bounded (e.g. Tayebi's beta with a friction
         disturbance).
-    ValueError
-        For an unknown name.
+    ArgumentError
+        For an unknown name (parameter ``names``).
     """
     names = tuple(CONSTANTS if names is None else names)
     theorem = {*w_r_names(case.model.n), "dw_d", *HRCL_QUANTITIES}
     unknown = [n for n in names if n not in _SOURCES and n not in theorem]
     if unknown:
-        raise ValueError(
+        raise ArgumentError(
+            "names",
             f"unknown constants {unknown} (known: {', '.join(CONSTANTS)}, "
-            f"{', '.join(sorted(theorem))})"
+            f"{', '.join(sorted(theorem))})",
         )
     if not names:
         return {}

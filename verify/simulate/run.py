@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from verify.case import Case
-from verify.errors import InputError
+from verify.errors import ARGUMENTS, ArgumentError, InputError
 from verify.resources import memory_limit, require
 from verify.simulate.constants import model_constants
 from verify.simulate.integrate import (
@@ -337,7 +337,7 @@ def _grid(case: Case) -> tuple[np.ndarray, float]:
 def _trials(case: Case, scheme: Scheme, iterations: int | None) -> int:
     if iterations is not None:
         if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-            raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+            raise ArgumentError("iterations", f"must be a positive integer, got {iterations!r}")
         return iterations
     key = "periods" if scheme.policy == "continuous" else "iterations"
     return int(case.simulation.get(key, DEFAULT_ITERATIONS))
@@ -404,15 +404,14 @@ def _setup(
 ) -> _Setup:
     scheme_id = scheme or case.theorems[0]
     if scheme_id not in case.theorems:
-        raise InputError(
-            str(case.path),
-            "case.theorems",
-            f"scheme {scheme_id!r} is not among the case's theorems ({', '.join(case.theorems)})",
+        raise ArgumentError(
+            "scheme",
+            f"{scheme_id!r} is not among the case's theorems ({', '.join(case.theorems)})",
         )
     times, dt = _grid(case)
     width = float(eps if eps is not None else case.simulation.get("eps", DEFAULT_EPS))
     if not width > 0:
-        raise ValueError(f"eps must be positive, got {width!r}")
+        raise ArgumentError("eps", f"must be positive, got {width!r}")
     if constants is None:
         constants = model_constants(case, required_constants(case, scheme_id))
     plant = Plant.from_case(case, width)
@@ -446,9 +445,7 @@ def _require_memory(
     per_trial = float(trials) * (_PER_TRIAL + 16 * law.n)
     if per_trial > grid:
         key = "periods" if law.policy == "continuous" else "iterations"
-        file, where = (
-            ("<arguments>", "--iterations") if explicit else (case.path, f"simulation.{key}")
-        )
+        file, where = (ARGUMENTS, "iterations") if explicit else (case.path, f"simulation.{key}")
         what = f"{trials} trials (per-trial summaries)"
     else:
         file, where = case.path, _grid_field(case)
@@ -585,15 +582,20 @@ def simulate(
 
     Raises
     ------
+    ArgumentError
+        For a bad argument, naming the parameter (``scheme`` not among the
+        case's theorems, ``iterations``, ``eps`` or ``substeps`` not
+        positive, ``constants`` lacking one the scheme needs, a
+        ``cvodes_trials`` entry that did not run).
     InputError
-        For a case the simulator cannot run (unknown scheme, grid not
-        dividing the horizon, a repetitive law on a non-periodic trajectory).
+        For a case the simulator cannot run (grid not dividing the horizon,
+        a repetitive law on a non-periodic trajectory).
     ComputationError
         When constants are needed and cannot be computed.
     """
     clock = time.perf_counter()
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+        raise ArgumentError("substeps", f"must be a positive integer, got {substeps!r}")
     setup = _setup(case, scheme, iterations, constants, eps, dead_zone)
     timings = {"build": time.perf_counter() - clock}
     mark = time.perf_counter()
@@ -727,7 +729,7 @@ def _cvodes(runner, setup, done: _Collector, chosen, tolerances, integrator):
     checked = []
     for k in chosen:
         if not 1 <= k <= done.done:
-            raise ValueError(f"cvodes_trials: no trial {k} (ran {done.done})")
+            raise ArgumentError("cvodes_trials", f"no trial {k} (ran {done.done})")
         trial = done.trial(k)
         try:
             X = reference.run(trial.x0, trial.U, trial.draw)

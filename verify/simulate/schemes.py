@@ -53,7 +53,7 @@ import numpy as np
 import sympy as sp
 
 from verify.case import T_SYMBOL, Case
-from verify.errors import ComputationError, InputError
+from verify.errors import ArgumentError, ComputationError, InputError
 from verify.model.expr import parse_expression
 from verify.properties import regressor, regressor_span
 from verify.simulate.constants import HRCL_QUANTITIES, w_r_names
@@ -120,7 +120,9 @@ class Scheme(abc.ABC):
         self.n = plant.n
         missing = [name for name in self.needs if name not in constants]
         if missing:
-            raise ValueError(f"{self.id} needs the model constants {', '.join(missing)}")
+            raise ArgumentError(
+                "constants", f"{self.id} needs the model constants {', '.join(missing)}"
+            )
         self.constants = {name: float(constants[name]) for name in self.needs}
 
     def gain(self, name: str, size: int | None = None) -> np.ndarray:
