@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
@@ -124,11 +125,9 @@ def test_a_model_registered_here_loads_from_a_case(constant_torque, tmp_path):
 )
 def test_its_bad_values_name_file_field_and_reason(constant_torque, tmp_path, table, field, reason):
     path = _case_file(tmp_path, table)
-    with pytest.raises(InputError) as info:
+    # one line: the file, the field, the reason
+    with pytest.raises(InputError, match=f"^{re.escape(f'{path}: {field}: ')}.*{reason}"):
         load_case(path)
-    assert info.value.file == str(path)
-    assert info.value.field == field
-    assert reason in info.value.reason
 
 
 def test_an_unregistered_kind_is_refused_with_the_registered_ones(tmp_path):
