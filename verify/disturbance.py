@@ -23,6 +23,8 @@ report         :meth:`~Disturbance.rows` as plain data
 =============  ===========================================================
 
 A new model is one subclass with :func:`register`; nothing else changes.
+The subclasses' methods keep the signatures, types and documentation of
+:class:`Disturbance`'s, which are not repeated on each override.
 
 Layering: this module imports the closed forms of
 :mod:`verify.bounds.disturbance` (which know nothing of cases), the
