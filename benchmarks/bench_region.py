@@ -26,9 +26,9 @@ import time
 import numpy as np
 
 from verify.case import bundled_cases, load_case
-from verify.check import base_values, case_constants, condition_verdicts
+from verify.check import base_values, case_constants
 from verify.region import case_at, region_map
-from verify.theorems import get_theorem
+from verify.theorems import TheoremInstance, get_theorem
 
 TOL = 1e-3
 CODE = {"holds": 1, "undecided": 0, "fails": -1}
@@ -39,7 +39,7 @@ def naive_cell(case, theorem, region, values, i: int, j: int) -> dict[str, str]:
     quantity derived, every condition evaluated and decided."""
     x, y = region.x, region.y
     point = case_at(case, theorem.id, x.gain, y.gain, x.values[i], y.values[j])
-    return condition_verdicts(point, theorem, values)
+    return TheoremInstance(theorem, point, values).verdicts()
 
 
 def main() -> None:

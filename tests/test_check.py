@@ -8,21 +8,21 @@ import numpy as np
 import pytest
 
 from verify.case import load_case
-from verify.check import check_case, derive_quantities, evaluate_condition
+from verify.check import check_case
 from verify.cli import main
-from verify.theorems import Quantities, Value, get_theorem, verdict_of
+from verify.theorems import Quantities, TheoremInstance, Value, get_theorem
 from verify.theorems.sadegh import lemma_residual
 
 
 def quantities(theorem, values, matrices):
+    """Gains and constants given by hand (no case), and the theorem's quantities on them."""
     q = Quantities({k: Value.exact(v) for k, v in values.items()}, matrices)
-    derive_quantities(theorem, q)
-    return q
+    return TheoremInstance(theorem, None, {}).environment(base=q, read=())
 
 
 def evaluate(theorem, q, cid):
-    lhs, rhs, _ = evaluate_condition(theorem.condition(cid), q)
-    return verdict_of(lhs, rhs, theorem.condition(cid).relation)
+    outcome = TheoremInstance(theorem, None, {}).evaluate(conditions=(cid,), env=q)[cid]
+    return outcome.verdict, outcome.margin, outcome.tight
 
 
 def test_doilc_margins_by_hand():
@@ -214,3 +214,48 @@ def test_check_cli_json_and_exit_codes(capsys):
 def test_bad_tolerance_is_input_error(capsys):
     assert main(["check", "tayebi-thm2", "--tol", "-1"]) == 2
     assert "--tol" in capsys.readouterr().err
+
+
+# The verdict and, where it is exact, the margin of every condition of the bundled cases, as
+# the checker gave them before the conditions became expressions (issue 11): the refactor keeps
+# them, and the exact ones do not depend on the bounds engine at all.
+_BUNDLED = {
+    ("bouakrif-puma560", "doilc"): {
+        "sigma_positive": ("holds", "25"),
+        "K_v_pd": ("holds", "27"),
+        "K_p_pd": ("holds", "675"),
+        "eta_pd": ("holds", "4"),
+        "sigma2_ge_2psi": ("fails", None),
+        "kv_sigma_eta": ("holds", "0"),
+        "kp_sigma_kv": ("holds", "0"),
+        "eta_mu_kv": ("holds", "0"),
+    },
+    ("tayebi-thm3", "ailc-3"): {
+        "K_P_pd": ("holds", "10"),
+        "K_D_pd": ("holds", "10"),
+        "gamma_positive": ("holds", "10"),
+        "KD_alpha_psd": ("holds", None),
+    },
+    ("sadegh-scara", "hrcl"): {
+        "F_v_pd": ("holds", "40"),
+        "F_p_pd": ("holds", "20"),
+        "sigma_n_positive": ("holds", "10"),
+        "lambda_p_positive": ("holds", "2"),
+        "K_L_pd": ("holds", "40"),
+        "delta_positive": ("holds", "1/10"),
+        "dt_positive": ("holds", "1/100"),
+        "sigma_n": ("fails", None),
+        "split_a_positive": ("holds", None),
+        "split_exists": ("fails", None),
+        "T_multiple_of_dt": ("holds", "299"),
+        "F_v1_positive": ("fails", None),
+        "lambda_v_positive": ("fails", None),
+    },
+}
+
+
+@pytest.mark.parametrize(("name", "tid"), sorted(_BUNDLED))
+def test_bundled_verdicts_and_exact_margins(reports, name, tid):
+    t = next(t for t in reports[name].theorems if t.id == tid)
+    found = {c.id: (c.verdict, c.margin.to_json()["exact"]) for c in t.conditions}
+    assert found == _BUNDLED[name, tid]

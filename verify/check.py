@@ -10,9 +10,10 @@ For each theorem the case lists, :func:`check_case`
    conditions need as a certified interval (:mod:`verify.bounds`), plus the
    trajectory bounds sup |qdot_d|, sup |qddot_d| and the disturbance bound;
 3. evaluates the theorem's quantities and conditions (the gains'
-   requirements first) on those values, exactly where every input is exact,
-   and decides each assumption; what each condition depends on is recorded
-   as its formulas read the values, not written by hand;
+   requirements first) on those values through a
+   :class:`verify.theorems.TheoremInstance`, exactly where every input is
+   exact, and decides each assumption; what each condition depends on is
+   derived from its expressions (:meth:`verify.theorems.Theorem.needs`);
 4. audits the constants the paper reports, if the case lists them.
 
 A condition holds when it holds at the unfavourable end of the intervals,
@@ -27,7 +28,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -40,14 +40,15 @@ from verify import bounds as bnd
 from verify.bounds import cached
 from verify.bounds import trajectory as trj
 from verify.bounds.constants import model_parts
+from verify.bounds.registry import case_constant_names, kind_of
 from verify.case import Case
 from verify.errors import InputError
-from verify.theorems import Quantities, Theorem, Value, get_theorem, verdict_of
+from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems.core import Quantities
 from verify.theorems.evidence import Evidence
 
 __all__ = [
     "CASE_CONSTANTS",
-    "LOWER_TYPE",
     "AuditResult",
     "CheckReport",
     "ConditionResult",
@@ -55,19 +56,11 @@ __all__ = [
     "base_values",
     "case_constants",
     "check_case",
-    "condition_needs",
-    "condition_verdicts",
-    "derive_quantities",
     "envelope_of",
     "evaluate_case",
-    "evaluate_condition",
     "number_text",
     "validate_case",
-    "validate_gains",
 ]
-
-# Constants that enter the theorems as lower bounds (the rest are upper bounds).
-LOWER_TYPE = frozenset({"beta1"})
 
 
 @dataclass(frozen=True)
@@ -240,30 +233,6 @@ class CheckReport:
         if timings:
             data["seconds"] = self.seconds
         return data
-
-
-# -- gains --------------------------------------------------------------------
-
-
-def validate_gains(case: Case, theorem: Theorem, q: Quantities) -> None:
-    """Validate the gains of a theorem and put them into ``q`` as exact numbers.
-
-    Scalars become exact Values, matrices exact sympy matrices of the
-    rationals the file writes.  Only the *form* is validated here: what the
-    law requires of a gain (positive, positive definite) is a condition of the
-    theorem, which fails with its margin when the gain violates it.
-
-    Raises
-    ------
-    InputError
-        For a gain missing or of the wrong size.
-    """
-    for spec in theorem.gains:
-        if spec.size == "scalar":
-            q[spec.name] = Value.of_exact(case.exact_scalar(spec.name, theorem=theorem.id))
-            continue
-        size = case.model.n if spec.size == "n" else theorem.parameter_count(case)
-        q.matrices[spec.name] = case.exact_gain(spec.name, size, theorem=theorem.id)
 
 
 # -- envelope and constants -----------------------------------------------------
@@ -546,7 +515,7 @@ def _audit(case: Case, constants: dict[str, bnd.Bound]) -> tuple[AuditResult, ..
             )
             continue
         b = constants[name]
-        if name in LOWER_TYPE:
+        if kind_of(name) == "lower":
             kind = "lower"
             if reported <= b.lower:
                 verdict, why = "valid", f"{reported:g} <= certified lower end {b.lower:.6g}"
@@ -583,134 +552,54 @@ def _audit(case: Case, constants: dict[str, bnd.Bound]) -> tuple[AuditResult, ..
 # -- evaluation -----------------------------------------------------------------
 
 
-_PLACEHOLDER = re.compile(r"\{([A-Za-z_]\w*)\}")
-
-
 def number_text(x: float) -> str:
     """A number as printed beside the verdicts: six significant digits, never "-0"."""
     return f"{x + 0.0:.6g}"
 
 
-def _fill(template: str, q: Quantities, lhs: Value, rhs: Value) -> str:
-    """Replace each ``{name}`` of a known value by its estimate; LaTeX braces stay as they are."""
-    values = {k: number_text(v.est) for k, v in q.items()}
-    values |= {"lhs": number_text(lhs.est), "rhs": number_text(rhs.est)}
-    return _PLACEHOLDER.sub(lambda m: values.get(m.group(1), m.group(0)), template)
-
-
-def _most_sensitive(theorem: Theorem, q: Quantities, condition, names: Sequence[str]) -> str | None:
+def _most_sensitive(
+    instance: TheoremInstance, condition: str, env: Quantities, names: Sequence[str]
+) -> str | None:
     """The constant whose collapse to its estimate narrows the margin most."""
     best, best_width = None, math.inf
     for name in names:
-        if name not in q or q[name].is_exact:
+        if name not in env or env[name].is_exact:
             continue
-        trial = Quantities(q, q.matrices)
-        trial[name] = Value.exact(q[name].est)
-        derive_quantities(theorem, trial)
-        margin = Value.of(condition.lhs(trial)) - Value.of(condition.rhs(trial))
-        if margin.width < best_width:
-            best, best_width = name, margin.width
+        trial = instance.evaluate(
+            conditions=(condition,), base=env, read=(), values={name: Value.exact(env[name].est)}
+        )
+        width = trial[condition].margin.width
+        if width < best_width:
+            best, best_width = name, width
     return best
 
 
-_UNDEFINED = Value(-math.inf, math.inf, math.nan)
-
-
-def _guarded(formula, q: Quantities) -> Value:
-    """A formula's Value; an undefined one (a non-symmetric matrix's eigenvalue, a division by
-    an exact zero) is the unbounded interval, so that nothing depending on it is decided."""
-    try:
-        return Value.of(formula(q))
-    except (ValueError, ZeroDivisionError, ArithmeticError):
-        return _UNDEFINED
-
-
-def derive_quantities(theorem: Theorem, q: Quantities) -> dict[str, tuple[str, ...]]:
-    """Evaluate the theorem's derived quantities, in order, into ``q``.
-
-    Returns
-    -------
-    dict of str to tuple of str
-        The names each quantity's formula read (gains, constants, earlier quantities).
-    """
-    reads = {}
-    for quantity in theorem.quantities:
-        q[quantity.id], reads[quantity.id] = q.recording(
-            lambda q, f=quantity.formula: _guarded(f, q)
-        )
-    return reads
-
-
-def condition_needs(direct: Sequence[str], reads: dict[str, tuple[str, ...]]) -> tuple[str, ...]:
-    """What a condition depends on: the names it reads, then, through the quantities among them,
-    every gain, constant and quantity those read, in order of first appearance."""
-    order: dict[str, None] = {}
-    stack = list(reversed(direct))
-    while stack:
-        name = stack.pop()
-        if name in order:
-            continue
-        order[name] = None
-        stack.extend(reversed(reads.get(name, ())))
-    return tuple(order)
-
-
-def evaluate_condition(condition, q: Quantities) -> tuple[Value, Value, tuple[str, ...]]:
-    """(lhs, rhs, names read) of one condition on ``q``."""
-    (lhs, rhs), direct = q.recording(
-        lambda q: (_guarded(condition.lhs, q), _guarded(condition.rhs, q))
-    )
-    return lhs, rhs, direct
-
-
-def condition_verdicts(case: Case, theorem: Theorem, values: dict[str, Value]) -> dict[str, str]:
-    """Verdict of each of a theorem's conditions on ``values``, by the checker's one idiom.
-
-    The gains are validated and put in (:func:`validate_gains`), the
-    quantities derived, each condition evaluated and decided; the assumptions
-    are not (they do not depend on the gains).  Tune's oracle and the region
-    maps' reference call this.
-
-    Raises
-    ------
-    InputError
-        For a gain missing or of the wrong size.
-    """
-    q = Quantities(values)
-    validate_gains(case, theorem, q)
-    derive_quantities(theorem, q)
-    verdicts = {}
-    for c in theorem.all_conditions:
-        lhs, rhs, _ = evaluate_condition(c, q)
-        verdicts[c.id] = verdict_of(lhs, rhs, c.relation)[0]
-    return verdicts
-
-
-def _evaluate(theorem: Theorem, case: Case, values: dict[str, Value], evidence: Evidence):
-    q = Quantities(values)
-    validate_gains(case, theorem, q)
-    reads = derive_quantities(theorem, q)
+def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
+    theorem = instance.theorem
+    env = instance.environment()
+    symbols = theorem.latex_symbols
+    derived = {q.id for q in theorem.quantities}
     conditions = []
     for c in theorem.all_conditions:
-        lhs, rhs, direct = evaluate_condition(c, q)
-        verdict, margin, tight = verdict_of(lhs, rhs, c.relation)
-        needs = condition_needs(direct, reads)
-        note = "met with equality (exact)" if tight else ""
-        if verdict == "undecided":
-            refine = _most_sensitive(theorem, q, c, [n for n in needs if n in values])
+        o = instance.evaluate(conditions=(c.id,), env=env)[c.id]
+        needs = theorem.needs(c.id)
+        note = "met with equality (exact)" if o.tight else ""
+        if o.verdict == "undecided":
+            constants = [n for n in needs if n in instance.values]
+            refine = _most_sensitive(instance, c.id, env, constants)
             note = f"undecided: refine {refine} (smaller --tol)" if refine else "undecided"
         conditions.append(
             ConditionResult(
                 c.id,
                 c.latex,
-                _fill(c.numbers, q, lhs, rhs),
+                c.numbers(env, symbols, derived),
                 c.source,
-                lhs,
-                rhs,
-                margin,
+                o.lhs,
+                o.rhs,
+                o.margin,
                 c.relation,
-                verdict,
-                tight,
+                o.verdict,
+                o.tight,
                 note,
                 needs,
             )
@@ -728,11 +617,11 @@ def _evaluate(theorem: Theorem, case: Case, values: dict[str, Value], evidence: 
         overall = "fails"
     else:
         overall = "undecided"
-    derived = {k: v for k, v in q.items() if k in {x.id for x in theorem.quantities}}
+    derived = {q.id: env[q.id] for q in theorem.quantities}
     return TheoremResult(theorem, overall, tuple(assumptions), tuple(conditions), derived)
 
 
-CASE_CONSTANTS = ("sup_qd", "sup_qdd", "l_d", "l_c", "w_r", "dw_d")
+CASE_CONSTANTS = case_constant_names()
 """Constants of a case beyond the model's: trajectory, disturbance and Sadegh et al.'s."""
 
 
@@ -812,7 +701,9 @@ def case_constants(
             lambda: (trj.repetitive_signal_bounds(case.model, traj, envelope, tol, budget), []),
         )
     if "dw_d" in names:
-        dt = case.scalar("dt", theorem="hrcl")
+        if "dt" not in case.gains:
+            raise InputError(str(case.path), "gains.dt", "missing (the constant dw_d needs it)")
+        dt = float(case.gains["dt"])
         step(
             "dw_d",
             lambda: (
@@ -838,10 +729,12 @@ def validate_case(case: Case, theorems: Sequence[str] | None = None) -> list[The
     ids = tuple(theorems) if theorems else case.theorems
     catalogue = [get_theorem(i, base_law=case.base_law, file=str(case.path)) for i in ids]
     for theorem in catalogue:
-        validate_gains(case, theorem, Quantities())
-    if "hrcl" in ids:
-        dt = case.scalar("dt", theorem="hrcl")
-        if dt >= case.trajectory.T:
+        TheoremInstance(theorem, case, {}).read_gains()
+        # a learning update period (HRCL's dt) must fit in the period it samples
+        if (
+            "dt" in theorem.gain_names
+            and case.scalar("dt", theorem=theorem.id) >= case.trajectory.T
+        ):
             raise InputError(str(case.path), "gains.dt", "must be shorter than the period T")
     return catalogue
 
@@ -861,7 +754,7 @@ def evaluate_case(
     """
     values = base_values(constants, case)
     evidence = Evidence(case, values)
-    return tuple(_evaluate(t, case, values, evidence) for t in catalogue)
+    return tuple(_evaluate(TheoremInstance(t, case, values), evidence) for t in catalogue)
 
 
 def check_case(

@@ -11,8 +11,8 @@ What a cell means
 -----------------
 A cell is the grid point at its centre: exact rationals (six significant
 digits) for the two axis gains, the case's exact gains elsewhere.  Its
-verdict for a condition is the checker's own (:func:`verify.check.evaluate_condition`
-then :func:`verify.theorems.verdict_of`): exact where the condition is exact,
+verdict for a condition is the checker's own (:class:`verify.theorems.TheoremInstance`):
+exact where the condition is exact,
 interval-decided where a certified constant enters.  The map covers the
 theorem's conditions (the gains' requirements and the paper's); the
 assumptions do not depend on the gains, and their verdicts are given beside
@@ -33,16 +33,15 @@ The checker's exact evaluation costs milliseconds per point (sympy), so a
 200 x 200 map evaluated cell by cell takes minutes.  The map is the same
 evaluation, organised:
 
-1. *Profile.*  Each condition is evaluated at the case's point and the
-   names it reads (through the quantities, :func:`verify.check.condition_needs`)
-   say which axes it depends on.  Quantities that read no axis gain are
-   derived once (the same values read take the same branch).
-2. *One axis or none.*  A condition reading gains of one axis only is
+1. *Profile.*  The names each condition depends on (its expressions' free
+   symbols through the quantities, :meth:`verify.theorems.Theorem.needs`)
+   say which axes it depends on.  Quantities that depend on no axis gain are
+   derived once, at the case's point.
+2. *One axis or none.*  A condition depending on gains of one axis only is
    evaluated by the checker once per grid coordinate of that axis (N
-   evaluations, not N^2) and broadcast; one reading neither, once.  Every
-   such evaluation re-records what it read: a condition found to read the
-   other axis after all is moved to step 3, so the classification cannot
-   go stale.  Only the quantities the condition needs are derived.
+   evaluations, not N^2) and broadcast; one reading neither, once.  Only the
+   quantities the condition needs are derived, and only the axis gains it
+   depends on are read anew.
 3. *Both axes.*  Where the law's structure gives the margin in closed form
    (:data:`_FAST`, DO-ILC's tied conditions: each derivation beside it), the
    margin is evaluated on the whole grid in outward-rounded interval
@@ -78,15 +77,9 @@ from verify import bounds as bnd
 from verify.atomic import SHARED, atomic_write
 from verify.bounds import interval as ia
 from verify.case import Case
-from verify.check import (
-    base_values,
-    condition_needs,
-    derive_quantities,
-    evaluate_condition,
-    validate_gains,
-)
+from verify.check import base_values
 from verify.errors import InputError
-from verify.theorems import Condition, Quantities, Theorem, Value, get_theorem, verdict_of
+from verify.theorems import Condition, Theorem, TheoremInstance, Value, get_theorem
 from verify.theorems.evidence import Evidence
 
 __all__ = [
@@ -235,13 +228,9 @@ class RegionMap:
 # -- axes and the law -------------------------------------------------------------------
 
 
-def default_axes(theorem_id: str) -> tuple[str, str]:
-    """The two gains a map of the theorem spans by default."""
-    if theorem_id == "doilc":
-        return "sigma", "K_v"
-    if theorem_id.startswith("ailc"):
-        return "K_P", "K_D"
-    return "F_v", "sigma_n"
+def default_axes(theorem: Theorem) -> tuple[str, str]:
+    """The two gains a map of the theorem spans by default (its ``axes``, else its first two)."""
+    return theorem.axes or theorem.gain_names[:2]
 
 
 def _exact_table(case: Case) -> dict[str, np.ndarray]:
@@ -341,79 +330,49 @@ def case_at(case: Case, theorem_id: str, x: str, y: str, xv: Any, yv: Any) -> Ca
 
 @dataclass(frozen=True)
 class _Plan:
-    """A theorem with only the quantities some conditions need, and the gains they read."""
+    """The axis-set gains a group of conditions reads (the others are the case's)."""
 
-    theorem: Theorem
-    wanted: frozenset[str]
+    moving: frozenset[str]
 
 
 class _Evaluator:
-    """The checker's idiom at one grid point, deriving only the quantities asked for."""
+    """The checker's evaluation (:class:`TheoremInstance`) at the points of a grid.
+
+    A quantity depending on no axis-set gain (:meth:`Theorem.dependencies`) is
+    the same at every point: it is derived once, at the case's point, and
+    taken as given at the others.
+    """
 
     def __init__(self, law: _Law, values: dict[str, Value]) -> None:
         self.law, self.values = law, values
-        theorem = law.theorem
-        if theorem.parameter_count is not None:
-            # the size m may take a symbolic regressor to find (dcal): once, not per point
-            count = theorem.parameter_count(law.case)
-            theorem = dataclasses.replace(theorem, parameter_count=lambda _case: count)
-        self.theorem = theorem
+        self.theorem = law.theorem
+        self.instance = TheoremInstance(self.theorem, law.case, values)
         self.evaluations = 0
-        self.base = Quantities(values)
-        validate_gains(law.case, theorem, self.base)
-        # A quantity reading no axis-set gain (through the quantities it reads) is the same at
-        # every point: a formula is a function of the values it reads, so the same values take
-        # the same branch and read the same names.  Those are derived once, here.
-        reads = derive_quantities(theorem, self.base)
         moving = set(law.deps)
-        self.static = {k for k in reads if not set(condition_needs((k,), reads)) & moving}
-        for k in set(reads) - self.static:
-            del self.base[k]
+        self.base = self.instance.environment()
+        self.static = {
+            q.id: self.base[q.id]
+            for q in self.theorem.quantities
+            if not set(self.theorem.dependencies(q.id)) & moving
+        }
 
     def reduced(self, needs: set[str]) -> _Plan:
-        """The theorem with the moving quantities up to the last one needed.
-
-        A prefix, not the needed set alone: a quantity may read an earlier one only on some
-        branch (Sadegh et al.'s split), which the profile at one point need not have taken.
-        """
-        ids = [q.id for q in self.theorem.quantities]
-        last = max((ids.index(n) + 1 for n in needs if n in ids), default=0)
-        kept = tuple(q for q in self.theorem.quantities[:last] if q.id not in self.static)
-        theorem = dataclasses.replace(self.theorem, quantities=kept)
-        return _Plan(theorem, frozenset(needs & set(self.law.deps)))
+        """The plan of a group of conditions that depend on ``needs``."""
+        return _Plan(frozenset(needs & set(self.law.deps)))
 
     def at(
         self, x: sp.Rational, y: sp.Rational, conditions: Sequence[Condition], plan: _Plan
     ) -> dict[str, tuple[str, tuple[str, ...]]]:
-        """Verdict and needs of each condition at one point.
-
-        Only the axis-set gains the plan names are read anew, the others are the case's,
-        validated once; should an evaluation read an axis-set gain not read anew (a branch
-        the profile did not take), it is repeated with all of them.
-        """
-        try:
-            out = self._at(x, y, conditions, plan.theorem, plan.wanted)
-        except (KeyError, AttributeError):
-            # a formula read a quantity the plan left out (a branch the profile did not take)
-            return self._at(x, y, conditions, self.theorem, set(self.law.deps))
-        stale = {n for _, needs in out.values() for n in needs} & set(self.law.deps) - plan.wanted
-        if stale:
-            out = self._at(x, y, conditions, self.theorem, set(self.law.deps))
-        return out
-
-    def _at(self, x, y, conditions, theorem: Theorem, wanted: set[str]):
+        """Verdict and needs of each condition at one point (only the plan's gains read anew)."""
         self.evaluations += 1
-        q = Quantities(self.base, self.base.matrices)
-        moving = dataclasses.replace(
-            self.theorem, gains=tuple(s for s in self.theorem.gains if s.name in wanted)
+        outcomes = self.instance.evaluate(
+            self.law.case_at(x, y),
+            conditions={c.id for c in conditions},
+            base=self.base,
+            read=plan.moving,
+            fixed=self.static,
         )
-        validate_gains(self.law.case_at(x, y), moving, q)
-        reads = derive_quantities(theorem, q)
-        out = {}
-        for c in conditions:
-            lhs, rhs, direct = evaluate_condition(c, q)
-            out[c.id] = (verdict_of(lhs, rhs, c.relation)[0], condition_needs(direct, reads))
-        return out
+        return {c.id: (outcomes[c.id].verdict, self.theorem.needs(c.id)) for c in conditions}
 
 
 def _axes_of(law: _Law, needs: Sequence[str]) -> set[str]:
@@ -577,7 +536,7 @@ def region_map(
     if not (isinstance(size, int) and 2 <= size <= _MAX_SIZE):
         raise InputError("<command line>", "--size", f"must be an integer in [2, {_MAX_SIZE}]")
     theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
-    dx, dy = default_axes(theorem.id)
+    dx, dy = default_axes(theorem)
     law = _Law(case, theorem, x or dx, y or dy)
     values = base_values(dict(constants), case)
     ev = _Evaluator(law, values)
@@ -585,7 +544,7 @@ def region_map(
     cx, cy = law.case_coordinate(law.xg), law.case_coordinate(law.yg)
 
     # 1. profile: what each condition reads at the case's point
-    profile = ev.at(cx, cy, conditions, _Plan(ev.theorem, frozenset(law.deps)))
+    profile = ev.at(cx, cy, conditions, _Plan(frozenset(law.deps)))
     depends = {c.id: _axes_of(law, profile[c.id][1]) for c in conditions}
     needs = {c.id: set(profile[c.id][1]) for c in conditions}
 
@@ -615,19 +574,11 @@ def region_map(
         red = ev.reduced(set().union(*(needs[c.id] for c in group)))
         coords = (xs if axis == "x" else ys) if axis else (cx,)
         codes = {c.id: np.zeros(len(coords), dtype=np.int8) for c in group}
-        moved = set()
         for k, v in enumerate(coords):
             point = (v, cy) if axis in ("x", None) else (cx, v)
-            result = ev.at(*point, [c for c in group if c.id not in moved], red)
-            for cid, (verdict, read) in result.items():
-                if _axes_of(law, read) - ({axis} if axis else set()):
-                    moved.add(cid)  # it reads the other axis here: decide it cell by cell
+            for cid, (verdict, _) in ev.at(*point, group, red).items():
                 codes[cid][k] = _CODE[verdict]
         for c in group:
-            if c.id in moved:
-                depends[c.id] = {"x", "y"}
-                pending.append(c)
-                continue
             line = codes[c.id]
             if axis == "x":
                 grids[c.id] = np.broadcast_to(line[None, :], (size, size)).copy()
@@ -638,7 +589,7 @@ def region_map(
             how[c.id] = (
                 f"checker once per {axis} coordinate" if axis else "checker once (no axis gain)"
             )
-    pending.extend(c for c in conditions if depends[c.id] == {"x", "y"} and c not in pending)
+    pending.extend(c for c in conditions if depends[c.id] == {"x", "y"})
 
     # 3. conditions on both axes: closed form in interval arithmetic, the checker where it
     # straddles zero; else the checker cell by cell

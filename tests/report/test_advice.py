@@ -9,7 +9,7 @@ import pytest
 
 from verify.report.advice import TheoremModel, advise
 from verify.report.equations import MathRenderer
-from verify.theorems import Value, verdict_of
+from verify.theorems import verdict_of
 
 
 def test_doilc_advice_raises_sigma_to_the_certified_threshold(checked):
@@ -33,15 +33,15 @@ def test_doilc_advice_raises_sigma_to_the_certified_threshold(checked):
 def test_a_threshold_is_a_certified_holds(checked):
     _, check, _ = checked("bouakrif-puma560")
     model = TheoremModel(check, check.theorems[0])
-    condition = model.condition("sigma2_ge_2psi")
     for remedy in advise(check)[0].remedies:
         if remedy.kind == "gain":
             q = model.quantities(scalars={remedy.variable: remedy.value})
         else:
-            q = model.quantities()
-            q[remedy.variable] = Value.exact(remedy.value)
-        lhs, rhs = Value.of(condition.lhs(q)), Value.of(condition.rhs(q))
-        assert verdict_of(lhs, rhs, condition.relation)[0] == "holds"
+            q = model.with_quantity(remedy.variable, remedy.value)
+        # the instance's own evaluation, and the condition's expressions evaluated directly
+        assert model.verdict(q, "sigma2_ge_2psi") == "holds"
+        condition = model.theorem.condition("sigma2_ge_2psi")
+        assert verdict_of(*condition.sides(q), condition.relation)[0] == "holds"
 
 
 def test_no_advice_when_everything_holds(checked):

@@ -16,11 +16,11 @@ from verify.report.equations import (
     to_mathtext,
 )
 from verify.report.svg import inline_svg
-from verify.theorems import THEOREM_IDS, get_theorem
+from verify.theorems import THEOREM_IDS, Quantities, Value, get_theorem
+from verify.theorems import symbolic as sy
 from verify.theorems.tayebi import BASE_LAWS
 
 MODELS = ("puma560-3", "planar2", "planar2-links", "scara2")
-_PLACEHOLDER = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 
 
 def _catalogue():
@@ -37,14 +37,25 @@ def _statements():
         for g in t.gains:
             if g.latex:
                 found[f"{t.id}: gain {g.name}"] = g.latex
+        symbols = t.latex_symbols
         for q in t.quantities:
             found[f"{t.id}: quantity {q.id}"] = q.latex
+            if q.expr is not None:
+                found[f"{t.id}: derived {q.id}"] = sy.latex(q.expr, symbols)
         for a in t.assumptions:
             found[f"{t.id}: assumption {a.id}"] = a.latex
-        for c in t.conditions:
+        derived = {q.id for q in t.quantities}
+        for c in t.all_conditions:
             found[f"{t.id}: condition {c.id}"] = c.latex
-            if c.numbers:
-                found[f"{t.id}: numbers {c.id}"] = _PLACEHOLDER.sub("-1.25e-05", c.numbers)
+            # every value the line shows filled with a negative number in exponent notation
+            env = Quantities(
+                {n: Value.exact(-1.25e-05) for n in t.needs(c.id) if n not in t.gain_names},
+                {g.name: sp.eye(2) for g in t.gains if g.size != "scalar"},
+            )
+            for g in t.gains:
+                if g.size == "scalar":
+                    env[g.name] = Value.exact(-1.25e-05)
+            found[f"{t.id}: numbers {c.id}"] = c.numbers(env, symbols, derived)
     return found
 
 

@@ -11,15 +11,9 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from verify.theorems.core import (
-    GainSpec,
-    Quantities,
-    Value,
-    definiteness,
-    eigen_value,
-    exact_sign,
-    verdict_of,
-)
+from verify.theorems import symbolic as sy
+from verify.theorems.core import Condition, GainSpec, Quantities, Quantity, Theorem, Value
+from verify.theorems.values import definiteness, eigen_value, exact_sign, verdict_of
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
 rationals = st.fractions(min_value=-1000, max_value=1000, max_denominator=10**6)
@@ -127,18 +121,57 @@ def test_gain_requirements_are_conditions_with_margins():
     spec = GainSpec("K", "n", "pd", "a gain", "K")
     condition = spec.condition("(1)")
     q = Quantities({}, {"K": sp.diag(3, -2)})
-    lhs, rhs = condition.lhs(q), Value.of(condition.rhs(q))
+    lhs, rhs = condition.sides(q)
     verdict, margin, _ = verdict_of(lhs, rhs, condition.relation)
     assert condition.id == "K_pd" and verdict == "fails" and margin.known == -2
     positive = GainSpec("g", "scalar", "positive", "a scalar").condition("(1)")
     q = Quantities({"g": Value.exact(0)})
-    assert verdict_of(positive.lhs(q), Value.of(positive.rhs(q)), ">")[0] == "fails"
+    assert verdict_of(*positive.sides(q), ">")[0] == "fails"
 
 
-def test_recording_names_what_a_formula_reads():
-    q = Quantities({"a": Value.exact(1), "b": Value.exact(2)}, {"K": sp.eye(2)})
-    _, reads = q.recording(lambda q: q.a + q["b"] + eigen_value(q.m("K"), "min"))
-    assert reads == ("a", "b", "K")
+def _theorem(quantities, conditions=(), gains=()):
+    return Theorem("t", "", "", "", "", tuple(gains), tuple(quantities), (), tuple(conditions), "")
+
+
+def test_dependencies_come_from_the_expressions():
+    a, b, c = sy.scalar("a"), sy.scalar("b"), sy.scalar("c")
+    K = sy.matrix("K")
+    later = Quantity("later", "", "", c * sy.scalar("early"))
+    early = Quantity("early", "", "", a + sy.lambda_min(K))
+    condition = Condition("x", "", "", sy.scalar("later"), b)
+    theorem = _theorem((later, early), (condition,), (GainSpec("K", "n", None, "a gain"),))
+    # declared out of order: derived in the order of their dependencies
+    assert [q.id for q in theorem.order] == ["early", "later"]
+    assert set(theorem.needs("x")) == {"later", "b", "c", "early", "a", "K"}
+    assert set(theorem.constants) == {"a", "b", "c"}
+
+
+def test_a_cycle_of_quantities_is_refused():
+    x = Quantity("x", "", "", sy.scalar("y") + 1)
+    y = Quantity("y", "", "", sy.scalar("x") * 2)
+    with pytest.raises(ValueError, match="depends on itself"):
+        _theorem((x, y))
+
+
+def test_a_numeric_quantity_sees_only_its_declared_inputs():
+    sneaky = Quantity("s", "", "", function=lambda q: q.a + q.b, inputs=("a",))
+    honest = Quantity("h", "", "", function=lambda q: q.a + q.w_1, inputs=("a", "w_*"))
+    q = Quantities({"a": Value.exact(1), "b": Value.exact(2), "w_1": Value.exact(3)})
+    # reading the undeclared b is an error of the declaration, raised, never silently used
+    with pytest.raises(AttributeError, match="b"):
+        sneaky.evaluate(q)
+    assert honest.evaluate(q).known == 4
+
+
+def test_expressions_evaluate_exactly_on_exact_inputs():
+    a, K = sy.scalar("a"), sy.matrix("K")
+    q = Quantities({"a": Value.exact(Fraction(1, 3))}, {"K": sp.Matrix([[2, 1], [1, 2]])})
+    value = sy.evaluate(sy.lambda_min(K - a * sy.IDENTITY) / a**2, q)
+    assert value.known == 6
+    # an interval input gives an enclosure of the exact value
+    q["a"] = Value(0.3, 0.4, 0.35)
+    enclosure = sy.evaluate(a**2 - a, q)
+    assert enclosure.lo <= 0.35**2 - 0.35 <= enclosure.hi
 
 
 def test_value_rejects_non_integer_power():

@@ -11,7 +11,9 @@ bisection is rounded outward to three significant digits and checked
 again.  A gain is varied with every derived quantity recomputed from it
 (and the other conditions of the theorem checked at the new value, since
 one gain often enters several); a derived quantity such as psi is varied
-on its own, which says how far the dynamics would have to move.
+with the gains kept (the quantities derived from it follow), which says how
+far the dynamics would have to move.  Every evaluation is a
+:class:`verify.theorems.TheoremInstance`'s, the checker's own.
 """
 
 from __future__ import annotations
@@ -19,18 +21,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Literal, TypeVar
+from typing import Literal
 
 import numpy as np
 
-from verify.check import CheckReport, ConditionResult, TheoremResult, evaluate_condition
+from verify.check import CheckReport, ConditionResult, TheoremResult
 from verify.check import base_values as check_base_values
-from verify.theorems import Quantities, Value, verdict_of
-from verify.theorems.core import Condition
+from verify.theorems import Quantities, TheoremInstance, Value
 
 __all__ = ["Advice", "Remedy", "TheoremModel", "advise", "base_values"]
-
-_T = TypeVar("_T")
 
 _STEPS = 40  # doublings tried in each direction: a factor of 2^40 covers any sensible gain
 _RESOLUTION = 1e-6  # relative width at which the bisection stops
@@ -44,6 +43,10 @@ def base_values(check: CheckReport) -> dict[str, Value]:
 class TheoremModel:
     """A theorem's quantities and conditions on a case, re-evaluable with other gains.
 
+    A thin layer over :class:`verify.theorems.TheoremInstance` (which evaluates
+    every condition) that knows how the case writes each gain, so that a gain
+    can be varied as the engineer would write it.
+
     Parameters
     ----------
     check : CheckReport
@@ -55,87 +58,49 @@ class TheoremModel:
         self.theorem = result.theorem
         self.result = result
         self.case = check.case
-        self.base = base_values(check)
+        self.instance = TheoremInstance(self.theorem, self.case, base_values(check))
         self.scalars: dict[str, float] = {}
         self.matrices: dict[str, np.ndarray] = {}
         self.written_as_scalar: set[str] = set()
-        # an m x m gain written as a scalar needs the theorem's parameter count, which for
-        # dcal derives the regressor (seconds of sympy); it is sized only if a formula uses it
-        self.pending: set[str] = set()
         for spec in self.theorem.gains:
             if spec.size == "scalar":
                 self.scalars[spec.name] = self.case.scalar(spec.name, theorem=self.theorem.id)
                 continue
-            written = self.case.gains[spec.name]
+            written = np.asarray(self.case.gains[spec.name], dtype=float)
             if written.ndim == 0:
                 self.written_as_scalar.add(spec.name)
-            if spec.size == "m" and written.ndim == 0:
-                self.pending.add(spec.name)
-            else:
-                size = self.case.model.n if spec.size == "n" else len(written)
-                self.matrices[spec.name] = self.case.gain(spec.name, size, theorem=self.theorem.id)
+            self.matrices[spec.name] = written
         self.derived = {x.id for x in self.theorem.quantities}
         self.current = self.quantities()
-
-    def _on_demand(self, evaluate: Callable[[], _T]) -> _T:
-        """Run ``evaluate``, sizing the pending gains it turns out to need."""
-        while True:
-            try:
-                return evaluate()
-            except KeyError as exc:
-                name = exc.args[0] if exc.args else None
-                if name not in self.pending:
-                    raise
-                size = self.theorem.parameter_count(self.case)
-                self.matrices[name] = self.case.gain(name, size, theorem=self.theorem.id)
-                self.pending.discard(name)
 
     def quantities(
         self,
         scalars: dict[str, float] | None = None,
-        matrices: dict[str, np.ndarray] | None = None,
+        matrices: dict[str, float] | None = None,
     ) -> Quantities:
-        """Gains (the case's, with the given replacements) and every derived quantity."""
-        q = Quantities(self.base)
-        for name, value in (self.scalars | (scalars or {})).items():
-            q[name] = Value.exact(value)
-        for quantity in self.theorem.quantities:
+        """Gains (the case's, scalar gains replaced, matrix gains scaled by the given factors)
+        and every derived quantity."""
+        gains = {k: np.asarray(v) for k, v in (scalars or {}).items()}
+        gains |= {k: self.matrices[k] * f for k, f in (matrices or {}).items()}
+        return self.instance.environment(gains or None)
 
-            def derive(quantity=quantity) -> Value:
-                q.matrices = self.matrices | (matrices or {})
-                return Value.of(quantity.formula(q))
+    def with_quantity(self, name: str, x: float) -> Quantities:
+        """The case's gains with a derived quantity set to ``x`` (those reading it re-derived)."""
+        return self.instance.environment(fixed={name: Value.exact(x)})
 
-            q[quantity.id] = self._on_demand(derive)
-        return q
-
-    def condition(self, condition_id: str) -> Condition:
-        """The catalogue entry of a condition."""
-        return self.theorem.condition(condition_id)
-
-    def evaluate(self, q: Quantities, condition: Condition) -> tuple[str, Value]:
+    def evaluate(self, q: Quantities, condition_id: str) -> tuple[str, Value]:
         """Certified verdict and margin of one condition on ``q``."""
+        outcome = self.instance.evaluate(conditions=(condition_id,), env=q)[condition_id]
+        return outcome.verdict, outcome.margin
 
-        def sides() -> tuple[Value, Value]:
-            for name, matrix in self.matrices.items():
-                q.matrices.setdefault(name, matrix)
-            lhs, rhs, _ = evaluate_condition(condition, q)
-            return lhs, rhs
-
-        lhs, rhs = self._on_demand(sides)
-        verdict, margin, _ = verdict_of(lhs, rhs, condition.relation)
-        return verdict, margin
-
-    def verdict(self, q: Quantities, condition: Condition) -> str:
+    def verdict(self, q: Quantities, condition_id: str) -> str:
         """Certified verdict of one condition on ``q``."""
-        return self.evaluate(q, condition)[0]
+        return self.evaluate(q, condition_id)[0]
 
     @property
     def consistent(self) -> bool:
         """True when re-evaluation reproduces every verdict of the check."""
-        return all(
-            self.verdict(self.current, self.condition(c.id)) == c.verdict
-            for c in self.result.conditions
-        )
+        return all(self.verdict(self.current, c.id) == c.verdict for c in self.result.conditions)
 
 
 @dataclass(frozen=True)
@@ -260,7 +225,6 @@ def _further(holds: Callable[[float], bool], x0: float, x: float, up: bool, mult
 
 
 def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
-    condition = model.condition(result.id)
     others = [c for c in model.result.conditions if c.id != result.id and c.verdict == "holds"]
     remedies = []
     for name in result.needs:
@@ -274,22 +238,20 @@ def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
             kind, x0, mult = "matrix", 1.0, True
 
             def build(x: float, name=name) -> Quantities:
-                return model.quantities(matrices={name: model.matrices[name] * x})
+                return model.quantities(matrices={name: x})
 
         elif name in model.derived:
             kind, x0 = "quantity", model.current[name].est
             mult = x0 > 0
 
             def build(x: float, name=name) -> Quantities:
-                q = Quantities(model.current, model.current.matrices)
-                q[name] = Value.exact(x)
-                return q
+                return model.with_quantity(name, x)
 
         else:
             continue
 
         def evaluate(x: float, build=build) -> tuple[str, Value]:
-            return model.evaluate(build(x), condition)
+            return model.evaluate(build(x), result.id)
 
         def holds(x: float, build=build) -> bool:
             return evaluate(x)[0] == "holds"
@@ -300,9 +262,7 @@ def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
                 continue
             further = _further(holds, x0, x, up, mult)
             q = build(x)
-            breaks = tuple(
-                c.id for c in others if model.verdict(q, model.condition(c.id)) != "holds"
-            )
+            breaks = tuple(c.id for c in others if model.verdict(q, c.id) != "holds")
             remedies.append(_remedy(model, name, kind, up, x, further, breaks))
     return remedies
 

@@ -60,6 +60,7 @@ from verify.simulate.constants import HRCL_QUANTITIES, w_r_names
 from verify.simulate.expressions import matrix_to_casadi
 from verify.simulate.loop import Context, Law
 from verify.simulate.plant import Plant
+from verify.theorems import catalogue
 
 __all__ = [
     "SCHEMES",
@@ -705,8 +706,8 @@ class SadeghHrcl(_Repetitive):
         }
 
 
-SCHEMES = ("doilc", "ailc-1", "ailc-2", "ailc-3", "ailc-4", "dccl", "dcal", "rcl", "hrcl")
-"""Scheme ids, as the theorem ids of the cases."""
+SCHEMES = tuple(dict.fromkeys(t.scheme for t in catalogue() if t.scheme is not None))
+"""Scheme ids: those the theorem registry's theorems name (:func:`verify.theorems.catalogue`)."""
 
 
 def required_constants(case: Case, scheme: str) -> tuple[str, ...]:

@@ -1,15 +1,27 @@
 """Stage 4: the theorem catalogue, declarative objects to read next to the papers.
 
-``core`` defines the building blocks (:class:`Theorem`, :class:`Condition`,
-:class:`Assumption`, :class:`Quantity`, :class:`GainSpec`) and the
-:class:`Value` (certified interval, exact number where known) the
-conditions are evaluated on; ``common`` the assumptions the papers share;
-``evidence`` the shared decisions of assumptions; ``bouakrif``, ``tayebi``
-and ``sadegh`` the nine theorems of the three papers.  Evaluating them
-against a case is the job of :mod:`verify.check`.
+``values`` defines the :class:`Value` (certified interval, exact number
+where known) and the verdicts without tolerance; ``symbolic`` the
+expressions over named symbols that state quantities and conditions, and
+their evaluation; ``core`` the declarations (:class:`Theorem`,
+:class:`Condition`, :class:`Assumption`, :class:`Quantity`,
+:class:`GainSpec`); ``instance`` the :class:`TheoremInstance` that evaluates
+a theorem on a case with the gains as parameters (the one place a condition
+is evaluated); ``common`` the assumptions the papers share; ``evidence`` the
+shared decisions of assumptions; ``bouakrif``, ``tayebi`` and ``sadegh`` the
+nine theorems of the three papers.
+
+The registry here is the only list of theorem ids: :func:`register` adds a
+theorem (a module of its own, or a test), :data:`THEOREM_IDS` and
+:func:`theorem_ids` list them, and a law run over another (Tayebi's
+Theorem 4 over ailc-1 .. ailc-3) is registered as a variant with the ids it
+may run over.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from verify.errors import InputError
 from verify.theorems.bouakrif import DOILC
@@ -22,10 +34,11 @@ from verify.theorems.core import (
     Quantity,
     Theorem,
     Value,
-    verdict_of,
 )
+from verify.theorems.instance import Outcome, TheoremInstance
 from verify.theorems.sadegh import DCAL, DCCL, HRCL, RCL
-from verify.theorems.tayebi import AILC1, AILC2, AILC3, BASE_LAWS, alignment_variant
+from verify.theorems.tayebi import AILC1, AILC2, AILC3, alignment_variant
+from verify.theorems.values import verdict_of
 
 __all__ = [
     "THEOREM_IDS",
@@ -33,17 +46,82 @@ __all__ = [
     "AssumptionOutcome",
     "Condition",
     "GainSpec",
+    "Outcome",
     "Quantities",
     "Quantity",
     "Theorem",
+    "TheoremInstance",
     "Value",
     "catalogue",
     "get_theorem",
+    "register",
+    "theorem_ids",
     "verdict_of",
 ]
 
-_FIXED = {t.id: t for t in (DOILC, AILC1, AILC2, AILC3, DCCL, DCAL, RCL, HRCL)}
-THEOREM_IDS = ("doilc", "ailc-1", "ailc-2", "ailc-3", "ailc-4", "dccl", "dcal", "rcl", "hrcl")
+
+@dataclass(frozen=True)
+class _Entry:
+    """A registered theorem, or a variant built over one of ``bases``."""
+
+    id: str
+    theorem: Theorem | None = None
+    variant: Callable[[Theorem], Theorem] | None = None
+    bases: tuple[str, ...] = ()
+    default_base: str | None = None
+
+
+_REGISTRY: dict[str, _Entry] = {}
+
+
+def register(
+    theorem: Theorem | None = None,
+    *,
+    variant: tuple[str, Callable[[Theorem], Theorem], tuple[str, ...], str] | None = None,
+    replace: bool = False,
+) -> None:
+    """Add a theorem to the catalogue (or, with ``variant``, a law run over others).
+
+    Parameters
+    ----------
+    theorem : Theorem, optional
+    variant : (id, build, bases, default_base), optional
+        ``build(base)`` gives the theorem over a base theorem, whose id a case
+        names as ``base_law`` (one of ``bases``); ``default_base`` is shown in
+        the catalogue.
+    replace : bool
+        Allow an id already registered to be replaced.
+
+    Raises
+    ------
+    ValueError
+        For an id already registered (without ``replace``).
+    """
+    if theorem is not None:
+        entry = _Entry(theorem.id, theorem=theorem)
+    elif variant is not None:
+        vid, build, bases, default = variant
+        entry = _Entry(vid, variant=build, bases=tuple(bases), default_base=default)
+    else:
+        raise ValueError("register a theorem or a variant")
+    if entry.id in _REGISTRY and not replace:
+        raise ValueError(f"theorem id {entry.id!r} is already registered")
+    _REGISTRY[entry.id] = entry
+
+
+def theorem_ids() -> tuple[str, ...]:
+    """Every registered theorem id, in the order of registration."""
+    return tuple(_REGISTRY)
+
+
+for _theorem in (DOILC, AILC1, AILC2, AILC3):
+    register(_theorem)
+register(variant=("ailc-4", alignment_variant, ("ailc-1", "ailc-2", "ailc-3"), "ailc-2"))
+for _theorem in (DCCL, DCAL, RCL, HRCL):
+    register(_theorem)
+
+THEOREM_IDS = theorem_ids()
+"""The bundled theorems' ids (:func:`theorem_ids` includes any registered later)."""
 
 
 def get_theorem(
@@ -54,25 +132,28 @@ def get_theorem(
     Parameters
     ----------
     theorem_id : str
-        One of :data:`THEOREM_IDS`.
+        A registered id (:func:`theorem_ids`).
     base_law : str, optional
-        For ``ailc-4``: the law run with alignment (``ailc-1`` .. ``ailc-3``).
+        For a variant (``ailc-4``): the law it runs over (``ailc-1`` .. ``ailc-3``).
     file : str
         Reported in the error for an unknown id.
     """
-    if theorem_id in _FIXED:
-        return _FIXED[theorem_id]
-    if theorem_id == "ailc-4":
-        if base_law not in BASE_LAWS:
-            raise InputError(file, "case.base_law", "ailc-4 needs base_law = ailc-1, 2 or 3")
-        return alignment_variant(BASE_LAWS[base_law])
-    raise InputError(
-        file,
-        "case.theorems",
-        f"unknown theorem id {theorem_id!r} (known: {', '.join(THEOREM_IDS)})",
-    )
+    entry = _REGISTRY.get(theorem_id)
+    if entry is None:
+        raise InputError(
+            file,
+            "case.theorems",
+            f"unknown theorem id {theorem_id!r} (known: {', '.join(theorem_ids())})",
+        )
+    if entry.theorem is not None:
+        return entry.theorem
+    if base_law not in entry.bases:
+        raise InputError(
+            file, "case.base_law", f"{theorem_id} needs base_law = {' or '.join(entry.bases)}"
+        )
+    return entry.variant(get_theorem(base_law, file=file))
 
 
 def catalogue() -> list[Theorem]:
-    """Every theorem, with ``ailc-4`` shown over ``ailc-2`` (the law of Tayebi's Sec. 4)."""
-    return [get_theorem(i, base_law="ailc-2") for i in THEOREM_IDS]
+    """Every theorem, a variant shown over its default base (ailc-4 over ailc-2)."""
+    return [get_theorem(i, base_law=_REGISTRY[i].default_base) for i in theorem_ids()]

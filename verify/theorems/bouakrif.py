@@ -31,12 +31,17 @@ from verify.theorems.core import (
     AssumptionOutcome,
     Condition,
     GainSpec,
-    Quantities,
     Quantity,
     Theorem,
-    Value,
-    eigen_value,
-    exact_matrix,
+)
+from verify.theorems.symbolic import (
+    IDENTITY,
+    lambda_max,
+    lambda_min,
+    matrix,
+    multiple_gap,
+    proportional_gap,
+    scalar,
 )
 
 __all__ = ["DOILC"]
@@ -60,21 +65,9 @@ def _repetitive_disturbance(evidence) -> AssumptionOutcome:
     )
 
 
-def _matrix_gap(q: Quantities, a: str, b: str, factor: str | None) -> Value:
-    """-max|A - f B| / max|A|, exactly: zero exactly when A = f B.
-
-    Without a named factor, f = A_11 / B_11 (the only multiple that can match).
-    """
-    A, B = exact_matrix(q.m(a)), exact_matrix(q.m(b))
-    f = q[factor].number() if factor else A[0, 0] / B[0, 0]
-    gap = max(abs(x) for x in A - f * B)
-    return Value.of_exact(-gap / max(abs(x) for x in A))
-
-
-def _kv_minus_sigma(q: Quantities) -> Value:
-    kv = exact_matrix(q.m("K_v"))
-    return eigen_value(kv - q.sigma.number() * sp.eye(kv.rows), "min")
-
+sigma, g_m, l_m, l_d, l_g, beta1 = map(scalar, ("sigma", "g_m", "l_m", "l_d", "l_g", "beta1"))
+psi, lmin_kv_sigma, lmax_eta = map(scalar, ("psi", "lmin_Kv_sigma", "lmax_eta"))
+K_v, K_p, eta = map(matrix, ("K_v", "K_p", "eta"))
 
 DOILC = Theorem(
     id="doilc",
@@ -89,26 +82,27 @@ DOILC = Theorem(
         GainSpec("K_p", "n", "pd", "position gain K_p = k_p I", "K_p"),
         GainSpec("eta", "n", "pd", "learning gain eta = mu K_v", r"\eta"),
     ),
-    constants=("beta1", "beta2", "g_m", "l_m", "l_d", "l_g"),
     quantities=(
         Quantity(
             "psi",
             r"\psi = \beta_1^{-1} g_m + \beta_1^{-2} l_m (l_d + l_g)",
             "Theorem, after (16); (28)",
-            # dividing by beta1 twice rather than by beta1^2, which underflows for tiny inertias
-            lambda q: q.g_m / q.beta1 + q.l_m * (q.l_d + q.l_g) / q.beta1 / q.beta1,
+            # evaluated as a division by beta1 twice (symbolic.evaluate), which does not
+            # underflow for tiny inertias as beta1^2 would
+            g_m / beta1 + l_m * (l_d + l_g) / beta1**2,
+            symbol=r"\psi",
         ),
         Quantity(
             "lmin_Kv_sigma",
             r"\lambda_{\min}(K_v - \sigma I_n)",
             "Theorem, condition 2",
-            _kv_minus_sigma,
+            lambda_min(K_v - sigma * IDENTITY),
         ),
         Quantity(
             "lmax_eta",
             r"\lambda_{\max}(\eta)",
             "Theorem, condition 2",
-            lambda q: eigen_value(q.m("eta"), "max"),
+            lambda_max(eta),
         ),
     ),
     assumptions=(
@@ -117,6 +111,7 @@ DOILC = Theorem(
             r"d(t) \text{ repetitive}, \ \|d(t)\| \le l_d \ \forall t \in [0, T]",
             "(11)",
             _repetitive_disturbance,
+            constants=("l_d",),
         ),
         Assumption(
             "A2",
@@ -136,6 +131,7 @@ DOILC = Theorem(
                 "l_g",
                 meaning="certified Lipschitz and gravity bounds on the envelope",
             ),
+            constants=("l_m", "g_m", "l_g"),
         ),
     ),
     conditions=(
@@ -143,37 +139,40 @@ DOILC = Theorem(
             "sigma2_ge_2psi",
             r"\sigma^2 \ge 2\psi",
             "Theorem, condition 1; (28)",
-            lambda q: q.sigma**2,
-            lambda q: 2 * q.psi,
-            numbers=r"{sigma}^2 \ge 2 \cdot {psi}",
+            sigma**2,
+            2 * psi,
         ),
         Condition(
             "kv_sigma_eta",
             r"\lambda_{\min}(K_v - \sigma I_n) \ge \tfrac12 \lambda_{\max}(\eta)",
             "Theorem, condition 2; (28)",
-            lambda q: q.lmin_Kv_sigma,
-            lambda q: q.lmax_eta / 2,
-            numbers=r"{lmin_Kv_sigma} \ge \tfrac12 \cdot {lmax_eta}",
+            lmin_kv_sigma,
+            lmax_eta / 2,
         ),
         Condition(
             "kp_sigma_kv",
             r"K_p = \sigma K_v",
             "(13); used in (21)",
-            lambda q: _matrix_gap(q, "K_p", "K_v", "sigma"),
-            lambda q: Value.exact(0.0),
-            numbers=r"-\max|K_p - \sigma K_v| / \max|K_p| = {lhs} \ge 0",
+            multiple_gap(K_p, K_v, sigma),
+            sp.Integer(0),
         ),
         Condition(
             "eta_mu_kv",
             r"\eta = \mu K_v,\ \mu > 0",
             "(14)",
-            lambda q: _matrix_gap(q, "eta", "K_v", None),
-            lambda q: Value.exact(0.0),
-            numbers=r"-\max|\eta - \mu K_v| / \max|\eta| = {lhs} \ge 0",
+            proportional_gap(eta, K_v),
+            sp.Integer(0),
         ),
     ),
     conclusion=r"\lim_{k\to\infty} e_k(t) = \lim_{k\to\infty} \dot e_k(t) = 0,\ "
     r"\lim_{k\to\infty} \hat d_k(t) = d(t) + G(t),\ t \in [0, T]",
+    scheme="doilc",
+    axes=("sigma", "K_v"),
+    symbols={
+        "beta1": r"\beta_1",
+        "lmin_Kv_sigma": r"\lambda_{\min}(K_v - \sigma I_n)",
+        "lmax_eta": r"\lambda_{\max}(\eta)",
+    },
     reading=(
         "A1 is read literally: a disturbance depending on the trial's own motion is not "
         "repetitive (the proof's step (21) uses the same d on trials k and k+1)",

@@ -20,6 +20,7 @@ INERTIA_BOUNDS = Assumption(
     "",
     lambda ev: ev.inertia_bounded(),
     "the inertia matrix is symmetric with certified eigenvalue bounds on the envelope",
+    constants=("beta1", "beta2"),
 )
 
 SKEW_SYMMETRY = Assumption(

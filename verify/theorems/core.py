@@ -2,12 +2,25 @@
 
 A :class:`Theorem` is meant to be read next to the paper, line by line, the
 way a CVXPY problem is read as an objective plus constraints: it lists the
-gains the law takes (and what the law requires of them), the constants of
-the dynamics it needs, the derived quantities the paper defines (with their
-LaTeX), the assumptions, and the conditions ``lhs >= rhs`` (or ``>``) with
-their LaTeX statement and the paper's equation numbers.  Nothing here
-knows how the constants are computed; the check stage hands each
-condition a :class:`Quantities` map of :class:`Value` intervals.
+gains the law takes (and what the law requires of them), the derived
+quantities the paper defines and the conditions ``lhs >= rhs`` (or ``>``),
+each side a sympy expression over named symbols (:mod:`verify.theorems.symbolic`),
+with the paper's LaTeX statement and equation numbers, and the assumptions.
+Nothing here knows how the constants are computed; a
+:class:`verify.theorems.instance.TheoremInstance` evaluates a theorem on a
+case's certified constants, and is the one place that does.
+
+What follows from the expressions rather than being written beside them:
+
+* the dependencies of a quantity and of a condition (:meth:`Theorem.needs`):
+  the free symbols, closed through the quantities they name;
+* the order in which the quantities are derived (:attr:`Theorem.order`): a
+  topological sort of their dependency graph, not their order in the tuple
+  (a cycle is refused when the theorem is declared);
+* the constants the theorem needs from the bounds stage
+  (:attr:`Theorem.constants`): the symbols that are neither gains nor
+  quantities, plus those the assumptions read;
+* the line "with the numbers" (:meth:`Condition.numbers`).
 
 What the law requires of its gains (positive, positive definite) is part of
 the theorem too: :attr:`Theorem.all_conditions` puts one condition per
@@ -15,43 +28,26 @@ requirement of a :class:`GainSpec` before the paper's own, so a gain of the
 right shape that is not positive definite *fails* with its margin, like any
 other condition, rather than being refused as input.
 
-Values and verdicts
--------------------
-A :class:`Value` is a certified interval ``[lo, hi]`` with a best estimate,
-and, where it is known exactly, the exact number itself (``known``: a sympy
-rational or algebraic number).  Gains are written in the case file as
-decimals, which are exact rationals, so every quantity computed from gains
-and exact trajectory numbers alone is exact: sums, products, quotients and
-integer powers of rationals in rational arithmetic, square roots and the
-eigenvalues of rational symmetric matrices as algebraic numbers (roots of
-the characteristic polynomial, isolated exactly by sympy).  Where a
-certified interval enters, arithmetic falls back to the outward-rounded
-interval primitives of :mod:`verify.bounds.interval`, so the margin ``lhs -
-rhs`` of a condition is an interval that contains the margin at the true
-constants.
-
-:func:`verdict_of` has no tolerance.  An exact margin is decided by its
-exact sign (:func:`exact_sign`): zero satisfies ``>=`` and violates ``>``.
-An interval margin holds when its unfavourable end is on the right side of
-zero, fails when even its favourable end is on the wrong side, and is
-undecided otherwise; an infinite or NaN end never certifies anything.
+The values the expressions are evaluated on are :class:`Value` intervals
+(:mod:`verify.theorems.values`: exact numbers where known, verdicts without
+tolerance).
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Mapping
+import fnmatch
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Any, Literal
 
-import numpy as np
 import sympy as sp
-from sympy.core.evalf import PrecisionExhausted
 
-from verify.bounds import interval as ia
+from verify.bounds.registry import latex_symbols as constant_symbols
+from verify.theorems import symbolic as sy
+from verify.theorems.values import UNDEFINED, Value, Verdict
 
 __all__ = [
+    "UNDEFINED",
     "Assumption",
     "AssumptionOutcome",
     "Condition",
@@ -60,375 +56,30 @@ __all__ = [
     "Quantity",
     "Theorem",
     "Value",
-    "asymmetry",
-    "definiteness",
-    "eigen_value",
-    "exact_matrix",
-    "exact_sign",
-    "verdict_of",
 ]
 
-Verdict = Literal["holds", "fails", "undecided"]
 
-# Digits to which an algebraic number is evaluated for its float enclosure and its sign;
-# sympy's strict evalf either meets them (relative accuracy) or raises.
-_DIGITS = (30, 120, 500)
-_MAX = np.finfo(float).max
+class Quantities(sy.NamedAccess, dict):
+    """Name -> Value map the expressions are evaluated on; attribute access for readability.
 
-
-def exact_sign(x: sp.Expr) -> int | None:
-    """Sign (-1, 0, 1) of an exact real algebraic number, or None if it cannot be decided.
-
-    Rationals are decided directly.  Otherwise sympy's strict ``evalf`` either
-    returns the number to the requested *relative* accuracy (so its sign is
-    the true sign) or raises; a number that stays unresolved is tested for zero
-    exactly by its minimal polynomial (the polynomial ``x`` means zero).
-    """
-    if x.is_Rational:
-        return (x.p > 0) - (x.p < 0)
-    for digits in _DIGITS:
-        try:
-            value = x.evalf(digits, strict=True)
-        except PrecisionExhausted:
-            value = None
-        if value is not None and value.is_Number and value != 0 and value.is_real:
-            return 1 if value > 0 else -1
-        if digits == _DIGITS[0]:
-            try:
-                poly = sp.minimal_polynomial(x, sp.Dummy("x"), polys=True)
-            except (NotImplementedError, sp.polys.polyerrors.PolynomialError, ValueError):
-                continue
-            if poly.degree() == 1 and poly.TC() == 0:
-                return 0
-    return None
-
-
-def _down(f: Fraction) -> float:
-    """Largest float <= f (the largest finite float's negative for -inf overflow)."""
-    try:
-        x = float(f)
-    except OverflowError:
-        return _MAX if f > 0 else -math.inf
-    if Fraction(x) > f:
-        x = math.nextafter(x, -math.inf)
-    return x
-
-
-def _up(f: Fraction) -> float:
-    """Smallest float >= f (0.0, not -0.0, for zero)."""
-    return -_down(-f) + 0.0
-
-
-def _enclosure(x: sp.Expr) -> tuple[float, float, float] | None:
-    """(lo, hi, estimate) floats around an exact number, or None if it is not a real number."""
-    if x.is_Rational:
-        f = Fraction(int(x.p), int(x.q))
-        est = _down(f)
-        return _down(f), _up(f), est if math.isfinite(est) else _up(f)
-    if x.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or x.is_real is False:
-        return None
-    for digits in _DIGITS:
-        try:
-            value = x.evalf(digits, strict=True)
-        except PrecisionExhausted:
-            continue
-        if not (value.is_Number and value.is_real):
-            return None
-        mid = Fraction(sp.Rational(value).p, sp.Rational(value).q)
-        # strict evalf guarantees the requested relative accuracy; 10^-(digits - 5) covers it
-        slack = abs(mid) * Fraction(1, 10 ** (digits - 5))
-        return _down(mid - slack), _up(mid + slack), float(mid)
-    # a number too close to zero for the relative accuracy: it is zero when exact_sign says so
-    if exact_sign(x) == 0:
-        return 0.0, 0.0, 0.0
-    return None
-
-
-def _as_exact(x: Any) -> sp.Expr | None:
-    """An exact sympy number for a Python/numpy/sympy number, or None (NaN, infinity)."""
-    if isinstance(x, sp.Basic):
-        return x if x.is_number and x.is_finite else None
-    if isinstance(x, Fraction):
-        return sp.Rational(x.numerator, x.denominator)
-    if isinstance(x, int | np.integer):
-        return sp.Integer(int(x))
-    value = float(x)
-    if not math.isfinite(value):
-        return None
-    # a float is an exact binary rational
-    n, d = value.as_integer_ratio()
-    return sp.Rational(n, d)
-
-
-def _pair(lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-
-
-@dataclass(frozen=True)
-class Value:
-    """A certified interval with a best estimate, and the exact number when it is known.
-
-    ``lo <= true value <= hi`` always; ``est`` is the value at the best
-    estimates of the constants (not certified); ``known`` is the exact value
-    (a sympy rational or algebraic number) when every input was exact.
-    """
-
-    lo: float
-    hi: float
-    est: float
-    known: sp.Expr | None = field(default=None, compare=False)
-
-    @classmethod
-    def exact(cls, x: Any) -> Value:
-        """A value known exactly: a gain as written in the case file, a rational, a float.
-
-        A float is taken as the binary rational it is; NaN and infinities are
-        not numbers and give the unbounded interval, never an exact value.
-        """
-        known = _as_exact(x)
-        if known is None:
-            return cls(-math.inf, math.inf, float("nan"))
-        return cls.of_exact(known)
-
-    @classmethod
-    def of_exact(cls, known: sp.Expr) -> Value:
-        """The Value of an exact sympy number (unbounded if it is not a real number)."""
-        enclosure = _enclosure(known)
-        if enclosure is None:
-            return cls(-math.inf, math.inf, float("nan"))
-        lo, hi, est = enclosure
-        return cls(lo, hi, est, known)
-
-    @classmethod
-    def of(cls, x: Any) -> Value:
-        """Coerce a number or Value."""
-        return x if isinstance(x, Value) else cls.exact(x)
-
-    @property
-    def is_exact(self) -> bool:
-        """True when the exact number is known."""
-        return self.known is not None
-
-    def number(self) -> sp.Expr:
-        """The exact number (ValueError when only an interval is known)."""
-        if self.known is None:
-            raise ValueError("the value is only known as an interval")
-        return self.known
-
-    def _wrap(self, pair: tuple, est: float) -> Value:
-        lo, hi = ia.sanitize(pair)
-        return Value(float(lo), float(hi), est)
-
-    def _interval(self, operation: Callable, *others: Value) -> tuple:
-        """An interval primitive on the ends; infinite and NaN ends are handled by the
-        primitives and :func:`verify.bounds.interval.sanitize`, not warned about."""
-        with np.errstate(all="ignore"):
-            return operation(_pair(self.lo, self.hi), *(_pair(o.lo, o.hi) for o in others))
-
-    def _exact_or(self, other: Value, op: Callable, interval: Callable, est: float) -> Value:
-        """``op`` on the exact numbers when both are known (and finite), else ``interval``."""
-        if self.known is not None and other.known is not None:
-            result = op(self.known, other.known)
-            if result.is_number and result.is_finite:
-                return Value.of_exact(result)
-        return self._wrap(self._interval(interval, other), est)
-
-    def __add__(self, other: Any) -> Value:
-        o = Value.of(other)
-        return self._exact_or(o, lambda a, b: a + b, ia.add, self.est + o.est)
-
-    __radd__ = __add__
-
-    def __sub__(self, other: Any) -> Value:
-        o = Value.of(other)
-        return self._exact_or(o, lambda a, b: a - b, ia.sub, self.est - o.est)
-
-    def __rsub__(self, other: Any) -> Value:
-        return Value.of(other) - self
-
-    def __neg__(self) -> Value:
-        known = None if self.known is None else -self.known
-        # + 0.0 keeps an exact zero from turning into -0.0
-        return Value(-self.hi + 0.0, -self.lo + 0.0, -self.est + 0.0, known)
-
-    def __mul__(self, other: Any) -> Value:
-        o = Value.of(other)
-        return self._exact_or(o, lambda a, b: a * b, ia.mul, self.est * o.est)
-
-    __rmul__ = __mul__
-
-    def __truediv__(self, other: Any) -> Value:
-        o = Value.of(other)
-        est = self.est / o.est if o.est != 0 else math.copysign(math.inf, self.est)
-        if o.known is not None and o.known == 0:
-            return Value(-math.inf, math.inf, est)
-        return self._exact_or(o, lambda a, b: a / b, ia.div, est)
-
-    def __rtruediv__(self, other: Any) -> Value:
-        return Value.of(other) / self
-
-    def __pow__(self, k: int) -> Value:
-        if not isinstance(k, int):
-            raise TypeError("only integer powers of values")
-        if self.known is not None and not (k < 0 and self.known == 0):
-            return Value.of_exact(self.known**k)
-        if k <= 0:
-            return Value.exact(1) / self ** (-k) if k < 0 else Value.exact(1)
-        try:
-            est = self.est**k
-        except (OverflowError, ZeroDivisionError):
-            est = math.inf
-        return self._wrap(self._interval(lambda a: ia.pow_int(a, k)), est)
-
-    def sqrt(self) -> Value:
-        """Square root (of the nonnegative part)."""
-        if self.known is not None and exact_sign(self.known) in (0, 1):
-            return Value.of_exact(sp.sqrt(self.known))
-        with np.errstate(all="ignore"):
-            root = ia.sqrt(_pair(max(self.lo, 0.0), self.hi))
-        return self._wrap(root, math.sqrt(max(self.est, 0)))
-
-    def _pick(self, other: Any, larger: bool) -> Value:
-        o = Value.of(other)
-        if self.known is not None and o.known is not None:
-            sign = exact_sign(self.known - o.known)
-            if sign is not None:
-                return self if (sign >= 0) == larger else o
-        pick = max if larger else min
-        return Value(pick(self.lo, o.lo), pick(self.hi, o.hi), pick(self.est, o.est))
-
-    def maximum(self, other: Any) -> Value:
-        """Pointwise max of two values."""
-        return self._pick(other, True)
-
-    def minimum(self, other: Any) -> Value:
-        """Pointwise min of two values."""
-        return self._pick(other, False)
-
-    @property
-    def width(self) -> float:
-        """hi - lo."""
-        return self.hi - self.lo
-
-    def to_json(self) -> dict[str, Any]:
-        """``{"lower", "upper", "estimate", "exact"}``; ``exact`` is the rational as text."""
-        exact = None
-        if self.known is not None:
-            exact = str(self.known) if self.known.is_Rational else "algebraic"
-        return {"lower": self.lo, "upper": self.hi, "estimate": self.est, "exact": exact}
-
-
-def exact_matrix(matrix: Any) -> sp.ImmutableMatrix:
-    """A matrix of exact numbers (a float entry is the binary rational it is).
-
-    Raises
-    ------
-    ValueError
-        For a NaN or infinite entry.
-    """
-    if isinstance(matrix, sp.MatrixBase):
-        return sp.ImmutableMatrix(matrix)
-    a = np.asarray(matrix)
-    entries = [_as_exact(x) for x in a.ravel()]
-    if any(e is None for e in entries):
-        raise ValueError("a matrix with a NaN or infinite entry has no exact value")
-    return sp.ImmutableMatrix(*a.shape, entries)
-
-
-def _is_diagonal(m: sp.MatrixBase) -> bool:
-    return all(m[i, j] == 0 for i in range(m.rows) for j in range(m.cols) if i != j)
-
-
-def eigen_value(matrix: Any, which: Literal["min", "max"]) -> Value:
-    """Smallest or largest eigenvalue of a symmetric matrix of exact numbers, exactly.
-
-    A diagonal matrix's eigenvalues are its diagonal; otherwise they are the
-    real roots of the characteristic polynomial, isolated exactly
-    (``sympy.Poly.real_roots``), so the result is an exact algebraic number
-    with a float enclosure.  A non-symmetric matrix has no such eigenvalue:
-    ValueError.
-    """
-    m = exact_matrix(matrix)
-    if m != m.T:
-        raise ValueError("eigenvalues of a non-symmetric matrix")
-    if _is_diagonal(m):
-        best = m[0, 0]
-        for k in range(1, m.rows):
-            sign = exact_sign(m[k, k] - best)
-            if sign is None:
-                break
-            if sign < 0 if which == "min" else sign > 0:
-                best = m[k, k]
-        else:
-            return Value.of_exact(best)
-    poly = m.charpoly()
-    roots = sp.Poly(poly.as_expr(), poly.gen).real_roots()
-    return Value.of_exact(roots[0] if which == "min" else roots[-1])
-
-
-def asymmetry(matrix: Any) -> Value:
-    """max |A - A^T| exactly (zero exactly when A is symmetric)."""
-    m = exact_matrix(matrix)
-    gaps = [abs(m[i, j] - m[j, i]) for i in range(m.rows) for j in range(i + 1, m.cols)]
-    return Value.of_exact(max(gaps, default=sp.Integer(0)))
-
-
-def definiteness(matrix: Any) -> Value:
-    """lambda_min(A) for a symmetric A, and -max|A - A^T| < 0 for a non-symmetric one.
-
-    So ``definiteness(A) > 0`` is exactly "A = A^T > 0" and ``>= 0`` exactly
-    "A = A^T >= 0", each with a margin.
-    """
-    gap = asymmetry(matrix)
-    if gap.known is None or gap.known != 0:
-        return -gap
-    return eigen_value(matrix, "min")
-
-
-class Quantities(dict):
-    """Name -> Value map handed to the formulas; attribute access for readability.
-
-    The gains also travel as matrices (``m(name)``), for the conditions on
-    their eigenvalues.  While :meth:`recording` is active every name a
-    formula reads is noted, which is how the dependencies of a condition are
-    derived rather than written by hand.
+    The gains also travel as exact matrices (``m(name)``), for the conditions
+    on their eigenvalues.
     """
 
     def __init__(self, values: Mapping[str, Value] = (), matrices=None) -> None:
         super().__init__(values)
         self.matrices: dict[str, Any] = dict(matrices or {})
-        self._reads: list[str] | None = None
-
-    def __getitem__(self, name: str) -> Value:
-        if self._reads is not None:
-            self._reads.append(name)
-        return super().__getitem__(name)
 
     def m(self, name: str) -> Any:
         """A gain as a matrix."""
-        if self._reads is not None:
-            self._reads.append(name)
         return self.matrices[name]
 
-    def __getattr__(self, name: str) -> Value:
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            return self[name]
-        except KeyError:
-            raise AttributeError(name) from None
+    def __contains__(self, name: object) -> bool:
+        return dict.__contains__(self, name) or name in self.matrices
 
-    def recording(self, formula: Callable[[Quantities], Any]) -> tuple[Any, tuple[str, ...]]:
-        """``formula(self)`` and the names it read, in order of first reading."""
-        outer, self._reads = self._reads, []
-        try:
-            result = formula(self)
-            reads = tuple(dict.fromkeys(self._reads))
-        finally:
-            self._reads = outer
-        if outer is not None:
-            outer.extend(reads)
-        return result, reads
+    def copy(self) -> Quantities:
+        """A shallow copy (values and matrices)."""
+        return Quantities(self, self.matrices)
 
 
 @dataclass(frozen=True)
@@ -449,6 +100,9 @@ class GainSpec:
     latex : str
     source : str
         Where the law states the requirement.
+    feedback : {"position", "velocity", None}
+        Whether the law multiplies the position or the velocity error by the
+        gain (a PD gain), for the torque the gains ask for.
     """
 
     name: str
@@ -457,6 +111,12 @@ class GainSpec:
     description: str
     latex: str = ""
     source: str = ""
+    feedback: Literal["position", "velocity"] | None = None
+
+    @property
+    def symbol(self) -> sp.Basic:
+        """The gain's symbol in the expressions (a matrix symbol for a matrix gain)."""
+        return sy.scalar(self.name) if self.size == "scalar" else sy.matrix(self.name)
 
     def condition(self, law: str) -> Condition | None:
         """The requirement as a condition (None without one)."""
@@ -464,29 +124,16 @@ class GainSpec:
             return None
         tex = self.latex or self.name
         source = self.source or f"law {law}"
-        if self.size == "scalar":
-            if self.requirement == "psd":
-                return Condition(
-                    f"{self.name}_nonnegative",
-                    rf"{tex} \ge 0",
-                    source,
-                    lambda q: q[self.name],
-                    lambda q: 0,
-                    numbers=rf"{{{self.name}}} \ge 0",
-                )
-            return Condition.positive(
-                f"{self.name}_positive", rf"{tex} > 0", source, self.name, rf"{{{self.name}}} > 0"
-            )
-        strict = self.requirement == "pd"
+        strict = self.requirement != "psd"
         rel = ">" if strict else r"\ge"
+        if self.size == "scalar":
+            suffix = "nonnegative" if self.requirement == "psd" else "positive"
+            lhs, latex = self.symbol, rf"{tex} {rel} 0"
+        else:
+            suffix = self.requirement
+            lhs, latex = sy.definiteness(self.symbol), rf"{tex} = {tex}^T {rel} 0"
         return Condition(
-            f"{self.name}_{self.requirement}",
-            rf"{tex} = {tex}^T {rel} 0",
-            source,
-            lambda q: definiteness(q.m(self.name)),
-            lambda q: 0,
-            ">" if strict else ">=",
-            rf"\lambda_{{\min}}({tex}) = {{lhs}} {rel} 0",
+            f"{self.name}_{suffix}", latex, source, lhs, sp.Integer(0), ">" if strict else ">="
         )
 
 
@@ -494,23 +141,53 @@ class GainSpec:
 class Quantity:
     """A quantity the paper defines from gains and constants, e.g. psi.
 
-    ``formula`` maps the :class:`Quantities` computed so far to a Value.
+    Either ``expr``, a sympy expression over named symbols, or a declared
+    numeric ``function`` of the :class:`verify.theorems.symbolic.Inputs` named
+    by ``inputs`` (names or ``fnmatch`` patterns), for what cannot be an
+    expression.
+
+    Attributes
+    ----------
+    id : str
+    latex : str
+        The definition as the paper writes it.
+    source : str
+    expr : sympy expression, optional
+    function : callable, optional
+    inputs : tuple of str
+    description : str
+    symbol : str
+        LaTeX of the quantity's own symbol in the derived formulas (default: sympy's).
     """
 
     id: str
     latex: str
     source: str
-    formula: Callable[[Quantities], Value]
+    expr: sp.Expr | None = None
+    function: Callable[[sy.Inputs], Value] | None = None
+    inputs: tuple[str, ...] = ()
     description: str = ""
+    symbol: str = ""
+
+    def __post_init__(self) -> None:
+        if (self.expr is None) == (self.function is None):
+            raise ValueError(f"quantity {self.id}: give either an expression or a function")
+
+    @property
+    def reads(self) -> tuple[str, ...]:
+        """The names (or patterns) the quantity is computed from."""
+        return sy.names(self.expr) if self.expr is not None else self.inputs
+
+    def evaluate(self, env: Quantities) -> Value:
+        """The quantity's Value on ``env`` (unbounded where it is undefined)."""
+        if self.expr is not None:
+            return sy.guarded(lambda: sy.evaluate(self.expr, env))
+        return sy.guarded(lambda: Value.of(self.function(sy.Inputs(env, self.inputs))))
 
 
 @dataclass(frozen=True)
 class Condition:
     """A condition ``lhs >= rhs`` (or ``lhs > rhs``) of a theorem.
-
-    What it depends on is not written here: the check stage records the
-    names ``lhs`` and ``rhs`` read (and, through them, the quantities'
-    inputs).
 
     Attributes
     ----------
@@ -519,25 +196,51 @@ class Condition:
         The statement as in the paper.
     source : str
         Equation numbers.
-    lhs, rhs : callable
-        Formulas on the :class:`Quantities`.
+    lhs, rhs : sympy expressions
+        Over named symbols (:mod:`verify.theorems.symbolic`).
     relation : {">=", ">"}
-    numbers : str
-        LaTeX template with ``{name}`` placeholders, filled with the numbers.
     """
 
     id: str
     latex: str
     source: str
-    lhs: Callable[[Quantities], Value]
-    rhs: Callable[[Quantities], Value]
+    lhs: sp.Expr
+    rhs: sp.Expr
     relation: Literal[">=", ">"] = ">="
-    numbers: str = ""
 
-    @classmethod
-    def positive(cls, cid: str, latex: str, source: str, quantity: str, numbers: str) -> Condition:
-        """The condition ``quantity > 0`` on one named quantity or gain."""
-        return cls(cid, latex, source, lambda q: q[quantity], lambda q: 0, ">", numbers)
+    @property
+    def reads(self) -> tuple[str, ...]:
+        """The names both sides read directly."""
+        return sy.names(self.lhs, self.rhs)
+
+    def sides(self, env: Quantities) -> tuple[Value, Value]:
+        """(lhs, rhs) on ``env``, each unbounded where it is undefined."""
+        return (
+            sy.guarded(lambda: sy.evaluate(self.lhs, env)),
+            sy.guarded(lambda: sy.evaluate(self.rhs, env)),
+        )
+
+    def numbers(
+        self,
+        env: Quantities,
+        symbols: Mapping[str, str] | None = None,
+        quantities: Collection[str] = (),
+    ) -> str:
+        """The condition with the values' estimates written in.
+
+        A side that is one of the derived ``quantities`` or one declared
+        function (an eigenvalue) is written with its name: ``\\alpha = 1.29``.
+        """
+
+        def side(expr: sp.Expr) -> str:
+            text = sy.numbers(expr, env, symbols)
+            named = isinstance(expr, sy.Declared) or (
+                isinstance(expr, sp.Symbol) and expr.name in quantities
+            )
+            return f"{sy.latex(expr, symbols)} = {text}" if named else text
+
+        rel = ">" if self.relation == ">" else r"\ge"
+        return f"{side(self.lhs)} {rel} {side(self.rhs)}"
 
 
 @dataclass(frozen=True)
@@ -550,13 +253,22 @@ class AssumptionOutcome:
 
 @dataclass(frozen=True)
 class Assumption:
-    """An assumption of a theorem, decided from the case and the evidence."""
+    """An assumption of a theorem, decided from the case and the evidence.
+
+    ``constants`` names the certified constants the decision reads.
+    """
 
     id: str
     latex: str
     source: str
     evaluate: Callable[[Any], AssumptionOutcome]
     description: str = ""
+    constants: tuple[str, ...] = ()
+
+
+_TRAJECTORY = ("T", "sup_qd", "sup_qdd")
+"""Names the check stage provides besides the bounds' constants: the horizon and the
+desired trajectory's bounds (always computed)."""
 
 
 @dataclass(frozen=True)
@@ -573,10 +285,8 @@ class Theorem:
     law : str
         The control law and its equation numbers.
     gains : tuple of GainSpec
-    constants : tuple of str
-        Dynamics constants the conditions need (ids of the bounds stage).
     quantities : tuple of Quantity
-        Derived quantities, evaluated in order.
+        Derived quantities (derived in the order of their dependencies, :attr:`order`).
     assumptions : tuple of Assumption
     conditions : tuple of Condition
         The paper's conditions (the gains' requirements come first in
@@ -587,6 +297,12 @@ class Theorem:
         Size m of the "m" gains, from the case (e.g. the columns of Psi + 1).
     reading : tuple of str
         How ambiguous or misprinted passages of the paper were read.
+    scheme : str or None
+        The simulation scheme of the law (a name the simulate stage resolves).
+    symbols : mapping of str to str
+        LaTeX of symbols in derived formulas (gains and quantities give their own).
+    axes : (str, str) or None
+        The two gains a region map spans by default (else the first two gains).
     """
 
     id: str
@@ -595,13 +311,18 @@ class Theorem:
     source: str
     law: str
     gains: tuple[GainSpec, ...]
-    constants: tuple[str, ...]
     quantities: tuple[Quantity, ...]
     assumptions: tuple[Assumption, ...]
     conditions: tuple[Condition, ...]
     conclusion: str
     parameter_count: Callable[[Any], int] | None = None
     reading: tuple[str, ...] = field(default=())
+    scheme: str | None = None
+    symbols: Mapping[str, str] = field(default_factory=dict)
+    axes: tuple[str, str] | None = None
+
+    def __post_init__(self) -> None:
+        self._order()  # refuse a cycle when the theorem is declared
 
     @property
     def all_conditions(self) -> tuple[Condition, ...]:
@@ -616,28 +337,95 @@ class Theorem:
                 return c
         raise KeyError(condition_id)
 
+    @property
+    def gain_names(self) -> tuple[str, ...]:
+        """The gains' names."""
+        return tuple(g.name for g in self.gains)
 
-def verdict_of(lhs: Value, rhs: Value, relation: str = ">=") -> tuple[Verdict, Value, bool]:
-    """Verdict of ``lhs >= rhs`` (or ``>``), without any tolerance.
+    def _quantity_reads(self, quantity: Quantity) -> tuple[str, ...]:
+        """The quantities and other names a quantity reads (patterns expanded to quantities)."""
+        ids = [q.id for q in self.quantities]
+        out = []
+        for name in quantity.reads:
+            matched = [i for i in ids if fnmatch.fnmatchcase(i, name)]
+            out.extend(matched if matched and name not in ids else [name])
+        return tuple(out)
 
-    Returns
-    -------
-    verdict : {"holds", "fails", "undecided"}
-    margin : Value
-        ``lhs - rhs`` (exact when both sides are).
-    tight : bool
-        True when the margin is exactly zero (equality, decided exactly).
-    """
-    margin = lhs - rhs
-    if margin.known is not None:
-        sign = exact_sign(margin.known)
-        if sign is not None:
-            met = sign >= 0 if relation == ">=" else sign > 0
-            return ("holds" if met else "fails"), margin, sign == 0
-    lo, hi = margin.lo, margin.hi
-    # an infinite or NaN end certifies nothing
-    if math.isfinite(lo) and (lo >= 0 if relation == ">=" else lo > 0):
-        return "holds", margin, False
-    if math.isfinite(hi) and (hi < 0 if relation == ">=" else hi <= 0):
-        return "fails", margin, False
-    return "undecided", margin, False
+    def _order(self) -> tuple[Quantity, ...]:
+        by_id = {q.id: q for q in self.quantities}
+        done: dict[str, Quantity] = {}
+        visiting: set[str] = set()
+
+        def visit(q: Quantity) -> None:
+            if q.id in done:
+                return
+            if q.id in visiting:
+                raise ValueError(f"theorem {self.id}: quantity {q.id} depends on itself")
+            visiting.add(q.id)
+            for name in self._quantity_reads(q):
+                if name in by_id:
+                    visit(by_id[name])
+            visiting.discard(q.id)
+            done[q.id] = q
+
+        for q in self.quantities:
+            visit(q)
+        return tuple(done.values())
+
+    @property
+    def order(self) -> tuple[Quantity, ...]:
+        """The quantities in an order in which each comes after those it reads."""
+        return self._order()
+
+    def _closure(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        by_id = {q.id: q for q in self.quantities}
+        order: dict[str, None] = {}
+        stack = list(reversed(names))
+        while stack:
+            name = stack.pop()
+            if name in order:
+                continue
+            order[name] = None
+            if name in by_id:
+                stack.extend(reversed(self._quantity_reads(by_id[name])))
+        return tuple(order)
+
+    def needs(self, condition_id: str) -> tuple[str, ...]:
+        """Every name a condition depends on: what it reads, then, through the quantities
+        among them, every gain, constant and quantity those read (first appearance)."""
+        return self._closure(self.condition(condition_id).reads)
+
+    def dependencies(self, quantity_id: str) -> tuple[str, ...]:
+        """Every name a quantity depends on, through the quantities it reads."""
+        by_id = {q.id: q for q in self.quantities}
+        return self._closure(self._quantity_reads(by_id[quantity_id]))
+
+    @property
+    def constants(self) -> tuple[str, ...]:
+        """Names of the constants the theorem needs from the bounds stage (sorted).
+
+        The names the expressions read that are neither gains, quantities nor
+        trajectory values, plus those the assumptions read; a pattern such as
+        ``w_r_max_*`` stands for its constant family (``w_r``).
+        """
+        own = set(self.gain_names) | {q.id for q in self.quantities} | set(_TRAJECTORY)
+        found = {c for a in self.assumptions for c in a.constants}
+        for item in (*self.quantities, *self.all_conditions):
+            for name in item.reads:
+                if name not in own:
+                    found.add(_family(name))
+        return tuple(sorted(found))
+
+    @property
+    def latex_symbols(self) -> dict[str, str]:
+        """LaTeX of every symbol the derived formulas show."""
+        table = constant_symbols() | {g.name: g.latex for g in self.gains if g.latex}
+        table |= {q.id: q.symbol for q in self.quantities if q.symbol}
+        return table | dict(self.symbols)
+
+
+def _family(name: str) -> str:
+    """The constant a name belongs to: ``w_r_max_*`` and ``w_r_min_*`` to ``w_r``."""
+    if name.startswith(("w_r_max_", "w_r_min_")):
+        return "w_r"
+    return name

@@ -19,7 +19,8 @@ import sympy as sp
 from verify.case import Case
 from verify.model.algebra import is_zero
 from verify.properties import PropertyResult, check_properties, regressor_span
-from verify.theorems.core import AssumptionOutcome, Value, eigen_value, exact_sign
+from verify.theorems.core import AssumptionOutcome, Value
+from verify.theorems.values import eigen_value, exact_sign
 
 __all__ = ["Evidence"]
 

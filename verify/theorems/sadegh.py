@@ -139,17 +139,17 @@ import sympy as sp
 
 from verify.theorems.common import INERTIA_BOUNDS, SKEW_SYMMETRY, stated
 from verify.theorems.core import (
+    UNDEFINED,
     Assumption,
     AssumptionOutcome,
     Condition,
     GainSpec,
-    Quantities,
     Quantity,
     Theorem,
     Value,
-    eigen_value,
-    exact_matrix,
 )
+from verify.theorems.symbolic import Inputs, integer_ratio, lambda_min, matrix, scalar
+from verify.theorems.values import eigen_value, exact_matrix
 
 __all__ = ["DCAL", "DCCL", "HRCL", "RCL", "lemma_residual"]
 
@@ -164,13 +164,36 @@ PAPER = (
 _HRCL_THETA = 1e-3
 _BACK_OFF = 1e-6
 
+(beta1, beta2, k_c, l_c, l_m, g_m, sup_qd, sup_qdd, dw_d, T) = map(
+    scalar, ("beta1", "beta2", "k_c", "l_c", "l_m", "g_m", "sup_qd", "sup_qdd", "dw_d", "T")
+)
+lambda_p, sigma_n, dt = map(scalar, ("lambda_p", "sigma_n", "dt"))
+(sigma_p2, sigma_v, b1, b2, b3, sigma_bar_p2, Q12, c_split, d_split) = map(
+    scalar,
+    ("sigma_p2", "sigma_v", "b1", "b2", "b3", "sigma_bar_p2", "Q12", "c_split", "d_split"),
+)
+lambda_p_tilde, sigma_v_tilde = scalar("lambda_p_tilde"), scalar("sigma_v_tilde")
+lambda_v, rho, epsilon, r_w = map(scalar, ("lambda_v", "rho", "epsilon", "r_w"))
+beta1_hrcl, beta2_hrcl = scalar("beta1_hrcl"), scalar("beta2_hrcl")
+N, F_v1_min, lambda_v_sup = scalar("N"), scalar("F_v1_min"), scalar("lambda_v_sup")
 
-def _velocity_term(q: Quantities) -> Value:
+# the expressions keep the tree as written (symbolic.evaluate: the written order of the
+# interval operations)
+with sp.evaluate(False):
+    VELOCITY_TERM = lambda_p + (4 * b1 + b3) / (4 * beta1)
     """lambda_p + (4 b1 + b3) / (4 beta1): Qbar_11 = sigmatilde_v minus this."""
+    _A = lambda_p - c_split
+    """a = lambda_p - c of the split."""
+
+_VELOCITY_INPUTS = ("lambda_p", "b1", "b3", "beta1")
+_SPLIT_INPUTS = (*_VELOCITY_INPUTS, "c_split", "d_split", "Q12")
+
+
+def _velocity_term(q: Inputs) -> Value:
     return q.lambda_p + (4 * q.b1 + q.b3) / (4 * q.beta1)
 
 
-def _worst(q: Quantities) -> tuple[float, float, float] | None:
+def _worst(q: Inputs) -> tuple[float, float, float] | None:
     """(a, d, Q12^2) at their unfavourable ends, or None when no split is certified there."""
     a = (q.lambda_p - q.c_split).lo
     d = q.d_split.lo
@@ -182,7 +205,7 @@ def _worst(q: Quantities) -> tuple[float, float, float] | None:
     return a, d, q12
 
 
-def _split_at(q: Quantities, x: float, y: float) -> dict[str, Value]:
+def _split_at(q: Inputs, x: float, y: float) -> dict[str, Value]:
     """The split with worst-case Qbar_22 = x and Qbar_11 = y, and Qbar evaluated on it.
 
     lambdatilde_p = sup c + x, sigmatilde_v = sup(velocity term) + y: both
@@ -192,15 +215,14 @@ def _split_at(q: Quantities, x: float, y: float) -> dict[str, Value]:
     sig_t = Value.exact(_velocity_term(q).hi + y)
     q11 = sig_t - _velocity_term(q)
     q22 = lam_t - q.c_split
-    schur = q22 - q.Q12**2 / q11 if q11.lo > 0 else Value(-math.inf, math.inf, math.nan)
+    schur = q22 - q.Q12**2 / q11 if q11.lo > 0 else UNDEFINED
     return {"lambda_p_tilde": lam_t, "sigma_v_tilde": sig_t, "qbar_11": q11, "qbar_schur": schur}
 
 
-_NO_SPLIT = Value(-math.inf, math.inf, math.nan)
 _SPLIT_NAMES = ("lambda_p_tilde", "sigma_v_tilde", "qbar_11", "qbar_schur")
 
 
-def _dccl_split(q: Quantities) -> dict[str, Value]:
+def _dccl_split(q: Inputs) -> dict[str, Value]:
     """The reported split of Theorem 3.2: half the largest rate certified at the worst ends.
 
     With a, d, Q12^2 at their unfavourable ends, the rate gamma = min(a - x,
@@ -210,15 +232,13 @@ def _dccl_split(q: Quantities) -> dict[str, Value]:
     """
     worst = _worst(q)
     if worst is None:
-        return dict.fromkeys(
-            ("lambda_p_tilde", "sigma_v_tilde", "qbar_11", "qbar_schur"), _NO_SPLIT
-        )
+        return dict.fromkeys(_SPLIT_NAMES, UNDEFINED)
     a, d, q12 = worst
     rate = ((a + d) - math.sqrt((a - d) ** 2 + 4 * q12)) / 4
     return _split_at(q, a - rate, d - rate)
 
 
-def _hrcl_split(q: Quantities) -> dict[str, Value]:
+def _hrcl_split(q: Inputs) -> dict[str, Value]:
     """The split of Theorem 6.1 that (nearly) maximises lambda_v.
 
     lambda_v = lambda_min(F_v - dt K_L / 2) - sigmatilde_v beta_2 decreases in
@@ -228,106 +248,116 @@ def _hrcl_split(q: Quantities) -> dict[str, Value]:
     """
     worst = _worst(q)
     if worst is None:
-        return dict.fromkeys(
-            ("lambda_p_tilde", "sigma_v_tilde", "qbar_11", "qbar_schur"), _NO_SPLIT
-        )
+        return dict.fromkeys(_SPLIT_NAMES, UNDEFINED)
     a, _, q12 = worst
     x = a * (1 - _HRCL_THETA)
     return _split_at(q, x, (1 + _BACK_OFF) * q12 / x if q12 > 0 else _BACK_OFF * a)
 
 
 def _split_quantities(choose, where: str) -> tuple[Quantity, ...]:
-    def part(name: str):
-        return lambda q: choose(q)[name]
+    def part(name: str, latex: str, source: str, symbol: str) -> Quantity:
+        return Quantity(
+            name,
+            latex,
+            source,
+            function=lambda q: choose(q)[name],
+            inputs=_SPLIT_INPUTS,
+            symbol=symbol,
+        )
 
+    with sp.evaluate(False):
+        rate = sp.Min(sigma_v - sigma_v_tilde, lambda_p - lambda_p_tilde)
     return (
-        Quantity("lambda_p_tilde", r"\tilde\lambda_p", f"(3.22), {where}", part("lambda_p_tilde")),
-        Quantity("sigma_v_tilde", r"\tilde\sigma_v", f"(3.22), {where}", part("sigma_v_tilde")),
-        Quantity(
+        part("lambda_p_tilde", r"\tilde\lambda_p", f"(3.22), {where}", r"\tilde\lambda_p"),
+        part("sigma_v_tilde", r"\tilde\sigma_v", f"(3.22), {where}", r"\tilde\sigma_v"),
+        part(
             "qbar_11",
             r"\bar Q_{11} = \tilde\sigma_v - \lambda_p - (4 b_1 + b_3)/(4 \beta_1)",
             f"(3.21) at the {where}",
-            part("qbar_11"),
+            r"\bar Q_{11}",
         ),
-        Quantity(
+        part(
             "qbar_schur",
             r"\bar Q_{22} - \bar Q_{12}^2 / \bar Q_{11}",
             f"(3.21) at the {where}",
-            part("qbar_schur"),
+            r"\bar S",
         ),
         Quantity(
             "rate",
             r"\gamma = \min(\bar\sigma_v, \bar\lambda_p)",
             f"(3.23) at the {where}",
-            lambda q: (q.sigma_v - q.sigma_v_tilde).minimum(q.lambda_p - q.lambda_p_tilde),
+            rate,
+            symbol=r"\gamma",
         ),
     )
 
 
 def _dccl_quantities() -> tuple[Quantity, ...]:
+    with sp.evaluate(False):
+        return _dccl_quantity_list()
+
+
+def _dccl_quantity_list() -> tuple[Quantity, ...]:
     return (
         Quantity(
             "sigma_p2",
             r"\sigma_p^2 = \lambda_{\min}(F_p)",
             "(3.4), F_p = \\sigma_p^2 I",
-            lambda q: eigen_value(q.m("F_p"), "min"),
+            lambda_min(matrix("F_p")),
+            symbol=r"\sigma_p^2",
         ),
         Quantity(
             "sigma_v",
             r"\sigma_v \ge \lambda_{\min}(F_v) / \beta_2",
             "(3.4): sigma_v = min eig of M^{-T/2} F_v M^{-1/2}",
-            lambda q: eigen_value(q.m("F_v"), "min") / q.beta2,
+            lambda_min(matrix("F_v")) / beta2,
+            symbol=r"\sigma_v",
         ),
-        Quantity("b1", r"b_1 = k_c V", "Lemma 3.1 (derived)", lambda q: q.k_c * q.sup_qd),
+        Quantity("b1", r"b_1 = k_c V", "Lemma 3.1 (derived)", k_c * sup_qd, symbol="b_1"),
         Quantity(
             "b2",
             r"b_2 = l_m A + g_m + l_c V^2 + 2 \lambda_p k_c V",
             "Lemma 3.1 (derived)",
-            lambda q: (
-                q.l_m * q.sup_qdd + q.g_m + q.l_c * q.sup_qd**2 + 2 * q.lambda_p * q.k_c * q.sup_qd
-            ),
+            l_m * sup_qdd + g_m + l_c * sup_qd**2 + 2 * lambda_p * k_c * sup_qd,
+            symbol="b_2",
         ),
-        Quantity("b3", r"b_3 = \lambda_p k_c", "Lemma 3.1 (derived)", lambda q: q.lambda_p * q.k_c),
+        Quantity("b3", r"b_3 = \lambda_p k_c", "Lemma 3.1 (derived)", lambda_p * k_c, symbol="b_3"),
         Quantity(
             "sigma_bar_p2",
             r"\bar\sigma_p^2 = \sigma_p^2 + \hat\lambda_m^2 \lambda_p^2",
             "(3.16)",
-            lambda q: q.sigma_p2 + (q.beta1 + q.beta2) / 2 * q.lambda_p**2,
+            sigma_p2 + (beta1 + beta2) / 2 * lambda_p**2,
+            symbol=r"\bar\sigma_p^2",
         ),
         Quantity(
             "Q12",
             r"\bar Q_{12} = \frac{b_2 + \lambda_p^2 (\beta_2 - \beta_1)/2}{2 \sqrt{\beta_1}\,"
             r"\bar\sigma_p}",
             "(3.21), derived",
-            lambda q: (
-                (q.b2 + q.lambda_p**2 * (q.beta2 - q.beta1) / 2)
-                / (2 * q.beta1.sqrt() * q.sigma_bar_p2.sqrt())
-            ),
+            (b2 + lambda_p**2 * (beta2 - beta1) / 2) / (2 * sp.sqrt(beta1) * sp.sqrt(sigma_bar_p2)),
+            symbol=r"\bar Q_{12}",
         ),
         Quantity(
             "c_split",
             r"c = \lambda_p b_3 / (4 \bar\sigma_p^2)",
             "(3.21)",
-            lambda q: q.lambda_p * q.b3 / (4 * q.sigma_bar_p2),
+            lambda_p * b3 / (4 * sigma_bar_p2),
+            symbol="c",
         ),
         Quantity(
             "d_split",
             r"d = \sigma_v - \lambda_p - (4 b_1 + b_3)/(4 \beta_1)",
             "(3.21)",
-            lambda q: q.sigma_v - _velocity_term(q),
+            sigma_v - VELOCITY_TERM,
+            symbol="d",
         ),
         Quantity(
             "x_star",
             r"x^* = \tfrac12\big((a - d) + \sqrt{(a-d)^2 + 4 \bar Q_{12}^2}\big),\ "
             r"a = \lambda_p - c",
             "(3.21)-(3.22), derived",
-            lambda q: (
-                (
-                    (q.lambda_p - q.c_split - q.d_split)
-                    + ((q.lambda_p - q.c_split - q.d_split) ** 2 + 4 * q.Q12**2).sqrt()
-                )
-                / 2
-            ),
+            ((_A - d_split) + sp.sqrt((_A - d_split) ** 2 + 4 * Q12**2)) / 2,
+            symbol="x^*",
         ),
     )
 
@@ -419,35 +449,33 @@ _DU = Assumption(
     _no_unmodelled_disturbance,
 )
 
-_DCCL_CONDITIONS = (
-    Condition(
-        "sigma_n",
-        r"\sigma_n \ge (1 + \lambda_p) b_3",
-        "proof of Theorem 3.2, before (3.19)",
-        lambda q: q.sigma_n,
-        lambda q: (1 + q.lambda_p) * q.b3,
-        numbers=r"{sigma_n} \ge (1 + {lambda_p}) \cdot {b3}",
-    ),
-    Condition(
-        "split_a_positive",
-        r"a = \lambda_p - \lambda_p b_3 / (4 \bar\sigma_p^2) > 0",
-        "(3.21), derived",
-        lambda q: q.lambda_p - q.c_split,
-        lambda q: 0,
-        relation=">",
-        numbers=r"a = {lambda_p} - {c_split} > 0",
-    ),
-    Condition(
-        "split_exists",
-        r"\exists\ \text{split (3.22)}: \bar Q \succeq 0,\ \bar\sigma_v, \bar\lambda_p > 0"
-        r"\iff d - \bar Q_{12}^2 / a > 0",
-        "(3.20)-(3.22), derived",
-        lambda q: q.d_split - q.Q12**2 / (q.lambda_p - q.c_split),
-        lambda q: 0,
-        relation=">",
-        numbers=r"d - \bar Q_{12}^2 / a = {d_split} - {Q12}^2 / ({lambda_p} - {c_split}) > 0",
-    ),
-)
+with sp.evaluate(False):
+    _DCCL_CONDITIONS = (
+        Condition(
+            "sigma_n",
+            r"\sigma_n \ge (1 + \lambda_p) b_3",
+            "proof of Theorem 3.2, before (3.19)",
+            sigma_n,
+            (1 + lambda_p) * b3,
+        ),
+        Condition(
+            "split_a_positive",
+            r"a = \lambda_p - \lambda_p b_3 / (4 \bar\sigma_p^2) > 0",
+            "(3.21), derived",
+            _A,
+            sp.Integer(0),
+            relation=">",
+        ),
+        Condition(
+            "split_exists",
+            r"\exists\ \text{split (3.22)}: \bar Q \succeq 0,\ \bar\sigma_v, \bar\lambda_p > 0"
+            r"\iff d - \bar Q_{12}^2 / a > 0",
+            "(3.20)-(3.22), derived",
+            d_split - Q12**2 / _A,
+            sp.Integer(0),
+            relation=">",
+        ),
+    )
 
 _DCCL_GAINS = (
     GainSpec("F_v", "n", "pd", "velocity feedback gain", "F_v", "(3.7)"),
@@ -455,7 +483,6 @@ _DCCL_GAINS = (
     GainSpec("sigma_n", "scalar", "positive", "nonlinear gain of q_n (3.9)", r"\sigma_n", "(3.9)"),
     GainSpec("lambda_p", "scalar", "positive", "reference-velocity gain", r"\lambda_p", "(3.2)"),
 )
-_DCCL_CONSTANTS = ("beta1", "beta2", "k_c", "l_c", "l_m", "g_m")
 _DCCL_READING = (
     "(3.15) reads M^2 e_v where (3.17) needs M^{1/2} e_v",
     "the diagonal of (3.21) carries sigmatilde_v, lambdatilde_p (bars and tildes exchanged)",
@@ -466,12 +493,13 @@ _DCCL_READING = (
 
 DCCL = Theorem(
     id="dccl",
+    scheme="dccl",
+    axes=("F_v", "sigma_n"),
     title="Desired compensation control law (Theorem 3.2 with Lemma 3.1)",
     paper=PAPER,
     source="Theorem 3.2, Lemma 3.1, proof (3.14)-(3.23)",
     law="(3.7)-(3.9)",
     gains=_DCCL_GAINS,
-    constants=_DCCL_CONSTANTS,
     quantities=(*_dccl_quantities(), *_split_quantities(_dccl_split, "reported split")),
     assumptions=(_P1, _SKEW, _FP, _TRAJ, _WD),
     conditions=_DCCL_CONDITIONS,
@@ -487,6 +515,7 @@ DCCL = Theorem(
 DCAL = dataclasses.replace(
     DCCL,
     id="dcal",
+    scheme="dcal",
     title="Desired compensation adaptive law (Sec. 4 theorem, numbered (2.2))",
     source="Sec. 4 theorem (printed as (2.2)), with the DCCL conditions",
     law="(4.1)-(4.2)",
@@ -516,8 +545,8 @@ def _periodic(ev) -> AssumptionOutcome:
     traj = ev.case.trajectory
     horizon = traj.T_exact
     t = traj.t
-    for label, matrix in (("q_d", traj.q), ("qdot_d", traj.qd), ("qddot_d", traj.qdd)):
-        for i, e in enumerate(matrix):
+    for label, entries in (("q_d", traj.q), ("qdot_d", traj.qd), ("qddot_d", traj.qdd)):
+        for i, e in enumerate(entries):
             gap = sp.simplify(sp.expand_trig(e.subs(t, t + horizon) - e))
             if gap != 0:
                 return AssumptionOutcome(
@@ -547,11 +576,11 @@ _RCL_GAINS = (
 RCL = dataclasses.replace(
     DCCL,
     id="rcl",
+    scheme="rcl",
     title="Repetitive control law (Theorem 5.1)",
     source="Theorem 5.1, proof (5.10)-(5.15)",
     law="(5.4)-(5.6)",
     gains=_RCL_GAINS,
-    constants=(*_DCCL_CONSTANTS, "w_r"),
     assumptions=(
         _P1,
         _SKEW,
@@ -564,6 +593,7 @@ RCL = dataclasses.replace(
             r"\underline{w}_{r_i} < w_{r_i}(t) < \bar w_{r_i}",
             "(5.3)",
             _wr_known,
+            constants=("w_r",),
         ),
     ),
     conclusion=r"x_d - x_p \to 0,\ \dot x_d - \dot x_p \to 0",
@@ -575,25 +605,19 @@ RCL = dataclasses.replace(
 )
 
 
-def _steps(q: Quantities) -> Value:
-    """T / dt when it is an integer (exactly, as written), else -1."""
-    ratio = q.T.number() / q.dt.number()
-    return Value.of_exact(ratio if ratio.is_integer else sp.Integer(-1))
-
-
-def _fv2_scale(q: Quantities) -> Value:
+def _fv2_scale(q: Inputs) -> Value:
     """F_v2 = scale I with scale = sigmatilde_v beta2_hi (3.24)-(3.25), an exact number.
 
     beta2_hi is the certified upper end of beta_2, so (3.25) holds.  Without a
     split whose Qbar is certified positive semidefinite there is no F_v2.
     """
     if not q.qbar_schur.lo >= 0:
-        return _NO_SPLIT
+        return UNDEFINED
     # the exact product, so that F_v2 >= sigmatilde_v beta_2 I holds without a rounding doubt
     return Value.exact(q.sigma_v_tilde.est) * Value.exact(q.beta2.hi)
 
 
-def _velocity_matrix(q: Quantities, which: str):
+def _velocity_matrix(q: Inputs, which: str):
     """F_v (for F_v1) or F_v - dt K_L / 2 (for lambda_v), exactly."""
     matrix = exact_matrix(q.m("F_v"))
     if which == "lambda_v":
@@ -601,14 +625,14 @@ def _velocity_matrix(q: Quantities, which: str):
     return matrix
 
 
-def _at_split(q: Quantities, which: str) -> Value:
+def _at_split(q: Inputs, which: str) -> Value:
     """lambda_min(matrix - F_v2) at the HRCL split: lambda_min(matrix) - scale, exactly."""
     if not q.F_v2_scale.is_exact:
-        return _NO_SPLIT
+        return UNDEFINED
     return eigen_value(_velocity_matrix(q, which), "min") - q.F_v2_scale
 
 
-def _over_splits(q: Quantities, which: str) -> Value:
+def _over_splits(q: Inputs, which: str) -> Value:
     """The supremum of lambda_min(matrix - F_v2) over every admissible split.
 
     Enclosed below by its value at the HRCL split (where that split is
@@ -622,12 +646,16 @@ def _over_splits(q: Quantities, which: str) -> Value:
         - (_velocity_term(q) + q.Q12**2 / (q.lambda_p - q.c_split)) * q.beta2
     )
     if not best.hi < math.inf:
-        return _NO_SPLIT
+        return UNDEFINED
     hi = best.hi if not math.isfinite(split.lo) else max(best.hi, split.lo)
     return Value(split.lo, hi, split.est if math.isfinite(split.est) else best.est)
 
 
-def _r_w(q: Quantities) -> Value:
+_AT_SPLIT = ("F_v", "K_L", "dt", "F_v2_scale")
+_OVER_SPLITS = (*_AT_SPLIT, *_VELOCITY_INPUTS, "Q12", "c_split", "beta2")
+
+
+def _r_w(q: Inputs) -> Value:
     """Euclidean bound of the estimate error: sqrt(sum_i (wbar_ri - wunder_ri + delta)^2)."""
     total = Value.exact(0)
     i = 1
@@ -637,127 +665,141 @@ def _r_w(q: Quantities) -> Value:
     return total.sqrt()
 
 
-HRCL = dataclasses.replace(
-    RCL,
-    id="hrcl",
-    title="Hybrid repetitive control law (Theorem 6.1)",
-    source="Theorem 6.1, (6.1)-(6.17)",
-    law="(6.3)-(6.7)",
-    gains=(
-        *_RCL_GAINS,
-        GainSpec("dt", "scalar", "positive", "learning update period", r"\Delta t", "(6.1)"),
-    ),
-    constants=(*_DCCL_CONSTANTS, "w_r", "dw_d"),
-    quantities=(
-        *_dccl_quantities(),
-        *_split_quantities(_hrcl_split, "split of Theorem 6.1"),
-        Quantity("N", r"N = T / \Delta t", "(6.1)", _steps),
-        Quantity(
-            "F_v2_scale",
-            r"F_{v2} = \tilde\sigma_v \beta_2 I",
-            "(3.24)-(3.25), beta_2 at its certified upper end",
-            _fv2_scale,
+with sp.evaluate(False):
+    HRCL = dataclasses.replace(
+        RCL,
+        id="hrcl",
+        title="Hybrid repetitive control law (Theorem 6.1)",
+        source="Theorem 6.1, (6.1)-(6.17)",
+        law="(6.3)-(6.7)",
+        gains=(
+            *_RCL_GAINS,
+            GainSpec("dt", "scalar", "positive", "learning update period", r"\Delta t", "(6.1)"),
         ),
-        Quantity(
-            "F_v1_min",
-            r"\sup_{\text{split}} \lambda_{\min}(F_v - F_{v2})",
-            "(3.24)-(3.25)",
-            lambda q: _over_splits(q, "F_v1"),
+        quantities=(
+            *_dccl_quantities(),
+            *_split_quantities(_hrcl_split, "split of Theorem 6.1"),
+            Quantity("N", r"N = T / \Delta t", "(6.1)", integer_ratio(T, dt), symbol="N"),
+            Quantity(
+                "F_v2_scale",
+                r"F_{v2} = \tilde\sigma_v \beta_2 I",
+                "(3.24)-(3.25), beta_2 at its certified upper end",
+                function=_fv2_scale,
+                inputs=("qbar_schur", "sigma_v_tilde", "beta2"),
+            ),
+            Quantity(
+                "F_v1_min",
+                r"\sup_{\text{split}} \lambda_{\min}(F_v - F_{v2})",
+                "(3.24)-(3.25)",
+                function=lambda q: _over_splits(q, "F_v1"),
+                inputs=_OVER_SPLITS,
+            ),
+            Quantity(
+                "lambda_v_sup",
+                r"\sup_{\text{split}} \lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L)",
+                "(6.13)",
+                function=lambda q: _over_splits(q, "lambda_v"),
+                inputs=_OVER_SPLITS,
+            ),
+            Quantity(
+                "lambda_v",
+                r"\lambda_v = \lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L)",
+                "(6.13), read as the smallest eigenvalue as (A.12)-(A.15) need",
+                function=lambda q: _at_split(q, "lambda_v"),
+                inputs=_AT_SPLIT,
+                symbol=r"\lambda_v",
+            ),
+            Quantity(
+                "rho",
+                r"\rho = \max(\beta_2 / \lambda_v, 1/\lambda_p)",
+                "(6.14), read as (A.19)-(A.20) need",
+                sp.Max(beta2 / lambda_v, 1 / lambda_p),
+                symbol=r"\rho",
+            ),
+            Quantity(
+                "epsilon",
+                r"\epsilon = \overline{\Delta w_d} / \lambda_v",
+                "(6.15)",
+                dw_d / lambda_v,
+                symbol=r"\epsilon",
+            ),
+            Quantity(
+                "r_w",
+                r"r_w = \big(\sum_i (\bar w_{r_i} - \underline{w}_{r_i} + \delta)^2\big)^{1/2}",
+                "(5.3b), as the Euclidean bound (A.19)-(A.20) use",
+                function=_r_w,
+                inputs=("delta", "w_r_max_*", "w_r_min_*"),
+                symbol="r_w",
+            ),
+            Quantity(
+                "beta1_hrcl",
+                r"\beta_1 = 2(\rho + \sqrt{\rho \Delta t} + \Delta t)",
+                "(6.17)",
+                2 * (rho + sp.sqrt(rho * dt) + dt),
+                symbol=r"\beta_1'",
+            ),
+            Quantity(
+                "beta2_hrcl",
+                r"\beta_2 = 2 r_w \sqrt{\rho \Delta t} / \lambda_v",
+                "(6.17)",
+                2 * r_w * sp.sqrt(rho * dt) / lambda_v,
+                symbol=r"\beta_2'",
+            ),
+            Quantity(
+                "ultimate_bound",
+                r"\overline{\lim}\, \bar e^{*2} \le \beta_1 \epsilon^2 + \beta_2 \epsilon",
+                "(6.16)",
+                beta1_hrcl * epsilon**2 + beta2_hrcl * epsilon,
+            ),
+            Quantity(
+                "kappa_p",
+                r"\kappa_p = \bar\lambda_p / \lambda_v",
+                "(6.6b)",
+                (lambda_p - lambda_p_tilde) / lambda_v,
+                symbol=r"\kappa_p",
+            ),
         ),
-        Quantity(
-            "lambda_v_sup",
-            r"\sup_{\text{split}} \lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L)",
-            "(6.13)",
-            lambda q: _over_splits(q, "lambda_v"),
+        conditions=(
+            *_DCCL_CONDITIONS,
+            Condition(
+                "T_multiple_of_dt",
+                r"T = N \Delta t,\ N \in \mathbb{N}",
+                "(6.1)",
+                N,
+                sp.Integer(1),
+            ),
+            Condition(
+                "F_v1_positive",
+                r"\exists\ \text{split}: F_{v1} = F_v - F_{v2} \succ 0",
+                "(3.24)",
+                F_v1_min,
+                sp.Integer(0),
+                ">",
+            ),
+            Condition(
+                "lambda_v_positive",
+                r"\exists\ \text{split}: \lambda_v = "
+                r"\lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L) > 0",
+                "(6.13), (A.12)-(A.15)",
+                lambda_v_sup,
+                sp.Integer(0),
+                ">",
+            ),
         ),
-        Quantity(
-            "lambda_v",
-            r"\lambda_v = \lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L)",
-            "(6.13), read as the smallest eigenvalue as (A.12)-(A.15) need",
-            lambda q: _at_split(q, "lambda_v"),
+        scheme="hrcl",
+        conclusion=r"\overline{\lim}_{j\to\infty} \bar e^{*2}(t_{jk}) \le \beta_1 \epsilon^2 + "
+        r"\beta_2 \epsilon",
+        reading=(
+            *RCL.reading,
+            "(6.13) prints a smallest singular value; (A.12)-(A.15) need the smallest eigenvalue",
+            "(6.14) prints lambdabar_m / lambda_v; (A.19)-(A.20) need beta_2 / lambda_v (a time)",
+            "r_w of (5.3b) enters (A.19)-(A.20) as a bound of the Euclidean norm",
+            "(A.21) prints alpha_2 twice where alpha_1 eps^2 + alpha_2 eps is meant",
+            "F_v2 = sigmatilde_v beta_2 I (3.24)-(3.25), with the split that nearly maximises "
+            "lambda_v (lambdabar_p = 1e-3 (lambda_p - c))",
+            "Theorem 6.1's beta_1, beta_2 are written beta1_hrcl, beta2_hrcl",
         ),
-        Quantity(
-            "rho",
-            r"\rho = \max(\beta_2 / \lambda_v, 1/\lambda_p)",
-            "(6.14), read as (A.19)-(A.20) need",
-            lambda q: (q.beta2 / q.lambda_v).maximum(1 / q.lambda_p),
-        ),
-        Quantity(
-            "epsilon",
-            r"\epsilon = \overline{\Delta w_d} / \lambda_v",
-            "(6.15)",
-            lambda q: q.dw_d / q.lambda_v,
-        ),
-        Quantity(
-            "r_w",
-            r"r_w = \big(\sum_i (\bar w_{r_i} - \underline{w}_{r_i} + \delta)^2\big)^{1/2}",
-            "(5.3b), as the Euclidean bound (A.19)-(A.20) use",
-            _r_w,
-        ),
-        Quantity(
-            "beta1_hrcl",
-            r"\beta_1 = 2(\rho + \sqrt{\rho \Delta t} + \Delta t)",
-            "(6.17)",
-            lambda q: 2 * (q.rho + (q.rho * q.dt).sqrt() + q.dt),
-        ),
-        Quantity(
-            "beta2_hrcl",
-            r"\beta_2 = 2 r_w \sqrt{\rho \Delta t} / \lambda_v",
-            "(6.17)",
-            lambda q: 2 * q.r_w * (q.rho * q.dt).sqrt() / q.lambda_v,
-        ),
-        Quantity(
-            "ultimate_bound",
-            r"\overline{\lim}\, \bar e^{*2} \le \beta_1 \epsilon^2 + \beta_2 \epsilon",
-            "(6.16)",
-            lambda q: q.beta1_hrcl * q.epsilon**2 + q.beta2_hrcl * q.epsilon,
-        ),
-        Quantity(
-            "kappa_p",
-            r"\kappa_p = \bar\lambda_p / \lambda_v",
-            "(6.6b)",
-            lambda q: (q.lambda_p - q.lambda_p_tilde) / q.lambda_v,
-        ),
-    ),
-    conditions=(
-        *_DCCL_CONDITIONS,
-        Condition(
-            "T_multiple_of_dt",
-            r"T = N \Delta t,\ N \in \mathbb{N}",
-            "(6.1)",
-            lambda q: q.N,
-            lambda q: 1,
-            numbers=r"N = T/\Delta t = {N} \ge 1 \text{ (integer; -1 when not)}",
-        ),
-        Condition.positive(
-            "F_v1_positive",
-            r"\exists\ \text{split}: F_{v1} = F_v - F_{v2} \succ 0",
-            "(3.24)",
-            "F_v1_min",
-            r"\sup \lambda_{\min}(F_{v1}) = {F_v1_min} > 0",
-        ),
-        Condition.positive(
-            "lambda_v_positive",
-            r"\exists\ \text{split}: \lambda_v = "
-            r"\lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L) > 0",
-            "(6.13), (A.12)-(A.15)",
-            "lambda_v_sup",
-            r"\sup \lambda_v = {lambda_v_sup} > 0",
-        ),
-    ),
-    conclusion=r"\overline{\lim}_{j\to\infty} \bar e^{*2}(t_{jk}) \le \beta_1 \epsilon^2 + "
-    r"\beta_2 \epsilon",
-    reading=(
-        *RCL.reading,
-        "(6.13) prints a smallest singular value; (A.12)-(A.15) need the smallest eigenvalue",
-        "(6.14) prints lambdabar_m / lambda_v; (A.19)-(A.20) need beta_2 / lambda_v (a time)",
-        "r_w of (5.3b) enters (A.19)-(A.20) as a bound of the Euclidean norm",
-        "(A.21) prints alpha_2 twice where alpha_1 eps^2 + alpha_2 eps is meant",
-        "F_v2 = sigmatilde_v beta_2 I (3.24)-(3.25), with the split that nearly maximises "
-        "lambda_v (lambdabar_p = 1e-3 (lambda_p - c))",
-        "Theorem 6.1's beta_1, beta_2 are written beta1_hrcl, beta2_hrcl",
-    ),
-)
+    )
 
 
 def lemma_residual(model, trajectory, t: float, e: np.ndarray, e_v: np.ndarray, lambda_p: float):

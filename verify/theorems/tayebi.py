@@ -34,8 +34,8 @@ from verify.theorems.core import (
     GainSpec,
     Quantity,
     Theorem,
-    eigen_value,
 )
+from verify.theorems.symbolic import lambda_min, matrix, scalar
 
 __all__ = ["AILC1", "AILC2", "AILC3", "alignment_variant"]
 
@@ -43,17 +43,8 @@ PAPER = (
     "A. Tayebi, Adaptive iterative learning control for robot manipulators, Automatica 40 (2004)"
 )
 
-_KP = GainSpec("K_P", "n", "pd", "proportional gain", "K_P", "Theorems 1-3")
-_KD = GainSpec("K_D", "n", "pd", "derivative gain", "K_D", "Theorems 1-3")
-
-
-def _lmin(name: str, latex: str, source: str) -> Quantity:
-    return Quantity(
-        f"lmin_{name}",
-        rf"\lambda_{{\min}}({latex})",
-        source,
-        lambda q: eigen_value(q.m(name), "min"),
-    )
+_KP = GainSpec("K_P", "n", "pd", "proportional gain", "K_P", "Theorems 1-3", "position")
+_KD = GainSpec("K_D", "n", "pd", "derivative gain", "K_D", "Theorems 1-3", "velocity")
 
 
 _P1 = stated(INERTIA_BOUNDS, "(P1)")
@@ -63,12 +54,14 @@ _P4 = Assumption(
     r"\|C(q, \dot q)\| \le k_c \|\dot q\|,\ \|G(q)\| < k_g",
     "(P4)",
     lambda ev: ev.finite("k_c", "l_g", meaning="certified k_c and k_g (= l_g)"),
+    constants=("k_c", "l_g"),
 )
 _A1 = Assumption(
     "A1",
     r"q_d, \dot q_d, \ddot q_d, d_k \text{ bounded on } [0, T]",
     "(A1)",
     lambda ev: _bounded(ev),
+    constants=("l_d",),
 )
 _A2 = Assumption(
     "A2",
@@ -100,7 +93,6 @@ AILC1 = Theorem(
     source="Theorem 1, proof (4)-(14)",
     law="(2)-(3)",
     gains=(_KP, _KD, GainSpec("Gamma", "m", "pd", "learning gain, m x m", r"\Gamma")),
-    constants=("beta1", "beta2", "l_d"),
     quantities=(),
     assumptions=(
         _P1,
@@ -119,6 +111,7 @@ AILC1 = Theorem(
     conclusion=r"\lim_{k\to\infty} \tilde q_k(t) = \lim_{k\to\infty} \dot{\tilde q}_k(t) = 0,"
     r"\ t \in [0, T]",
     parameter_count=lambda case: (case.psi.shape[1] + 1) if case.psi is not None else 1,
+    scheme="ailc-1",
     reading=("phi = [Psi, sgn(qtildedot_k)] as in the proof (8)-(10), not sgn(qddot_k)",),
 )
 
@@ -129,12 +122,12 @@ AILC2 = Theorem(
     source="Theorem 2, proof (17)-(21)",
     law="(15)-(16)",
     gains=(_KP, _KD, GainSpec("Gamma", "m", "pd", "learning gain, 2 x 2", r"\Gamma")),
-    constants=("beta1", "beta2", "k_c", "l_g", "l_d"),
     quantities=AILC1.quantities,
     assumptions=(_P1, _P2, _P4, _A1, _A2),
     conditions=AILC1.conditions,
     conclusion=AILC1.conclusion,
     parameter_count=lambda case: 2,
+    scheme="ailc-2",
     reading=("eta = [qtildedot_k, sgn(qtildedot_k)] as in the proof (17)-(21)",),
 )
 
@@ -145,14 +138,14 @@ AILC3 = Theorem(
     source="Theorem 3, proof (24)-(26)",
     law="(22)-(23)",
     gains=(_KP, _KD, GainSpec("gamma", "scalar", "positive", "learning gain", r"\gamma")),
-    constants=("beta1", "beta2", "k_c", "l_g", "l_d"),
     quantities=(
-        _lmin("K_D", "K_D", "Theorem 3"),
+        Quantity("lmin_K_D", r"\lambda_{\min}(K_D)", "Theorem 3", lambda_min(matrix("K_D"))),
         Quantity(
             "alpha",
             r"\alpha = k_c \sup_{t \in [0,T]} \|\dot q_d(t)\|",
             "Theorem 3; (18)",
-            lambda q: q.k_c * q.sup_qd,
+            scalar("k_c") * scalar("sup_qd"),
+            symbol=r"\alpha",
         ),
     ),
     assumptions=(_P1, _P2, _P4, _A1, _A2),
@@ -161,12 +154,13 @@ AILC3 = Theorem(
             "KD_alpha_psd",
             r"K_D - \alpha I \succeq 0",
             "Theorem 3; (26)",
-            lambda q: q.lmin_K_D,
-            lambda q: q.alpha,
-            numbers=r"\lambda_{\min}(K_D) = {lmin_K_D} \ge \alpha = {alpha}",
+            scalar("lmin_K_D"),
+            scalar("alpha"),
         ),
     ),
     conclusion=AILC1.conclusion,
+    scheme="ailc-3",
+    symbols={"lmin_K_D": r"\lambda_{\min}(K_D)"},
     reading=("W_k of (24) integrates (delta - deltahat_k)^2, the estimation error",),
 )
 
@@ -195,4 +189,5 @@ def alignment_variant(base: Theorem) -> Theorem:
         conclusion=r"\lim_{k\to\infty} \tilde q_k(t) = \varepsilon,\ \varepsilon \to 0 "
         r"\text{ as } \lambda_{\min}(K_P) \to \infty",
         reading=(*base.reading, "the first trial starts at the case's initial state"),
+        scheme="ailc-4",
     )

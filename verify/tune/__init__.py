@@ -91,19 +91,10 @@ import numpy as np
 from verify import bounds as bnd
 from verify.atomic import SHARED, atomic_write, check_writable
 from verify.case import Case, case_from_data
-from verify.check import (
-    CheckReport,
-    base_values,
-    case_constants,
-    check_case,
-    condition_verdicts,
-    derive_quantities,
-    number_text,
-    validate_gains,
-)
+from verify.check import CheckReport, base_values, case_constants, check_case, number_text
 from verify.errors import InputError
-from verify.theorems import Quantities, Theorem, Value, get_theorem
-from verify.theorems.core import eigen_value
+from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems.values import eigen_value
 from verify.tune.programs import SIGNIFICANT, Context, Formulation, formulate, round_up
 from verify.tune.tomltext import format_value, replace_table
 
@@ -280,15 +271,13 @@ def tuning_constants(case: Case, theorem_id: str, *, tol: float = 1e-3) -> dict[
 # -- the checker as oracle -------------------------------------------------------------
 
 
-def _oracle(
-    case: Case, theorem: Theorem, values: dict[str, Value], gains: dict[str, np.ndarray]
-) -> dict[str, str]:
+def _oracle(instance: TheoremInstance, gains: dict[str, np.ndarray]) -> dict[str, str]:
     """Verdict of each of the theorem's conditions for candidate gains, by the checker's code."""
     # each candidate float stands for the decimal the written file will hold
     try:
-        return condition_verdicts(case.with_gains(gains), theorem, values)
+        return instance.verdicts(gains)
     except InputError:
-        return {c.id: "fails" for c in theorem.all_conditions}
+        return {c.id: "fails" for c in instance.theorem.all_conditions}
 
 
 def _holds(verdicts: dict[str, str]) -> bool:
@@ -487,13 +476,14 @@ def _finish(
     """Status, gains, failing conditions and notes after the checker's oracle has spoken."""
     ctx, f = setup.ctx, program.f
     free = program.values()
+    exact = TheoremInstance(theorem, ctx.case, ctx.values)
 
     def table(values: dict[str, np.ndarray], scalar: float | None) -> dict[str, np.ndarray]:
         return {**ctx.case.gains, **f.finish(values, scalar)}
 
     def good(values: dict[str, np.ndarray], scalar: float | None) -> bool:
         gains = table(values, scalar)
-        return _within(gains, setup.caps) and _holds(_oracle(ctx.case, theorem, ctx.values, gains))
+        return _within(gains, setup.caps) and _holds(_oracle(exact, gains))
 
     # Any other certified enclosure of a constant to the same relative gap tol (the
     # re-check's) lies within tol |x| of this one, so conditions that hold on the intervals
@@ -508,10 +498,11 @@ def _finish(
         )
         for k, v in ctx.values.items()
     }
+    robustly = TheoremInstance(theorem, ctx.case, widened)
 
     def robust(values: dict[str, np.ndarray], scalar: float | None) -> bool:
         gains = table(values, scalar)
-        return _within(gains, setup.caps) and _holds(_oracle(ctx.case, theorem, widened, gains))
+        return _within(gains, setup.caps) and _holds(_oracle(robustly, gains))
 
     notes: list[str] = []
     if not good(free, s) and f.scale is not None:
@@ -533,7 +524,7 @@ def _finish(
                 "conditions at the split it reports hold (checker as oracle)"
             )
     if not good(free, s):
-        verdicts = _oracle(ctx.case, theorem, ctx.values, table(free, s))
+        verdicts = _oracle(exact, table(free, s))
         failing = tuple(k for k, v in verdicts.items() if v != "holds")
         if not _within(table(free, s), setup.caps):
             failing += tuple(f"cap:{k}" for k in setup.caps)
@@ -640,9 +631,7 @@ def _fixed(
     outer: tuple[str, ...] = (),
 ) -> Solution:
     """:func:`optimise` with every gain outside the program (``outer`` aside) kept."""
-    q = Quantities(values)
-    validate_gains(case, theorem, q)
-    derive_quantities(theorem, q)
+    q = TheoremInstance(theorem, case, values).environment()
     ctx = Context(case, theorem, values, q, errors, outer)
     setup = _Setup(ctx, objective, margin, caps, tol)
     program, status, s = _run(setup)

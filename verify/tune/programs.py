@@ -13,11 +13,19 @@ enclosure's upper end, which is more conservative still.  A margin ``m``
 makes every condition strict: ``lhs >= rhs (1 + m)`` on the scalar
 conditions and ``lambda >= bound + m`` on the eigenvalue conditions.
 
-Tayebi, ailc-1 .. ailc-4 (ailc-4 as its base law), an SDP (an LP for
-scalar and diagonal gains)::
+Generated programs (:func:`generated`)
+-------------------------------------
+Where every condition of a theorem bounds one gain's smallest eigenvalue
+(or one scalar gain) by a gain-free right side, the program is generated
+from the conditions' expressions: ``lambda_min(G) >= rhs_hi + m`` each, an
+SDP (an LP for scalar and diagonal gains).  Tayebi's ailc-1 .. ailc-4 are
+of that form (their program is generated, not written)::
 
     min  objective   s.t.  lambda_min(K_P), lambda_min(K_D), lambda_min(Gamma) >= m
-                           [ailc-3]  gamma >= m,  lambda_min(K_D) >= alpha + m
+                           [ailc-3]  gamma >= m,  lambda_min(K_D) >= alpha_hi + m
+
+A theorem of another form needs a program of its own (:data:`PROGRAMS`);
+one with neither is "not supported" (an input error, exit code 2).
 
 Bouakrif et al., doilc, with K_p = sigma K_v and eta = mu K_v (mu kept at
 the case's ratio eta / K_v): for a fixed sigma an SDP in K_v::
@@ -68,9 +76,12 @@ from typing import Literal
 
 import cvxpy as cp
 import numpy as np
+import sympy as sp
 
 from verify.case import Case
-from verify.theorems import Quantities, Theorem, Value
+from verify.errors import InputError
+from verify.theorems import Condition, Quantities, Theorem, Value
+from verify.theorems import symbolic as sy
 from verify.theorems.core import GainSpec
 
 __all__ = [
@@ -261,21 +272,71 @@ def _values(free: dict[str, Gain]) -> Callable:
     return finish
 
 
-def _tayebi(ctx: Context, m: cp.Variable) -> Formulation:
-    names = [s.name for s in ctx.theorem.gains]
-    free = _free(ctx, names)
-    cons = _requirements(ctx, free, m)
-    ids = {c.id for c in ctx.theorem.all_conditions}
-    if "KD_alpha_psd" in ids:
-        cons.append(("KD_alpha_psd", free["K_D"].lmin >= ctx.worst("alpha") + m))
+def _affine_bound(ctx: Context, condition: Condition) -> tuple[str, float | None] | None:
+    """A condition ``lhs >= rhs`` whose lhs is one gain's eigenvalue and whose rhs reads no gain.
+
+    Quantities are substituted by their expressions first, so ``lmin_K_D >= alpha``
+    is seen as ``lambda_min(K_D) >= k_c sup_qd``.  Returns (gain, rhs upper end),
+    the certified bound below which the gain's smallest eigenvalue must not
+    fall for any gains (the rhs does not depend on them), or None when the
+    condition is not of that form.
+    """
+    theorem = ctx.theorem
+    lhs = _inline(theorem, condition.lhs)
+    gains = set(theorem.gain_names)
+    if isinstance(lhs, sy.Declared) and type(lhs) in (sy.lambda_min, sy.definiteness):
+        (argument,) = lhs.args
+        gain = argument.name if isinstance(argument, sp.MatrixSymbol) else None
+    elif isinstance(lhs, sp.Symbol):
+        gain = lhs.name
+    else:
+        return None
+    if gain not in gains or set(theorem.needs(condition.id)) - {gain} & gains:
+        return None
+    if set(sy.names(_inline(theorem, condition.rhs))) & gains:
+        return None
+    return gain, condition.sides(ctx.quantities)[1].hi
+
+
+def _inline(theorem: Theorem, expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every quantity given by an expression replaced by it, recursively."""
+    table = {sy.scalar(q.id): q.expr for q in theorem.quantities if q.expr is not None}
+    for _ in range(len(table) + 1):
+        replaced = expr.xreplace(table)
+        if replaced == expr:
+            return expr
+        expr = replaced
+    return expr
+
+
+def generated(ctx: Context, m: cp.Variable) -> Formulation | None:
+    """The program generated from the conditions, when every one is a bound on one gain.
+
+    Each condition ``lambda_min(G) >= rhs`` (or ``g >= rhs``, the law's
+    requirements ``> 0`` among them) with a gain-free rhs becomes
+    ``lambda_min(G) >= rhs_hi + m``: an LMI (linear for scalar and diagonal
+    gains).  None when some condition is not of that form (the theorem then
+    needs a program of its own, :data:`PROGRAMS`).  The torque objective takes
+    the gains the law declares as its position and velocity feedback.
+    """
+    bounds = []
+    for c in ctx.theorem.all_conditions:
+        found = _affine_bound(ctx, c)
+        if found is None:
+            return None
+        bounds.append((c.id, *found))
+    free = _free(ctx, list(ctx.theorem.gain_names))
+    cons = [(cid, free[g].lmin >= rhs + m) for cid, g, rhs in bounds]
     e, ed = ctx.errors
+    feedback = {s.name: s.feedback for s in ctx.theorem.gains if s.feedback}
+    torque = sum(free[g].lmax * (e if role == "position" else ed) for g, role in feedback.items())
     return Formulation(
         free=free,
         constraints=cons,
         lmax={k: g.lmax for k, g in free.items()},
         trace={k: g.trace for k, g in free.items()},
-        torque=free["K_P"].lmax * e + free["K_D"].lmax * ed,
-        torque_gains={"K_P", "K_D"},
+        torque=torque,
+        torque_gains=set(feedback),
         distance=_distance(ctx, free),
         finish=_values(free),
     )
@@ -437,11 +498,31 @@ def _sadegh(ctx: Context, m: cp.Variable) -> Formulation:
     )
 
 
+PROGRAMS: dict[str, Callable[[Context, cp.Variable], Formulation]] = {
+    "doilc": _doilc,
+    **dict.fromkeys(("dccl", "dcal", "rcl", "hrcl"), _sadegh),
+}
+"""Programs written out for theorems whose conditions are not all bounds on one gain
+(:func:`generated`), by theorem id."""
+
+
 def formulate(ctx: Context, m: cp.Variable) -> Formulation:
-    """The program of the context's theorem (ailc-4 as its base law)."""
-    tid = ctx.theorem.id
-    if tid.startswith("ailc"):
-        return _tayebi(ctx, m)
-    if tid == "doilc":
-        return _doilc(ctx, m)
-    return _sadegh(ctx, m)
+    """The program of the context's theorem: generated from its conditions, else its own.
+
+    Raises
+    ------
+    InputError
+        When the theorem has neither (``verify tune`` answers "not supported", exit 2).
+    """
+    found = generated(ctx, m)
+    if found is not None:
+        return found
+    program = PROGRAMS.get(ctx.theorem.id)
+    if program is None:
+        raise InputError(
+            str(ctx.case.path),
+            "theorem",
+            f"tuning is not supported for this theorem ({ctx.theorem.id}): its conditions are "
+            "not all bounds on one gain, and it has no program of its own",
+        )
+    return program(ctx, m)
