@@ -279,7 +279,7 @@ def _remedy(
     direction = "raise" if up else "lower"
     bound = ("at least " if up else "at most ") if further else ""
     if kind == "matrix" and name in model.written_as_scalar:
-        value = float(model.matrices[name][0, 0]) * x
+        value = float(model.matrices[name].flat[0]) * x
         text = f"{direction} {name} to {bound}{_fmt(value)}"
     elif kind == "matrix":
         text = f"scale {name} by a factor of {bound}{_fmt(x)}"
