@@ -36,6 +36,7 @@ tolerance).
 from __future__ import annotations
 
 import fnmatch
+import functools
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -173,7 +174,7 @@ class Quantity:
         if (self.expr is None) == (self.function is None):
             raise ValueError(f"quantity {self.id}: give either an expression or a function")
 
-    @property
+    @functools.cached_property
     def reads(self) -> tuple[str, ...]:
         """The names (or patterns) the quantity is computed from."""
         return sy.names(self.expr) if self.expr is not None else self.inputs
@@ -208,7 +209,7 @@ class Condition:
     rhs: sp.Expr
     relation: Literal[">=", ">"] = ">="
 
-    @property
+    @functools.cached_property
     def reads(self) -> tuple[str, ...]:
         """The names both sides read directly."""
         return sy.names(self.lhs, self.rhs)
@@ -324,7 +325,10 @@ class Theorem:
     def __post_init__(self) -> None:
         self._order()  # refuse a cycle when the theorem is declared
 
-    @property
+    # The derived structure below is computed once per theorem (a frozen dataclass: the
+    # caches live in the instance's __dict__, and dataclasses.replace starts afresh).
+
+    @functools.cached_property
     def all_conditions(self) -> tuple[Condition, ...]:
         """The gains' requirements (one condition each), then the paper's conditions."""
         required = (spec.condition(self.law) for spec in self.gains)
@@ -337,19 +341,23 @@ class Theorem:
                 return c
         raise KeyError(condition_id)
 
-    @property
+    @functools.cached_property
     def gain_names(self) -> tuple[str, ...]:
         """The gains' names."""
         return tuple(g.name for g in self.gains)
 
-    def _quantity_reads(self, quantity: Quantity) -> tuple[str, ...]:
-        """The quantities and other names a quantity reads (patterns expanded to quantities)."""
+    @functools.cached_property
+    def _reads(self) -> dict[str, tuple[str, ...]]:
+        """What each quantity reads, its patterns (``w_r_max_*``) expanded to quantities."""
         ids = [q.id for q in self.quantities]
-        out = []
-        for name in quantity.reads:
-            matched = [i for i in ids if fnmatch.fnmatchcase(i, name)]
-            out.extend(matched if matched and name not in ids else [name])
-        return tuple(out)
+        graph = {}
+        for quantity in self.quantities:
+            out = []
+            for name in quantity.reads:
+                matched = [i for i in ids if fnmatch.fnmatchcase(i, name)]
+                out.extend(matched if matched and name not in ids else [name])
+            graph[quantity.id] = tuple(out)
+        return graph
 
     def _order(self) -> tuple[Quantity, ...]:
         by_id = {q.id: q for q in self.quantities}
@@ -362,7 +370,7 @@ class Theorem:
             if q.id in visiting:
                 raise ValueError(f"theorem {self.id}: quantity {q.id} depends on itself")
             visiting.add(q.id)
-            for name in self._quantity_reads(q):
+            for name in self._reads[q.id]:
                 if name in by_id:
                     visit(by_id[name])
             visiting.discard(q.id)
@@ -372,13 +380,12 @@ class Theorem:
             visit(q)
         return tuple(done.values())
 
-    @property
+    @functools.cached_property
     def order(self) -> tuple[Quantity, ...]:
         """The quantities in an order in which each comes after those it reads."""
         return self._order()
 
     def _closure(self, names: tuple[str, ...]) -> tuple[str, ...]:
-        by_id = {q.id: q for q in self.quantities}
         order: dict[str, None] = {}
         stack = list(reversed(names))
         while stack:
@@ -386,19 +393,25 @@ class Theorem:
             if name in order:
                 continue
             order[name] = None
-            if name in by_id:
-                stack.extend(reversed(self._quantity_reads(by_id[name])))
+            stack.extend(reversed(self._reads.get(name, ())))
         return tuple(order)
+
+    @functools.cached_property
+    def _needs(self) -> dict[str, tuple[str, ...]]:
+        return {c.id: self._closure(c.reads) for c in self.all_conditions}
 
     def needs(self, condition_id: str) -> tuple[str, ...]:
         """Every name a condition depends on: what it reads, then, through the quantities
         among them, every gain, constant and quantity those read (first appearance)."""
-        return self._closure(self.condition(condition_id).reads)
+        return self._needs[condition_id]
+
+    @functools.cached_property
+    def _dependencies(self) -> dict[str, tuple[str, ...]]:
+        return {q.id: self._closure(self._reads[q.id]) for q in self.quantities}
 
     def dependencies(self, quantity_id: str) -> tuple[str, ...]:
         """Every name a quantity depends on, through the quantities it reads."""
-        by_id = {q.id: q for q in self.quantities}
-        return self._closure(self._quantity_reads(by_id[quantity_id]))
+        return self._dependencies[quantity_id]
 
     @property
     def constants(self) -> tuple[str, ...]:
