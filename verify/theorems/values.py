@@ -18,6 +18,20 @@ exact sign (:func:`exact_sign`): zero satisfies ``>=`` and violates ``>``.
 An interval margin holds when its unfavourable end is on the right side of
 zero, fails when even its favourable end is on the wrong side, and is
 undecided otherwise; an infinite or NaN end never certifies anything.
+
+Why Value is not :class:`verify.bounds.Bound`
+---------------------------------------------
+The bounds stage's ``Bound`` is the *record of a computation*: the bracket
+of one named constant with its witness point, method, box count, stopping
+reason and time, all of which the reports and the constants cache keep.
+A ``Value`` is the *number the conditions compute with*: an interval that
+may be exact (a sympy rational or algebraic number), closed under the
+arithmetic of the expressions and never carrying a witness (a margin has
+none).  Folding one into the other would give every intermediate of a
+condition a witness and a method it does not have, or give every constant
+an arithmetic the bounds stage does not use; so the one conversion happens
+once, in :func:`verify.check.base_values` (``Value(b.lower, b.upper,
+b.estimate)``), and nowhere converts back.
 """
 
 from __future__ import annotations

@@ -59,7 +59,10 @@ derivation of :mod:`verify.theorems.sadegh` shows that a split (3.22)
 exists iff ``Q12^2 < a d`` with ``a = lambda_p - c`` and ``d = sigma_v -
 lambda_p - (4 b1 + b3)/(4 beta1)``, i.e. iff sigma_v exceeds ``s_v``, and
 sigma_v = lambda_min(F_v) / beta2, so the condition is linear in
-lambda_min(F_v).  The conditions on the split the checker reports (Q-bar
+lambda_min(F_v).  Neither bound is restated here: sigma_n's is the right
+side of the condition ``sigma_n``, and ``beta2 s_v`` is the root of
+``split_exists``'s margin in lambda_min(F_v), solved from the condition's
+expressions (:func:`threshold_of`).  The conditions on the split the checker reports (Q-bar
 definite on the intervals, and for hrcl F_v1 > 0 and lambda_v > 0, which
 depend on that split) are not restated: the checker's own conditions are
 the oracle of a 1-D search on the scale of F_v (:mod:`verify.tune`).
@@ -131,10 +134,6 @@ class Context:
         if spec.size == "n":
             return self.case.model.n
         return self.theorem.parameter_count(self.case)
-
-    def worst(self, quantity: str) -> float:
-        """A quantity's unfavourable (upper) end, for one that bounds a gain from below."""
-        return self.quantities[quantity].hi
 
 
 @dataclass
@@ -298,15 +297,51 @@ def _affine_bound(ctx: Context, condition: Condition) -> tuple[str, float | None
     return gain, condition.sides(ctx.quantities)[1].hi
 
 
-def _inline(theorem: Theorem, expr: sp.Expr) -> sp.Expr:
-    """``expr`` with every quantity given by an expression replaced by it, recursively."""
-    table = {sy.scalar(q.id): q.expr for q in theorem.quantities if q.expr is not None}
+def _inline(theorem: Theorem, expr: sp.Expr, on: str | None = None) -> sp.Expr:
+    """``expr`` with every quantity given by an expression replaced by it, recursively
+    (with ``on``: only the quantities that depend on that gain)."""
+    table = {
+        sy.scalar(q.id): q.expr
+        for q in theorem.quantities
+        if q.expr is not None and (on is None or on in theorem.dependencies(q.id))
+    }
     for _ in range(len(table) + 1):
         replaced = expr.xreplace(table)
         if replaced == expr:
             return expr
         expr = replaced
     return expr
+
+
+def threshold_of(ctx: Context, condition_id: str, gain: str) -> Value:
+    """The value of lambda_min(gain) at which a condition's margin crosses zero.
+
+    The margin ``lhs - rhs``, with the quantities depending on the gain
+    replaced by their expressions, must be affine in ``x = lambda_min(gain)``
+    with a certified positive slope (so the condition holds exactly for x
+    above the root); the root is solved for symbolically and evaluated on the
+    context's intervals, the other quantities at their certified values.
+
+    Raises
+    ------
+    ValueError
+        When the margin is not of that form.
+    """
+    theorem = ctx.theorem
+    condition = theorem.condition(condition_id)
+    x = sp.Dummy("x", real=True)
+    eig = sy.lambda_min(sy.matrix(gain))
+    # the written tree is kept (sympy.evaluate(False)), so that the root is evaluated in
+    # the conditions' own order of operations rather than a regrouped, wider one
+    with sp.evaluate(False):
+        margin = _inline(theorem, condition.lhs - condition.rhs, on=gain).xreplace({eig: x})
+        at_zero = margin.xreplace({x: sp.Integer(0)})
+    if gain in sy.names(margin):
+        raise ValueError(f"{condition_id} depends on {gain} other than through lambda_min")
+    slope = sp.diff(margin, x)
+    if slope.has(x) or not sy.evaluate(slope, ctx.quantities).lo > 0:
+        raise ValueError(f"{condition_id} is not increasing affinely in lambda_min({gain})")
+    return -sy.evaluate(at_zero, ctx.quantities) / sy.evaluate(slope, ctx.quantities)
 
 
 def generated(ctx: Context, m: cp.Variable) -> Formulation | None:
@@ -418,9 +453,10 @@ def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
     mu = float(mu_exact)
     sigma = cp.Parameter(nonneg=True, name="sigma")
     square = cp.Parameter(nonneg=True, name="sigma_squared")
-    psi = ctx.worst("psi")
+    # the right side of sigma^2 >= 2 psi from the condition itself, at its certified upper end
+    two_psi = ctx.theorem.condition("sigma2_ge_2psi").sides(ctx.quantities)[1].hi
     cons = [
-        ("sigma2_ge_2psi", 2 * psi * (1 + m) <= square),
+        ("sigma2_ge_2psi", two_psi * (1 + m) <= square),
         ("kv_sigma_eta", kv.lmin - sigma >= mu / 2 * kv.lmax + m),
         *_requirements(ctx, free, m),
     ]
@@ -463,15 +499,17 @@ def _sadegh(ctx: Context, m: cp.Variable) -> Formulation:
     case, q = ctx.case, ctx.quantities
     free = _free(ctx, ["F_v", "sigma_n", "Gamma", "K_L", "delta"])
     lam = q.lambda_p
-    a = lam - q.c_split
+    theorem = ctx.theorem
+    # both bounds come from the conditions' own expressions: sigma_n's right side, and the
+    # lambda_min(F_v) at which split_exists's margin (increasing in it) crosses zero
+    a = theorem.condition("split_a_positive").sides(q)[0]
     cons = [
-        ("sigma_n", free["sigma_n"].lmin >= ((1 + lam) * q.b3).hi * (1 + m)),
+        ("sigma_n", free["sigma_n"].lmin >= theorem.condition("sigma_n").sides(q)[1].hi * (1 + m)),
         *_requirements(ctx, free, m),
     ]
     impossible = {}
     if a.lo > 0:
-        s_v = lam + (4 * q.b1 + q.b3) / (4 * q.beta1) + q.Q12**2 / a
-        threshold = (q.beta2 * s_v).hi
+        threshold = threshold_of(ctx, "split_exists", "F_v").hi
         cons.append(("split_exists", free["F_v"].lmin >= threshold * (1 + m)))
     else:
         impossible["split_exists"] = (
