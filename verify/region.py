@@ -564,7 +564,6 @@ def region_map(
     grids: dict[str, np.ndarray] = {}
     how: dict[str, str] = {}
     exact_cells = 0
-    pending = []
 
     # 2. conditions on one axis or none: the checker per coordinate, broadcast
     for axis in ("x", "y", None):
@@ -589,7 +588,7 @@ def region_map(
             how[c.id] = (
                 f"checker once per {axis} coordinate" if axis else "checker once (no axis gain)"
             )
-    pending.extend(c for c in conditions if depends[c.id] == {"x", "y"})
+    pending = [c for c in conditions if depends[c.id] == {"x", "y"}]
 
     # 3. conditions on both axes: closed form in interval arithmetic, the checker where it
     # straddles zero; else the checker cell by cell
