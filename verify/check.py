@@ -43,7 +43,7 @@ from verify.bounds.constants import model_parts
 from verify.bounds.registry import case_constant_names, kind_of
 from verify.case import Case
 from verify.errors import InputError
-from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems import Outcome, Theorem, TheoremInstance, Value, get_theorem
 from verify.theorems.core import Quantities
 from verify.theorems.evidence import Evidence
 
@@ -64,19 +64,13 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class ConditionResult:
-    """One evaluated condition."""
+class ConditionResult(Outcome):
+    """One evaluated condition: the instance's :class:`verify.theorems.Outcome` with the
+    statement, the numbers line, the dependencies and a note."""
 
-    id: str
     latex: str
     numbers: str
     source: str
-    lhs: Value
-    rhs: Value
-    margin: Value
-    relation: str
-    verdict: str
-    tight: bool
     note: str
     needs: tuple[str, ...] = ()
 
@@ -590,18 +584,12 @@ def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
             note = f"undecided: refine {refine} (smaller --tol)" if refine else "undecided"
         conditions.append(
             ConditionResult(
-                c.id,
-                c.latex,
-                c.numbers(env, symbols, derived),
-                c.source,
-                o.lhs,
-                o.rhs,
-                o.margin,
-                c.relation,
-                o.verdict,
-                o.tight,
-                note,
-                needs,
+                **vars(o),
+                latex=c.latex,
+                numbers=c.numbers(env, symbols, derived),
+                source=c.source,
+                note=note,
+                needs=needs,
             )
         )
     assumptions = []

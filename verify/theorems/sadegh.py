@@ -693,6 +693,7 @@ with sp.evaluate(False):
                 "(3.24)-(3.25)",
                 function=lambda q: _over_splits(q, "F_v1"),
                 inputs=_OVER_SPLITS,
+                symbol=r"\sup \lambda_{\min}(F_{v1})",
             ),
             Quantity(
                 "lambda_v_sup",
@@ -700,6 +701,7 @@ with sp.evaluate(False):
                 "(6.13)",
                 function=lambda q: _over_splits(q, "lambda_v"),
                 inputs=_OVER_SPLITS,
+                symbol=r"\sup \lambda_v",
             ),
             Quantity(
                 "lambda_v",

@@ -340,9 +340,10 @@ def latex(expr: sp.Basic, symbols: Mapping[str, str] | None = None) -> str:
     return sp.latex(expr, symbol_names=table)
 
 
-def _number_symbol(x: float) -> sp.Symbol:
+def _number_symbol(x: float, bare: bool = False) -> sp.Symbol:
+    """A number as a symbol to print; a negative one in parentheses unless ``bare``."""
     text = f"{x + 0.0:.6g}"
-    return sp.Symbol(f"({text})" if text.startswith("-") else text)
+    return sp.Symbol(f"({text})" if text.startswith("-") and not bare else text)
 
 
 def numbers(expr: sp.Basic, env: Any, symbols: Mapping[str, str] | None = None) -> str:
@@ -351,6 +352,8 @@ def numbers(expr: sp.Basic, env: Any, symbols: Mapping[str, str] | None = None) 
     A declared function of gains only (an eigenvalue) is written as its value
     too, so the line reads as numbers.
     """
+    if isinstance(expr, sp.Symbol) and expr.name in env:
+        return _number_symbol(env[expr.name].est, bare=True).name
     table = {}
     for f in expr.atoms(Declared):
         value = guarded(lambda f=f: evaluate(f, env))
