@@ -66,6 +66,17 @@ the smallest gains (the ``"gains"`` objective) at the margin m* (1 - 1e-6),
 since the gains that do not bind m* are otherwise left anywhere below their
 caps.
 
+Conflicts
+---------
+When a program is infeasible, ``conflicts`` names the conditions (and caps)
+whose removal alone makes it feasible, each confirmed by solving the program
+without it.  The dual values cvxpy reports for an infeasible problem (the
+Farkas certificate Clarabel returns) are not used to name them: a
+certificate's support is *a* jointly infeasible set of constraints, not the
+set whose removal restores feasibility (another infeasible subset may
+remain), and which multipliers count as zero would be decided by a
+threshold on floats, which could drop a real conflict.
+
 Gains are finally rounded to six significant digits (to nearest, else up)
 when the checker's conditions and the caps still hold for the rounded
 values; otherwise they are written in full precision.
