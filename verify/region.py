@@ -22,10 +22,12 @@ Axes
 ----
 An axis gain written as a scalar in the case (``K_v = 27``, i.e. 27 I) is
 the axis value itself; one written as a list or matrix is scaled, gain =
-value x (the case's gain), so the case sits at 1.  Defaults per family:
-Tayebi (``ailc-*``) K_P and K_D; Sadegh et al. F_v and sigma_n; DO-ILC
-sigma and k_v (K_v = k_v I), with the law's ties K_p = sigma K_v and
-eta = mu K_v at the case's mu, so every cell is a DO-ILC controller.
+value x (the case's gain), so the case sits at 1.  Default axes: the
+theorem's ``axes`` (else its first two gains): DO-ILC sigma and k_v
+(K_v = k_v I), Tayebi K_P and K_D, Sadegh et al. F_v and sigma_n.  The
+law's ties (:attr:`verify.theorems.Theorem.ties`, DO-ILC's K_p = sigma K_v
+and eta = mu K_v at the case's mu) hold at every cell when the axes are the
+gains they tie, so every cell is a controller of the law.
 
 Evaluation (the fast path)
 --------------------------
@@ -279,16 +281,24 @@ class _Law:
         self.base = _exact_table(case)
         self.deps: dict[str, set[str]] = {xg: {"x"}, yg: {"y"}}
         self.ties: list[str] = []
+        # the law's ties (Theorem.ties) hold at every cell when the axes are the gains they
+        # tie: gain = factor base, a factor the theorem leaves unnamed kept at the case's ratio
+        self.tied: list[tuple[str, str | None, str, sp.Expr | None]] = []
         self.mu = None
-        if theorem.id == "doilc" and {xg, yg} == {"sigma", "K_v"}:
+        axes = {xg, yg}
+        if theorem.ties and all({b, f or b} <= axes for _, f, b in theorem.ties):
             n = case.model.n
-            kv = case.exact_gain("K_v", n, theorem="doilc")
-            eta = case.exact_gain("eta", n, theorem="doilc")
-            self.mu = eta[0, 0] / kv[0, 0]
-            kv_axis = "x" if xg == "K_v" else "y"
-            self.deps["K_p"] = {"x", "y"}
-            self.deps["eta"] = {kv_axis}
-            self.ties = ["K_p = sigma K_v", f"eta = mu K_v, mu = {self.mu}"]
+            for gain, factor, base in theorem.ties:
+                ratio = None
+                if factor is None:
+                    written = case.exact_gain(gain, n, theorem=theorem.id)
+                    ratio = written[0, 0] / case.exact_gain(base, n, theorem=theorem.id)[0, 0]
+                    self.mu = ratio
+                    self.ties.append(f"{gain} = mu {base}, mu = {ratio}")
+                else:
+                    self.ties.append(f"{gain} = {factor} {base}")
+                self.deps[gain] = self.deps[base] | (self.deps[factor] if factor else set())
+                self.tied.append((gain, factor, base, ratio))
 
     def scaled(self, gain: str) -> bool:
         return self.base[gain].ndim > 0
@@ -303,10 +313,8 @@ class _Law:
         table = dict(self.base)
         table[self.xg] = self.gain_at(self.xg, x)
         table[self.yg] = self.gain_at(self.yg, y)
-        if self.mu is not None:
-            sigma, kv = table["sigma"][()], table["K_v"]
-            table["K_p"] = _times(sigma, kv)
-            table["eta"] = _times(self.mu, kv)
+        for gain, factor, base, ratio in self.tied:
+            table[gain] = _times(table[factor][()] if factor else ratio, table[base])
         return table
 
     def case_at(self, x: sp.Rational, y: sp.Rational) -> Case:

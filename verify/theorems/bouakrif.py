@@ -168,6 +168,8 @@ DOILC = Theorem(
     r"\lim_{k\to\infty} \hat d_k(t) = d(t) + G(t),\ t \in [0, T]",
     scheme="doilc",
     axes=("sigma", "K_v"),
+    # K_p = sigma K_v (13) and eta = mu K_v (14), mu the case's
+    ties=(("K_p", "sigma", "K_v"), ("eta", None, "K_v")),
     symbols={
         "beta1": r"\beta_1",
         "lmin_Kv_sigma": r"\lambda_{\min}(K_v - \sigma I_n)",

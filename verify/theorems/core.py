@@ -304,6 +304,10 @@ class Theorem:
         LaTeX of symbols in derived formulas (gains and quantities give their own).
     axes : (str, str) or None
         The two gains a region map spans by default (else the first two gains).
+    ties : tuple of (gain, factor, base)
+        Gains the law sets from others, ``gain = factor base`` (``factor`` a
+        scalar gain, or None for a ratio the case fixes), which a map over
+        ``factor`` and ``base`` keeps at every cell.
     """
 
     id: str
@@ -321,6 +325,7 @@ class Theorem:
     scheme: str | None = None
     symbols: Mapping[str, str] = field(default_factory=dict)
     axes: tuple[str, str] | None = None
+    ties: tuple[tuple[str, str | None, str], ...] = ()
 
     def __post_init__(self) -> None:
         self._order()  # refuse a cycle when the theorem is declared
