@@ -446,8 +446,8 @@ def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
     free = _free(ctx, ["K_v"])
     kv = free["K_v"]
     # the case's ratio, exactly as written
-    exact_eta = case.exact_gain("eta", n, theorem="doilc")
-    exact_kv = case.exact_gain("K_v", n, theorem="doilc")
+    exact_eta = case.exact_gain("eta", n, theorem=ctx.theorem.id)
+    exact_kv = case.exact_gain("K_v", n, theorem=ctx.theorem.id)
     ratio = exact_eta[0, 0] / exact_kv[0, 0]
     mu_exact = Fraction(int(ratio.p), int(ratio.q))
     mu = float(mu_exact)
@@ -462,7 +462,7 @@ def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
     ]
     e, ed = ctx.errors
     beta2 = ctx.values["beta2"].hi
-    sigma0 = case.scalar("sigma", theorem="doilc")
+    sigma0 = case.scalar("sigma", theorem=ctx.theorem.id)
     forms = {k: form_of(case.gains.get(k)) for k in ("K_p", "eta")}
 
     def finish(values: dict[str, np.ndarray], s: float | None) -> dict[str, np.ndarray]:
@@ -488,7 +488,7 @@ def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
         # sigma is searched outside the program: its term is a constant of each inner program
         distance=_distance(ctx, free) + cp.abs(sigma - sigma0) / sigma0,
         finish=finish,
-        search=Search("sigma", sigma, square, case.scalar("sigma", theorem="doilc")),
+        search=Search("sigma", sigma, square, case.scalar("sigma", theorem=ctx.theorem.id)),
         notes=[
             f"K_p = sigma K_v and eta = mu K_v with mu = {mu:.6g} kept at the case's ratio",
         ],
