@@ -13,11 +13,19 @@ enclosure's upper end, which is more conservative still.  A margin ``m``
 makes every condition strict: ``lhs >= rhs (1 + m)`` on the scalar
 conditions and ``lambda >= bound + m`` on the eigenvalue conditions.
 
-Tayebi, ailc-1 .. ailc-4 (ailc-4 as its base law), an SDP (an LP for
-scalar and diagonal gains)::
+Generated programs (:func:`generated`)
+-------------------------------------
+Where every condition of a theorem bounds one gain's smallest eigenvalue
+(or one scalar gain) by a gain-free right side, the program is generated
+from the conditions' expressions: ``lambda_min(G) >= rhs_hi + m`` each, an
+SDP (an LP for scalar and diagonal gains).  Tayebi's ailc-1 .. ailc-4 are
+of that form (their program is generated, not written)::
 
     min  objective   s.t.  lambda_min(K_P), lambda_min(K_D), lambda_min(Gamma) >= m
-                           [ailc-3]  gamma >= m,  lambda_min(K_D) >= alpha + m
+                           [ailc-3]  gamma >= m,  lambda_min(K_D) >= alpha_hi + m
+
+A theorem of another form needs a program of its own (:data:`PROGRAMS`);
+one with neither is "not supported" (an input error, exit code 2).
 
 Bouakrif et al., doilc, with K_p = sigma K_v and eta = mu K_v (mu kept at
 the case's ratio eta / K_v): for a fixed sigma an SDP in K_v::
@@ -51,7 +59,10 @@ derivation of :mod:`verify.theorems.sadegh` shows that a split (3.22)
 exists iff ``Q12^2 < a d`` with ``a = lambda_p - c`` and ``d = sigma_v -
 lambda_p - (4 b1 + b3)/(4 beta1)``, i.e. iff sigma_v exceeds ``s_v``, and
 sigma_v = lambda_min(F_v) / beta2, so the condition is linear in
-lambda_min(F_v).  The conditions on the split the checker reports (Q-bar
+lambda_min(F_v).  Neither bound is restated here: sigma_n's is the right
+side of the condition ``sigma_n``, and ``beta2 s_v`` is the root of
+``split_exists``'s margin in lambda_min(F_v), solved from the condition's
+expressions (:func:`threshold_of`).  The conditions on the split the checker reports (Q-bar
 definite on the intervals, and for hrcl F_v1 > 0 and lambda_v > 0, which
 depend on that split) are not restated: the checker's own conditions are
 the oracle of a 1-D search on the scale of F_v (:mod:`verify.tune`).
@@ -68,9 +79,12 @@ from typing import Literal
 
 import cvxpy as cp
 import numpy as np
+import sympy as sp
 
 from verify.case import Case
-from verify.theorems import Quantities, Theorem, Value
+from verify.errors import InputError
+from verify.theorems import Condition, Quantities, Theorem, Value
+from verify.theorems import symbolic as sy
 from verify.theorems.core import GainSpec
 
 __all__ = [
@@ -120,10 +134,6 @@ class Context:
         if spec.size == "n":
             return self.case.model.n
         return self.theorem.parameter_count(self.case)
-
-    def worst(self, quantity: str) -> float:
-        """A quantity's unfavourable (upper) end, for one that bounds a gain from below."""
-        return self.quantities[quantity].hi
 
 
 @dataclass
@@ -261,21 +271,107 @@ def _values(free: dict[str, Gain]) -> Callable:
     return finish
 
 
-def _tayebi(ctx: Context, m: cp.Variable) -> Formulation:
-    names = [s.name for s in ctx.theorem.gains]
-    free = _free(ctx, names)
-    cons = _requirements(ctx, free, m)
-    ids = {c.id for c in ctx.theorem.all_conditions}
-    if "KD_alpha_psd" in ids:
-        cons.append(("KD_alpha_psd", free["K_D"].lmin >= ctx.worst("alpha") + m))
+def _affine_bound(ctx: Context, condition: Condition) -> tuple[str, float | None] | None:
+    """A condition ``lhs >= rhs`` whose lhs is one gain's eigenvalue and whose rhs reads no gain.
+
+    Quantities are substituted by their expressions first, so ``lmin_K_D >= alpha``
+    is seen as ``lambda_min(K_D) >= k_c sup_qd``.  Returns (gain, rhs upper end),
+    the certified bound below which the gain's smallest eigenvalue must not
+    fall for any gains (the rhs does not depend on them), or None when the
+    condition is not of that form.
+    """
+    theorem = ctx.theorem
+    lhs = _inline(theorem, condition.lhs)
+    gains = set(theorem.gain_names)
+    if isinstance(lhs, sy.Declared) and type(lhs) in (sy.lambda_min, sy.definiteness):
+        (argument,) = lhs.args
+        gain = argument.name if isinstance(argument, sp.MatrixSymbol) else None
+    elif isinstance(lhs, sp.Symbol):
+        gain = lhs.name
+    else:
+        return None
+    if gain not in gains or set(theorem.needs(condition.id)) - {gain} & gains:
+        return None
+    if set(sy.names(_inline(theorem, condition.rhs))) & gains:
+        return None
+    return gain, condition.sides(ctx.quantities)[1].hi
+
+
+def _inline(theorem: Theorem, expr: sp.Expr, on: str | None = None) -> sp.Expr:
+    """``expr`` with every quantity given by an expression replaced by it, recursively
+    (with ``on``: only the quantities that depend on that gain)."""
+    table = {
+        sy.scalar(q.id): q.expr
+        for q in theorem.quantities
+        if q.expr is not None and (on is None or on in theorem.dependencies(q.id))
+    }
+    for _ in range(len(table) + 1):
+        replaced = expr.xreplace(table)
+        if replaced == expr:
+            return expr
+        expr = replaced
+    return expr
+
+
+def threshold_of(ctx: Context, condition_id: str, gain: str) -> Value:
+    """The value of lambda_min(gain) at which a condition's margin crosses zero.
+
+    The margin ``lhs - rhs``, with the quantities depending on the gain
+    replaced by their expressions, must be affine in ``x = lambda_min(gain)``
+    with a certified positive slope (so the condition holds exactly for x
+    above the root); the root is solved for symbolically and evaluated on the
+    context's intervals, the other quantities at their certified values.
+
+    Raises
+    ------
+    ValueError
+        When the margin is not of that form.
+    """
+    theorem = ctx.theorem
+    condition = theorem.condition(condition_id)
+    x = sp.Dummy("x", real=True)
+    eig = sy.lambda_min(sy.matrix(gain))
+    # the written tree is kept (sympy.evaluate(False)), so that the root is evaluated in
+    # the conditions' own order of operations rather than a regrouped, wider one
+    with sp.evaluate(False):
+        margin = _inline(theorem, condition.lhs - condition.rhs, on=gain).xreplace({eig: x})
+        at_zero = margin.xreplace({x: sp.Integer(0)})
+    if gain in sy.names(margin):
+        raise ValueError(f"{condition_id} depends on {gain} other than through lambda_min")
+    slope = sp.diff(margin, x)
+    if slope.has(x) or not sy.evaluate(slope, ctx.quantities).lo > 0:
+        raise ValueError(f"{condition_id} is not increasing affinely in lambda_min({gain})")
+    return -sy.evaluate(at_zero, ctx.quantities) / sy.evaluate(slope, ctx.quantities)
+
+
+def generated(ctx: Context, m: cp.Variable) -> Formulation | None:
+    """The program generated from the conditions, when every one is a bound on one gain.
+
+    Each condition ``lambda_min(G) >= rhs`` (or ``g >= rhs``, the law's
+    requirements ``> 0`` among them) with a gain-free rhs becomes
+    ``lambda_min(G) >= rhs_hi + m``: an LMI (linear for scalar and diagonal
+    gains).  None when some condition is not of that form (the theorem then
+    needs a program of its own, :data:`PROGRAMS`).  The torque objective takes
+    the gains the law declares as its position and velocity feedback.
+    """
+    bounds = []
+    for c in ctx.theorem.all_conditions:
+        found = _affine_bound(ctx, c)
+        if found is None:
+            return None
+        bounds.append((c.id, *found))
+    free = _free(ctx, list(ctx.theorem.gain_names))
+    cons = [(cid, free[g].lmin >= rhs + m) for cid, g, rhs in bounds]
     e, ed = ctx.errors
+    feedback = {s.name: s.feedback for s in ctx.theorem.gains if s.feedback}
+    torque = sum(free[g].lmax * (e if role == "position" else ed) for g, role in feedback.items())
     return Formulation(
         free=free,
         constraints=cons,
         lmax={k: g.lmax for k, g in free.items()},
         trace={k: g.trace for k, g in free.items()},
-        torque=free["K_P"].lmax * e + free["K_D"].lmax * ed,
-        torque_gains={"K_P", "K_D"},
+        torque=torque,
+        torque_gains=set(feedback),
         distance=_distance(ctx, free),
         finish=_values(free),
     )
@@ -350,22 +446,23 @@ def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
     free = _free(ctx, ["K_v"])
     kv = free["K_v"]
     # the case's ratio, exactly as written
-    exact_eta = case.exact_gain("eta", n, theorem="doilc")
-    exact_kv = case.exact_gain("K_v", n, theorem="doilc")
+    exact_eta = case.exact_gain("eta", n, theorem=ctx.theorem.id)
+    exact_kv = case.exact_gain("K_v", n, theorem=ctx.theorem.id)
     ratio = exact_eta[0, 0] / exact_kv[0, 0]
     mu_exact = Fraction(int(ratio.p), int(ratio.q))
     mu = float(mu_exact)
     sigma = cp.Parameter(nonneg=True, name="sigma")
     square = cp.Parameter(nonneg=True, name="sigma_squared")
-    psi = ctx.worst("psi")
+    # the right side of sigma^2 >= 2 psi from the condition itself, at its certified upper end
+    two_psi = ctx.theorem.condition("sigma2_ge_2psi").sides(ctx.quantities)[1].hi
     cons = [
-        ("sigma2_ge_2psi", 2 * psi * (1 + m) <= square),
+        ("sigma2_ge_2psi", two_psi * (1 + m) <= square),
         ("kv_sigma_eta", kv.lmin - sigma >= mu / 2 * kv.lmax + m),
         *_requirements(ctx, free, m),
     ]
     e, ed = ctx.errors
     beta2 = ctx.values["beta2"].hi
-    sigma0 = case.scalar("sigma", theorem="doilc")
+    sigma0 = case.scalar("sigma", theorem=ctx.theorem.id)
     forms = {k: form_of(case.gains.get(k)) for k in ("K_p", "eta")}
 
     def finish(values: dict[str, np.ndarray], s: float | None) -> dict[str, np.ndarray]:
@@ -391,7 +488,7 @@ def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
         # sigma is searched outside the program: its term is a constant of each inner program
         distance=_distance(ctx, free) + cp.abs(sigma - sigma0) / sigma0,
         finish=finish,
-        search=Search("sigma", sigma, square, case.scalar("sigma", theorem="doilc")),
+        search=Search("sigma", sigma, square, case.scalar("sigma", theorem=ctx.theorem.id)),
         notes=[
             f"K_p = sigma K_v and eta = mu K_v with mu = {mu:.6g} kept at the case's ratio",
         ],
@@ -402,15 +499,17 @@ def _sadegh(ctx: Context, m: cp.Variable) -> Formulation:
     case, q = ctx.case, ctx.quantities
     free = _free(ctx, ["F_v", "sigma_n", "Gamma", "K_L", "delta"])
     lam = q.lambda_p
-    a = lam - q.c_split
+    theorem = ctx.theorem
+    # both bounds come from the conditions' own expressions: sigma_n's right side, and the
+    # lambda_min(F_v) at which split_exists's margin (increasing in it) crosses zero
+    a = theorem.condition("split_a_positive").sides(q)[0]
     cons = [
-        ("sigma_n", free["sigma_n"].lmin >= ((1 + lam) * q.b3).hi * (1 + m)),
+        ("sigma_n", free["sigma_n"].lmin >= theorem.condition("sigma_n").sides(q)[1].hi * (1 + m)),
         *_requirements(ctx, free, m),
     ]
     impossible = {}
     if a.lo > 0:
-        s_v = lam + (4 * q.b1 + q.b3) / (4 * q.beta1) + q.Q12**2 / a
-        threshold = (q.beta2 * s_v).hi
+        threshold = threshold_of(ctx, "split_exists", "F_v").hi
         cons.append(("split_exists", free["F_v"].lmin >= threshold * (1 + m)))
     else:
         impossible["split_exists"] = (
@@ -437,11 +536,31 @@ def _sadegh(ctx: Context, m: cp.Variable) -> Formulation:
     )
 
 
+PROGRAMS: dict[str, Callable[[Context, cp.Variable], Formulation]] = {
+    "doilc": _doilc,
+    **dict.fromkeys(("dccl", "dcal", "rcl", "hrcl"), _sadegh),
+}
+"""Programs written out for theorems whose conditions are not all bounds on one gain
+(:func:`generated`), by theorem id."""
+
+
 def formulate(ctx: Context, m: cp.Variable) -> Formulation:
-    """The program of the context's theorem (ailc-4 as its base law)."""
-    tid = ctx.theorem.id
-    if tid.startswith("ailc"):
-        return _tayebi(ctx, m)
-    if tid == "doilc":
-        return _doilc(ctx, m)
-    return _sadegh(ctx, m)
+    """The program of the context's theorem: generated from its conditions, else its own.
+
+    Raises
+    ------
+    InputError
+        When the theorem has neither (``verify tune`` answers "not supported", exit 2).
+    """
+    found = generated(ctx, m)
+    if found is not None:
+        return found
+    program = PROGRAMS.get(ctx.theorem.id)
+    if program is None:
+        raise InputError(
+            str(ctx.case.path),
+            "theorem",
+            f"tuning is not supported for this theorem ({ctx.theorem.id}): its conditions are "
+            "not all bounds on one gain, and it has no program of its own",
+        )
+    return program(ctx, m)
