@@ -743,6 +743,7 @@ def case_constants(
     tol: float = 1e-3,
     budget: int | None = None,
     progress: Callable[[str, float, float], None] | None = None,
+    executor: bnd.Executor | None = None,
 ) -> tuple[dict[str, bnd.Bound], bnd.Envelope, list[str]]:
     """Certified constants of a case over its envelope.
 
@@ -754,7 +755,7 @@ def case_constants(
         (:data:`CASE_CONSTANTS`; ``w_r`` gives the componentwise bounds of the
         repetitive signal, ``dw_d`` needs the gain ``dt``).  Default: all that apply.
         ``sup_qd`` and ``sup_qdd`` are always computed.
-    tol, budget, progress
+    tol, budget, progress, executor
         As for :func:`verify.bounds.compute_constants`.
 
     Returns
@@ -773,7 +774,13 @@ def case_constants(
     envelope, stated = envelope_of(case, tol, budget)
     model_names = [n for n in bnd.CONSTANT_NAMES if n in names]
     constants = bnd.compute_constants(
-        case.model, envelope, model_names, tol=tol, progress=progress, budget=budget
+        case.model,
+        envelope,
+        model_names,
+        tol=tol,
+        progress=progress,
+        budget=budget,
+        executor=executor,
     )
     traj = case.trajectory
     time_box = _time_box(case)

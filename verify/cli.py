@@ -188,12 +188,12 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
     budget = args.budget
     progress = _Progress()
     try:
-        if case is None:
-            constants = bnd.compute_constants(
-                model, None, names, tol=tol, budget=budget, progress=progress
-            )
-        else:
-            constants = case_constants(case, names, tol=tol, budget=budget, progress=progress)[0]
+        with bnd.open_executor(args.workers, args.scheduler) as executor:
+            work = {"tol": tol, "budget": budget, "progress": progress, "executor": executor}
+            if case is None:
+                constants = bnd.compute_constants(model, None, names, **work)
+            else:
+                constants = case_constants(case, names, **work)[0]
     finally:
         progress.close()
     if args.json:
@@ -782,11 +782,27 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_theorems)
 
     p = sub.add_parser(
-        "bounds", help="certified bounds of the dynamics constants", epilog=_EXIT_CODES
+        "bounds",
+        help="certified bounds of the dynamics constants",
+        epilog="exit codes: 0 done, 2 bad input (one line on stderr; --debug for the traceback), "
+        "also for --workers or --scheduler without Dask installed (pip install 'verify[dask]') "
+        "or a scheduler that cannot be reached",
     )
     p.add_argument("target", metavar="MODEL_OR_CASE", help="bundled name or path")
     p.add_argument("--tol", type=float, default=1e-3, help=_TOL_HELP)
     p.add_argument("--only", help="comma-separated constant names")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help="compute on a local Dask cluster of N worker processes (same numbers as serial)",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="compute on the Dask cluster of this scheduler, e.g. tcp://10.0.0.5:8786",
+    )
     _work_options(p)
     _cache_option(p)
     p.set_defaults(func=_cmd_bounds)

@@ -24,7 +24,9 @@ Layers, bottom up:
 ``problem``
     a constant as one supremum over a box, solved with outward rounding;
 ``constants``, ``disturbance``
-    the constants themselves.
+    the constants themselves;
+``executor``
+    where independent pieces run: serially, or on a Dask cluster.
 """
 
 from verify.bounds.constants import (
@@ -41,6 +43,7 @@ from verify.bounds.constants import (
 )
 from verify.bounds.disturbance import coulomb_viscous, revised_friction, tayebi
 from verify.bounds.envelope import DEFAULT_VELOCITY, Envelope
+from verify.bounds.executor import DaskExecutor, Executor, SerialExecutor, open_executor
 from verify.bounds.problem import (
     DEFAULT_BUDGET,
     Problem,
@@ -58,9 +61,12 @@ __all__ = [
     "DEFAULT_BUDGET",
     "DEFAULT_VELOCITY",
     "Bound",
+    "DaskExecutor",
     "Envelope",
+    "Executor",
     "Problem",
     "ProgressCallback",
+    "SerialExecutor",
     "beta1",
     "beta2",
     "compute_constants",
@@ -74,6 +80,7 @@ __all__ = [
     "max_eigenvalue",
     "maximize_expression",
     "min_eigenvalue",
+    "open_executor",
     "revised_friction",
     "solve",
     "tayebi",

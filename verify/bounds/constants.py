@@ -35,6 +35,7 @@ cancels to 0 and ``sqrt(q)**2`` simplifies to ``q``.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -48,6 +49,7 @@ import sympy as sp
 from verify.bounds import cached
 from verify.bounds import interval as ia
 from verify.bounds.envelope import Envelope
+from verify.bounds.executor import Executor, SerialExecutor
 from verify.bounds.problem import (
     DEFAULT_BUDGET,
     Problem,
@@ -403,6 +405,47 @@ def l_g(
     return _compute("l_g", model, envelope, tol, budget, progress)
 
 
+class _Missing(Exception):
+    """Raised inside a cache lookup to learn that a step is not kept (nothing is written)."""
+
+
+def _missing() -> cached.Payload:
+    raise _Missing
+
+
+def _remote(task: tuple[str, RobotModel, Envelope, float, int]) -> Bound:
+    """One constant, computed where the executor runs it (module-level: picklable)."""
+    name, model, envelope, tol, budget = task
+    return _compute(name, model, envelope, tol, budget, None)
+
+
+def _distributed(
+    names: Sequence[str],
+    model: RobotModel,
+    envelope: Envelope,
+    tol: float,
+    budget: int,
+    progress: ProgressCallback | None,
+    executor: Executor,
+) -> dict[str, Bound]:
+    """The constants as independent tasks of ``executor``; kept ones are read, not recomputed."""
+    parts = model_parts(model, envelope, tol, budget)
+    steps = {}
+    found: dict[str, Bound] = {}
+    for name in names:
+        steps[name] = None if parts is None else {**parts, "step": name}
+        with contextlib.suppress(_Missing):
+            found[name] = cached.cached_steps(steps[name], _missing)[0][name]
+    pending = [n for n in names if n not in found]
+    results = executor.map(_remote, [(n, model, envelope, tol, budget) for n in pending])
+    for name, bound in zip(pending, results, strict=True):
+        payload = ({name: bound}, [])
+        found[name] = cached.cached_steps(steps[name], lambda p=payload: p)[0][name]
+        if progress is not None:
+            progress(name, 1.0, bound.gap)
+    return {name: found[name] for name in names}
+
+
 def compute_constants(
     model: RobotModel,
     envelope: Envelope | None = None,
@@ -410,6 +453,7 @@ def compute_constants(
     tol: float = 1e-3,
     budget: int = DEFAULT_BUDGET,
     progress: ProgressCallback | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Bound]:
     """Certified bounds of the dynamics constants of a model over an envelope.
 
@@ -427,7 +471,15 @@ def compute_constants(
         :func:`verify.bounds.problem.solve`).
     progress : callable, optional
         ``progress(name, fraction, gap)``, see
-        :data:`verify.bounds.problem.ProgressCallback`.
+        :data:`verify.bounds.problem.ProgressCallback`.  With an executor it is
+        called once per constant, as its result arrives.
+    executor : Executor, optional
+        Where the constants are computed (:mod:`verify.bounds.executor`):
+        each constant of a closed-form model is one independent task, the
+        results are taken in the order of ``names``, so they are the same as
+        serially.  Default (or a SerialExecutor): in this process, one by one.
+        (The coarse brackets of a URDF model are one cheap pass over shared
+        tapes and stay in this process.)
 
     Returns
     -------
@@ -455,6 +507,8 @@ def compute_constants(
         from verify.bounds.graph import coarse_constants  # URDF models: the graph's tapes
 
         return coarse_constants(model, envelope, names)
+    if executor is not None and not isinstance(executor, SerialExecutor):
+        return _distributed(names, model, envelope, tol, budget, progress, executor)
     return {name: _kept(name, model, envelope, tol, budget, progress) for name in names}
 
 

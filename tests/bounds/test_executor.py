@@ -1,0 +1,151 @@
+"""Executors: serial, and a two-worker Dask LocalCluster giving byte-identical results.
+
+The cluster is started once for the module (about 3 s on the 2-core machine)
+and its worker processes must be gone when it is closed; the only child a
+closed cluster may leave is multiprocessing's resource tracker, which
+Python starts once per process and keeps until the process exits.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import subprocess
+import sys
+
+import numpy as np
+import psutil
+import pytest
+
+from verify import cli
+from verify.bounds import Envelope, compute_constants
+from verify.bounds.executor import DaskExecutor, SerialExecutor, open_executor
+from verify.errors import InputError
+
+NAMES = ("beta1", "beta2", "l_m", "g_m", "l_g", "k_c")
+
+
+def _noisy(seed: int, size: int) -> bytes:
+    """A pure function whose floats depend on every bit of the computation."""
+    x = np.random.default_rng(seed).standard_normal(size)
+    return (np.sin(x) @ np.exp(-np.outer(x, x)) / 3.0).tobytes()
+
+
+def _fails(x: int) -> int:
+    if x == 2:
+        raise ValueError("item 2 fails")
+    return x
+
+
+def _children() -> set[int]:
+    return {
+        p.pid
+        for p in psutil.Process().children(recursive=True)
+        if "multiprocessing.resource_tracker" not in " ".join(p.cmdline())
+    }
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    before = _children()
+    with open_executor(workers=2) as executor:
+        yield executor
+    assert _children() <= before, "worker processes left behind"
+
+
+def test_serial_map_in_item_order():
+    assert SerialExecutor().map(functools.partial(pow, 2), [3, 0, 1]) == [8, 1, 2]
+
+
+def test_no_options_give_serial_without_importing_dask():
+    code = (
+        "import sys\n"
+        "from verify.bounds.executor import open_executor, SerialExecutor\n"
+        "with open_executor(None, None) as e:\n"
+        "    assert isinstance(e, SerialExecutor)\n"
+        "import verify.cli, verify.bounds\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize(
+    ("workers", "scheduler", "field"),
+    [(0, None, "--workers"), (2, "tcp://127.0.0.1:8786", "--workers"), (10**9, None, "--workers")],
+)
+def test_bad_requests_are_input_errors(workers, scheduler, field):
+    with pytest.raises(InputError) as info, open_executor(workers, scheduler):
+        pass
+    assert info.value.field == field
+
+
+def test_missing_dask_is_one_line_exit_2(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(InputError, match=r"verify\[dask\]"), open_executor(workers=2):
+        pass
+    code = cli.main(["bounds", "planar2", "--workers", "2", "--only", "l_g"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err == [
+        "verify: error: <command line>: --workers: needs Dask, an optional extra: "
+        "pip install 'verify[dask]'"
+    ]
+
+
+def test_help_states_the_exit_codes(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["bounds", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--workers N" in text and "--scheduler ADDRESS" in text
+    assert "2 bad input" in text and "without Dask installed" in text
+
+
+def test_cluster_map_is_byte_identical_to_serial(cluster):
+    assert isinstance(cluster, DaskExecutor) and cluster.workers == 2
+    items = list(range(24))
+    fn = functools.partial(_noisy, size=64)
+    assert cluster.map(fn, items) == SerialExecutor().map(fn, items)
+    assert cluster.map(fn, []) == []
+
+
+def test_cluster_reraises_the_first_failure(cluster):
+    with pytest.raises(ValueError, match="item 2 fails"):
+        cluster.map(_fails, range(5))
+
+
+def test_constants_on_two_workers_are_those_of_serial(cluster, bundled):
+    model = bundled("planar2")
+    envelope = Envelope.from_model(model)
+    serial = compute_constants(model, envelope, NAMES, tol=1e-3)
+    seen = []
+    spread = compute_constants(
+        model, envelope, NAMES, tol=1e-3, executor=cluster, progress=lambda *a: seen.append(a[0])
+    )
+    assert list(spread) == list(NAMES) and seen == list(NAMES)
+
+    def text(bounds):
+        return json.dumps({k: b.to_json(timings=False) for k, b in bounds.items()})
+
+    assert text(spread) == text(serial)
+
+
+def test_existing_scheduler_by_address(cluster):
+    address = cluster.client.scheduler.address
+    with open_executor(scheduler=address) as remote:
+        assert isinstance(remote, DaskExecutor)
+        assert remote.map(functools.partial(_noisy, size=8), [1, 2]) == [
+            _noisy(1, 8),
+            _noisy(2, 8),
+        ]
+    # closing a client of an existing cluster leaves the cluster running
+    assert cluster.map(_fails, [0, 1]) == [0, 1]
+
+
+def test_cli_workers_json_equals_serial(cluster, capsys):
+    address = cluster.client.scheduler.address
+    args = ["bounds", "planar2", "--only", "l_g,g_m", "--json", "--no-timings"]
+    assert cli.main(args) == 0
+    serial = capsys.readouterr().out
+    assert cli.main([*args, "--scheduler", address]) == 0
+    assert capsys.readouterr().out == serial

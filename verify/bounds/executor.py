@@ -1,0 +1,194 @@
+"""Where the independent pieces of a bound are computed: here, or on a Dask cluster.
+
+The bounds engine hands out work as a list of items and one pure,
+picklable function (a batch of boxes of the frontier, or one constant of a
+model) and takes the results back *in item order*.  Nothing it computes may
+depend on which worker ran an item or when it finished, so an executor's
+only contract is :meth:`Executor.map`: ``[fn(x) for x in items]``, in that
+order.  Results are gathered by position, never by completion
+(``as_completed``), and the items are fixed before any is submitted; so the
+same inputs give byte-identical bounds serially, on two local workers and on
+a cluster (timings aside).
+
+Executors
+---------
+:class:`SerialExecutor`
+    The default: a loop in this process.  Nothing of Dask is imported.
+:class:`DaskExecutor`
+    A ``dask.distributed`` :class:`~distributed.Client`: ``client.map`` then
+    ``client.gather`` of the futures in submission order.
+:func:`open_executor`
+    A context manager for the command line's ``--workers N`` (a
+    ``LocalCluster`` of N single-threaded worker processes, closed on exit)
+    and ``--scheduler ADDRESS`` (an existing cluster, only the client is
+    closed on exit).
+
+Why Dask
+--------
+Dask's distributed scheduler is a maintained engine that runs the same
+function on a laptop's cores and on a cluster behind one address, with
+workers that are separate processes (the interval arithmetic is NumPy code
+holding the GIL, so threads would not help).  It is an optional extra,
+``pip install 'verify[dask]'``: a plain install computes serially.
+
+Worker processes are single-threaded (``threads_per_worker=1``) so that two
+workers on two cores do not oversubscribe them, and the cluster listens on
+127.0.0.1 only (its HTTP endpoint on any free port).
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+
+from verify.errors import InputError
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+__all__ = [
+    "WORKER_BYTES",
+    "DaskExecutor",
+    "Executor",
+    "SerialExecutor",
+    "open_executor",
+]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+WORKER_BYTES = 256 * 1024 * 1024
+"""Memory planned per local worker process: a Dask worker with verify's bounds (NumPy,
+SymPy, CasADi) imported holds 155 MiB resident (measured on the reference machine),
+and a model and its tapes come on top; ``--workers`` is refused past the memory
+limit (``--max-memory``) at this rate."""
+
+_INSTALL = "needs Dask, an optional extra: pip install 'verify[dask]'"
+
+
+class Executor(Protocol):
+    """Runs a pure function over items; results in item order."""
+
+    def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``[fn(x) for x in items]``, in the order of ``items``.
+
+        ``fn`` must be picklable (a module-level function, or a
+        :func:`functools.partial` of one) and pure: its result may depend on
+        its argument only.
+        """
+        ...
+
+
+class SerialExecutor:
+    """The executor of a plain run: a loop in this process."""
+
+    workers = 1
+
+    def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``[fn(x) for x in items]``."""
+        return [fn(x) for x in items]
+
+
+class DaskExecutor:
+    """An executor on a ``dask.distributed`` client.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        Connected to a local or remote scheduler; not closed by this object.
+    """
+
+    def __init__(self, client: Client) -> None:
+        self.client = client
+
+    @property
+    def workers(self) -> int:
+        """Workers the scheduler knows now (for reports; results never depend on it)."""
+        return len(self.client.scheduler_info(n_workers=-1)["workers"])
+
+    def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``[fn(x) for x in items]``, computed on the cluster, gathered in item order.
+
+        Raises
+        ------
+        Exception
+            The first exception of ``fn``, in item order, re-raised here.
+        """
+        items = list(items)
+        if not items:
+            return []
+        # pure=False: keys are fresh, never tokenised from the items (which may be large and
+        # need not tokenise deterministically); equal items are then computed twice, harmlessly
+        futures = self.client.map(fn, items, pure=False)
+        try:
+            return list(self.client.gather(futures, errors="raise"))
+        finally:
+            for future in futures:
+                future.release()
+
+
+def _dask(option: str) -> Any:
+    try:
+        import distributed
+    except ImportError:
+        raise InputError("<command line>", option, _INSTALL) from None
+    return distributed
+
+
+@contextlib.contextmanager
+def open_executor(workers: int | None = None, scheduler: str | None = None) -> Iterator[Executor]:
+    """The executor of a run, closed (with any cluster it started) on exit.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Start a ``LocalCluster`` of this many single-threaded worker processes.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``) to use instead.
+
+    Yields
+    ------
+    Executor
+        :class:`SerialExecutor` when both are None (Dask is then not imported),
+        else a :class:`DaskExecutor`.
+
+    Raises
+    ------
+    InputError
+        Naming ``--workers`` or ``--scheduler``: both given, a worker count
+        below 1 or past the memory limit, Dask not installed, or a scheduler
+        that cannot be reached.
+    """
+    if workers is None and scheduler is None:
+        yield SerialExecutor()
+        return
+    if workers is not None and scheduler is not None:
+        raise InputError("<command line>", "--workers", "give --workers or --scheduler, not both")
+    if scheduler is not None:
+        distributed = _dask("--scheduler")
+        try:
+            client = distributed.Client(scheduler, timeout="10s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(
+                "<command line>", "--scheduler", f"cannot connect to {scheduler!r}: {exc}"
+            ) from None
+        with client:
+            yield DaskExecutor(client)
+        return
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError("<command line>", "--workers", f"expected a positive count, got {workers}")
+    from verify.resources import require
+
+    require(float(workers) * WORKER_BYTES, "<command line>", "--workers", f"{workers} workers")
+    distributed = _dask("--workers")
+    cluster = distributed.LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",  # the scheduler and workers listen on this machine only
+        dashboard_address=":0",  # any free port: a fixed one may be taken by another cluster
+        silence_logs=40,  # logging.ERROR: the worker's start-up chatter is not the user's
+    )
+    with cluster, distributed.Client(cluster, set_as_default=False) as client:
+        yield DaskExecutor(client)
