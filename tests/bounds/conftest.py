@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 
 import flint
+import numpy as np
 import pytest
 import sympy as sp
 
@@ -194,3 +195,43 @@ def loaded():
             pytest.skip(f"load_model({name!r}) not available: {exc}")
 
     return get
+
+
+# -- referees of the dynamics: the constants as functions to search ------------------------
+
+
+def _unit(w: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(w)
+    return w / norm if norm > 0 else np.eye(len(w))[0]
+
+
+def _constant_objectives(ref) -> dict:
+    """Each constant as (sign, function of the search vector, search dimension).
+
+    ``ref`` has ``n`` and ``M(q)``, ``dM(q)`` (``dM[j] = dM/dq_j``), ``C(q, v)``,
+    ``G(q)``, ``dG(q)``; unit vectors are searched through their unnormalised
+    coordinates ``x[n:]``.
+    """
+    n = ref.n
+
+    def norm2(a):
+        return float(np.linalg.norm(a, 2))
+
+    return {
+        "beta1": (-1, lambda x: float(np.linalg.eigvalsh(ref.M(x))[0]), n),
+        "beta2": (1, lambda x: float(np.linalg.eigvalsh(ref.M(x))[-1]), n),
+        "l_m": (
+            1,
+            lambda x: norm2(sum(u * d for u, d in zip(_unit(x[n:]), ref.dM(x[:n]), strict=True))),
+            2 * n,
+        ),
+        "g_m": (1, lambda x: norm2(ref.dG(x)), n),
+        "l_g": (1, lambda x: float(np.linalg.norm(ref.G(x))), n),
+        "k_c": (1, lambda x: norm2(ref.C(x[:n], _unit(x[n:]))), 2 * n),
+    }
+
+
+@pytest.fixture(scope="session")
+def constant_objectives():
+    """Function turning a referee's dynamics into the constants' search objectives."""
+    return _constant_objectives

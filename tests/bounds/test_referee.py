@@ -142,32 +142,6 @@ class Referee:
         return C
 
 
-def _unit(w):
-    norm = np.linalg.norm(w)
-    return w / norm if norm > 0 else np.eye(len(w))[0]
-
-
-def _objectives(ref: Referee):
-    """Each constant as (sign, function of the search vector, search dimension)."""
-    n = ref.n
-
-    def norm2(a):
-        return float(np.linalg.norm(a, 2))
-
-    return {
-        "beta1": (-1, lambda x: float(np.linalg.eigvalsh(ref.M(x))[0]), n),
-        "beta2": (1, lambda x: float(np.linalg.eigvalsh(ref.M(x))[-1]), n),
-        "l_m": (
-            1,
-            lambda x: norm2(sum(u * d for u, d in zip(_unit(x[n:]), ref.dM(x[:n]), strict=True))),
-            2 * n,
-        ),
-        "g_m": (1, lambda x: norm2(ref.dG(x)), n),
-        "l_g": (1, lambda x: float(np.linalg.norm(ref.G(x))), n),
-        "k_c": (1, lambda x: norm2(ref.C(x[:n], _unit(x[n:]))), 2 * n),
-    }
-
-
 def _estimate(sign, f, dim, box_lo, box_hi, seed):
     """Best value of sign * f by seeded sampling, then L-BFGS-B from the best five."""
     rng = np.random.default_rng(seed)
@@ -189,7 +163,9 @@ def _estimate(sign, f, dim, box_lo, box_hi, seed):
 
 
 @pytest.mark.parametrize(("seed", "n"), [(11, 2), (12, 2), (13, 3)])
-def test_certified_constants_contain_the_referee_estimate(tmp_path, seed, n) -> None:
+def test_certified_constants_contain_the_referee_estimate(
+    tmp_path, seed, n, constant_objectives
+) -> None:
     arm = _arm(seed, n)
     path = tmp_path / f"arm{seed}.toml"
     path.write_text(_toml(arm, f"arm{seed}"))
@@ -198,7 +174,7 @@ def test_certified_constants_contain_the_referee_estimate(tmp_path, seed, n) -> 
     box = np.array([envelope.joints[str(q)] for q in model.q])
     bounds = compute_constants(model, envelope, NAMES, tol=1e-3)
     ref = Referee(arm)
-    for name, (sign, f, dim) in _objectives(ref).items():
+    for name, (sign, f, dim) in constant_objectives(ref).items():
         b = bounds[name]
         assert b.stopped_by == "tolerance", name
         estimate = _estimate(sign, f, dim, box[:, 0], box[:, 1], seed)

@@ -79,7 +79,7 @@ def _referee(model) -> pin.Model:
 
 
 class Dynamics:
-    """M, dM/dq, C, G, dG/dq of a Pinocchio model."""
+    """M, dM/dq, C, G, dG/dq of a Pinocchio model (the referee of the conftest's objectives)."""
 
     def __init__(self, referee: pin.Model) -> None:
         self.model = referee
@@ -112,28 +112,6 @@ class Dynamics:
 
     def dG(self, q):
         return pin.computeGeneralizedGravityDerivatives(self.model, self.data, q).copy()
-
-
-def _unit(w):
-    norm = np.linalg.norm(w)
-    return w / norm if norm > 0 else np.eye(len(w))[0]
-
-
-def _objectives(ref: Dynamics):
-    """Each constant as (sign, function of the search vector, search dimension)."""
-    n = ref.n
-
-    def norm2(a):
-        return float(np.linalg.norm(a, 2))
-
-    return {
-        "beta1": (-1, lambda x: float(np.linalg.eigvalsh(ref.M(x))[0]), n),
-        "beta2": (1, lambda x: float(np.linalg.eigvalsh(ref.M(x))[-1]), n),
-        "l_m": (1, lambda x: norm2(np.tensordot(_unit(x[n:]), ref.dM(x[:n]), axes=1)), 2 * n),
-        "g_m": (1, lambda x: norm2(ref.dG(x)), n),
-        "l_g": (1, lambda x: float(np.linalg.norm(ref.G(x))), n),
-        "k_c": (1, lambda x: norm2(ref.C(x[:n], _unit(x[n:]))), 2 * n),
-    }
 
 
 def _witness_start(bound, model, dim: int) -> np.ndarray | None:
@@ -182,13 +160,13 @@ def test_referee_is_the_same_robot(robot):
         assert np.linalg.norm(ours.G(q[k]) - G) <= 1e-9 * np.linalg.norm(G)
 
 
-def test_certified_constants_contain_the_pinocchio_estimates(robot):
+def test_certified_constants_contain_the_pinocchio_estimates(robot, constant_objectives):
     model, ref = robot
     envelope = Envelope.from_model(model)
     box = np.array([envelope.joints[j.name] for j in model.joints])
     bounds = compute_constants(model, envelope, NAMES, tol=1e-2, budget=BUDGET)
     found = {}
-    for seed, (name, (sign, f, dim)) in enumerate(_objectives(ref).items()):
+    for seed, (name, (sign, f, dim)) in enumerate(constant_objectives(ref).items()):
         b = bounds[name]
         lo = np.concatenate([box[:, 0], -np.ones(dim - model.n)])
         hi = np.concatenate([box[:, 1], np.ones(dim - model.n)])
