@@ -1,0 +1,343 @@
+"""Benchmark against the tool a user would pick instead: Codac's inclusion functions.
+
+Codac (IBEX's successor, ``pip install codac``; written against codac 2.x)
+encloses an analytic expression over a box with its natural inclusion
+function and its centred form (``EvalMode.DEFAULT`` intersects the two).
+What it does not have is a solver for the constants, so the baseline here
+is the branch and bound a user would write on top: best-first (a heap on
+the upper bound), bisection of the widest variable, the lower end raised by
+the certified enclosure at each box's midpoint, stopping at the relative
+gap ``(U - L) / U <= tol`` of the constant (after its square root) or at a
+box cap.  Boxes are counted as verify counts them: one per enclosure of a
+box (the midpoint enclosures are counted apart, as verify's sample points are).
+
+The same run measures verify's :func:`~verify.bounds.compute_constants`
+(cold: first call in the process; warm: the second) and prints the ratio.
+
+Constants and how they reach Codac
+----------------------------------
+``l_g = sqrt(sup_q |G(q)|^2)``
+    ``G`` as a Codac expression: for ``puma560-6`` by walking the
+    instructions of verify's CasADi SX graph (``instruction_id``,
+    ``instruction_input``, ``instruction_output``, ``instruction_constant``);
+    for the closed-form ``puma560-3`` from its sympy expressions.  The
+    model's decimal data enter as interval constants enclosing the exact
+    rationals (as verify's tapes take them), so both tools bound the same
+    number.
+``g_m = sup_q ||dG/dq||_2``
+    The spectral norm is not an analytic expression of the entries (Codac
+    has no eigenvalue or singular value operation), so it is written as
+    ``sup_{q, u} |J(q) u|^2 / |u|^2`` over ``u`` on the faces ``u_k = 1`` of
+    the cube (the ratio is even and scale-free in ``u``, and ``|u|^2 >= 1``
+    there, so no division by an interval containing 0): one sub-problem per
+    nonzero column of ``J``, all in one heap.  That adds ``m - 1`` search
+    dimensions for ``m`` nonzero columns, where verify bounds
+    ``lambda_max(J^T J)`` of the interval matrix directly (a spectral
+    enclosure).  ``J = dG/dq`` comes from CasADi's algorithmic
+    differentiation of the same graph (``puma560-6``) or from sympy
+    (``puma560-3``).
+
+The other constants (beta1, beta2, l_m, k_c) need extreme eigenvalues or
+norms of matrices of up to 6 x 6 that Codac can reach only through the same
+unit-vector reformulation in up to 11 dimensions; they are not measured.
+Only the joints an expression depends on are searched, by both tools.
+
+Run from the repository root::
+
+    pip install codac        # a benchmark-only dependency
+    python benchmarks/bench_codac.py [--quick] [--max-boxes N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import math
+import sys
+import time
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from verify.bounds import cached, compute_constants
+from verify.bounds import interval as ia
+from verify.bounds.envelope import Envelope
+from verify.model import load_model
+
+TOL = 1e-3
+
+
+def _codac():
+    try:
+        import codac
+    except ImportError:
+        print("bench_codac: Codac is not installed; pip install codac (codac 2.x) to run it")
+        sys.exit(0)
+    return codac
+
+
+def _interval(codac, value: Fraction):
+    lo, hi = ia.const(value)
+    return codac.Interval(float(lo), float(hi))
+
+
+# -- expressions --------------------------------------------------------------------------
+
+
+def casadi_to_codac(codac, function: ca.Function, x, data: list) -> list:
+    """Codac expressions of the outputs of an SX function of ``(x, data)``, column-major.
+
+    ``x`` is a Codac ``VectorVar`` (or a list of expressions) for the first input;
+    ``data`` holds one Codac constant per element of the second.
+    """
+    binary = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div"}
+    unary = {
+        ca.OP_SIN: codac.sin,
+        ca.OP_COS: codac.cos,
+        ca.OP_SQ: codac.sqr,
+        ca.OP_SQRT: codac.sqrt,
+    }
+    work: dict[int, object] = {}
+    outputs = [[None] * function.nnz_out(k) for k in range(function.n_out())]
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        out = function.instruction_output(k)
+        where = function.instruction_input(k)
+        if op == ca.OP_INPUT:
+            index, offset = where[:2]
+            work[out[0]] = x[offset] if index == 0 else data[offset]
+        elif op == ca.OP_OUTPUT:
+            outputs[out[0]][out[1]] = work[where[0]]
+        elif op == ca.OP_CONST:
+            work[out[0]] = _interval(codac, Fraction(function.instruction_constant(k)))
+        elif op == ca.OP_ASSIGN:
+            work[out[0]] = work[where[0]]
+        elif op == ca.OP_NEG:
+            work[out[0]] = -work[where[0]]
+        elif op == ca.OP_TWICE:
+            work[out[0]] = 2.0 * work[where[0]]
+        elif op in unary:
+            work[out[0]] = unary[op](work[where[0]])
+        elif op in binary:
+            a, b = work[where[0]], work[where[1]]
+            kind = binary[op]
+            work[out[0]] = (
+                a + b
+                if kind == "add"
+                else a - b
+                if kind == "sub"
+                else a * b
+                if kind == "mul"
+                else a / b
+            )
+        else:
+            raise NotImplementedError(f"CasADi operation {op} has no Codac translation here")
+    flat = []
+    for k in range(function.n_out()):
+        sparsity = function.sparsity_out(k)
+        full = [None] * sparsity.numel()
+        for position, value in zip(sparsity.find(), outputs[k], strict=True):
+            full[position] = value
+        flat.extend(full)
+    return flat
+
+
+def sympy_to_codac(codac, expr: sp.Expr, env: dict):
+    """A Codac expression of a sympy expression (sums, products, integer powers, sin, cos)."""
+    if expr.is_Symbol:
+        return env[expr]
+    if expr.is_Rational:
+        return _interval(codac, Fraction(int(expr.p), int(expr.q)))
+    args = [sympy_to_codac(codac, a, env) for a in expr.args]
+    if expr.is_Add or expr.is_Mul:
+        total = args[0]
+        for a in args[1:]:
+            total = total + a if expr.is_Add else total * a
+        return total
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp > 0:
+        return codac.pow(args[0], int(expr.exp))
+    if isinstance(expr, sp.sin):
+        return codac.sin(args[0])
+    if isinstance(expr, sp.cos):
+        return codac.cos(args[0])
+    raise NotImplementedError(f"no Codac translation of {expr.func.__name__} here")
+
+
+class Problem:
+    """Codac functions of a model's l_g and g_m, over the joints they depend on."""
+
+    def __init__(self, codac, model) -> None:
+        self.codac = codac
+        envelope = Envelope.from_model(model)
+        box = [envelope.joints[j.name] for j in model.joints]
+        if model.dynamics is not None:
+            graph = model.dynamics
+            G, J = graph.G, ca.jacobian(graph.G, graph.q)
+            used = [i for i in range(model.n) if ca.depends_on(G, graph.q[i])]
+            x = codac.VectorVar(len(used))
+            q = ca.vertcat(*(graph.q[i] for i in used))
+            function = ca.Function("G", [q, graph.data], [G, J[:, used]])
+            data = [_interval(self.codac, Fraction(int(v.p), int(v.q))) for v in graph.data_values]
+            flat = casadi_to_codac(codac, function, x, data)
+            n, m = model.n, len(used)
+            self.G = flat[:n]
+            self.J = [[flat[n + c * n + r] for c in range(m)] for r in range(n)]
+            self.translated = f"CasADi SX graph, {function.n_instructions()} instructions"
+        else:
+            Gs = sp.Matrix(model.G)
+            used = [i for i, q in enumerate(model.q) if Gs.has(q)]
+            x = codac.VectorVar(len(used))
+            env = {model.q[i]: x[k] for k, i in enumerate(used)}
+            self.G = [sympy_to_codac(codac, g, env) for g in Gs]
+            self.J = [
+                [sympy_to_codac(codac, sp.expand(g.diff(model.q[i])), env) for i in used]
+                for g in Gs
+            ]
+            self.translated = "sympy closed form"
+        self.box = [box[i] for i in used]
+        self.x = x
+        self.dims = len(used)
+
+    def l_g(self):
+        codac = self.codac
+        total = codac.sqr(self.G[0])
+        for g in self.G[1:]:
+            total = total + codac.sqr(g)
+        return [(codac.AnalyticFunction([self.x], total), self.box, None)]
+
+    def g_m(self):
+        """One function of (q, w) per face u_k = 1 of the cube; u is w with 1 at k."""
+        codac = self.codac
+        m = self.dims
+        faces = []
+        for k in range(m):
+            w = codac.VectorVar(m - 1) if m > 1 else None
+            u = [w[j if j < k else j - 1] if j != k else None for j in range(m)]
+            square = None
+            for row in self.J:
+                terms = [row[j] if j == k else row[j] * u[j] for j in range(m)]
+                value = terms[0]
+                for t in terms[1:]:
+                    value = value + t
+                square = codac.sqr(value) if square is None else square + codac.sqr(value)
+            norm = None
+            for j in range(m):
+                if j != k:
+                    norm = codac.sqr(u[j]) if norm is None else norm + codac.sqr(u[j])
+            ratio = square if norm is None else square / (1.0 + norm)
+            args = [self.x] if w is None else [self.x, w]
+            box = self.box + [(-1.0, 1.0)] * (m - 1)
+            faces.append((codac.AnalyticFunction(args, ratio), box, None if w is None else m))
+        return faces
+
+
+# -- best-first branch and bound -----------------------------------------------------------
+
+
+def best_first(codac, pieces, tol: float, max_boxes: int) -> dict:
+    """``sqrt(sup)`` over the union of the pieces' boxes; the gap is that of the square root."""
+    mode = codac.EvalMode.DEFAULT  # natural and centred forms, intersected
+
+    def enclose(f, box, split):
+        parts = [box] if split is None else [box[:split], box[split:]]
+        value = f.eval(mode, *(codac.IntervalVector([list(b) for b in p]) for p in parts))
+        return value.lb(), value.ub()
+
+    heap, lower, boxes, points, order = [], 0.0, 0, 0, 0
+    for index, (f, box, split) in enumerate(pieces):
+        _, hi = enclose(f, box, split)
+        boxes += 1
+        heapq.heappush(heap, (-hi, order, index, box))
+        order += 1
+    while heap:
+        upper = max(-heap[0][0], lower)
+        if upper <= lower or _gap(lower, upper) <= tol or boxes >= max_boxes:
+            break
+        _, _, index, box = heapq.heappop(heap)
+        f, _, split = pieces[index]
+        widths = [b - a for a, b in box]
+        d = int(np.argmax(widths))
+        mid = 0.5 * (box[d][0] + box[d][1])
+        for half in ((box[d][0], mid), (mid, box[d][1])):
+            child = [*box[:d], half, *box[d + 1 :]]
+            _, hi = enclose(f, child, split)
+            centre = [0.5 * (a + b) for a, b in child]
+            lo_point, _ = enclose(f, [(c, c) for c in centre], split)
+            boxes += 1
+            points += 1
+            lower = max(lower, lo_point)
+            if hi > lower:
+                heapq.heappush(heap, (-hi, order, index, child))
+                order += 1
+    upper = max(-heap[0][0], lower) if heap else lower
+    return {"lower": math.sqrt(lower), "upper": math.sqrt(upper), "boxes": boxes, "points": points}
+
+
+def _gap(lower: float, upper: float) -> float:
+    root_lo, root_hi = math.sqrt(max(lower, 0.0)), math.sqrt(upper)
+    return (root_hi - root_lo) / root_hi if root_hi > 0 else 0.0
+
+
+def measure(codac, name: str, max_boxes: int) -> list[tuple]:
+    model = load_model(name)
+    start = time.perf_counter()
+    problem = Problem(codac, model)
+    build = time.perf_counter() - start
+    rows = []
+    for constant in ("l_g", "g_m"):
+        pieces = getattr(problem, constant)()
+        start = time.perf_counter()
+        found = best_first(codac, pieces, TOL, max_boxes)
+        codac_seconds = time.perf_counter() - start
+        runs = []
+        for _ in range(2):  # cold, then warm (tapes compiled, caches filled in this process)
+            start = time.perf_counter()
+            bound = compute_constants(model, None, [constant], tol=TOL)[constant]
+            runs.append((time.perf_counter() - start, bound))
+        rows.append((name, constant, problem, build, found, codac_seconds, runs))
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="puma560-3 only")
+    parser.add_argument("--max-boxes", type=int, default=400_000, help="Codac box cap")
+    args = parser.parse_args()
+    codac = _codac()
+    cached.disable()  # verify's figures are computations, never cache entries
+    from importlib.metadata import version
+
+    mode = "EvalMode.DEFAULT (natural and centred forms intersected)"
+    print(f"Codac {version('codac')}: best-first branch and bound on {mode}")
+    models = ("puma560-3",) if args.quick else ("puma560-3", "puma560-6")
+    rows = [row for name in models for row in measure(codac, name, args.max_boxes)]
+    print(
+        f"\n{'model':10s} {'const':5s} {'tool':7s} {'lower':>12s} {'upper':>12s} {'gap':>9s}"
+        f" {'boxes':>8s} {'seconds':>9s}  note"
+    )
+    for name, constant, problem, build, found, seconds, runs in rows:
+        gap = (found["upper"] - found["lower"]) / found["upper"]
+        reached = "tolerance" if gap <= TOL else f"BOX CAP ({args.max_boxes})"
+        print(
+            f"{name:10s} {constant:5s} {'Codac':7s} {found['lower']:12.6f} {found['upper']:12.6f}"
+            f" {gap:9.2e} {found['boxes']:8d} {seconds:9.3f}  {reached}; {problem.dims} joints,"
+            f" from the {problem.translated} (built in {build:.2f} s), {found['points']} midpoints"
+        )
+        for label, (wall, b) in zip(("cold", "warm"), runs, strict=True):
+            method = "coarse one-box bracket" if b.method.startswith("coarse") else "B&B"
+            print(
+                f"{'':10s} {'':5s} {'verify':7s} {b.lower:12.6f} {b.upper:12.6f} {b.gap:9.2e}"
+                f" {b.boxes:8d} {wall:9.3f}  {label}, {method}, stopped by {b.stopped_by}"
+            )
+        warm, bound = runs[1]
+        consistent = max(found["lower"], bound.lower) <= min(found["upper"], bound.upper)
+        print(f"{'':10s} {'':5s} brackets overlap: {'yes' if consistent else 'NO (one is wrong)'}")
+        both = gap <= TOL and bound.stopped_by == "tolerance"
+        verdict = "" if both else " (NOT comparable: a tool stopped short of the tolerance)"
+        print(f"{'':10s} {'':5s} ratio Codac / verify warm: {seconds / warm:.2f}x{verdict}")
+
+
+if __name__ == "__main__":
+    main()
