@@ -44,15 +44,23 @@ Only the joints an expression depends on are searched, by both tools.
 
 Run from the repository root::
 
-    pip install codac        # a benchmark-only dependency
+    pip install codac        # a benchmark-only dependency; without it the script says so
     python benchmarks/bench_codac.py [--quick] [--max-boxes N]
+
+Codac runs in a child process of its own: importing it sets the process's
+floating-point rounding mode to upward (see :class:`Prepared`), which must
+not touch verify's computations.
 """
 
 from __future__ import annotations
 
 import argparse
 import heapq
+import importlib.metadata
+import importlib.util
+import json
 import math
+import subprocess
 import sys
 import time
 from fractions import Fraction
@@ -69,18 +77,9 @@ from verify.model import load_model
 TOL = 1e-3
 
 
-def _codac():
-    try:
-        import codac
-    except ImportError:
-        print("bench_codac: Codac is not installed; pip install codac (codac 2.x) to run it")
-        sys.exit(0)
-    return codac
-
-
-def _interval(codac, value: Fraction):
-    lo, hi = ia.const(value)
-    return codac.Interval(float(lo), float(hi))
+def _enclosure(value: sp.Rational) -> tuple[float, float]:
+    lo, hi = ia.const(Fraction(int(value.p), int(value.q)))
+    return float(lo), float(hi)
 
 
 # -- expressions --------------------------------------------------------------------------
@@ -89,8 +88,9 @@ def _interval(codac, value: Fraction):
 def casadi_to_codac(codac, function: ca.Function, x, data: list) -> list:
     """Codac expressions of the outputs of an SX function of ``(x, data)``, column-major.
 
-    ``x`` is a Codac ``VectorVar`` (or a list of expressions) for the first input;
-    ``data`` holds one Codac constant per element of the second.
+    ``x`` is a Codac ``VectorVar`` for the first input; ``data`` holds one enclosure
+    ``(lo, hi)`` per element of the second.  CasADi's own constants are small
+    integers and halves (the model's data are inputs), exact as points.
     """
     binary = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div"}
     unary = {
@@ -107,11 +107,11 @@ def casadi_to_codac(codac, function: ca.Function, x, data: list) -> list:
         where = function.instruction_input(k)
         if op == ca.OP_INPUT:
             index, offset = where[:2]
-            work[out[0]] = x[offset] if index == 0 else data[offset]
+            work[out[0]] = x[offset] if index == 0 else codac.Interval(*data[offset])
         elif op == ca.OP_OUTPUT:
             outputs[out[0]][out[1]] = work[where[0]]
         elif op == ca.OP_CONST:
-            work[out[0]] = _interval(codac, Fraction(function.instruction_constant(k)))
+            work[out[0]] = codac.Interval(function.instruction_constant(k))
         elif op == ca.OP_ASSIGN:
             work[out[0]] = work[where[0]]
         elif op == ca.OP_NEG:
@@ -144,13 +144,16 @@ def casadi_to_codac(codac, function: ca.Function, x, data: list) -> list:
     return flat
 
 
-def sympy_to_codac(codac, expr: sp.Expr, env: dict):
-    """A Codac expression of a sympy expression (sums, products, integer powers, sin, cos)."""
+def sympy_to_codac(codac, expr: sp.Expr, env: dict, numbers: dict):
+    """A Codac expression of a sympy expression (sums, products, integer powers, sin, cos).
+
+    ``numbers`` maps each rational of ``expr`` to its enclosure ``(lo, hi)``.
+    """
     if expr.is_Symbol:
         return env[expr]
     if expr.is_Rational:
-        return _interval(codac, Fraction(int(expr.p), int(expr.q)))
-    args = [sympy_to_codac(codac, a, env) for a in expr.args]
+        return codac.Interval(*numbers[expr])
+    args = [sympy_to_codac(codac, a, env, numbers) for a in expr.args]
     if expr.is_Add or expr.is_Mul:
         total = args[0]
         for a in args[1:]:
@@ -165,40 +168,63 @@ def sympy_to_codac(codac, expr: sp.Expr, env: dict):
     raise NotImplementedError(f"no Codac translation of {expr.func.__name__} here")
 
 
-class Problem:
-    """Codac functions of a model's l_g and g_m, over the joints they depend on."""
+class Prepared:
+    """What the Codac expressions are built from, computed before Codac is imported.
 
-    def __init__(self, codac, model) -> None:
-        self.codac = codac
+    Importing codac switches the process's floating-point rounding to upward
+    (measured: NumPy's 1/3 turns from ...555p-2 into ...556p-2), under which
+    verify's exact reading of ``puma560.urdf`` refuses link 3, whose tabulated
+    inertia meets the triangle inequality with no room; so the model, the
+    CasADi function and every enclosure of a rational are made first, and
+    Codac runs in a process of its own (:func:`child`).
+    """
+
+    def __init__(self, model) -> None:
         envelope = Envelope.from_model(model)
         box = [envelope.joints[j.name] for j in model.joints]
+        self.n = model.n
         if model.dynamics is not None:
             graph = model.dynamics
             G, J = graph.G, ca.jacobian(graph.G, graph.q)
-            used = [i for i in range(model.n) if ca.depends_on(G, graph.q[i])]
-            x = codac.VectorVar(len(used))
-            q = ca.vertcat(*(graph.q[i] for i in used))
-            function = ca.Function("G", [q, graph.data], [G, J[:, used]])
-            data = [_interval(self.codac, Fraction(int(v.p), int(v.q))) for v in graph.data_values]
-            flat = casadi_to_codac(codac, function, x, data)
-            n, m = model.n, len(used)
-            self.G = flat[:n]
-            self.J = [[flat[n + c * n + r] for c in range(m)] for r in range(n)]
-            self.translated = f"CasADi SX graph, {function.n_instructions()} instructions"
+            self.used = [i for i in range(model.n) if ca.depends_on(G, graph.q[i])]
+            q = ca.vertcat(*(graph.q[i] for i in self.used))
+            self.function = ca.Function("G", [q, graph.data], [G, J[:, self.used]])
+            self.data = [_enclosure(v) for v in graph.data_values]
+            self.translated = f"CasADi SX graph, {self.function.n_instructions()} instructions"
         else:
             Gs = sp.Matrix(model.G)
-            used = [i for i, q in enumerate(model.q) if Gs.has(q)]
-            x = codac.VectorVar(len(used))
-            env = {model.q[i]: x[k] for k, i in enumerate(used)}
-            self.G = [sympy_to_codac(codac, g, env) for g in Gs]
-            self.J = [
-                [sympy_to_codac(codac, sp.expand(g.diff(model.q[i])), env) for i in used]
-                for g in Gs
-            ]
+            self.used = [i for i, q in enumerate(model.q) if Gs.has(q)]
+            self.function = None
+            self.q = [model.q[i] for i in self.used]
+            self.G = list(Gs)
+            self.J = [[sp.expand(g.diff(q)) for q in self.q] for g in Gs]
+            exprs = self.G + [e for row in self.J for e in row]
+            rationals = set().union(*(e.atoms(sp.Rational) for e in exprs))
+            self.numbers = {r: _enclosure(r) for r in rationals}
             self.translated = "sympy closed form"
-        self.box = [box[i] for i in used]
+        self.box = [box[i] for i in self.used]
+
+
+class Problem:
+    """Codac functions of a model's l_g and g_m, over the joints they depend on."""
+
+    def __init__(self, codac, prepared: Prepared) -> None:
+        self.codac = codac
+        m = len(prepared.used)
+        x = codac.VectorVar(m)
+        if prepared.function is not None:
+            flat = casadi_to_codac(codac, prepared.function, x, prepared.data)
+            n = prepared.n
+            self.G = flat[:n]
+            self.J = [[flat[n + c * n + r] for c in range(m)] for r in range(n)]
+        else:
+            env = {q: x[k] for k, q in enumerate(prepared.q)}
+            numbers = prepared.numbers
+            self.G = [sympy_to_codac(codac, g, env, numbers) for g in prepared.G]
+            self.J = [[sympy_to_codac(codac, e, env, numbers) for e in row] for row in prepared.J]
+        self.box = prepared.box
         self.x = x
-        self.dims = len(used)
+        self.dims = m
 
     def l_g(self):
         codac = self.codac
@@ -280,23 +306,40 @@ def _gap(lower: float, upper: float) -> float:
     return (root_hi - root_lo) / root_hi if root_hi > 0 else 0.0
 
 
-def measure(codac, name: str, max_boxes: int) -> list[tuple]:
+def child(name: str, max_boxes: int) -> None:
+    """Codac's side for one model, in this (child) process: one JSON line per constant."""
     model = load_model(name)
     start = time.perf_counter()
-    problem = Problem(codac, model)
+    prepared = Prepared(model)
+    import codac  # after every verify computation of this process (see Prepared)
+
+    problem = Problem(codac, prepared)
     build = time.perf_counter() - start
-    rows = []
     for constant in ("l_g", "g_m"):
         pieces = getattr(problem, constant)()
         start = time.perf_counter()
         found = best_first(codac, pieces, TOL, max_boxes)
-        codac_seconds = time.perf_counter() - start
+        found["seconds"] = time.perf_counter() - start
+        found.update(constant=constant, build=build, dims=problem.dims)
+        found["translated"] = prepared.translated
+        print(json.dumps(found), flush=True)
+
+
+def measure(name: str, max_boxes: int) -> list[tuple]:
+    """Codac in a child process, then verify's constants here (cold, then warm)."""
+    command = [sys.executable, __file__, "--child", name, "--max-boxes", str(max_boxes)]
+    out = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+    model = load_model(name)
+    rows = []
+    for line in out.splitlines():
+        found = json.loads(line)
         runs = []
         for _ in range(2):  # cold, then warm (tapes compiled, caches filled in this process)
             start = time.perf_counter()
+            constant = found["constant"]
             bound = compute_constants(model, None, [constant], tol=TOL)[constant]
             runs.append((time.perf_counter() - start, bound))
-        rows.append((name, constant, problem, build, found, codac_seconds, runs))
+        rows.append((name, found, runs))
     return rows
 
 
@@ -304,26 +347,33 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="puma560-3 only")
     parser.add_argument("--max-boxes", type=int, default=400_000, help="Codac box cap")
+    parser.add_argument("--child", metavar="MODEL", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    codac = _codac()
+    if args.child:
+        child(args.child, args.max_boxes)
+        return
+    if importlib.util.find_spec("codac") is None:
+        print("bench_codac: Codac is not installed; pip install codac (codac 2.x) to run it")
+        return
     cached.disable()  # verify's figures are computations, never cache entries
-    from importlib.metadata import version
-
     mode = "EvalMode.DEFAULT (natural and centred forms intersected)"
-    print(f"Codac {version('codac')}: best-first branch and bound on {mode}")
+    print(f"Codac {importlib.metadata.version('codac')}: best-first branch and bound on {mode}")
+    print("(Codac runs in a child process: importing it sets the rounding mode to upward)")
     models = ("puma560-3",) if args.quick else ("puma560-3", "puma560-6")
-    rows = [row for name in models for row in measure(codac, name, args.max_boxes)]
+    rows = [row for name in models for row in measure(name, args.max_boxes)]
     print(
         f"\n{'model':10s} {'const':5s} {'tool':7s} {'lower':>12s} {'upper':>12s} {'gap':>9s}"
         f" {'boxes':>8s} {'seconds':>9s}  note"
     )
-    for name, constant, problem, build, found, seconds, runs in rows:
+    for name, found, runs in rows:
+        constant = found["constant"]
         gap = (found["upper"] - found["lower"]) / found["upper"]
         reached = "tolerance" if gap <= TOL else f"BOX CAP ({args.max_boxes})"
         print(
             f"{name:10s} {constant:5s} {'Codac':7s} {found['lower']:12.6f} {found['upper']:12.6f}"
-            f" {gap:9.2e} {found['boxes']:8d} {seconds:9.3f}  {reached}; {problem.dims} joints,"
-            f" from the {problem.translated} (built in {build:.2f} s), {found['points']} midpoints"
+            f" {gap:9.2e} {found['boxes']:8d} {found['seconds']:9.3f}  {reached};"
+            f" {found['dims']} joints, from the {found['translated']} (built in"
+            f" {found['build']:.2f} s), {found['points']} midpoints"
         )
         for label, (wall, b) in zip(("cold", "warm"), runs, strict=True):
             method = "coarse one-box bracket" if b.method.startswith("coarse") else "B&B"
@@ -336,7 +386,9 @@ def main() -> None:
         print(f"{'':10s} {'':5s} brackets overlap: {'yes' if consistent else 'NO (one is wrong)'}")
         both = gap <= TOL and bound.stopped_by == "tolerance"
         verdict = "" if both else " (NOT comparable: a tool stopped short of the tolerance)"
-        print(f"{'':10s} {'':5s} ratio Codac / verify warm: {seconds / warm:.2f}x{verdict}")
+        print(
+            f"{'':10s} {'':5s} ratio Codac / verify warm: {found['seconds'] / warm:.2f}x{verdict}"
+        )
 
 
 if __name__ == "__main__":
