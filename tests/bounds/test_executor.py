@@ -12,6 +12,7 @@ import functools
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
 import psutil
@@ -32,8 +33,11 @@ def _noisy(seed: int, size: int) -> bytes:
 
 
 def _fails(x: int) -> int:
-    if x == 2:
-        raise ValueError("item 2 fails")
+    if x in (2, 4):
+        # item 4 fails first in time; item 2 is the first failure in item order
+        if x == 2:
+            time.sleep(0.3)
+        raise ValueError(f"item {x} fails")
     return x
 
 
@@ -109,9 +113,11 @@ def test_cluster_map_is_byte_identical_to_serial(cluster):
     assert cluster.map(fn, []) == []
 
 
-def test_cluster_reraises_the_first_failure(cluster):
+def test_cluster_reraises_the_first_failure_in_item_order(cluster):
     with pytest.raises(ValueError, match="item 2 fails"):
         cluster.map(_fails, range(5))
+    with pytest.raises(ValueError, match="item 2 fails"):
+        SerialExecutor().map(_fails, range(5))
 
 
 def test_constants_on_two_workers_are_those_of_serial(cluster, bundled):

@@ -113,7 +113,9 @@ class DaskExecutor:
         Raises
         ------
         Exception
-            The first exception of ``fn``, in item order, re-raised here.
+            The exception of the first failing item in item order, re-raised
+            here once every item has finished (Dask's own gather would raise
+            whichever failure it met first).
         """
         items = list(items)
         if not items:
@@ -122,7 +124,12 @@ class DaskExecutor:
         # need not tokenise deterministically); equal items are then computed twice, harmlessly
         futures = self.client.map(fn, items, pure=False)
         try:
-            return list(self.client.gather(futures, errors="raise"))
+            # errors="skip" waits for every item; the failures are then raised in item order
+            results = self.client.gather(futures, errors="skip")
+            for future in futures:
+                if future.status != "finished":
+                    future.result()  # raises the item's exception (or CancelledError)
+            return list(results)
         finally:
             for future in futures:
                 future.release()
