@@ -97,6 +97,13 @@ def test_missing_dask_is_one_line_exit_2(monkeypatch, capsys):
     ]
 
 
+def test_workers_and_scheduler_exclude_each_other(capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main(["bounds", "planar2", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"])
+    assert info.value.code == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
 def test_help_states_the_exit_codes(capsys):
     with pytest.raises(SystemExit):
         cli.main(["bounds", "--help"])

@@ -114,14 +114,18 @@ class Dynamics:
         return pin.computeGeneralizedGravityDerivatives(self.model, self.data, q).copy()
 
 
-def _witness_start(bound, model, dim: int) -> np.ndarray | None:
-    """The bound's witness as a search vector, when it names every coordinate."""
-    keys = [str(q) for q in model.q]
+def _witness_start(bound, model, box, dim: int) -> np.ndarray | None:
+    """The bound's witness as a search vector, or None when it has no unit vector it needs.
+
+    A witness names only the joints the constant depends on; the others take the
+    middle of their range (any value gives the same objective).
+    """
     label = "v" if bound.name == "k_c" else "u"
-    keys += [f"{label}[{i + 1}]" for i in range(dim - model.n)]
-    if not all(k in bound.witness for k in keys):
+    units = [f"{label}[{i + 1}]" for i in range(dim - model.n)]
+    if not bound.witness or not all(k in bound.witness for k in units):
         return None
-    return np.array([bound.witness[k] for k in keys])
+    joints = [bound.witness.get(str(q), float(np.mean(box[i]))) for i, q in enumerate(model.q)]
+    return np.array(joints + [bound.witness[k] for k in units])
 
 
 def _estimate(sign, f, lo, hi, seed, extra):
@@ -170,7 +174,7 @@ def test_certified_constants_contain_the_pinocchio_estimates(robot, constant_obj
         b = bounds[name]
         lo = np.concatenate([box[:, 0], -np.ones(dim - model.n)])
         hi = np.concatenate([box[:, 1], np.ones(dim - model.n)])
-        start = _witness_start(b, model, dim)
+        start = _witness_start(b, model, box, dim)
         estimate = _estimate(sign, f, lo, hi, seed, [] if start is None else [start])
         found[name] = (b.lower, estimate, b.upper)
         slack = ROUNDING * max(abs(estimate), 1.0)
