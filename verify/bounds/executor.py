@@ -39,6 +39,7 @@ workers on two cores do not oversubscribe them, and the cluster listens on
 from __future__ import annotations
 
 import contextlib
+import logging
 from collections.abc import Callable, Iterable, Iterator
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
@@ -195,7 +196,10 @@ def open_executor(workers: int | None = None, scheduler: str | None = None) -> I
         processes=True,
         host="127.0.0.1",  # the scheduler and workers listen on this machine only
         dashboard_address=":0",  # any free port: a fixed one may be taken by another cluster
-        silence_logs=40,  # logging.ERROR: the worker's start-up chatter is not the user's
+        # start-up and shutdown chatter is not the user's (a worker's heartbeat racing the
+        # scheduler's close logs an ERROR with a traceback); a task's failure reaches the
+        # caller as its exception
+        silence_logs=logging.CRITICAL,
     )
     with cluster, distributed.Client(cluster, set_as_default=False) as client:
         yield DaskExecutor(client)
