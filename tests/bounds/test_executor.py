@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 import subprocess
 import sys
 import time
@@ -153,6 +154,19 @@ def test_existing_scheduler_by_address(cluster):
         ]
     # closing a client of an existing cluster leaves the cluster running
     assert cluster.map(_fails, [0, 1]) == [0, 1]
+
+
+def test_scheduler_with_other_versions_refused(cluster, monkeypatch):
+    import verify
+
+    real = verify.__version__
+    # the workers import their own verify; only this process's version is changed
+    monkeypatch.setattr(verify, "__version__", "0.0.0-other")
+    with (
+        pytest.raises(InputError, match=re.escape(f"verify {real} (here 0.0.0-other)")),
+        open_executor(scheduler=cluster.client.scheduler.address),
+    ):
+        pass
 
 
 def test_cli_workers_json_equals_serial(cluster, capsys):

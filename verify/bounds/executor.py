@@ -54,6 +54,7 @@ __all__ = [
     "Executor",
     "SerialExecutor",
     "open_executor",
+    "versions",
 ]
 
 T = TypeVar("T")
@@ -136,6 +137,39 @@ class DaskExecutor:
                 future.release()
 
 
+def versions() -> dict[str, str]:
+    """Versions of verify and of the libraries its numbers depend on, in this process."""
+    from importlib.metadata import version
+
+    import verify
+
+    found = {"verify": verify.__version__}
+    for name in ("numpy", "scipy", "sympy", "casadi"):
+        found[name] = version(name)
+    return found
+
+
+def _same_versions(client: Client, address: str) -> None:
+    """Refuse a cluster whose workers would compute with other versions (other numbers)."""
+    try:
+        remote = client.run(versions)
+    except Exception as exc:  # e.g. verify not importable there; Dask re-raises the worker's
+        raise InputError(
+            "<command line>", "--scheduler", f"workers of {address!r} cannot run verify: {exc}"
+        ) from None
+    mine = versions()
+    for worker, theirs in sorted(remote.items()):
+        if theirs != mine:
+            differ = ", ".join(
+                f"{k} {theirs.get(k)} (here {v})" for k, v in mine.items() if theirs.get(k) != v
+            )
+            raise InputError(
+                "<command line>",
+                "--scheduler",
+                f"worker {worker} runs {differ}: its numbers could differ from this machine's",
+            )
+
+
 def _dask(option: str) -> Any:
     try:
         import distributed
@@ -165,8 +199,9 @@ def open_executor(workers: int | None = None, scheduler: str | None = None) -> I
     ------
     InputError
         Naming ``--workers`` or ``--scheduler``: both given, a worker count
-        below 1 or past the memory limit, Dask not installed, or a scheduler
-        that cannot be reached.
+        below 1 or past the memory limit, Dask not installed, a scheduler
+        that cannot be reached, or one whose workers run other versions of
+        verify or of the libraries its numbers depend on (:func:`versions`).
     """
     if workers is None and scheduler is None:
         yield SerialExecutor()
@@ -182,6 +217,7 @@ def open_executor(workers: int | None = None, scheduler: str | None = None) -> I
                 "<command line>", "--scheduler", f"cannot connect to {scheduler!r}: {exc}"
             ) from None
         with client:
+            _same_versions(client, scheduler)
             yield DaskExecutor(client)
         return
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
