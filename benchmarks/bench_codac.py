@@ -19,11 +19,13 @@ Constants and how they reach Codac
 ``l_g = sqrt(sup_q |G(q)|^2)``
     ``G`` as a Codac expression: for ``puma560-6`` by walking the
     instructions of verify's CasADi SX graph (``instruction_id``,
-    ``instruction_input``, ``instruction_output``, ``instruction_constant``);
-    for the closed-form ``puma560-3`` from its sympy expressions.  The
-    model's decimal data enter as interval constants enclosing the exact
-    rationals (as verify's tapes take them), so both tools bound the same
-    number.
+    ``instruction_input``, ``instruction_output``, ``instruction_constant``)
+    into sympy and expanding (Codac 2.1 evaluates an expression as a tree,
+    each shared node once per use, so the graph translated node for node
+    costs far more per box: printed); for the closed-form ``puma560-3`` from
+    its sympy expressions.  The model's decimal data enter as interval
+    constants enclosing the exact rationals (as verify's tapes take them), so
+    both tools bound the same number.
 ``g_m = sup_q ||dG/dq||_2``
     The spectral norm is not an analytic expression of the entries (Codac
     has no eigenvalue or singular value operation), so it is written as
@@ -33,19 +35,18 @@ Constants and how they reach Codac
     nonzero column of ``J``, all in one heap.  That adds ``m - 1`` search
     dimensions for ``m`` nonzero columns, where verify bounds
     ``lambda_max(J^T J)`` of the interval matrix directly (a spectral
-    enclosure).  ``J = dG/dq`` comes from CasADi's algorithmic
-    differentiation of the same graph (``puma560-6``) or from sympy
-    (``puma560-3``).
+    enclosure).  ``J = dG/dq`` is the sympy derivative of the expanded ``G``.
 
 The other constants (beta1, beta2, l_m, k_c) need extreme eigenvalues or
 norms of matrices of up to 6 x 6 that Codac can reach only through the same
 unit-vector reformulation in up to 11 dimensions; they are not measured.
-Only the joints an expression depends on are searched, by both tools.
+Only the joints an expression depends on are searched (for ``puma560-6`` the
+expanded ``G`` keeps ``q1`` through ``sin^2 + cos^2`` terms: Codac searches it).
 
 Run from the repository root::
 
     pip install codac        # a benchmark-only dependency; without it the script says so
-    python benchmarks/bench_codac.py [--quick] [--max-boxes N]
+    python benchmarks/bench_codac.py [--quick] [--max-boxes N] [--max-boxes-6 N]
 
 Codac runs in a child process of its own: importing it sets the process's
 floating-point rounding mode to upward (see :class:`Prepared`), which must
@@ -85,19 +86,21 @@ def _enclosure(value: sp.Rational) -> tuple[float, float]:
 # -- expressions --------------------------------------------------------------------------
 
 
-def casadi_to_codac(codac, function: ca.Function, x, data: list) -> list:
-    """Codac expressions of the outputs of an SX function of ``(x, data)``, column-major.
+def translate(function: ca.Function, x, data: list, unary: dict, const) -> list:
+    """The outputs of an SX function of ``(x, data)`` in another algebra, column-major.
 
-    ``x`` is a Codac ``VectorVar`` for the first input; ``data`` holds one enclosure
-    ``(lo, hi)`` per element of the second.  CasADi's own constants are small
-    integers and halves (the model's data are inputs), exact as points.
+    ``x`` and ``data`` are indexable by element (the target's variables and
+    constants), ``unary`` maps ``"sin"``, ``"cos"``, ``"sqr"``, ``"sqrt"`` to the
+    target's functions, ``const`` makes a target constant of CasADi's own
+    (small integers and halves: the model's data are inputs).  The target's
+    ``+ - * /`` are used as they are.  Structural zeros of sparse outputs are None.
     """
-    binary = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div"}
-    unary = {
-        ca.OP_SIN: codac.sin,
-        ca.OP_COS: codac.cos,
-        ca.OP_SQ: codac.sqr,
-        ca.OP_SQRT: codac.sqrt,
+    names = {ca.OP_SIN: "sin", ca.OP_COS: "cos", ca.OP_SQ: "sqr", ca.OP_SQRT: "sqrt"}
+    binary = {
+        ca.OP_ADD: lambda a, b: a + b,
+        ca.OP_SUB: lambda a, b: a - b,
+        ca.OP_MUL: lambda a, b: a * b,
+        ca.OP_DIV: lambda a, b: a / b,
     }
     work: dict[int, object] = {}
     outputs = [[None] * function.nnz_out(k) for k in range(function.n_out())]
@@ -107,33 +110,23 @@ def casadi_to_codac(codac, function: ca.Function, x, data: list) -> list:
         where = function.instruction_input(k)
         if op == ca.OP_INPUT:
             index, offset = where[:2]
-            work[out[0]] = x[offset] if index == 0 else codac.Interval(*data[offset])
+            work[out[0]] = x[offset] if index == 0 else data[offset]
         elif op == ca.OP_OUTPUT:
             outputs[out[0]][out[1]] = work[where[0]]
         elif op == ca.OP_CONST:
-            work[out[0]] = codac.Interval(function.instruction_constant(k))
+            work[out[0]] = const(function.instruction_constant(k))
         elif op == ca.OP_ASSIGN:
             work[out[0]] = work[where[0]]
         elif op == ca.OP_NEG:
             work[out[0]] = -work[where[0]]
         elif op == ca.OP_TWICE:
-            work[out[0]] = 2.0 * work[where[0]]
-        elif op in unary:
-            work[out[0]] = unary[op](work[where[0]])
+            work[out[0]] = const(2.0) * work[where[0]]
+        elif op in names:
+            work[out[0]] = unary[names[op]](work[where[0]])
         elif op in binary:
-            a, b = work[where[0]], work[where[1]]
-            kind = binary[op]
-            work[out[0]] = (
-                a + b
-                if kind == "add"
-                else a - b
-                if kind == "sub"
-                else a * b
-                if kind == "mul"
-                else a / b
-            )
+            work[out[0]] = binary[op](work[where[0]], work[where[1]])
         else:
-            raise NotImplementedError(f"CasADi operation {op} has no Codac translation here")
+            raise NotImplementedError(f"CasADi operation {op} has no translation here")
     flat = []
     for k in range(function.n_out()):
         sparsity = function.sparsity_out(k)
@@ -151,6 +144,8 @@ def sympy_to_codac(codac, expr: sp.Expr, env: dict, numbers: dict):
     """
     if expr.is_Symbol:
         return env[expr]
+    if expr.is_zero:
+        return None  # a structural zero, left out of the sums
     if expr.is_Rational:
         return codac.Interval(*numbers[expr])
     args = [sympy_to_codac(codac, a, env, numbers) for a in expr.args]
@@ -174,34 +169,46 @@ class Prepared:
     Importing codac switches the process's floating-point rounding to upward
     (measured: NumPy's 1/3 turns from ...555p-2 into ...556p-2), under which
     verify's exact reading of ``puma560.urdf`` refuses link 3, whose tabulated
-    inertia meets the triangle inequality with no room; so the model, the
-    CasADi function and every enclosure of a rational are made first, and
-    Codac runs in a process of its own (:func:`child`).
+    inertia meets the triangle inequality with no room; so the model, its
+    expressions and every enclosure of a rational are made first, and Codac
+    runs in a process of its own (:func:`child`).
+
+    A URDF model's ``G`` is translated from the CasADi graph into sympy (the
+    data as exact rationals) and expanded, and ``dG/dq`` is its sympy
+    derivative: Codac 2.1's expressions are trees, evaluated once per *use*
+    of a shared node (an expression nested d deep costs ~2^d; measured below
+    in :func:`child` on the graph translated directly), so the graph's
+    sharing would cost Codac more than the expanded sums.
     """
 
     def __init__(self, model) -> None:
         envelope = Envelope.from_model(model)
         box = [envelope.joints[j.name] for j in model.joints]
         self.n = model.n
+        self.graph = None
         if model.dynamics is not None:
             graph = model.dynamics
-            G, J = graph.G, ca.jacobian(graph.G, graph.q)
-            self.used = [i for i in range(model.n) if ca.depends_on(G, graph.q[i])]
-            q = ca.vertcat(*(graph.q[i] for i in self.used))
-            self.function = ca.Function("G", [q, graph.data], [G, J[:, self.used]])
+            self.graph = ca.Function("G", [graph.q, graph.data], [graph.G])
             self.data = [_enclosure(v) for v in graph.data_values]
-            self.translated = f"CasADi SX graph, {self.function.n_instructions()} instructions"
+            q = sp.symbols(f"q1:{model.n + 1}", real=True)
+            unary = {"sin": sp.sin, "cos": sp.cos, "sqr": lambda a: a**2, "sqrt": sp.sqrt}
+            G = translate(self.graph, q, list(graph.data_values), unary, sp.Rational)
+            Gs = sp.Matrix([sp.expand(g) for g in G])
+            self.translated = (
+                f"CasADi SX graph ({self.graph.n_instructions()} instructions) as expanded sympy"
+            )
+            symbols = q
         else:
             Gs = sp.Matrix(model.G)
-            self.used = [i for i, q in enumerate(model.q) if Gs.has(q)]
-            self.function = None
-            self.q = [model.q[i] for i in self.used]
-            self.G = list(Gs)
-            self.J = [[sp.expand(g.diff(q)) for q in self.q] for g in Gs]
-            exprs = self.G + [e for row in self.J for e in row]
-            rationals = set().union(*(e.atoms(sp.Rational) for e in exprs))
-            self.numbers = {r: _enclosure(r) for r in rationals}
+            symbols = model.q
             self.translated = "sympy closed form"
+        self.used = [i for i, q in enumerate(symbols) if Gs.has(q)]
+        self.q = [symbols[i] for i in self.used]
+        self.G = list(Gs)
+        self.J = [[sp.expand(g.diff(q)) for q in self.q] for g in Gs]
+        exprs = self.G + [e for row in self.J for e in row]
+        rationals = set().union(*(e.atoms(sp.Rational) for e in exprs))
+        self.numbers = {r: _enclosure(r) for r in rationals}
         self.box = [box[i] for i in self.used]
 
 
@@ -212,24 +219,19 @@ class Problem:
         self.codac = codac
         m = len(prepared.used)
         x = codac.VectorVar(m)
-        if prepared.function is not None:
-            flat = casadi_to_codac(codac, prepared.function, x, prepared.data)
-            n = prepared.n
-            self.G = flat[:n]
-            self.J = [[flat[n + c * n + r] for c in range(m)] for r in range(n)]
-        else:
-            env = {q: x[k] for k, q in enumerate(prepared.q)}
-            numbers = prepared.numbers
-            self.G = [sympy_to_codac(codac, g, env, numbers) for g in prepared.G]
-            self.J = [[sympy_to_codac(codac, e, env, numbers) for e in row] for row in prepared.J]
+        env = {q: x[k] for k, q in enumerate(prepared.q)}
+        numbers = prepared.numbers
+        self.G = [sympy_to_codac(codac, g, env, numbers) for g in prepared.G]
+        self.J = [[sympy_to_codac(codac, e, env, numbers) for e in row] for row in prepared.J]
         self.box = prepared.box
         self.x = x
         self.dims = m
 
     def l_g(self):
         codac = self.codac
-        total = codac.sqr(self.G[0])
-        for g in self.G[1:]:
+        entries = [g for g in self.G if g is not None]
+        total = codac.sqr(entries[0])
+        for g in entries[1:]:
             total = total + codac.sqr(g)
         return [(codac.AnalyticFunction([self.x], total), self.box, None)]
 
@@ -243,7 +245,12 @@ class Problem:
             u = [w[j if j < k else j - 1] if j != k else None for j in range(m)]
             square = None
             for row in self.J:
-                terms = [row[j] if j == k else row[j] * u[j] for j in range(m)]
+                # structural zeros of the CasADi Jacobian are None: left out of the sums
+                terms = [
+                    row[j] if j == k else row[j] * u[j] for j in range(m) if row[j] is not None
+                ]
+                if not terms:
+                    continue
                 value = terms[0]
                 for t in terms[1:]:
                     value = value + t
@@ -315,6 +322,22 @@ def child(name: str, max_boxes: int) -> None:
 
     problem = Problem(codac, prepared)
     build = time.perf_counter() - start
+    graph_ms = None
+    if prepared.graph is not None:
+        # the graph translated node for node, to show what its sharing costs in Codac
+        x = codac.VectorVar(prepared.n)
+        data = [codac.Interval(*d) for d in prepared.data]
+        unary = {"sin": codac.sin, "cos": codac.cos, "sqr": codac.sqr, "sqrt": codac.sqrt}
+        G = translate(prepared.graph, x, data, unary, codac.Interval)
+        total = codac.sqr(G[0])
+        for g in G[1:]:
+            total = total + codac.sqr(g)
+        full = Envelope.from_model(model)
+        box = codac.IntervalVector([list(full.joints[j.name]) for j in model.joints])
+        function = codac.AnalyticFunction([x], total)
+        mark = time.perf_counter()
+        function.eval(codac.EvalMode.NATURAL, box)
+        graph_ms = 1e3 * (time.perf_counter() - mark)
     for constant in ("l_g", "g_m"):
         pieces = getattr(problem, constant)()
         start = time.perf_counter()
@@ -322,6 +345,7 @@ def child(name: str, max_boxes: int) -> None:
         found["seconds"] = time.perf_counter() - start
         found.update(constant=constant, build=build, dims=problem.dims)
         found["translated"] = prepared.translated
+        found["graph_ms"] = graph_ms
         print(json.dumps(found), flush=True)
 
 
@@ -346,7 +370,15 @@ def measure(name: str, max_boxes: int) -> list[tuple]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="puma560-3 only")
-    parser.add_argument("--max-boxes", type=int, default=400_000, help="Codac box cap")
+    parser.add_argument(
+        "--max-boxes", type=int, default=400_000, help="Codac's box cap on puma560-3"
+    )
+    parser.add_argument(
+        "--max-boxes-6",
+        type=int,
+        default=1_000,
+        help="Codac's box cap on puma560-6 (an enclosure takes 15-70 ms there)",
+    )
     parser.add_argument("--child", metavar="MODEL", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -360,7 +392,8 @@ def main() -> None:
     print(f"Codac {importlib.metadata.version('codac')}: best-first branch and bound on {mode}")
     print("(Codac runs in a child process: importing it sets the rounding mode to upward)")
     models = ("puma560-3",) if args.quick else ("puma560-3", "puma560-6")
-    rows = [row for name in models for row in measure(name, args.max_boxes)]
+    caps = {"puma560-3": args.max_boxes, "puma560-6": args.max_boxes_6}
+    rows = [row for name in models for row in measure(name, caps[name])]
     print(
         f"\n{'model':10s} {'const':5s} {'tool':7s} {'lower':>12s} {'upper':>12s} {'gap':>9s}"
         f" {'boxes':>8s} {'seconds':>9s}  note"
@@ -368,13 +401,18 @@ def main() -> None:
     for name, found, runs in rows:
         constant = found["constant"]
         gap = (found["upper"] - found["lower"]) / found["upper"]
-        reached = "tolerance" if gap <= TOL else f"BOX CAP ({args.max_boxes})"
+        reached = "tolerance" if gap <= TOL else f"BOX CAP ({caps[name]})"
         print(
             f"{name:10s} {constant:5s} {'Codac':7s} {found['lower']:12.6f} {found['upper']:12.6f}"
             f" {gap:9.2e} {found['boxes']:8d} {found['seconds']:9.3f}  {reached};"
             f" {found['dims']} joints, from the {found['translated']} (built in"
             f" {found['build']:.2f} s), {found['points']} midpoints"
         )
+        if found["graph_ms"] is not None and constant == "l_g":
+            print(
+                f"{'':10s} {'':5s} (the graph translated node for node instead: one natural"
+                f" enclosure of |G|^2 takes {found['graph_ms']:.1f} ms in Codac)"
+            )
         for label, (wall, b) in zip(("cold", "warm"), runs, strict=True):
             method = "coarse one-box bracket" if b.method.startswith("coarse") else "B&B"
             print(
