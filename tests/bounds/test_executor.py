@@ -136,7 +136,8 @@ def test_constants_on_two_workers_are_those_of_serial(cluster, bundled):
     spread = compute_constants(
         model, envelope, NAMES, tol=1e-3, executor=cluster, progress=lambda *a: seen.append(a[0])
     )
-    assert list(spread) == list(NAMES) and seen == list(NAMES)
+    # progress names each constant, in order (once per constant, or at every step)
+    assert list(spread) == list(NAMES) and list(dict.fromkeys(seen)) == list(NAMES)
 
     def text(bounds):
         return json.dumps({k: b.to_json(timings=False) for k, b in bounds.items()})
