@@ -33,8 +33,8 @@ order 10 (entries of M up to 6 kg m^2, G up to 50 N m), then a backward-stable
 eigenvalue or singular value routine: below 1e4 eps 10 = 2e-11 absolute.
 ``ROUNDING = 1e-9`` of ``max(|estimate|, 1)`` covers it with room.
 
-The bounds are computed with a small box budget: certified intervals contain
-the constants at any budget, and the suite stays within its minutes.
+The bounds are computed with the smallest box budget: certified intervals
+contain the constants at any budget, and the suite stays within its minutes.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ ROUNDING = 1e-9
 SAMPLES = 150
 STARTS = 2
 STEPS = 40
-BUDGET = 4096
+BUDGET = 256  # the smallest: certified at any budget, and the suite stays short
 
 
 def _referee(model) -> pin.Model:
