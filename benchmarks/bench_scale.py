@@ -93,20 +93,20 @@ def growth(dims, names, budget: int) -> None:
                 in_budget[k, name] = c
                 methods.add(_method(b))
     print(f"   method: {'; '.join(sorted(methods))}")
-    header = "   k  " + "".join(f"{n:>26s}" for n in names)
+    header = "   k  " + "".join(f"{n:>30s}" for n in names)
     print("\n   to the issue's tolerance: boxes / seconds / stopped by")
     print(header)
     for k in dims:
         cells = []
         for name in names:
             b = to_tol[k, name]
-            cells.append(f"{b.boxes:>9d} {b.seconds:8.2f}s {b.stopped_by[:6]:>6s}")
-        print(f"   {k}  " + "".join(f"{c:>26s}" for c in cells))
+            cells.append(f"{b.boxes:>9d} {b.seconds:8.2f}s {b.stopped_by:>9s}")
+        print(f"   {k}  " + "".join(f"{c:>30s}" for c in cells))
     print(f"\n   within a budget of {budget} boxes: relative gap reached (boxes used)")
     print(header)
     for k in dims:
         cells = [f"{in_budget[k, n].gap:9.2e} ({in_budget[k, n].boxes})" for n in names]
-        print(f"   {k}  " + "".join(f"{c:>26s}" for c in cells))
+        print(f"   {k}  " + "".join(f"{c:>30s}" for c in cells))
 
 
 def _run(model, executor, tols) -> tuple[dict, float]:
