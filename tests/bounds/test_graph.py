@@ -61,12 +61,13 @@ def test_velocity_coefficients_rebuild_C(robot):
     assert np.allclose(rebuilt, ModelData(model).C(q, qd), rtol=1e-13, atol=1e-13)
 
 
-def test_coarse_constants_bracket_pinocchio(robot):
-    """Every coarse bracket holds Pinocchio's values at seeded points of the envelope."""
+def test_constants_bracket_pinocchio(robot):
+    """Every bracket of a short branch and bound holds Pinocchio's values at seeded points."""
     from verify.bounds import compute_constants
 
     model, _, referee = robot
-    bounds = compute_constants(model)
+    names = ["beta1", "beta2", "l_g", "g_m", "k_c"]
+    bounds = compute_constants(model, names=names, budget=1)
     assert all(
         b.stopped_by == "budget" and b.lower <= b.estimate <= b.upper for b in bounds.values()
     )

@@ -25,6 +25,16 @@
    each discarded part of the box had its supremum bounded by ``L`` or by a
    remembered bound.
 
+Batches
+-------
+Every set of boxes to bound (the starting grid, the children of a step) is
+cut into consecutive batches of :data:`BATCH_BOXES` boxes in frontier order;
+each batch is bounded by :func:`evaluate_batch` through an executor
+(:mod:`verify.bounds.executor`, serial by default) and the results are
+concatenated in batch order.  A batch's result depends only on its boxes, so
+the bracket is the same whichever executor runs the batches, on how many
+workers, in whatever order they finish.
+
 Determinism
 -----------
 The budget counts boxes, never seconds, and everything else is a function
@@ -46,6 +56,7 @@ centre of the smallest such box, to name the place in the report.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -54,6 +65,8 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from scipy.optimize import minimize
 
+from verify.bounds.executor import Executor, SerialExecutor
+from verify.bounds.objective import BoxBounds
 from verify.bounds.result import GAP_FLOOR
 
 if TYPE_CHECKING:
@@ -61,7 +74,18 @@ if TYPE_CHECKING:
 
     Objective = ScalarObjective | EigenObjective
 
-__all__ = ["DEFAULT_BUDGET", "Maximum", "maximize", "relative_gap"]
+__all__ = [
+    "BATCH_BOXES",
+    "DEFAULT_BUDGET",
+    "Maximum",
+    "evaluate_batch",
+    "maximize",
+    "relative_gap",
+]
+
+BATCH_BOXES = 1024
+"""Boxes per batch handed to the executor (fixed: the bracket must not depend on it
+varying with the number of workers)."""
 
 DEFAULT_BUDGET = 400_000
 """Boxes per constant.  The bundled cases reach ``tol = 1e-3`` with at most 194 246
@@ -195,6 +219,33 @@ def _no_nan(upper: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(upper), np.inf, upper)
 
 
+def evaluate_batch(task: Objective, boxes: tuple[np.ndarray, np.ndarray]) -> BoxBounds:
+    """Bounds of the objective ``task`` over one batch of boxes ``(lo, hi)``, each (N, d).
+
+    A pure top-level function of its arguments, so that an executor may run
+    it in another process or on another machine.
+    """
+    lo, hi = boxes
+    with np.errstate(all="ignore"):
+        return task.bounds(lo, hi)
+
+
+def _bound_all(objective: Objective, lo: np.ndarray, hi: np.ndarray, executor: Executor):
+    """Bounds over all boxes, batch by batch in order (module docstring, Batches)."""
+    batches = [
+        (lo[k : k + BATCH_BOXES], hi[k : k + BATCH_BOXES]) for k in range(0, len(lo), BATCH_BOXES)
+    ]
+    results = executor.map(functools.partial(evaluate_batch, objective), batches)
+    if len(results) == 1:
+        return results[0]
+    return BoxBounds(
+        upper=np.concatenate([r.upper for r in results]),
+        lower=np.concatenate([r.lower for r in results]),
+        value=np.concatenate([r.value for r in results]),
+        sensitivity=np.concatenate([r.sensitivity for r in results]),
+    )
+
+
 def _bisect(lo, hi, sensitivity):
     width = hi - lo
     score = width * (sensitivity + 1e-12 * (sensitivity.max(axis=1, keepdims=True) + _TINY))
@@ -218,6 +269,7 @@ def maximize(
     budget: int = DEFAULT_BUDGET,
     progress: Callable[[float, float], None] | None = None,
     seed: int = 0,
+    executor: Executor | None = None,
 ) -> Maximum:
     """Certified bracket of the supremum of ``objective`` over the box ``[lo, hi]``.
 
@@ -237,6 +289,9 @@ def maximize(
         Called as ``progress(fraction, gap)`` after every step.
     seed : int
         Seed of the sampling.
+    executor : Executor, optional
+        Runs the batches of boxes (default :class:`~verify.bounds.executor.SerialExecutor`);
+        the result does not depend on it.
 
     Returns
     -------
@@ -254,7 +309,8 @@ def maximize(
             box_lo, box_hi = _grid(lo, hi)
         else:
             box_lo, box_hi = lo[None, :], hi[None, :]
-        return _branch(objective, box_lo, box_hi, best, tol, budget, progress)
+        executor = SerialExecutor() if executor is None else executor
+        return _branch(objective, box_lo, box_hi, best, tol, budget, progress, executor)
 
 
 def _branch(
@@ -265,8 +321,9 @@ def _branch(
     tol: float,
     budget: int,
     progress: Callable[[float, float], None] | None,
+    executor: Executor,
 ) -> Maximum:
-    bounds = objective.bounds(box_lo, box_hi)
+    bounds = _bound_all(objective, box_lo, box_hi, executor)
     c = 0.5 * box_lo + 0.5 * box_hi
     best.offer(c, bounds.lower, bounds.value)
     upper, sensitivity = _no_nan(bounds.upper), bounds.sensitivity
@@ -312,7 +369,7 @@ def _branch(
         while child_lo.shape[0] < _SMALL_STEP:
             child_lo, child_hi = _bisect(child_lo, child_hi, child_sensitivity)
             child_sensitivity = np.vstack([child_sensitivity] * 2)
-        child = objective.bounds(child_lo, child_hi)
+        child = _bound_all(objective, child_lo, child_hi, executor)
         best.offer(0.5 * child_lo + 0.5 * child_hi, child.lower, child.value)
         box_lo = np.vstack([box_lo[waiting], child_lo])
         box_hi = np.vstack([box_hi[waiting], child_hi])

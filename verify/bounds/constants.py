@@ -48,6 +48,7 @@ import sympy as sp
 from verify.bounds import cached
 from verify.bounds import interval as ia
 from verify.bounds.envelope import Envelope
+from verify.bounds.executor import Executor
 from verify.bounds.problem import (
     DEFAULT_BUDGET,
     Problem,
@@ -253,10 +254,13 @@ def _compute(
     tol: float,
     budget: int,
     progress: ProgressCallback | None,
+    executor: Executor | None = None,
 ) -> Bound:
     start = time.perf_counter()
     problem = constant_problem(name, model, envelope)
-    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+    return solve(
+        problem, tol=tol, budget=budget, progress=progress, started=start, executor=executor
+    )
 
 
 def model_parts(
@@ -284,11 +288,13 @@ def _kept(
     tol: float,
     budget: int,
     progress: ProgressCallback | None,
+    executor: Executor | None,
 ) -> Bound:
     parts = model_parts(model, envelope, tol, budget)
     step = None if parts is None else {**parts, "step": name}
     bounds, _ = cached.cached_steps(
-        step, lambda: ({name: _compute(name, model, envelope, tol, budget, progress)}, [])
+        step,
+        lambda: ({name: _compute(name, model, envelope, tol, budget, progress, executor)}, []),
     )
     return bounds[name]
 
@@ -410,6 +416,7 @@ def compute_constants(
     tol: float = 1e-3,
     budget: int = DEFAULT_BUDGET,
     progress: ProgressCallback | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Bound]:
     """Certified bounds of the dynamics constants of a model over an envelope.
 
@@ -428,11 +435,17 @@ def compute_constants(
     progress : callable, optional
         ``progress(name, fraction, gap)``, see
         :data:`verify.bounds.problem.ProgressCallback`.
+    executor : Executor, optional
+        Runs the batches of boxes of the branch and bound
+        (:mod:`verify.bounds.executor`; serial by default).  The bounds do not
+        depend on it.
 
     Returns
     -------
     dict of str to Bound
-        Each read from the constants cache when an entry of the same inputs
+        For a model with a CasADi dynamics graph (URDF), computed on the
+        graph's tapes (:mod:`verify.bounds.graph_problems`) and never cached.
+        Otherwise each read from the constants cache when an entry of the same inputs
         exists (``source == "cache"``), else computed and kept there
         (:mod:`verify.bounds.cached`).
 
@@ -452,10 +465,38 @@ def compute_constants(
     budget = int(budget)
     envelope = Envelope.from_model(model) if envelope is None else envelope
     if model.dynamics is not None:
-        from verify.bounds.graph import coarse_constants  # URDF models: the graph's tapes
+        return graph_constants(model, envelope, names, tol, budget, progress, executor)
+    return {name: _kept(name, model, envelope, tol, budget, progress, executor) for name in names}
 
-        return coarse_constants(model, envelope, names)
-    return {name: _kept(name, model, envelope, tol, budget, progress) for name in names}
+
+def graph_constants(
+    model: RobotModel,
+    envelope: Envelope | None,
+    names: Sequence[str],
+    tol: float,
+    budget: int,
+    progress: ProgressCallback | None = None,
+    executor: Executor | None = None,
+) -> dict[str, Bound]:
+    """The constants of any model by branch and bound on its CasADi graph tapes.
+
+    What :func:`compute_constants` does for URDF models; for a closed-form model
+    its sympy M, C, G are converted to a graph first
+    (:func:`verify.bounds.graph_problems.dynamics_graph`), which the tests use
+    to hold the two engines against each other.
+    """
+    from verify.bounds import graph_problems
+
+    start = time.perf_counter()
+    setup = graph_problems.GraphSetup(model, envelope)
+    found = {}
+    for name in names:
+        began = start if not found else time.perf_counter()
+        problem = graph_problems.constant_problem(name, setup)
+        found[name] = solve(
+            problem, tol=tol, budget=budget, progress=progress, started=began, executor=executor
+        )
+    return found
 
 
 def uncertified(name: str) -> Bound:

@@ -147,6 +147,14 @@ class ScalarObjective:
         self.tape = Tape(exprs, variables)
         self.absolute = absolute
 
+    @classmethod
+    def from_tape(cls, tape: Tape, absolute: bool = False) -> ScalarObjective:
+        """The objective of the outputs of a compiled tape (e.g. of a CasADi graph)."""
+        objective = cls.__new__(cls)
+        objective.tape = tape
+        objective.absolute = absolute
+        return objective
+
     @property
     def dim(self) -> int:
         """Number of variables."""
@@ -216,11 +224,26 @@ class EigenObjective:
     """
 
     def __init__(self, matrix: sp.MatrixBase, variables, vertex_limit: int = 4) -> None:
-        self.n = matrix.shape[0]
-        rows, cols = np.triu_indices(self.n)
-        self.tape = Tape([matrix[i, j] for i, j in zip(rows, cols, strict=True)], variables)
+        rows, cols = np.triu_indices(matrix.shape[0])
+        tape = Tape([matrix[i, j] for i, j in zip(rows, cols, strict=True)], variables)
+        self._setup(tape, matrix.shape[0], vertex_limit)
+
+    def _setup(self, tape: Tape, n: int, vertex_limit: int) -> None:
+        self.n = n
+        self.tape = tape
         self.m = min(vertex_limit, self.tape.dim)
         self._signs = np.array(list(product((-1.0, 1.0), repeat=self.m))).reshape(2**self.m, self.m)
+
+    @classmethod
+    def from_tape(cls, tape: Tape, n: int, vertex_limit: int = 4) -> EigenObjective:
+        """The objective of a tape whose outputs are the upper triangle of ``S``, row by row."""
+        if tape.n_outputs != n * (n + 1) // 2:
+            raise ValueError(
+                f"a tape of {tape.n_outputs} outputs is no upper triangle of {n} x {n}"
+            )
+        objective = cls.__new__(cls)
+        objective._setup(tape, n, vertex_limit)
+        return objective
 
     @property
     def dim(self) -> int:

@@ -41,6 +41,7 @@ import sympy as sp
 from verify.bounds import interval as ia
 from verify.bounds.branch import DEFAULT_BUDGET, Maximum, maximize
 from verify.bounds.compile import Tape
+from verify.bounds.executor import Executor
 from verify.bounds.objective import EigenObjective, ScalarObjective
 from verify.bounds.result import Bound
 from verify.errors import ComputationError
@@ -181,6 +182,7 @@ def solve(
     budget: int = DEFAULT_BUDGET,
     progress: ProgressCallback | None = None,
     started: float | None = None,
+    executor: Executor | None = None,
 ) -> Bound:
     """Certified bound of the constant of ``problem``.
 
@@ -198,6 +200,9 @@ def solve(
     started : float, optional
         ``time.perf_counter()`` when the problem started to be built, so that
         ``seconds`` includes the symbolic work.
+    executor : Executor, optional
+        Runs the batches of boxes (:mod:`verify.bounds.executor`; serial by
+        default); the bound does not depend on it.
 
     Returns
     -------
@@ -233,6 +238,7 @@ def solve(
         tol=problem.tolerance(tol),
         budget=budget,
         progress=report,
+        executor=executor,
     )
     lower, upper, estimate = problem.bracket(m)
     witness = (problem.witness or problem.point_witness)(m.point)
@@ -414,7 +420,8 @@ def _sphere(k: int, hemisphere: bool):
     return angles, ranges, vector
 
 
-def _unit_vector(angles: Sequence[float]) -> np.ndarray:
+def unit_vector(angles: Sequence[float]) -> np.ndarray:
+    """The unit vector of hyperspherical angles (the parametrisation of the sphere here)."""
     vector = []
     sines = 1.0
     for theta in angles:
@@ -448,7 +455,7 @@ def unit_combination_problem(
     def witness(point: np.ndarray) -> dict[str, float]:
         values = dict(zip(variables, point, strict=True))
         found = {str(v): float(x) for v, x in values.items() if v not in angle_ranges}
-        u = _unit_vector([float(values.get(theta, 0.0)) for theta in angles])
+        u = unit_vector([float(values.get(theta, 0.0)) for theta in angles])
         for j in range(len(matrices)):
             found[f"{label}[{j + 1}]"] = float(u[nonzero.index(j)]) if j in nonzero else 0.0
         return found

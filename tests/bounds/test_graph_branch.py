@@ -1,0 +1,130 @@
+"""The branch and bound on CasADi graph tapes (verify.bounds.graph_problems).
+
+Soundness: on puma560-3 the graph engine (its closed forms converted to a
+CasADi graph) and the sympy engine bound the same suprema; both must reach
+the tolerance, and each certified interval must contain the other engine's
+estimate (a value of the objective at a point, hence a lower bound of the
+supremum up to the float rounding of that one evaluation: a tape of some
+hundred operations and LAPACK's eigenvalues, each off by at most a few
+hundred ulps of the size of the matrix, taken as ``1e-12 beta2`` for the
+eigenvalues of M and ``1e-12 |upper|`` otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from verify.bounds import CONSTANT_NAMES, compute_constants
+from verify.bounds.branch import evaluate_batch
+from verify.bounds.constants import graph_constants
+from verify.bounds.executor import SerialExecutor
+from verify.bounds.graph_problems import GraphSetup, constant_problem, first_joint_free
+from verify.bounds.problem import solve
+from verify.model.files import load_model
+
+
+@pytest.fixture(scope="module")
+def puma3():
+    return load_model("puma560-3")
+
+
+@pytest.fixture(scope="module")
+def puma6():
+    return load_model("puma560-6")
+
+
+def test_graph_engine_agrees_with_sympy_engine(puma3):
+    graph = graph_constants(puma3, None, CONSTANT_NAMES, 1e-3, 100_000)
+    closed = compute_constants(puma3, None, CONSTANT_NAMES, tol=1e-3, budget=100_000)
+    for name in CONSTANT_NAMES:
+        a, b = graph[name], closed[name]
+        assert a.stopped_by == b.stopped_by == "tolerance", name
+        assert a.certified and b.certified, name
+        assert a.lower <= b.upper and b.lower <= a.upper, name
+        size = closed["beta2"].upper if name == "beta1" else abs(b.upper)
+        slack = 1e-12 * size
+        assert a.lower - slack <= b.estimate <= a.upper + slack, name
+        assert b.lower - slack <= a.estimate <= b.upper + slack, name
+        assert "graph tapes" in a.method
+
+
+def test_budget_stop_is_flagged(puma6):
+    bound = compute_constants(puma6, names=["beta2"], tol=1e-6, budget=300)["beta2"]
+    assert bound.stopped_by == "budget"
+    assert bound.certified and bound.gap > 1e-6
+    assert bound.boxes >= 300
+
+
+class _Reversed:
+    """Runs the calls last to first, each on a pickled copy, and returns them in item order."""
+
+    def map(self, fn, items):
+        items = list(items)
+        fn = pickle.loads(pickle.dumps(fn))
+        done = {k: fn(pickle.loads(pickle.dumps(items[k]))) for k in reversed(range(len(items)))}
+        return [done[k] for k in range(len(items))]
+
+
+def _json(bounds):
+    return json.dumps({k: b.to_json(timings=False) for k, b in bounds.items()}, sort_keys=True)
+
+
+def test_same_json_whatever_the_executor(puma3):
+    names = ["beta1", "l_m", "g_m"]
+    first = graph_constants(puma3, None, names, 1e-4, 50_000)
+    again = graph_constants(puma3, None, names, 1e-4, 50_000, executor=SerialExecutor())
+    other = graph_constants(puma3, None, names, 1e-4, 50_000, executor=_Reversed())
+    assert _json(first) == _json(again) == _json(other)
+    assert all(b.boxes > 1024 for b in first.values())  # several batches per step were merged
+
+
+def test_tasks_pickle_and_evaluate_alike(puma6):
+    problem = constant_problem("l_g", GraphSetup(puma6))
+    rng = np.random.default_rng(3)
+    lo = rng.uniform(problem.lo, problem.hi, size=(40, len(problem.lo)))
+    hi = np.minimum(lo + 0.05, problem.hi)
+    here = evaluate_batch(problem.objective, (lo, hi))
+    there = evaluate_batch(pickle.loads(pickle.dumps(problem.objective)), (lo, hi))
+    assert np.array_equal(here.upper, there.upper) and np.array_equal(here.lower, there.lower)
+    assert np.all(here.lower <= here.upper)
+
+
+def test_first_joint_is_dropped(puma6):
+    """q1 enters neither M nor G of the PUMA (vertical first axis); the panda's likewise."""
+    assert first_joint_free(puma6.dynamics.chain) == (True, True)
+    setup = GraphSetup(puma6)
+    for name in ("beta1", "g_m", "l_g", "l_m"):
+        variables = [str(v) for v in constant_problem(name, setup).variables]
+        assert puma6.q[0].name not in variables, name
+    # dM/dq1 = 0 leaves a unit vector of 5 components: 4 angles and 5 joints
+    assert len(constant_problem("l_m", setup).variables) == 9
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
+    st.floats(-3.0, 3.0),
+)
+def test_first_joint_invariance_holds_numerically(puma6, q, q1):
+    """M and G at q and at q with another q1 agree to their rounding (the mechanics claim)."""
+    f = puma6.dynamics.numeric()
+    q = np.array(q)
+    moved = q.copy()
+    moved[0] = q1
+    M0, M1 = np.array(f["M"](q)), np.array(f["M"](moved))
+    G0, G1 = np.array(f["G"](q)).ravel(), np.array(f["G"](moved)).ravel()
+    # a few hundred roundings of terms of size |M|, |G|
+    assert np.abs(M0 - M1).max() <= 1e-12 * max(1.0, np.abs(M0).max())
+    assert np.abs(G0 - G1).max() <= 1e-12 * max(1.0, np.abs(G0).max())
+
+
+def test_graph_problem_solved_with_explicit_executor(puma3):
+    problem = constant_problem("beta2", GraphSetup(puma3))
+    bound = solve(problem, tol=1e-3, executor=_Reversed())
+    assert bound.stopped_by == "tolerance"

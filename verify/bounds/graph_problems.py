@@ -1,0 +1,537 @@
+"""The dynamics constants of a graph model as branch-and-bound problems on CasADi tapes.
+
+For a URDF model (:mod:`verify.model.chain`) the constants of
+:mod:`verify.bounds.constants` are the same suprema as for a closed-form
+model, but the objectives are compiled from the CasADi SX graph of ``M, C,
+G`` (:meth:`verify.bounds.compile.Tape.from_casadi`) instead of from sympy
+trees, which for six joints cannot even be printed.  The derivatives the
+constants need (``dM/dq_j``, ``C_j = dC/dqdot_j``, ``dG/dq``) and the
+products of the formulations (``J^T J``, ``sum_j u_j dM/dq_j``, ``G^T G``)
+are built on the same graph, so each objective is one tape; the forward-mode
+interval jets of the tape give the gradient and Hessian enclosures of the
+centred (mean-value) and Taylor forms of :mod:`verify.bounds.objective`.
+Every number of the model enters as an enclosed data input, so the tapes
+enclose the model as written, rounding included; the branch and bound is
+:func:`verify.bounds.problem.solve`, in fixed-size batches through an
+executor (:mod:`verify.bounds.branch`).
+
+The formulations are those of :mod:`verify.bounds.constants` (``beta1``,
+``beta2`` by verified eigenvalues of M; ``l_m``, ``k_c`` as unit-combination
+norms over hyperspherical angles; ``g_m`` as ``sqrt(lambda_max(J^T J))``;
+``g_m_paper`` entrywise; ``l_g`` as ``sqrt(sup G^T G)``).  Any model can be
+put on a graph: :func:`dynamics_graph` also converts a closed-form model's
+sympy ``M, C, G`` (numbers as enclosed data), which is how the tests hold
+this engine against the sympy one on the same functions.
+
+Structure exploited
+-------------------
+*Joints an entry does not depend on.*  Each objective's box holds only the
+variables its graph depends on (``casadi.depends_on``).  The CRBA graph is
+in base coordinates, so every entry of ``M`` depends *structurally* on
+``q1``, although ``M`` does not: moving the first joint of a serial chain
+moves every body rigidly, which leaves the kinetic energy unchanged, so
+``M(q) = M(0, q2, ..., qn)`` (and ``C``, made of derivatives of ``M``); for
+``G`` the same holds when the first joint is prismatic or its axis is
+parallel to gravity (the potential is invariant under rotations about the
+vertical), which :func:`first_joint_free` decides exactly from the chain's
+data.  So ``q1 = 0`` is substituted before the tapes are built, and
+``dM/dq1 = 0`` drops out of the unit vector of ``l_m`` (one angle fewer).
+For the six-joint PUMA this takes beta1, beta2 from 6 to 5 variables, g_m,
+l_g likewise, and l_m from 6 + 5 to 5 + 4 (measured gains: see the table in
+:func:`constant_problem`'s notes and the issue-14 report).
+
+*Splitting by width contribution.*  The branch and bound bisects the
+variable of largest ``width * |d phi / dx_j|`` over the box (the jets'
+gradient enclosure), i.e. the variable whose width contributes most to the
+first-order spread of the enclosure.
+
+*Inner computations that are exact.*  For eigenvalue objectives the vertex
+form of :class:`verify.bounds.objective.EigenObjective` linearises ``S`` at
+the box centre and evaluates verified eigenvalues of the midpoint-plus-step
+matrices (Weyl's inequality for the remainder), so for fixed ``q`` (a box of
+width 0) the bound is the verified ``lambda_max`` itself, not a Gershgorin
+disc.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from verify.bounds import interval as ia
+from verify.bounds.compile import Tape
+from verify.bounds.envelope import Envelope
+from verify.bounds.objective import EigenObjective, ScalarObjective
+from verify.bounds.problem import Problem, is_symmetric, is_zero_matrix, unit_vector
+from verify.bounds.problem import is_zero as sympy_is_zero
+from verify.errors import ComputationError
+from verify.model.symbolic import RobotModel
+
+__all__ = [
+    "DynamicsGraph",
+    "GraphSetup",
+    "constant_problem",
+    "dynamics_graph",
+    "first_joint_free",
+    "sympy_to_casadi",
+]
+
+
+def _enclosure(value: sp.Expr) -> tuple[float, float]:
+    """Outward float enclosure of an exact constant (a rational, or sqrt(2)/2, pi, ...)."""
+    if isinstance(value, sp.Rational):
+        return ia.const(Fraction(int(value.p), int(value.q)))
+    jets = Tape([value], []).enclose(np.zeros((1, 0)), np.zeros((1, 0)))
+    return float(jets.value[0][0, 0]), float(jets.value[1][0, 0])
+
+
+class _Converter:
+    """sympy expressions to SX; every constant but a small integer becomes an enclosed input."""
+
+    def __init__(self, symbols: dict[sp.Symbol, ca.SX]) -> None:
+        self.symbols = symbols
+        self.values: list[sp.Expr] = []
+        self.data: list[ca.SX] = []
+        self._memo: dict[sp.Expr, ca.SX] = {}
+
+    def __call__(self, expr: sp.Expr) -> ca.SX:
+        expr = sp.sympify(expr)
+        cached = self._memo.get(expr)
+        if cached is None:
+            cached = self._convert(expr)
+            self._memo[expr] = cached
+        return cached
+
+    def _convert(self, expr: sp.Expr) -> ca.SX:
+        if isinstance(expr, sp.Integer) and abs(int(expr)) <= 2:
+            return ca.SX(int(expr))
+        if not expr.free_symbols:
+            symbol = ca.SX.sym(f"c{len(self.values)}")
+            self.values.append(expr)
+            self.data.append(symbol)
+            return symbol
+        if isinstance(expr, sp.Symbol):
+            if expr not in self.symbols:
+                raise ComputationError(f"symbol {expr} has no range in this computation")
+            return self.symbols[expr]
+        if isinstance(expr, sp.Add):
+            total = self(expr.args[0])
+            for term in expr.args[1:]:
+                total = total + self(term)
+            return total
+        if isinstance(expr, sp.Mul):
+            product = self(expr.args[0])
+            for factor in expr.args[1:]:
+                product = product * self(factor)
+            return product
+        if isinstance(expr, sp.Pow) and isinstance(expr.exp, sp.Integer):
+            k = int(expr.exp)
+            base = self(expr.base)
+            result = base if abs(k) == 1 else base ** abs(k)  # casadi: OP_SQ, products
+            return 1 / result if k < 0 else result
+        if isinstance(expr, sp.Pow) and expr.exp == sp.Rational(1, 2):
+            return ca.sqrt(self(expr.base))
+        functions = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp}
+        if type(expr) in functions:
+            return functions[type(expr)](self(expr.args[0]))
+        raise ComputationError(f"no graph form for {type(expr).__name__} in {sp.sstr(expr)[:80]}")
+
+
+def sympy_to_casadi(
+    exprs: Sequence[sp.Expr], symbols: dict[sp.Symbol, ca.SX]
+) -> tuple[list[ca.SX], ca.SX, list[sp.Expr]]:
+    """SX forms of sympy expressions, with their constants as data inputs.
+
+    Returns
+    -------
+    outputs : list of casadi.SX
+    data : casadi.SX
+        The constants' input symbols (a column).
+    values : list of sympy.Expr
+        The exact constant of each data symbol.
+    """
+    convert = _Converter(symbols)
+    outputs = [convert(e) for e in exprs]
+    data = ca.vertcat(*convert.data) if convert.data else ca.SX.zeros(0)
+    return outputs, data, convert.values
+
+
+@dataclass(frozen=True)
+class DynamicsGraph:
+    """``M(q), C(q, qd), G(q)`` of a model as SX in ``q, qd, p`` and the data inputs.
+
+    Attributes
+    ----------
+    q, qd, p, data : casadi.SX
+        Columns of joint positions, velocities, model parameters, data inputs.
+    data_values : tuple of sympy.Expr
+        Exact value of each data input.
+    M, C, G : casadi.SX
+    m_free_of_q1, g_free_of_q1 : bool
+        Proved by mechanics: M and C (resp. G) do not depend on the first joint.
+    signal : callable
+        ``signal(qd, qdd) = M qdd + C qd + G`` at ``q`` (Newton-Euler for a chain).
+    """
+
+    q: ca.SX
+    qd: ca.SX
+    p: ca.SX
+    data: ca.SX
+    data_values: tuple[sp.Expr, ...]
+    M: ca.SX
+    C: ca.SX
+    G: ca.SX
+    m_free_of_q1: bool
+    g_free_of_q1: bool
+    signal: Callable[[ca.SX, ca.SX], ca.SX]
+
+
+def first_joint_free(chain) -> tuple[bool, bool]:
+    """Whether M (and C) and whether G of a serial chain are independent of its first joint.
+
+    M always is: the first joint moves all bodies rigidly, and a rigid motion
+    leaves the kinetic energy unchanged.  G is when the first joint is
+    prismatic (the potential changes by a function of q1 alone, so only
+    ``G_1`` could vary, and it is ``-z . g m_total``, constant) or revolute
+    about an axis parallel to gravity (decided exactly on the chain's data).
+    """
+    if not chain.joints:
+        return False, False
+    joint = chain.joints[0]
+    if joint.kind == "prismatic":
+        return True, True
+    axis = sp.Matrix(joint.rotation) * sp.Matrix(joint.axis)
+    cross = axis.cross(sp.Matrix(chain.gravity))
+    return True, all(sp.simplify(e) == 0 for e in cross)
+
+
+def dynamics_graph(model: RobotModel) -> DynamicsGraph:
+    """The SX graph of a model: its chain graph, or its closed forms converted."""
+    chain = model.dynamics
+    if chain is not None:
+        m_free, g_free = first_joint_free(chain.chain)
+        return DynamicsGraph(
+            q=chain.q,
+            qd=chain.qd,
+            p=chain.p,
+            data=chain.data,
+            data_values=tuple(chain.data_values),
+            M=chain.M,
+            C=chain.C,
+            G=chain.G,
+            m_free_of_q1=m_free,
+            g_free_of_q1=g_free,
+            signal=lambda qd, qdd: chain.inverse_dynamics(qd, qdd, gravity=True),
+        )
+    n = model.n
+    q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+    p = ca.SX.sym("p", len(model.parameters))
+    symbols = dict(zip(model.q, ca.vertsplit(q), strict=True))
+    symbols |= dict(zip(model.qd, ca.vertsplit(qd), strict=True))
+    symbols |= dict(zip(model.parameter_symbols, ca.vertsplit(p), strict=True))
+    exprs = [*model.M, *model.C, *model.G]
+    outputs, data, values = sympy_to_casadi(exprs, symbols)
+    M = ca.reshape(ca.vertcat(*outputs[: n * n]), n, n).T  # sympy is row major
+    C = ca.reshape(ca.vertcat(*outputs[n * n : 2 * n * n]), n, n).T
+    G = ca.vertcat(*outputs[2 * n * n :])
+    # Only the graph's own dependency is used for a closed form (no mechanics is assumed).
+    return DynamicsGraph(q, qd, p, data, tuple(values), M, C, G, False, False, _signal(q, M, C, G))
+
+
+def _signal(q, M, C, G):
+    def signal(qd: ca.SX, qdd: ca.SX) -> ca.SX:
+        return M @ qdd + C @ qd + G
+
+    return signal
+
+
+def is_zero(x: ca.SX) -> bool:
+    """Whether every entry of ``x`` is a structural zero."""
+    return all(x.nz[k].is_zero() for k in range(x.nnz()))
+
+
+class GraphSetup:
+    """The box variables, data and substituted graph of a model over an envelope.
+
+    Parameters
+    ----------
+    model : RobotModel
+    envelope : Envelope, optional
+    """
+
+    def __init__(self, model: RobotModel, envelope: Envelope | None = None) -> None:
+        envelope = Envelope.from_model(model) if envelope is None else envelope
+        graph = dynamics_graph(model)
+        self.model, self.graph, self.n = model, graph, model.n
+        # (SX symbol, name, lo, hi) of every candidate box variable
+        self.candidates: list[tuple[ca.SX, sp.Symbol, float, float]] = []
+        for k, (symbol, joint) in enumerate(zip(model.q, model.joints, strict=True)):
+            lo, hi = envelope.joints[joint.name]
+            self.candidates.append((graph.q[k], symbol, float(lo), float(hi)))
+        fixed, fixed_values = [], []
+        for k, parameter in enumerate(model.parameters):
+            a, b = envelope.parameters[parameter.name]
+            if a == b:
+                fixed.append(graph.p[k])
+                fixed_values.append(_enclosure(sp.Rational(a)))
+            else:
+                lo, hi = ia.const(Fraction(a))[0], ia.const(Fraction(b))[1]
+                name = sp.Symbol(parameter.name, real=True)
+                self.candidates.append((graph.p[k], name, float(lo), float(hi)))
+        self.data = ca.vertcat(graph.data, *fixed)
+        self.enclosures = [_enclosure(v) for v in graph.data_values] + fixed_values
+        first = graph.q[0]
+        self.M = ca.substitute(graph.M, first, 0) if graph.m_free_of_q1 else graph.M
+        self.C = ca.substitute(graph.C, first, 0) if graph.m_free_of_q1 else graph.C
+        self.G = ca.substitute(graph.G, first, 0) if graph.g_free_of_q1 else graph.G
+
+    def tape(
+        self, expr: ca.SX, extra: Sequence[tuple[ca.SX, sp.Symbol, float, float]] = ()
+    ) -> tuple[Tape, tuple[sp.Symbol, ...], np.ndarray, np.ndarray]:
+        """The tape of ``expr`` (flattened column by column) over the variables it depends on.
+
+        ``extra`` are further box variables (the angles of a unit vector).
+        Returns the tape, its variables and their box.
+        """
+        used = [c for c in [*self.candidates, *extra] if ca.depends_on(expr, c[0])]
+        x = ca.vertcat(*(c[0] for c in used)) if used else ca.SX.zeros(0)
+        function = ca.Function("f", [x, self.data], [ca.vec(expr)])
+        names = tuple(c[1] for c in used)
+        tape = Tape.from_casadi(function, names, self.enclosures)
+        lo = np.array([c[2] for c in used], dtype=float)
+        hi = np.array([c[3] for c in used], dtype=float)
+        return tape, names, lo, hi
+
+    def derivatives(self, matrix: ca.SX, wrt: ca.SX) -> list[tuple[int, ca.SX]]:
+        """``(j, d matrix / d wrt_j)`` for the components it is not structurally zero for."""
+        rows, cols = matrix.shape
+        found = []
+        for j in range(wrt.shape[0]):
+            part = ca.reshape(ca.jacobian(ca.vec(matrix), wrt[j]), rows, cols)
+            if not is_zero(part):
+                found.append((j, part))
+        return found
+
+
+def _upper(matrix: ca.SX) -> ca.SX:
+    n = matrix.shape[0]
+    rows, cols = np.triu_indices(n)
+    return ca.vertcat(*(matrix[int(i), int(j)] for i, j in zip(rows, cols, strict=True)))
+
+
+_METHOD = "graph tapes (CasADi), "
+
+
+def _eigen(setup: GraphSetup, name: str, matrix: ca.SX, largest: bool) -> Problem:
+    sign = 1 if largest else -1
+    tape, variables, lo, hi = setup.tape(_upper(sign * matrix))
+    kind = "lambda_max" if largest else "lambda_min"
+    return Problem(
+        name=name,
+        method=f"{_METHOD}branch and bound on {kind}: vertex-linearised Taylor form, "
+        "verified eigenvalues",
+        objective=EigenObjective.from_tape(tape, matrix.shape[0]),
+        variables=variables,
+        lo=lo,
+        hi=hi,
+        transform="identity" if largest else "negate",
+    )
+
+
+def _sphere(k: int, hemisphere: bool):
+    angles = [ca.SX.sym(f"theta{i + 1}") for i in range(k - 1)]
+    vector, sines = [], ca.SX(1)
+    for theta in angles:
+        vector.append(sines * ca.cos(theta))
+        sines = sines * ca.sin(theta)
+    vector.append(sines)
+    ranges = [(0.0, ia.PI_HI)] * len(angles)
+    if angles and not hemisphere:
+        ranges[-1] = (0.0, 2.0 * ia.PI_HI)
+    extra = [
+        (theta, sp.Dummy(f"theta{i + 1}", real=True), a, b)
+        for i, (theta, (a, b)) in enumerate(zip(angles, ranges, strict=True))
+    ]
+    return extra, vector
+
+
+def _unit_combination(
+    setup: GraphSetup, name: str, parts: list[tuple[int, ca.SX]], symmetric: bool, label: str
+) -> Problem:
+    """``sup_{x, |u|=1} ||sum_j u_j A_j(x)||`` (see :mod:`verify.bounds.problem`)."""
+    if not parts:
+        return Problem(name=name, method="every matrix is identically zero", objective=None)
+    full = symmetric and len(parts) >= 2
+    extra, vector = _sphere(len(parts), hemisphere=not full)
+    combination = sum((u * a for u, (_, a) in zip(vector, parts, strict=True)), ca.SX(0))
+    matrix = combination if full else combination.T @ combination
+    tape, variables, lo, hi = setup.tape(_upper(matrix), extra)
+    angle_names = [e[1] for e in extra]
+    nonzero = [j for j, _ in parts]
+
+    def witness(point: np.ndarray) -> dict[str, float]:
+        values = dict(zip(variables, point, strict=True))
+        found = {str(v): float(x) for v, x in values.items() if v not in angle_names}
+        u = unit_vector([float(values.get(theta, 0.0)) for theta in angle_names])
+        for j in range(setup.n):
+            found[f"{label}[{j + 1}]"] = float(u[nonzero.index(j)]) if j in nonzero else 0.0
+        return found
+
+    form = (
+        "lambda_max of the symmetric combination over the sphere"
+        if full
+        else "sqrt of lambda_max of A(u)^T A(u) over the hemisphere"
+    )
+    return Problem(
+        name=name,
+        method=f"{_METHOD}branch and bound on {form}: vertex-linearised Taylor form, "
+        "verified eigenvalues",
+        objective=EigenObjective.from_tape(tape, matrix.shape[0]),
+        variables=variables,
+        lo=lo,
+        hi=hi,
+        transform="identity" if full else "sqrt",
+        witness=witness,
+    )
+
+
+def _symmetric(setup: GraphSetup) -> bool:
+    # A chain's M is assembled symmetric (verify.model.chain); a closed form is checked.
+    return setup.model.dynamics is not None or is_symmetric(setup.model.M)
+
+
+def _symmetric_part(setup: GraphSetup) -> ca.SX:
+    return setup.M if _symmetric(setup) else (setup.M + setup.M.T) / 2
+
+
+def _beta1(setup: GraphSetup) -> Problem:
+    return _eigen(setup, "beta1", _symmetric_part(setup), largest=False)
+
+
+def _beta2(setup: GraphSetup) -> Problem:
+    return _eigen(setup, "beta2", _symmetric_part(setup), largest=True)
+
+
+def _l_m(setup: GraphSetup) -> Problem:
+    parts = setup.derivatives(setup.M, setup.graph.q)
+    return _unit_combination(setup, "l_m", parts, _symmetric(setup), "u")
+
+
+def _linear_in_velocities(model: RobotModel) -> bool:
+    if model.dynamics is not None:
+        return True  # the Christoffel C of a chain is sum_i c_ijk qd_i by construction
+    C, qd = sp.Matrix(model.C), model.qd
+    at_rest = C.xreplace(dict.fromkeys(qd, 0))
+    second = [e.diff(a).diff(b) for e in C for a in qd for b in qd]
+    return is_zero_matrix(at_rest) and all(sympy_is_zero(e) for e in second)
+
+
+def _k_c(setup: GraphSetup) -> Problem:
+    if not _linear_in_velocities(setup.model):
+        raise ComputationError("C is not shown to be linear in the joint velocities")
+    parts = setup.derivatives(setup.C, setup.graph.qd)
+    return _unit_combination(setup, "k_c", parts, False, "v")
+
+
+def _jacobian(setup: GraphSetup) -> ca.SX:
+    columns = [a for _, a in setup.derivatives(setup.G, setup.graph.q)]
+    return ca.horzcat(*columns) if columns else ca.SX.zeros(setup.n, 0)
+
+
+def _g_m(setup: GraphSetup) -> Problem:
+    J = _jacobian(setup)
+    if J.shape[1] == 0:
+        return Problem(name="g_m", method="dG/dq is identically zero", objective=None)
+    base = _eigen(setup, "g_m", J.T @ J, largest=True)
+    return Problem(
+        name="g_m",
+        method=f"sqrt of lambda_max of J^T J, J = dG/dq, by {base.method}",
+        objective=base.objective,
+        variables=base.variables,
+        lo=base.lo,
+        hi=base.hi,
+        transform="sqrt",
+    )
+
+
+def _scalar(setup: GraphSetup, exprs: ca.SX, absolute: bool):
+    tape, variables, lo, hi = setup.tape(exprs)
+    return ScalarObjective.from_tape(tape, absolute=absolute), variables, lo, hi
+
+
+def _g_m_paper(setup: GraphSetup) -> Problem:
+    n = setup.n
+    J = ca.reshape(ca.jacobian(setup.G, setup.graph.q), n, n)
+    entries = [(i, j) for j in range(n) for i in range(n) if not J[i, j].is_zero()]
+    if not entries:
+        return Problem(name="g_m_paper", method="dG/dq is identically zero", objective=None)
+    objective, variables, lo, hi = _scalar(
+        setup, ca.vertcat(*(J[i, j] for i, j in entries)), absolute=True
+    )
+
+    def witness(point: np.ndarray) -> dict[str, float]:
+        found = {str(v): float(x) for v, x in zip(variables, point, strict=True)}
+        k = int(objective.argmax_function(point[None, :])[0])
+        found["i"], found["j"] = float(entries[k][0] + 1), float(entries[k][1] + 1)
+        return found
+
+    return Problem(
+        name="g_m_paper",
+        method=f"n times the largest |dG_i/dq_j| (witness entry i, j), by {_METHOD}"
+        "branch and bound, natural, mean-value and Taylor interval forms",
+        objective=objective,
+        variables=variables,
+        lo=lo,
+        hi=hi,
+        transform="scale",
+        factor=float(n),
+        witness=witness,
+    )
+
+
+def _l_g(setup: GraphSetup) -> Problem:
+    if is_zero(setup.G):
+        return Problem(name="l_g", method="G is identically zero", objective=None)
+    objective, variables, lo, hi = _scalar(setup, ca.dot(setup.G, setup.G), absolute=False)
+    return Problem(
+        name="l_g",
+        method=f"sqrt of sup G^T G, by {_METHOD}branch and bound, natural, mean-value and "
+        "Taylor interval forms",
+        objective=objective,
+        variables=variables,
+        lo=lo,
+        hi=hi,
+        transform="sqrt",
+    )
+
+
+_BUILDERS = {
+    "beta1": _beta1,
+    "beta2": _beta2,
+    "l_m": _l_m,
+    "g_m": _g_m,
+    "g_m_paper": _g_m_paper,
+    "l_g": _l_g,
+    "k_c": _k_c,
+}
+
+
+def constant_problem(name: str, setup: GraphSetup) -> Problem:
+    """The branch-and-bound problem of one constant on the graph tapes of ``setup``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown constant name.
+    ComputationError
+        If the constant cannot be formulated (C not linear in the velocities).
+    """
+    if name not in _BUILDERS:
+        raise ValueError(f"unknown constant {name!r}; known: {', '.join(_BUILDERS)}")
+    return _BUILDERS[name](setup)
