@@ -796,20 +796,21 @@ def case_constants(
             return {"l_d": found}, more
 
         step("l_d", disturbance)
+    along = trj
     if case.model.dynamics is not None:
-        # URDF models: the trajectory constants also need the graph tapes (bounds.uncertified)
-        pending = [n for n in ("l_c", "w_r", "dw_d") if n in names]
-        constants |= {n: bnd.constants.uncertified(n) for n in pending}
-        names -= set(pending)
+        from verify.bounds import graph_trajectory as along  # URDF: on the graph's tapes
     if "l_c" in names:
         step(
             "l_c",
-            lambda: ({"l_c": trj.coriolis_lipschitz(case.model, envelope, tol, budget=budget)}, []),
+            lambda: (
+                {"l_c": along.coriolis_lipschitz(case.model, envelope, tol, budget=budget)},
+                [],
+            ),
         )
     if "w_r" in names:
         step(
             "w_r",
-            lambda: (trj.repetitive_signal_bounds(case.model, traj, envelope, tol, budget), []),
+            lambda: (along.repetitive_signal_bounds(case.model, traj, envelope, tol, budget), []),
         )
     if "dw_d" in names:
         dt = case.scalar("dt", theorem="hrcl")
@@ -817,7 +818,7 @@ def case_constants(
             "dw_d",
             lambda: (
                 {
-                    "dw_d": trj.discretisation_error(
+                    "dw_d": along.discretisation_error(
                         case.model, traj, envelope, dt, tol, budget=budget
                     )
                 },

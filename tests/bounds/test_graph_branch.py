@@ -128,3 +128,36 @@ def test_graph_problem_solved_with_explicit_executor(puma3):
     problem = constant_problem("beta2", GraphSetup(puma3))
     bound = solve(problem, tol=1e-3, executor=_Reversed())
     assert bound.stopped_by == "tolerance"
+
+
+def test_armature_floor_certifies_beta1(puma6):
+    from verify.bounds.graph_problems import armature_floor
+
+    floor = armature_floor(puma6.dynamics.chain)
+    assert floor == pytest.approx(0.170706291657, rel=1e-12) and floor <= 0.170706291657
+    assert armature_floor(load_model("panda.urdf").dynamics.chain) == 0.0  # no rotors given
+    bound = compute_constants(puma6, names=["beta1"], budget=300)["beta1"]
+    assert bound.lower == floor and bound.stopped_by == "budget"
+    assert 0.0 < bound.lower <= bound.estimate <= bound.upper
+
+
+def test_graph_repetitive_signal_agrees_with_sympy():
+    from verify.bounds import graph_trajectory, trajectory
+    from verify.case import load_case
+    from verify.check import envelope_of
+
+    case = load_case("bouakrif-puma560")
+    envelope, _ = envelope_of(case, 1e-3, 10_000)
+    graph = graph_trajectory.repetitive_signal_bounds(
+        case.model, case.trajectory, envelope, 1e-3, 10_000
+    )
+    closed = trajectory.repetitive_signal_bounds(
+        case.model, case.trajectory, envelope, 1e-3, 10_000
+    )
+    assert graph.keys() == closed.keys()
+    for name, a in graph.items():
+        b = closed[name]
+        slack = 1e-12 * max(abs(b.upper), 1.0)
+        assert a.certified and a.stopped_by == "tolerance", name
+        assert a.lower <= b.upper and b.lower <= a.upper, name
+        assert a.lower - slack <= b.estimate <= a.upper + slack, name

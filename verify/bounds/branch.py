@@ -270,6 +270,8 @@ def maximize(
     progress: Callable[[float, float], None] | None = None,
     seed: int = 0,
     executor: Executor | None = None,
+    search: bool = True,
+    cap: float = math.inf,
 ) -> Maximum:
     """Certified bracket of the supremum of ``objective`` over the box ``[lo, hi]``.
 
@@ -292,6 +294,13 @@ def maximize(
     executor : Executor, optional
         Runs the batches of boxes (default :class:`~verify.bounds.executor.SerialExecutor`);
         the result does not depend on it.
+    search : bool
+        Run the sampling and local optimisation of step 1; without it the first
+        lower bound comes from the centres of the starting grid (for an
+        objective whose point values cost as much as its box bounds).
+    cap : float
+        A certified upper bound of the supremum known beforehand (from the
+        structure of the problem): every box bound is lowered to it.
 
     Returns
     -------
@@ -305,12 +314,13 @@ def maximize(
     best = _Best(d)
     with np.errstate(all="ignore"):
         if d:
-            _local_search(objective, lo, hi, best, np.random.default_rng(seed))
+            if search:
+                _local_search(objective, lo, hi, best, np.random.default_rng(seed))
             box_lo, box_hi = _grid(lo, hi)
         else:
             box_lo, box_hi = lo[None, :], hi[None, :]
         executor = SerialExecutor() if executor is None else executor
-        return _branch(objective, box_lo, box_hi, best, tol, budget, progress, executor)
+        return _branch(objective, box_lo, box_hi, best, tol, budget, progress, executor, cap)
 
 
 def _branch(
@@ -322,11 +332,12 @@ def _branch(
     budget: int,
     progress: Callable[[float, float], None] | None,
     executor: Executor,
+    cap: float,
 ) -> Maximum:
     bounds = _bound_all(objective, box_lo, box_hi, executor)
     c = 0.5 * box_lo + 0.5 * box_hi
     best.offer(c, bounds.lower, bounds.value)
-    upper, sensitivity = _no_nan(bounds.upper), bounds.sensitivity
+    upper, sensitivity = np.fmin(_no_nan(bounds.upper), cap), bounds.sensitivity
     resolved = -math.inf
     boxes = box_lo.shape[0]
     iterations = 0
@@ -373,7 +384,7 @@ def _branch(
         best.offer(0.5 * child_lo + 0.5 * child_hi, child.lower, child.value)
         box_lo = np.vstack([box_lo[waiting], child_lo])
         box_hi = np.vstack([box_hi[waiting], child_hi])
-        upper = np.concatenate([upper[waiting], _no_nan(child.upper)])
+        upper = np.concatenate([upper[waiting], np.fmin(_no_nan(child.upper), cap)])
         sensitivity = np.vstack([sensitivity[waiting], child.sensitivity])
         boxes += child_lo.shape[0]
         iterations += 1

@@ -55,10 +55,11 @@ disc.
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import combinations
 
 import casadi as ca
 import numpy as np
@@ -76,14 +77,17 @@ from verify.model.symbolic import RobotModel
 __all__ = [
     "DynamicsGraph",
     "GraphSetup",
+    "armature_floor",
     "constant_problem",
     "dynamics_graph",
+    "enclosure",
     "first_joint_free",
     "sympy_to_casadi",
+    "upper_triangle",
 ]
 
 
-def _enclosure(value: sp.Expr) -> tuple[float, float]:
+def enclosure(value: sp.Expr) -> tuple[float, float]:
     """Outward float enclosure of an exact constant (a rational, or sqrt(2)/2, pi, ...)."""
     if isinstance(value, sp.Rational):
         return ia.const(Fraction(int(value.p), int(value.q)))
@@ -241,12 +245,12 @@ def dynamics_graph(model: RobotModel) -> DynamicsGraph:
     C = ca.reshape(ca.vertcat(*outputs[n * n : 2 * n * n]), n, n).T
     G = ca.vertcat(*outputs[2 * n * n :])
     # Only the graph's own dependency is used for a closed form (no mechanics is assumed).
-    return DynamicsGraph(q, qd, p, data, tuple(values), M, C, G, False, False, _signal(q, M, C, G))
+    return DynamicsGraph(q, qd, p, data, tuple(values), M, C, G, False, False, _signal(qd, M, C, G))
 
 
-def _signal(q, M, C, G):
+def _signal(velocity: ca.SX, M: ca.SX, C: ca.SX, G: ca.SX):
     def signal(qd: ca.SX, qdd: ca.SX) -> ca.SX:
-        return M @ qdd + C @ qd + G
+        return M @ qdd + ca.substitute(C, velocity, qd) @ qd + G
 
     return signal
 
@@ -279,31 +283,37 @@ class GraphSetup:
             a, b = envelope.parameters[parameter.name]
             if a == b:
                 fixed.append(graph.p[k])
-                fixed_values.append(_enclosure(sp.Rational(a)))
+                fixed_values.append(enclosure(sp.Rational(a)))
             else:
                 lo, hi = ia.const(Fraction(a))[0], ia.const(Fraction(b))[1]
                 name = sp.Symbol(parameter.name, real=True)
                 self.candidates.append((graph.p[k], name, float(lo), float(hi)))
         self.data = ca.vertcat(graph.data, *fixed)
-        self.enclosures = [_enclosure(v) for v in graph.data_values] + fixed_values
+        self.enclosures = [enclosure(v) for v in graph.data_values] + fixed_values
         first = graph.q[0]
         self.M = ca.substitute(graph.M, first, 0) if graph.m_free_of_q1 else graph.M
         self.C = ca.substitute(graph.C, first, 0) if graph.m_free_of_q1 else graph.C
         self.G = ca.substitute(graph.G, first, 0) if graph.g_free_of_q1 else graph.G
 
     def tape(
-        self, expr: ca.SX, extra: Sequence[tuple[ca.SX, sp.Symbol, float, float]] = ()
+        self,
+        expr: ca.SX,
+        extra: Sequence[tuple[ca.SX, sp.Symbol, float, float]] = (),
+        data: tuple[ca.SX, list[tuple[float, float]]] | None = None,
     ) -> tuple[Tape, tuple[sp.Symbol, ...], np.ndarray, np.ndarray]:
         """The tape of ``expr`` (flattened column by column) over the variables it depends on.
 
-        ``extra`` are further box variables (the angles of a unit vector).
-        Returns the tape, its variables and their box.
+        ``extra`` are further box variables (the angles of a unit vector, the
+        time), ``data`` the data inputs and their enclosures when ``expr`` has
+        more than the model's (a trajectory's constants).  Returns the tape,
+        its variables and their box.
         """
+        inputs, enclosures = (self.data, self.enclosures) if data is None else data
         used = [c for c in [*self.candidates, *extra] if ca.depends_on(expr, c[0])]
         x = ca.vertcat(*(c[0] for c in used)) if used else ca.SX.zeros(0)
-        function = ca.Function("f", [x, self.data], [ca.vec(expr)])
+        function = ca.Function("f", [x, inputs], [ca.vec(expr)])
         names = tuple(c[1] for c in used)
-        tape = Tape.from_casadi(function, names, self.enclosures)
+        tape = Tape.from_casadi(function, names, enclosures)
         lo = np.array([c[2] for c in used], dtype=float)
         hi = np.array([c[3] for c in used], dtype=float)
         return tape, names, lo, hi
@@ -319,7 +329,8 @@ class GraphSetup:
         return found
 
 
-def _upper(matrix: ca.SX) -> ca.SX:
+def upper_triangle(matrix: ca.SX) -> ca.SX:
+    """The upper triangle of a square SX matrix, row by row (``numpy.triu_indices``)."""
     n = matrix.shape[0]
     rows, cols = np.triu_indices(n)
     return ca.vertcat(*(matrix[int(i), int(j)] for i, j in zip(rows, cols, strict=True)))
@@ -327,16 +338,20 @@ def _upper(matrix: ca.SX) -> ca.SX:
 
 _METHOD = "graph tapes (CasADi), "
 
+JET_ORDER = 2
+"""Derivative order of the box jets: 2 uses the Taylor form (Hessian jets) besides the
+mean-value form, 1 the mean-value form alone (see the measurements above)."""
+
 
 def _eigen(setup: GraphSetup, name: str, matrix: ca.SX, largest: bool) -> Problem:
     sign = 1 if largest else -1
-    tape, variables, lo, hi = setup.tape(_upper(sign * matrix))
+    tape, variables, lo, hi = setup.tape(upper_triangle(sign * matrix))
     kind = "lambda_max" if largest else "lambda_min"
     return Problem(
         name=name,
         method=f"{_METHOD}branch and bound on {kind}: vertex-linearised Taylor form, "
         "verified eigenvalues",
-        objective=EigenObjective.from_tape(tape, matrix.shape[0]),
+        objective=EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER),
         variables=variables,
         lo=lo,
         hi=hi,
@@ -371,7 +386,7 @@ def _unit_combination(
     extra, vector = _sphere(len(parts), hemisphere=not full)
     combination = sum((u * a for u, (_, a) in zip(vector, parts, strict=True)), ca.SX(0))
     matrix = combination if full else combination.T @ combination
-    tape, variables, lo, hi = setup.tape(_upper(matrix), extra)
+    tape, variables, lo, hi = setup.tape(upper_triangle(matrix), extra)
     angle_names = [e[1] for e in extra]
     nonzero = [j for j, _ in parts]
 
@@ -392,7 +407,7 @@ def _unit_combination(
         name=name,
         method=f"{_METHOD}branch and bound on {form}: vertex-linearised Taylor form, "
         "verified eigenvalues",
-        objective=EigenObjective.from_tape(tape, matrix.shape[0]),
+        objective=EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER),
         variables=variables,
         lo=lo,
         hi=hi,
@@ -410,8 +425,58 @@ def _symmetric_part(setup: GraphSetup) -> ca.SX:
     return setup.M if _symmetric(setup) else (setup.M + setup.M.T) / 2
 
 
+def _principal_minors(a: sp.Matrix) -> list[sp.Expr]:
+    n = a.shape[0]
+    subsets = [s for k in range(1, n + 1) for s in combinations(range(n), k)]
+    return [a.extract(list(s), list(s)).det() for s in subsets]
+
+
+def armature_floor(chain) -> float | None:
+    """A certified lower bound of ``lambda_min(M(q))`` for every q, or None.
+
+    ``M(q) = diag(armature) + sum_b J_b(q)^T Phi_b J_b(q)`` (the kinetic energy
+    of the bodies plus the rotors), so ``M(q) - diag(armature)`` is positive
+    semidefinite as soon as every body's spatial inertia ``Phi_b`` is, i.e. its
+    mass is positive and its inertia about the centre of mass ``I_c = I_O -
+    (|h|^2 1 - h h^T) / m`` positive semidefinite (all principal minors
+    ``>= 0``, proved by their interval enclosures); then ``lambda_min(M) >=
+    min_i armature_i`` by Weyl.  None when a body has interval parameters or
+    is not proved physical.
+    """
+    minors = []
+    for joint in chain.joints:
+        body = joint.body
+        values = [body.mass, *body.first_moment, *body.inertia, joint.armature]
+        if any(sp.sympify(v).free_symbols for v in values):
+            return None
+        m, h = sp.sympify(body.mass), sp.Matrix(body.first_moment)
+        if m == 0:
+            if any(e != 0 for e in h):
+                return None
+            minors += _principal_minors(sp.Matrix(body.inertia))
+            continue
+        minors.append(m)
+        shift = ((h.T * h)[0, 0] * sp.eye(3) - h * h.T) / m
+        minors += _principal_minors(sp.Matrix(body.inertia) - shift)
+    if minors:
+        low = Tape(minors, []).enclose(np.zeros((1, 0)), np.zeros((1, 0))).value[0]
+        if not bool(np.all(low >= 0.0)):
+            return None
+    return min(enclosure(sp.sympify(j.armature))[0] for j in chain.joints)
+
+
 def _beta1(setup: GraphSetup) -> Problem:
-    return _eigen(setup, "beta1", _symmetric_part(setup), largest=False)
+    problem = _eigen(setup, "beta1", _symmetric_part(setup), largest=False)
+    chain = setup.model.dynamics
+    floor = None if chain is None else armature_floor(chain.chain)
+    if floor is None or not floor > 0.0:
+        return problem
+    return dataclasses.replace(
+        problem,
+        method=f"{problem.method}; lambda_min(M) >= min armature = {floor:.6g} (bodies "
+        "proved physical: M - diag(armature) is positive semidefinite)",
+        cap=-floor,
+    )
 
 
 def _beta2(setup: GraphSetup) -> Problem:
@@ -462,7 +527,7 @@ def _g_m(setup: GraphSetup) -> Problem:
 
 def _scalar(setup: GraphSetup, exprs: ca.SX, absolute: bool):
     tape, variables, lo, hi = setup.tape(exprs)
-    return ScalarObjective.from_tape(tape, absolute=absolute), variables, lo, hi
+    return ScalarObjective.from_tape(tape, absolute, JET_ORDER), variables, lo, hi
 
 
 def _g_m_paper(setup: GraphSetup) -> Problem:

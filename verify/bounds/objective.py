@@ -102,8 +102,13 @@ def _linear_range(r: np.ndarray, slope: np.ndarray) -> np.ndarray:
     return _sum((terms, terms))[1]
 
 
-def _taylor_term(r: np.ndarray, hessian: ia.Interval) -> ia.Interval:
-    """Enclosure of ``sum_{j<=k} w_jk [t_j t_k] f_jk''(X)`` (module docstring), (N, K)."""
+def _taylor_term(r: np.ndarray, hessian: ia.Interval | None, k: int) -> ia.Interval:
+    """Enclosure of ``sum_{j<=k} w_jk [t_j t_k] f_jk''(X)`` (module docstring), (N, K).
+
+    Unbounded without a Hessian (an objective of ``order`` 1: mean-value form only).
+    """
+    if hessian is None:
+        return np.full((r.shape[0], k), -np.inf), np.full((r.shape[0], k), np.inf)
     j, k = hessian_pairs(r.shape[1])
     rr = ia.up(r[:, j] * r[:, k])
     diagonal = j == k
@@ -126,7 +131,7 @@ def _expansions(r: np.ndarray, at_centre: Jets, over_box: Jets):
     """Mean-value spread and Taylor terms shared by both objectives."""
     mean_value = _linear_range(r, ia.mag(over_box.gradient))
     linear = _linear_range(r, ia.mag(at_centre.gradient))
-    quadratic = _taylor_term(r, over_box.hessian)
+    quadratic = _taylor_term(r, over_box.hessian, over_box.value[0].shape[1])
     return mean_value, linear, quadratic
 
 
@@ -146,13 +151,18 @@ class ScalarObjective:
     def __init__(self, exprs, variables, absolute: bool = False) -> None:
         self.tape = Tape(exprs, variables)
         self.absolute = absolute
+        self.order = 2
 
     @classmethod
-    def from_tape(cls, tape: Tape, absolute: bool = False) -> ScalarObjective:
-        """The objective of the outputs of a compiled tape (e.g. of a CasADi graph)."""
+    def from_tape(cls, tape: Tape, absolute: bool = False, order: int = 2) -> ScalarObjective:
+        """The objective of the outputs of a compiled tape (e.g. of a CasADi graph).
+
+        ``order`` 1 drops the Taylor form (no Hessian jets): cheaper boxes, wider bounds.
+        """
         objective = cls.__new__(cls)
         objective.tape = tape
         objective.absolute = absolute
+        objective.order = order
         return objective
 
     @property
@@ -169,7 +179,7 @@ class ScalarObjective:
         """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
         c, r = centre_radius(lo, hi)
         at_centre = self.tape.enclose(c, c, order=1)
-        over_box = self.tape.enclose(lo, hi, order=2)
+        over_box = self.tape.enclose(lo, hi, order=self.order)
         mean_value, linear, quadratic = _expansions(r, at_centre, over_box)
         f_c = at_centre.value
         enclosure = ia.intersect(
@@ -226,23 +236,28 @@ class EigenObjective:
     def __init__(self, matrix: sp.MatrixBase, variables, vertex_limit: int = 4) -> None:
         rows, cols = np.triu_indices(matrix.shape[0])
         tape = Tape([matrix[i, j] for i, j in zip(rows, cols, strict=True)], variables)
-        self._setup(tape, matrix.shape[0], vertex_limit)
+        self._setup(tape, matrix.shape[0], vertex_limit, 2)
 
-    def _setup(self, tape: Tape, n: int, vertex_limit: int) -> None:
+    def _setup(self, tape: Tape, n: int, vertex_limit: int, order: int) -> None:
+        self.order = order
+        self.shift_steps = 0
         self.n = n
         self.tape = tape
         self.m = min(vertex_limit, self.tape.dim)
         self._signs = np.array(list(product((-1.0, 1.0), repeat=self.m))).reshape(2**self.m, self.m)
 
     @classmethod
-    def from_tape(cls, tape: Tape, n: int, vertex_limit: int = 4) -> EigenObjective:
-        """The objective of a tape whose outputs are the upper triangle of ``S``, row by row."""
+    def from_tape(cls, tape: Tape, n: int, vertex_limit: int = 4, order: int = 2) -> EigenObjective:
+        """The objective of a tape whose outputs are the upper triangle of ``S``, row by row.
+
+        ``order`` 1 drops the Taylor remainder (no Hessian jets): cheaper boxes, wider bounds.
+        """
         if tape.n_outputs != n * (n + 1) // 2:
             raise ValueError(
                 f"a tape of {tape.n_outputs} outputs is no upper triangle of {n} x {n}"
             )
         objective = cls.__new__(cls)
-        objective._setup(tape, n, vertex_limit)
+        objective._setup(tape, n, vertex_limit, order)
         return objective
 
     @property
@@ -258,8 +273,8 @@ class EigenObjective:
         n_boxes, d = lo.shape
         c, r = centre_radius(lo, hi)
         at_centre = self.tape.enclose(c, c, order=1)
-        over_box = self.tape.enclose(lo, hi, order=2)
-        quadratic = _taylor_term(r, over_box.hessian)
+        over_box = self.tape.enclose(lo, hi, order=self.order)
+        quadratic = _taylor_term(r, over_box.hessian, over_box.value[0].shape[1])
         a0 = ia.mid(at_centre.value)  # (N, K)
         b = ia.mid(at_centre.gradient)  # (N, K, d)
         qm = ia.mid(quadratic)
@@ -283,9 +298,46 @@ class EigenObjective:
         natural = spectral.gershgorin_upper(self._matrix(over_box.value))
         upper = np.fmin(_finite(centred, np.inf), _finite(natural, np.inf))
         lower, value = self._centre_values(at_centre.value)
+        if self.shift_steps:
+            mean_value = _linear_range(r, ia.mag(over_box.gradient))
+            linear = _linear_range(r, ia.mag(at_centre.gradient))
+            f_c = at_centre.value
+            entries = ia.intersect(
+                over_box.value, (ia.down(f_c[0] - mean_value), ia.up(f_c[1] + mean_value))
+            )
+            taylor = ia.add((ia.down(f_c[0] - linear), ia.up(f_c[1] + linear)), quadratic)
+            entries = ia.intersect(entries, ia.sanitize(taylor))
+            upper = self._shifted(self._matrix(entries), lower, upper)
         slope = ia.mag(over_box.gradient)
         sensitivity = _finite(np.sqrt((slope * slope).sum(axis=1)), np.inf)
         return BoxBounds(upper=upper, lower=lower, value=value, sensitivity=sensitivity)
+
+    def _shifted(self, matrix: ia.Interval, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """``upper`` lowered by bisection on ``mu``: ``mu I - S`` proved positive definite.
+
+        For every symmetric member of the entrywise enclosure ``matrix`` of
+        ``S(X)``, a positive definite ``mu I - S`` means ``lambda_max(S) < mu``
+        (interval LDL^T, :func:`verify.bounds.spectral.is_positive_definite`).
+        The test is invariant under the scaling of the rows and columns that
+        Weyl's norm bound is not: a wide entry of a large diagonal block does
+        not blur the smallest eigenvalue, which the vertex form's remainder
+        norm does.
+        """
+        finite = np.isfinite(lower) & np.isfinite(upper)
+        low = np.where(finite, lower, 0.0)
+        high = np.where(finite, upper, 0.0)
+        best = upper.copy()
+        eye = np.arange(self.n)
+        for _ in range(self.shift_steps):
+            mu = 0.5 * low + 0.5 * high
+            shifted_lo, shifted_hi = -matrix[1], -matrix[0]
+            shifted_lo[:, eye, eye] = ia.down(mu[:, None] - matrix[1][:, eye, eye])
+            shifted_hi[:, eye, eye] = ia.up(mu[:, None] - matrix[0][:, eye, eye])
+            proved = finite & spectral.is_positive_definite((shifted_lo, shifted_hi))
+            best = np.where(proved, np.fmin(best, mu), best)
+            high = np.where(proved, mu, high)
+            low = np.where(proved, low, mu)
+        return best
 
     def _vertex_bound(self, base: ia.Interval, b, r, chosen) -> np.ndarray:
         n_boxes = base[0].shape[0]

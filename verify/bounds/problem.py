@@ -135,6 +135,12 @@ class Problem:
         What the guards are, for the reason of an infinite bound (``"G"``).
     guard_box : mapping of sympy.Symbol to (float, float)
         Ranges of the guards' symbols.
+    search : bool
+        Start with sampling and local optimisation (see
+        :func:`verify.bounds.branch.maximize`).
+    cap : float
+        A certified upper bound of the supremum known from the structure of
+        the problem (e.g. ``-min armature`` for ``-lambda_min(M)``).
     """
 
     name: str
@@ -149,6 +155,8 @@ class Problem:
     guards: tuple[sp.Expr, ...] = ()
     guard_label: str = ""
     guard_box: Box = field(default_factory=dict)
+    search: bool = True
+    cap: float = math.inf
 
     def tolerance(self, tol: float) -> float:
         """Tolerance for the supremum that gives relative gap ``tol`` on the constant."""
@@ -239,6 +247,8 @@ def solve(
         budget=budget,
         progress=report,
         executor=executor,
+        search=problem.search,
+        cap=problem.cap,
     )
     lower, upper, estimate = problem.bracket(m)
     witness = (problem.witness or problem.point_witness)(m.point)
