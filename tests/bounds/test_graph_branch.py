@@ -17,6 +17,7 @@ import pickle
 
 import numpy as np
 import pytest
+import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -161,3 +162,37 @@ def test_graph_repetitive_signal_agrees_with_sympy():
         assert a.certified and a.stopped_by == "tolerance", name
         assert a.lower <= b.upper and b.lower <= a.upper, name
         assert a.lower - slack <= b.estimate <= a.upper + slack, name
+
+
+_X, _Y = sp.symbols("x y", real=True)
+_LEAVES = st.sampled_from([_X, _Y, sp.pi, sp.Rational(7, 10), sp.Rational(-13, 3), sp.Integer(2)])
+_EXPRS = st.recursive(
+    _LEAVES,
+    lambda inner: st.one_of(
+        st.tuples(inner, inner).map(lambda ab: ab[0] + ab[1]),
+        st.tuples(inner, inner).map(lambda ab: ab[0] * ab[1]),
+        st.tuples(inner, st.integers(2, 3)).map(lambda ab: ab[0] ** ab[1]),
+        inner.map(sp.sin),
+        inner.map(sp.cos),
+    ),
+    max_leaves=8,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_EXPRS, st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
+def test_converted_expressions_enclose_their_values(expr, x, y):
+    """sympy -> SX -> tape: the point enclosure holds the exact value (40 digits)."""
+    import casadi as ca
+
+    from verify.bounds.compile import Tape
+    from verify.bounds.graph_problems import enclosure, sympy_to_casadi
+
+    sx, sy = ca.SX.sym("x"), ca.SX.sym("y")
+    (out,), data, values = sympy_to_casadi([expr], {_X: sx, _Y: sy})
+    function = ca.Function("f", [ca.vertcat(sx, sy), data], [out])
+    tape = Tape.from_casadi(function, [_X, _Y], [enclosure(v) for v in values])
+    point = np.array([[x, y]])
+    lo, hi = tape.enclose(point, point).value
+    exact = float(sp.N(expr.xreplace({_X: sp.Float(x, 60), _Y: sp.Float(y, 60)}), 40))
+    assert lo[0, 0] <= exact <= hi[0, 0]

@@ -35,10 +35,26 @@ moves every body rigidly, which leaves the kinetic energy unchanged, so
 parallel to gravity (the potential is invariant under rotations about the
 vertical), which :func:`first_joint_free` decides exactly from the chain's
 data.  So ``q1 = 0`` is substituted before the tapes are built, and
-``dM/dq1 = 0`` drops out of the unit vector of ``l_m`` (one angle fewer).
-For the six-joint PUMA this takes beta1, beta2 from 6 to 5 variables, g_m,
-l_g likewise, and l_m from 6 + 5 to 5 + 4 (measured gains: see the table in
-:func:`constant_problem`'s notes and the issue-14 report).
+``dM/dq1 = 0`` drops out of the unit vector of ``l_m`` (one angle fewer):
+for the six-joint PUMA beta1, beta2 range over 5 joints instead of 6, g_m
+and l_g over 4 (q6 does not enter G either, by the graph's own dependency),
+l_m over 5 joints and 4 angles instead of 6 and 5.  The one-box brackets
+before this (natural enclosures over all six joints) were beta2 <= 836,
+l_g <= 291.5, g_m <= 680; with q1 substituted and branch and bound, l_g
+and g_m reach 1e-3 in 3,328 and 4,856 boxes.
+
+*Structure of M.*  ``M(q) - diag(armature)`` is positive semidefinite when
+every body is physical (:func:`armature_floor`), so ``lambda_min(M) >= min
+armature``: a cap on the branch and bound of beta1.  On the six-joint PUMA
+the branch and bound alone still had ``beta1 >= -8.47`` after 23,552 boxes
+(Weyl's remainder norm, dominated by the wide shoulder entries of M, blurs
+the small wrist eigenvalue); with the cap ``beta1 in [0.170706, 0.171343]``
+(gap 3.7e-3), which the remainder of the search cannot close at that rate.
+
+*Positive-definite shift.*  Eigenvalue boxes also get ``lambda_max(S(X)) <
+mu`` from an interval LDL^T proof that ``mu I - S(X)`` is positive definite,
+``mu`` by bisection (:data:`SHIFT_STEPS`); it respects the scaling of M's
+rows that the norm bound ignores.
 
 *Splitting by width contribution.*  The branch and bound bisects the
 variable of largest ``width * |d phi / dx_j|`` over the box (the jets'
@@ -51,6 +67,16 @@ the box centre and evaluates verified eigenvalues of the midpoint-plus-step
 matrices (Weyl's inequality for the remainder), so for fixed ``q`` (a box of
 width 0) the bound is the verified ``lambda_max`` itself, not a Gershgorin
 disc.
+
+*Taylor against mean-value form.*  :data:`JET_ORDER` 1 drops the Hessian
+jets: on the PUMA-6 at equal boxes beta2's bound was the same within 1.2 %
+in 55 % of the time, but g_m no longer reached 1e-3 in 4,000 boxes (gap
+5.2e-3 against 8.7e-4).  Budgets count boxes, so order 2 is the default.
+
+What bounds the rest: l_m and k_c range over 9 and 10 variables (joints and
+the angles of the unit vector) and their tapes carry the derivatives of M
+(the combination of the ``C_j`` for k_c); at about 100 boxes a second they
+do not get below relative gaps of order 1 within budgets of 10^4 boxes.
 """
 
 from __future__ import annotations
@@ -338,6 +364,12 @@ def upper_triangle(matrix: ca.SX) -> ca.SX:
 
 _METHOD = "graph tapes (CasADi), "
 
+SHIFT_STEPS = 12
+"""Bisection steps of the positive-definite shift bound of eigenvalue boxes
+(:meth:`verify.bounds.objective.EigenObjective._shifted`); measured on the six-joint
+PUMA at 7,168 boxes: beta2 <= 17.26 with it against 23.03 without (+17 % time), g_m
+reaches 1e-3 in 3,864 boxes against 4,856."""
+
 JET_ORDER = 2
 """Derivative order of the box jets: 2 uses the Taylor form (Hessian jets) besides the
 mean-value form, 1 the mean-value form alone (see the measurements above)."""
@@ -347,11 +379,13 @@ def _eigen(setup: GraphSetup, name: str, matrix: ca.SX, largest: bool) -> Proble
     sign = 1 if largest else -1
     tape, variables, lo, hi = setup.tape(upper_triangle(sign * matrix))
     kind = "lambda_max" if largest else "lambda_min"
+    objective = EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER)
+    objective.shift_steps = SHIFT_STEPS
     return Problem(
         name=name,
         method=f"{_METHOD}branch and bound on {kind}: vertex-linearised Taylor form, "
-        "verified eigenvalues",
-        objective=EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER),
+        "verified eigenvalues, positive-definite shift",
+        objective=objective,
         variables=variables,
         lo=lo,
         hi=hi,
@@ -387,6 +421,8 @@ def _unit_combination(
     combination = sum((u * a for u, (_, a) in zip(vector, parts, strict=True)), ca.SX(0))
     matrix = combination if full else combination.T @ combination
     tape, variables, lo, hi = setup.tape(upper_triangle(matrix), extra)
+    objective = EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER)
+    objective.shift_steps = SHIFT_STEPS
     angle_names = [e[1] for e in extra]
     nonzero = [j for j, _ in parts]
 
@@ -406,8 +442,8 @@ def _unit_combination(
     return Problem(
         name=name,
         method=f"{_METHOD}branch and bound on {form}: vertex-linearised Taylor form, "
-        "verified eigenvalues",
-        objective=EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER),
+        "verified eigenvalues, positive-definite shift",
+        objective=objective,
         variables=variables,
         lo=lo,
         hi=hi,
