@@ -221,15 +221,16 @@ def test_dynamics_command_json(capsys):
     assert main(["dynamics", "ur5.urdf", "--q", "1,2"]) == 2
 
 
-def test_bounds_of_urdf_model_are_coarse_and_flagged(capsys):
-    """Without a branch and bound over the graph tapes, the brackets are wide and say so."""
+def test_bounds_of_urdf_model_stopped_by_budget_say_so(capsys):
+    """A branch and bound on the graph tapes cut short by its budget is flagged, not hidden."""
     import json
 
-    assert main(["bounds", "ur5.urdf", "--json"]) == 0
+    assert main(["bounds", "ur5.urdf", "--json", "--budget", "1", "--only", "beta2,l_g"]) == 0
     constants = json.loads(capsys.readouterr().out)["constants"]
-    assert set(constants) == {"beta1", "beta2", "l_m", "g_m", "g_m_paper", "l_g", "k_c"}
+    assert set(constants) == {"beta2", "l_g"}
     for c in constants.values():
-        assert c["stopped_by"] == "budget" and c["method"].startswith("coarse")
+        assert c["stopped_by"] == "budget" and "graph tapes" in c["method"]
+        assert c["gap"] > 1e-3 and c["boxes"] >= 1
         assert c["lower"] <= c["estimate"] <= c["upper"] < float("inf")
 
 
@@ -237,7 +238,8 @@ def test_tayebi_on_the_panda_is_undecided():
     from verify.case import load_case
     from verify.check import check_case
 
-    report = check_case(load_case("tayebi-thm2-panda"))
+    # no rotor inertias in panda.urdf: beta1 has no certified positive lower end
+    report = check_case(load_case("tayebi-thm2-panda"), budget=1)
     assert [t.verdict for t in report.theorems] == ["undecided"]
 
 
