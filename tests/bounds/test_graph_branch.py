@@ -196,3 +196,18 @@ def test_converted_expressions_enclose_their_values(expr, x, y):
     lo, hi = tape.enclose(point, point).value
     exact = float(sp.N(expr.xreplace({_X: sp.Float(x, 60), _Y: sp.Float(y, 60)}), 40))
     assert lo[0, 0] <= exact <= hi[0, 0]
+
+
+def test_graph_discretisation_error_agrees_with_sympy():
+    from verify.bounds import graph_trajectory, trajectory
+    from verify.case import load_case
+    from verify.check import envelope_of
+
+    case = load_case("bouakrif-puma560")
+    envelope, _ = envelope_of(case, 1e-3, 10_000)
+    args = (case.model, case.trajectory, envelope, 0.01, 1e-3)
+    graph = graph_trajectory.discretisation_error(*args, budget=10_000)
+    closed = trajectory.discretisation_error(*args, budget=10_000)
+    assert graph.certified and closed.certified
+    assert 0.0 < graph.lower <= graph.upper and 0.0 < closed.lower <= closed.upper
+    assert graph.lower <= closed.upper and closed.lower <= graph.upper
