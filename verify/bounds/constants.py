@@ -35,9 +35,7 @@ cancels to 0 and ``sqrt(q)**2`` simplifies to ``q``.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import math
 import time
 from collections.abc import Sequence
 from fractions import Fraction
@@ -49,7 +47,7 @@ import sympy as sp
 from verify.bounds import cached
 from verify.bounds import interval as ia
 from verify.bounds.envelope import Envelope
-from verify.bounds.executor import Executor, SerialExecutor
+from verify.bounds.executor import Executor
 from verify.bounds.problem import (
     DEFAULT_BUDGET,
     Problem,
@@ -257,10 +255,13 @@ def _compute(
     tol: float,
     budget: int,
     progress: ProgressCallback | None,
+    executor: Executor | None = None,
 ) -> Bound:
     start = time.perf_counter()
     problem = constant_problem(name, model, envelope)
-    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+    return solve(
+        problem, tol=tol, budget=budget, progress=progress, started=start, executor=executor
+    )
 
 
 def model_parts(
@@ -288,11 +289,13 @@ def _kept(
     tol: float,
     budget: int,
     progress: ProgressCallback | None,
+    executor: Executor | None,
 ) -> Bound:
     parts = model_parts(model, envelope, tol, budget)
     step = None if parts is None else {**parts, "step": name}
     bounds, _ = cached.cached_steps(
-        step, lambda: ({name: _compute(name, model, envelope, tol, budget, progress)}, [])
+        step,
+        lambda: ({name: _compute(name, model, envelope, tol, budget, progress, executor)}, []),
     )
     return bounds[name]
 
@@ -407,47 +410,6 @@ def l_g(
     return _compute("l_g", model, envelope, tol, budget, progress)
 
 
-class _Missing(Exception):
-    """Raised inside a cache lookup to learn that a step is not kept (nothing is written)."""
-
-
-def _missing() -> cached.Payload:
-    raise _Missing
-
-
-def _remote(task: tuple[str, RobotModel, Envelope, float, int]) -> Bound:
-    """One constant, computed where the executor runs it (module-level: picklable)."""
-    name, model, envelope, tol, budget = task
-    return _compute(name, model, envelope, tol, budget, None)
-
-
-def _distributed(
-    names: Sequence[str],
-    model: RobotModel,
-    envelope: Envelope,
-    tol: float,
-    budget: int,
-    progress: ProgressCallback | None,
-    executor: Executor,
-) -> dict[str, Bound]:
-    """The constants as independent tasks of ``executor``; kept ones are read, not recomputed."""
-    parts = model_parts(model, envelope, tol, budget)
-    steps = {}
-    found: dict[str, Bound] = {}
-    for name in names:
-        steps[name] = None if parts is None else {**parts, "step": name}
-        with contextlib.suppress(_Missing):
-            found[name] = cached.cached_steps(steps[name], _missing)[0][name]
-    pending = [n for n in names if n not in found]
-    results = executor.map(_remote, [(n, model, envelope, tol, budget) for n in pending])
-    for name, bound in zip(pending, results, strict=True):
-        payload = ({name: bound}, [])
-        found[name] = cached.cached_steps(steps[name], lambda p=payload: p)[0][name]
-        if progress is not None:
-            progress(name, 1.0, bound.gap)
-    return {name: found[name] for name in names}
-
-
 def compute_constants(
     model: RobotModel,
     envelope: Envelope | None = None,
@@ -473,20 +435,18 @@ def compute_constants(
         :func:`verify.bounds.problem.solve`).
     progress : callable, optional
         ``progress(name, fraction, gap)``, see
-        :data:`verify.bounds.problem.ProgressCallback`.  With an executor it is
-        called once per constant, as its result arrives.
+        :data:`verify.bounds.problem.ProgressCallback`.
     executor : Executor, optional
-        Where the constants are computed (:mod:`verify.bounds.executor`):
-        each constant of a closed-form model is one independent task, the
-        results are taken in the order of ``names``, so they are the same as
-        serially.  Default (or a SerialExecutor): in this process, one by one.
-        (The coarse brackets of a URDF model are one cheap pass over shared
-        tapes and stay in this process.)
+        Runs the batches of boxes of the branch and bound
+        (:mod:`verify.bounds.executor`; serial by default).  The bounds do not
+        depend on it.
 
     Returns
     -------
     dict of str to Bound
-        Each read from the constants cache when an entry of the same inputs
+        For a model with a CasADi dynamics graph (URDF), computed on the
+        graph's tapes (:mod:`verify.bounds.graph_problems`) and never cached.
+        Otherwise each read from the constants cache when an entry of the same inputs
         exists (``source == "cache"``), else computed and kept there
         (:mod:`verify.bounds.cached`).
 
@@ -511,28 +471,35 @@ def compute_constants(
     budget = int(budget)
     envelope = Envelope.from_model(model) if envelope is None else envelope
     if model.dynamics is not None:
-        from verify.bounds.graph import coarse_constants  # URDF models: the graph's tapes
-
-        return coarse_constants(model, envelope, names)
-    if executor is not None and not isinstance(executor, SerialExecutor):
-        return _distributed(names, model, envelope, tol, budget, progress, executor)
-    return {name: _kept(name, model, envelope, tol, budget, progress) for name in names}
+        return graph_constants(model, envelope, names, tol, budget, progress, executor)
+    return {name: _kept(name, model, envelope, tol, budget, progress, executor) for name in names}
 
 
-def uncertified(name: str) -> Bound:
-    """The unbounded enclosure of a constant of a CasADi-graph (URDF) model.
+def graph_constants(
+    model: RobotModel,
+    envelope: Envelope | None,
+    names: Sequence[str],
+    tol: float,
+    budget: int,
+    progress: ProgressCallback | None = None,
+    executor: Executor | None = None,
+) -> dict[str, Bound]:
+    """The constants of any model by branch and bound on its CasADi graph tapes.
 
-    For the trajectory constants of a case (l_c, w_r, dw_d), whose bounds
-    are computed from sympy closed forms a URDF model does not have: the
-    constant is reported as unknown, never as a number (an infinite end
-    certifies nothing, so the verdicts that need it stay undecided).
+    What :func:`compute_constants` does for URDF models; for a closed-form model
+    its sympy M, C, G are converted to a graph first
+    (:func:`verify.bounds.graph_problems.dynamics_graph`), which the tests use
+    to hold the two engines against each other.
     """
-    return Bound(
-        name,
-        math.nan,
-        -math.inf,
-        math.inf,
-        method="not certified",
-        stopped_by="budget",
-        reason="trajectory constants of URDF models need the graph tapes in the branch and bound",
-    )
+    from verify.bounds import graph_problems
+
+    start = time.perf_counter()
+    setup = graph_problems.GraphSetup(model, envelope)
+    found = {}
+    for name in names:
+        began = start if not found else time.perf_counter()
+        problem = graph_problems.constant_problem(name, setup)
+        found[name] = solve(
+            problem, tol=tol, budget=budget, progress=progress, started=began, executor=executor
+        )
+    return found
