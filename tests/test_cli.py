@@ -167,8 +167,10 @@ def test_every_subcommand_walked_with_an_unwritable_output(capsys, monkeypatch, 
             if not any(a.startswith("/proc") for a in argv):
                 patch.setattr(sys, "stdout", _FullDisk())
             code = main(argv)
-        err = capsys.readouterr().err
+        *stages, err = capsys.readouterr().err.splitlines()
         assert code == 2, name
-        assert err.count("\n") == 1 and err.startswith("verify: error: "), (name, err)
+        assert err.startswith("verify: error: "), (name, err)
         assert "No space left" in err or "/proc" in err, (name, err)
+        # before it, at most the progress lines of the stages that ran (stderr is no terminal)
+        assert not any(line.startswith("verify: error") for line in stages), (name, stages)
     assert list(tmp_path.iterdir()) == []

@@ -82,26 +82,20 @@ def _cmd_theorems(args: argparse.Namespace) -> int:
     return 0
 
 
-class _Progress:
-    """A one-line progress bar on stderr, drawn only for a terminal."""
+def _progress(args: argparse.Namespace):
+    """The command's progress on stderr (:mod:`verify.progress`), silent with ``--quiet``."""
+    from verify.progress import Progress
 
-    def __init__(self) -> None:
-        self.active = sys.stderr.isatty()
-        self.drawn = False
+    return Progress(quiet=getattr(args, "quiet", False))
 
-    def __call__(self, name: str, fraction: float, gap: float) -> None:
-        if not self.active:
-            return
-        filled = int(30 * min(max(fraction, 0.0), 1.0))
-        bar = "#" * filled + "." * (30 - filled)
-        sys.stderr.write(f"\r{name:>12} [{bar}] {100 * fraction:5.1f}%  gap {gap:.2e}")
-        sys.stderr.flush()
-        self.drawn = True
 
-    def close(self) -> None:
-        if self.drawn:
-            sys.stderr.write("\r" + " " * 70 + "\r")
-            sys.stderr.flush()
+def _theorem_constants(case, theorem_id: str, tol: float, progress):
+    """The certified constants one theorem of the case uses, with their progress shown."""
+    from verify.check import case_constants
+    from verify.theorems import get_theorem
+
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    return case_constants(case, set(theorem.constants), tol=_tolerance(tol), progress=progress)[0]
 
 
 def _note_shadowed(name: str, used: Path) -> None:
@@ -186,7 +180,7 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
                 f"unknown constant {unknown[0]!r} (known: {', '.join(known)})",
             )
     budget = args.budget
-    progress = _Progress()
+    progress = _progress(args)
     try:
         if case is None:
             constants = bnd.compute_constants(
@@ -283,7 +277,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     case = _case(args.case)
     _corner_memory(case.model, str(case.model.path))
-    progress = _Progress()
+    progress = _progress(args)
     try:
         report = check_case(case, tol=_tolerance(args.tol), budget=args.budget, progress=progress)
     finally:
@@ -308,19 +302,22 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             "--scheme",
             f"{args.scheme!r} is not a theorem of {case.name} ({', '.join(case.theorems)})",
         )
-    bar = _Progress()
+    progress = _progress(args)
     try:
+        progress.stage(f"simulate {args.scheme or case.theorems[0]}")
         result = simulate(
             case,
             args.iterations,
-            progress=lambda k, total: bar("trial", k / total, 0.0),
+            progress=progress.trials,
             scheme=args.scheme,
             # only the figures use the signals of the trials between the first and the last
             all_signals=bool(args.plots),
         )
+        if args.plots:
+            progress.stage("draw the figures")
+        figures = plot(result, Path(args.plots)) if args.plots else []
     finally:
-        bar.close()
-    figures = plot(result, Path(args.plots)) if args.plots else []
+        progress.close()
     if args.json:
         # written piece by piece: a run of a million trials is not built as one string
         for piece in result.iter_json(indent=2):
@@ -394,15 +391,20 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if target.exists() and not args.force:
         raise InputError("<command line>", "--out", f"{target} exists; --force to overwrite it")
     _corner_memory(case.model, str(case.model.path))
-    result = tune(
-        case,
-        args.theorem,
-        objective=args.objective,
-        margin=args.margin,
-        caps=_caps(args.cap),
-        tol=_tolerance(args.tol),
-        free_lambda_p=args.free_lambda_p,
-    )
+    with _progress(args) as progress:
+        # the constants first, with their bars; tune reuses them
+        constants = _theorem_constants(case, args.theorem, args.tol, progress)
+        progress.stage(f"tune {args.theorem} ({args.objective})")
+        result = tune(
+            case,
+            args.theorem,
+            objective=args.objective,
+            margin=args.margin,
+            caps=_caps(args.cap),
+            tol=_tolerance(args.tol),
+            constants=constants,
+            free_lambda_p=args.free_lambda_p,
+        )
     written = None
     if result.verified:
         try:
@@ -427,9 +429,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 def _cmd_region(args: argparse.Namespace) -> int:
     from verify.atomic import check_writable
     from verify.case import load_case
-    from verify.check import case_constants
     from verify.region import plot_region, region_map
-    from verify.theorems import get_theorem
 
     case = load_case(args.case)
     if args.theorem not in case.theorems:
@@ -439,7 +439,6 @@ def _cmd_region(args: argparse.Namespace) -> int:
             f"{args.theorem!r} is not a theorem of {case.name} ({', '.join(case.theorems)})",
         )
     tuned = load_case(args.tuned).gains if args.tuned else None
-    theorem = get_theorem(args.theorem, base_law=case.base_law, file=str(case.path))
     out = args.out
     if out is None and not args.json:
         out = f"{case.name}-{args.theorem}-region.svg"
@@ -447,26 +446,23 @@ def _cmd_region(args: argparse.Namespace) -> int:
         if Path(out).suffix not in (".svg", ".png"):
             raise InputError("<command line>", "--out", "the figure must be a .svg or .png file")
         check_writable(out, field="--out")  # before the work, not after it
-    progress = _Progress()
-    try:
-        constants = case_constants(
-            case, set(theorem.constants), tol=_tolerance(args.tol), progress=progress
-        )[0]
-    finally:
-        progress.close()
-    region = region_map(
-        case,
-        args.theorem,
-        constants,
-        x=args.x,
-        y=args.y,
-        ranges=args.range,
-        size=args.size,
-        tuned=tuned,
-        max_cells=args.max_cells,
-    )
-    if out is not None:
-        plot_region(region, out)
+    with _progress(args) as progress:
+        constants = _theorem_constants(case, args.theorem, args.tol, progress)
+        progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
+        region = region_map(
+            case,
+            args.theorem,
+            constants,
+            x=args.x,
+            y=args.y,
+            ranges=args.range,
+            size=args.size,
+            tuned=tuned,
+            max_cells=args.max_cells,
+        )
+        if out is not None:
+            progress.stage(f"draw {out}")
+            plot_region(region, out)
     if args.json:
         data = region.to_json()
         data["figure"] = out
@@ -515,7 +511,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if args.all:
         if args.case or args.html or args.pdf or args.tune:
             raise InputError("<command line>", "--all", "takes no CASE, --html, --pdf or --tune")
-        for path in write_bundled_reports(simulate=args.simulate, command=command):
+        with _progress(args) as progress:
+            written = write_bundled_reports(
+                simulate=args.simulate, command=command, progress=progress
+            )
+        for path in written:
             print(f"wrote {path}")
         return 0
     if not args.case:
@@ -534,10 +534,17 @@ def _cmd_report(args: argparse.Namespace) -> int:
             "--tune",
             f"{args.tune!r} is not a theorem of {case.name} ({', '.join(case.theorems)})",
         )
-    report = build_report(case, simulate=args.simulate, tune=args.tune, command=command)
-    for path, write in ((html, write_html), (pdf, write_pdf)):
-        if path is not None:
-            print(f"wrote {write(report, path)}")
+    with _progress(args) as progress:
+        report = build_report(
+            case, simulate=args.simulate, tune=args.tune, command=command, progress=progress
+        )
+        written = []
+        for path, write, what in ((html, write_html, "write"), (pdf, write_pdf, "print")):
+            if path is not None:
+                progress.stage(f"{case.name}: {what} {path}")
+                written.append(write(report, path))
+    for path in written:
+        print(f"wrote {path}")
     verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.check.theorems)
     print(f"{case.name}: {verdicts} ({report.seconds:.1f} s)")
     return 0
@@ -765,6 +772,7 @@ def _parser() -> argparse.ArgumentParser:
     from verify import __version__
 
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    _quiet_option(parser, False)
     parser.add_argument("--version", action="version", version=f"verify {__version__}")
     _memory_option(parser, None)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -936,7 +944,17 @@ def _parser() -> argparse.ArgumentParser:
     for p in sub.choices.values():
         # also accepted after the subcommand; SUPPRESS keeps a value given before it
         _memory_option(p, argparse.SUPPRESS)
+        _quiet_option(p, argparse.SUPPRESS)
     return parser
+
+
+def _quiet_option(parser: argparse.ArgumentParser, default) -> None:
+    parser.add_argument(
+        "--quiet",
+        action="store_true",
+        default=default,
+        help="no progress on stderr (default: a bar on a terminal, else one line per stage)",
+    )
 
 
 def _work_options(p: argparse.ArgumentParser) -> None:

@@ -55,6 +55,7 @@ __all__ = [
     "PropertyReport",
     "PropertyResult",
     "Regressor",
+    "ResidualEntry",
     "check_properties",
     "regressor",
     "regressor_span",
@@ -69,6 +70,42 @@ PROPERTY_IDS = (
     "coriolis_symmetric",
     "linear_parametrization",
 )
+
+
+@dataclass(frozen=True)
+class ResidualEntry:
+    """One entry of a failed identity's residual, with its size over the sampled states.
+
+    Attributes
+    ----------
+    label : str
+        Which entry (``"N+N^T[1,2]"``).
+    latex : str
+        The entry as reduced by the exact check, in LaTeX.
+    terms : tuple of str
+        Its additive terms, each in LaTeX with its sign (to break a long entry into lines).
+    magnitude : float
+        Largest absolute value over the sampled states (nominal parameters,
+        velocities and extra vectors in [-1, 1] per component): sampled, not
+        certified, like ``PropertyResult.max_residual``.
+    witness : dict of str to float
+        The sampled state attaining ``magnitude``.
+    """
+
+    label: str
+    latex: str
+    terms: tuple[str, ...]
+    magnitude: float
+    witness: dict[str, float]
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-data form for JSON output."""
+        return {
+            "label": self.label,
+            "latex": self.latex,
+            "magnitude": self.magnitude,
+            "witness": dict(self.witness),
+        }
 
 
 @dataclass(frozen=True)
@@ -98,6 +135,9 @@ class PropertyResult:
         eigenvalue of M).
     data : dict
         Extra, property-specific results (e.g. the regressor's size).
+    largest : tuple of ResidualEntry
+        The entries of ``residual`` whose size was sampled, largest first (a
+        report shows the first few in LaTeX, the full text elsewhere).
     """
 
     id: str
@@ -108,6 +148,7 @@ class PropertyResult:
     max_residual: float | None = None
     witness: dict[str, float] | None = None
     data: dict[str, Any] = field(default_factory=dict)
+    largest: tuple[ResidualEntry, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """Plain-data form for JSON output."""
@@ -118,6 +159,7 @@ class PropertyResult:
             "residual": dict(self.residual),
             "max_residual": self.max_residual,
             "witness": self.witness,
+            **({"largest": [e.to_json() for e in self.largest]} if self.largest else {}),
             **({"data": self.data} if self.data else {}),
         }
 
@@ -152,21 +194,26 @@ class _Sampler:
         self.q, self.qd = sample_states(model, samples, seed)
         self.values = {s: sp.Float(float(v), 17) for s, v in model.nominal_values().items()}
 
-    def max_abs(
+    def entry_maxima(
         self, labelled: dict[str, sp.Expr], extra: Sequence[sp.Symbol] = (), seed: int = 1
-    ) -> tuple[float, dict[str, float]]:
-        """Largest |entry| over the samples; ``extra`` symbols are drawn in [-1, 1]."""
+    ) -> list[tuple[str, float, dict[str, float]]]:
+        """Per entry: (label, largest |entry| over the samples, the state attaining it).
+
+        ``extra`` symbols are drawn in [-1, 1] (seeded), one value per sample.
+        """
         model = self.model
         symbols = [*model.q, *model.qd, *extra]
         matrix = sp.Matrix([e.xreplace(self.values) for e in labelled.values()])
         evaluate = lambdify_matrix(symbols, matrix)
         rng = np.random.default_rng(seed)
         columns = [*self.q.T, *self.qd.T, *rng.uniform(-1, 1, size=(len(extra), len(self.q)))]
-        values = np.abs(evaluate(*columns)[..., 0])
-        flat = int(np.argmax(values))
-        k, _ = np.unravel_index(flat, values.shape)
-        witness = {s.name: float(c[k]) for s, c in zip(symbols, columns, strict=True)}
-        return float(values.max()), witness
+        values = np.abs(evaluate(*columns)[..., 0])  # samples x entries
+        maxima = []
+        for index, label in enumerate(labelled):
+            k = int(np.argmax(values[:, index]))
+            witness = {s.name: float(c[k]) for s, c in zip(symbols, columns, strict=True)}
+            maxima.append((label, float(values[k, index]), witness))
+        return maxima
 
 
 def _identity(
@@ -210,7 +257,19 @@ def _identity(
         )
     if not nonzero:
         return PropertyResult(pid, True, True, f"{what}: holds identically ({how})")
-    largest, witness = sampler.max_abs(nonzero, extra)
+    maxima = sampler.entry_maxima(nonzero, extra)
+    # the first of the largest, as the sampled maximum over all entries at once was
+    _, largest, witness = max(maxima, key=lambda m: m[1])
+    entries = tuple(
+        ResidualEntry(
+            label,
+            sp.latex(nonzero[label]),
+            tuple(sp.latex(t) for t in sp.Add.make_args(nonzero[label])),
+            magnitude,
+            at,
+        )
+        for label, magnitude, at in sorted(maxima, key=lambda m: -m[1])
+    )
     certified = f"; certified: {'; '.join(witnesses)}" if witnesses else ""
     return PropertyResult(
         pid,
@@ -222,6 +281,7 @@ def _identity(
         residual={k: str(v) for k, v in nonzero.items()},
         max_residual=largest,
         witness=witness,
+        largest=entries,
     )
 
 
@@ -312,6 +372,7 @@ def christoffel_consistent(model: RobotModel, sampler: _Sampler) -> PropertyResu
         max_residual=worst.max_residual if worst else None,
         witness=worst.witness if worst else None,
         data={"c_qdot_matches": vector.holds, "matrix_matches": matrix.holds},
+        largest=tuple(sorted((*vector.largest, *matrix.largest), key=lambda e: -e.magnitude)),
     )
 
 
@@ -454,6 +515,7 @@ def linear_parametrization(model: RobotModel, sampler: _Sampler) -> PropertyResu
         max_residual=check.max_residual,
         witness=check.witness,
         data={"theta": theta, "columns": len(theta)},
+        largest=check.largest,
     )
 
 

@@ -48,7 +48,10 @@ def test_sections_in_reading_order(reports, case_name):
     html = reports[case_name].html
     ids = re.findall(r'<section id="([^"]+)"', html)
     theorems = [f"theorem-{t.id}" for t in reports[case_name].check.theorems]
-    assert ids == ["summary", "provenance", "model", "properties", "constants", *theorems]
+    # the residuals' full text closes the page when an identity fails (PUMA's do)
+    appendix = ["appendix"] if case_name == "bouakrif-puma560" else []
+    expected = ["summary", "provenance", "model", "properties", "constants", *theorems]
+    assert ids == [*expected, *appendix]
 
 
 def test_the_html_is_self_contained(reports, case_name):
@@ -97,7 +100,7 @@ def test_model_constants_and_properties_are_shown(reports):
     assert model.count('<div class="equation">') == 9 + 9 + 3 + 3  # M, C, G and q_d
     properties = _section(html, "properties")
     assert 'data-property="skew_symmetric" data-verdict="fails"' in properties
-    assert "Residual of skew_symmetric" in properties
+    assert "Largest residual entries of skew_symmetric" in properties
     constants = _section(html, "constants")
     for name in ("beta1", "beta2", "g_m", "l_m", "l_d", "l_g"):
         assert f'data-constant="{name}"' in constants
@@ -162,16 +165,30 @@ def test_a_failed_write_keeps_the_previous_report(reports, tmp_path, monkeypatch
     assert [p.name for p in tmp_path.iterdir()] == ["r.html"]
 
 
-def test_write_bundled_reports_writes_each_case(report_of, monkeypatch, tmp_path):
-    names = ["bouakrif-puma560", "tayebi-thm2"]
+def test_write_bundled_reports_writes_each_case(checked, report_of, monkeypatch, tmp_path):
+    names = ["bouakrif-puma560", "tayebi-thm2", "tayebi-thm3"]
     monkeypatch.setattr(write_module, "bundled_cases", lambda: dict.fromkeys(names))
-    monkeypatch.setattr(write_module, "load_case", lambda name: name)
-    monkeypatch.setattr(
-        write_module, "build_report", lambda name, **options: report_of(name, **options)
-    )
+    monkeypatch.setattr(write_module, "load_case", lambda name: checked(name)[0])
+    models = []
+
+    def properties_of(model):
+        models.append(model.name)
+        return next(p for c, _, p in map(checked, names) if c.model.name == model.name)
+
+    monkeypatch.setattr(write_module, "check_properties", properties_of)
+    shared = []
+
+    def build(case, *, properties, progress, **options):
+        shared.append(properties)
+        return report_of(case.name, **options)
+
+    monkeypatch.setattr(write_module, "build_report", build)
     written = write_bundled_reports(tmp_path, simulate=False, command="regenerate", pdf=False)
     assert written == [tmp_path / f"{n}.html" for n in names]
     assert all("regenerate" in p.read_text(encoding="utf-8") for p in written)
+    # the two Tayebi cases share planar2: its properties are checked once, for both
+    assert models == ["puma560-3", "planar2"]
+    assert shared[1] is shared[2]
 
 
 def test_a_second_report_reads_every_constant_from_the_cache(tmp_path, monkeypatch, capsys):

@@ -12,14 +12,17 @@ opens offline and WeasyPrint prints it to the PDF unchanged.
 from __future__ import annotations
 
 import datetime as dt
+import functools
+import hashlib
 import importlib.metadata
+import io
+import json
 import math
 import os
 import platform
 import re
 import shlex
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,10 +36,12 @@ from verify.case import Case, load_case
 from verify.check import CheckReport, check_case
 from verify.errors import InputError
 from verify.model.files import file_sha256
+from verify.progress import Progress
 from verify.properties import PropertyReport, check_properties
 from verify.report.advice import Advice, advise
-from verify.report.equations import MathRenderer, expression_latex
+from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
+from verify.theorems import get_theorem
 
 if TYPE_CHECKING:
     from verify.simulate import SimulationResult
@@ -83,6 +88,90 @@ class Report:
     properties: PropertyReport
     simulations: tuple[SimulationResult, ...]
     seconds: float
+
+
+# -- equations, drawn once per user ------------------------------------------------
+
+EQUATION_FOLDER = "equations"
+"""Subfolder of the user's cache (:func:`verify.cache.cache_dir`) keeping drawn equations."""
+
+
+@functools.cache
+def _renderer_fingerprint() -> str:
+    """What a drawing depends on besides its LaTeX: the drawing code and matplotlib's version."""
+    import matplotlib
+
+    from verify.report import equations
+
+    source = Path(equations.__file__).read_bytes()
+    return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
+
+
+def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
+    """:func:`verify.report.equations.render_svg`, kept in the user's cache between runs.
+
+    mathtext parses each formula with pyparsing, a tenth of a second for a
+    PUMA inertia entry, and a report draws the same formulas every time.
+    Each drawing is an entry named by the SHA-256 of the LaTeX, the size and
+    :func:`_renderer_fingerprint`, with its digest recorded beside it and
+    compared before it is read (:func:`verify.cache.read_verified`); a
+    missing or mismatching entry is drawn again and rewritten.  With the
+    constants cache off (``--no-cache``, ``VERIFY_NO_CACHE=1``) nothing is
+    read or written either.
+
+    Parameters
+    ----------
+    latex : str
+    size : float
+
+    Returns
+    -------
+    (svg, depth)
+        As :func:`render_svg`.
+    """
+    from verify.bounds import cached
+
+    if not cached.disk_enabled():
+        return render_svg(latex, size)
+    from verify.atomic import PRIVATE, atomic_write
+    from verify.cache import FIELD, cache_dir, digest_path, read_verified
+
+    parts = {"latex": latex, "size": float(size), "renderer": _renderer_fingerprint()}
+    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+    entry = cache_dir(EQUATION_FOLDER) / f"{name}.json"
+    data = read_verified(entry)
+    if data is not None:
+        try:
+            stored = json.loads(data)
+            if stored["key"] == name and isinstance(stored["svg"], str):
+                return stored["svg"], float(stored["depth"])
+        except (ValueError, KeyError, TypeError):
+            pass  # drawn again and rewritten below
+    svg, depth = render_svg(latex, size)
+    text = json.dumps({"key": name, "svg": svg, "depth": depth}).encode()
+    # the digest first: a reader finding new bytes with the old digest rejects them
+    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
+    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
+    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
+    return svg, depth
+
+
+def svg_document(figure) -> bytes:
+    """A matplotlib figure as an SVG document with its text kept as text.
+
+    With ``svg.fonttype: none`` a label is one ``<text>`` element set in the
+    page's fonts (DejaVu Sans, matplotlib's default, or the reader's sans-serif)
+    instead of one outline per glyph: WeasyPrint lays out and paints a
+    figure several times faster, and the text stays selectable.  The
+    equations keep their outlines: mathtext's STIX fonts are not installed
+    system-wide, and the formulas must look the same everywhere.
+    """
+    import matplotlib
+
+    buffer = io.BytesIO()
+    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": TOOLKIT}):
+        figure.savefig(buffer, format="svg", metadata={"Date": None})
+    return buffer.getvalue()
 
 
 # -- formatting -----------------------------------------------------------------
@@ -328,10 +417,43 @@ def _case_facts(case: Case, envelope, disturbance, initial) -> list[tuple[str, s
     return facts
 
 
-def _properties_view(properties: PropertyReport) -> list[dict[str, Any]]:
+RESIDUAL_ENTRIES = 3
+"""Residual entries of a failed identity shown in LaTeX, the largest first."""
+
+TERMS_PER_LINE = 3
+LINES_PER_ENTRY = 3
+"""A long residual entry is drawn as lines of its additive terms, this many at most."""
+
+
+def _residual_lines(terms: tuple[str, ...]) -> tuple[list[str], int]:
+    """An entry's terms as LaTeX lines (signs kept), and how many terms were left out."""
+    shown = terms[: TERMS_PER_LINE * LINES_PER_ENTRY]
+    lines = []
+    for start in range(0, len(shown), TERMS_PER_LINE):
+        text = ""
+        for term in shown[start : start + TERMS_PER_LINE]:
+            signed = term.startswith("-")
+            text += (" " if signed else " + ") + term if text or start else term
+        lines.append(text.strip())
+    return lines, len(terms) - len(shown)
+
+
+def _properties_view(properties: PropertyReport, render: MathRenderer) -> list[dict[str, Any]]:
     rows = []
     for pid, p in properties.properties.items():
         verdict = {True: "holds", False: "fails", None: "n/a"}[p.holds]
+        largest = []
+        for entry in p.largest[:RESIDUAL_ENTRIES]:
+            lines, more = _residual_lines(entry.terms)
+            largest.append(
+                {
+                    "label": entry.label,
+                    "lines": [render(line) for line in lines],
+                    "more": more,
+                    "magnitude": _num(entry.magnitude),
+                    "witness": ", ".join(f"{k} = {_num(v, 4)}" for k, v in entry.witness.items()),
+                }
+            )
         rows.append(
             {
                 "id": pid,
@@ -340,6 +462,8 @@ def _properties_view(properties: PropertyReport) -> list[dict[str, Any]]:
                 "max_residual": _num(p.max_residual),
                 "detail": p.detail,
                 "residual": sorted(p.residual.items()),
+                "largest": largest,
+                "entries": len(p.residual),
             }
         )
     return rows
@@ -398,11 +522,8 @@ def _region_view(
         region = region_map(check.case, theorem, check.constants, size=REGION_SIZE, tuned=tuned)
     except InputError as exc:
         return {"svg": None, "reason": exc.reason}
-    with tempfile.TemporaryDirectory(prefix="verify-report-") as folder:
-        path = Path(folder) / f"region-{theorem}.svg"
-        plot_region(region, path)
-        label = f"certified region of {theorem} over {region.x.gain} and {region.y.gain}"
-        svg = inline_svg(path.read_bytes(), f"r{index}-", label=label)
+    label = f"certified region of {theorem} over {region.x.gain} and {region.y.gain}"
+    svg = inline_svg(svg_document(plot_region(region)), f"r{index}-", label=label)
     counts = {
         w: int((region.verdict == c).sum())
         for w, c in (("holds", 1), ("undecided", 0), ("fails", -1))
@@ -505,35 +626,33 @@ def _theorem_views(
 # -- simulation -------------------------------------------------------------------
 
 
-def _simulate(case: Case) -> tuple[list[SimulationResult], list[str]]:
+def _simulate(case: Case, progress: Progress) -> tuple[list[SimulationResult], list[str]]:
     """Simulate every theorem of the case; the reasons for those the simulator cannot run."""
     # imported here: the simulation stage (CasADi, a C compiler) is only needed with --simulate
     from verify.simulate import simulate
 
     results, skipped = [], []
     for theorem in case.theorems:
+        progress.stage(f"{case.name}: simulate {theorem}")
         try:
-            results.append(simulate(case, scheme=theorem))
+            results.append(simulate(case, scheme=theorem, progress=progress.trials))
         except InputError as exc:
             skipped.append(f"{theorem}: {exc.reason}")
     return results, skipped
 
 
 def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
-    from verify.simulate import plot
+    from verify.simulate.plots import figures as drawn
 
-    with tempfile.TemporaryDirectory(prefix="verify-report-") as folder:
-        # in plot's order: the trials first, then the sequences over the trials
-        paths = [p for p in plot(result, folder) if p.suffix == ".svg"]
-        stem = f"{result.case}-{result.scheme}-"
-        figures = []
-        for n, path in enumerate(paths):
-            name = path.stem.removeprefix(stem)
-            label = f"{result.title}: {name.replace('-', ' ')}"
-            svg = inline_svg(path.read_bytes(), f"f{index}-{n}-", label=label)
-            figures.append(
-                {"name": name, "svg": Markup(svg.replace("<svg ", '<svg class="figure" ', 1))}
-            )
+    figures = []
+    # in plot's order: the trials first, then the sequences over the trials
+    for n, (name, figure) in enumerate(drawn(result).items()):
+        document = svg_document(figure)
+        label = f"{result.title}: {name.replace('-', ' ')}"
+        svg = inline_svg(document, f"f{index}-{n}-", label=label)
+        figures.append(
+            {"name": name, "svg": Markup(svg.replace("<svg ", '<svg class="figure" ', 1))}
+        )
     return figures
 
 
@@ -624,11 +743,14 @@ def _stylesheet() -> Markup:
     return Markup(_ENV.loader.get_source(_ENV, "report.css")[0])
 
 
-def _tuning_view(case: Case, theorem: str, tol: float) -> dict[str, Any]:
+def _tuning_view(case: Case, theorem: str, check: CheckReport) -> dict[str, Any]:
     """Gains tuned for one theorem of the case, side by side with the case's, and the re-check."""
     from verify.tune import tune
 
-    result = tune(case, theorem, tol=tol)
+    used = get_theorem(theorem, base_law=case.base_law, file=str(case.path)).constants
+    # the check certified them already
+    constants = {k: v for k, v in check.constants.items() if k in set(used)}
+    result = tune(case, theorem, tol=check.tol, constants=constants)
     rows = []
     for name in result.tuned:
         given = case.gains.get(name)
@@ -683,6 +805,7 @@ def build_report(
     check: CheckReport | None = None,
     properties: PropertyReport | None = None,
     tol: float = 1e-3,
+    progress: Progress | None = None,
 ) -> Report:
     """Check a case and build its report.
 
@@ -705,6 +828,9 @@ def build_report(
         model, to reuse.
     tol : float
         Relative gap of the constants when ``check`` is computed here.
+    progress : verify.progress.Progress, optional
+        Where the stages (check, properties, each simulation, tuning,
+        drawing) and the bars of the constants and trials are shown.
 
     Returns
     -------
@@ -719,13 +845,16 @@ def build_report(
         When ``check`` or ``properties`` belong to another case or model.
     """
     start = time.perf_counter()
+    progress = Progress(quiet=True) if progress is None else progress
     if not isinstance(case, Case):
         case = load_case(case)
     if check is None:
-        check = check_case(case, tol=tol)
+        progress.stage(f"{case.name}: check")
+        check = check_case(case, tol=tol, progress=progress)
     elif check.case is not case:
         raise ValueError("check was computed for another case")
     if properties is None:
+        progress.stage(f"{case.name}: property checks of {case.model.name}")
         properties = check_properties(case.model)
     elif properties.model != case.model.name:
         raise ValueError("properties were computed for another model")
@@ -738,10 +867,13 @@ def build_report(
         )
         simulations, skipped = [], []
     else:
-        simulations, skipped = _simulate(case)
+        simulations, skipped = _simulate(case, progress)
         simulated = f"run for {', '.join(r.scheme for r in simulations) or 'no scheme'}"
-    tuning = _tuning_view(case, tune, check.tol) if tune else None
-    math_renderer = MathRenderer()
+    if tune:
+        progress.stage(f"{case.name}: tune {tune}")
+    tuning = _tuning_view(case, tune, check) if tune else None
+    progress.stage(f"{case.name}: draw the equations and figures")
+    math_renderer = MathRenderer(render=cached_equation)
     advice = advise(check)
     summary = _summary(check, advice)
     provenance = _provenance(case, command, simulated)
@@ -760,7 +892,7 @@ def build_report(
             "assumptions_made": list(check.assumptions_made),
         },
         "model": _model_view(case, math_renderer),
-        "properties": _properties_view(properties),
+        "properties": _properties_view(properties, math_renderer),
         "property_sampling": f"{properties.samples} samples, seed {properties.seed}",
         "constants": _constants_view(check),
         "constants_source": _source_note(check),

@@ -34,7 +34,7 @@ from __future__ import annotations
 import functools
 import io
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from decimal import Decimal
 
 import matplotlib
@@ -176,11 +176,18 @@ def render_svg(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
 
 
 class MathRenderer:
-    """Formulas for one page: each drawing gets ids no other picture of the page has."""
+    """Formulas for one page: each drawing gets ids no other picture of the page has.
 
-    def __init__(self, prefix: str = "m") -> None:
+    ``render`` draws one formula as :func:`render_svg` does (the report passes
+    one that keeps the drawings in the user's cache).
+    """
+
+    def __init__(
+        self, prefix: str = "m", render: Callable[[str, float], tuple[str, float]] = render_svg
+    ) -> None:
         self.prefix = prefix
         self.count = 0
+        self.render = render
 
     def next_prefix(self) -> str:
         """A fresh id prefix for one picture of the page."""
@@ -195,7 +202,7 @@ class MathRenderer:
         MathError
             When mathtext cannot parse the converted string.
         """
-        document, depth = render_svg(latex, size)
+        document, depth = self.render(latex, size)
         svg = inline_svg(document, self.next_prefix(), label=latex)
         head, rest = svg.split(">", 1)
         head = _SIZE_ATTRIBUTE.sub(lambda m: f' {m.group(1)}="{_em(float(m.group(2)))}"', head)

@@ -15,7 +15,10 @@
   axis over all periods (Sadegh et al. Figs. 3-8).
 
 Figures are drawn with matplotlib's object-oriented API on the Agg canvas,
-so plotting never changes pyplot's global backend.
+so plotting never changes pyplot's global backend.  :func:`plot` writes each
+figure as PNG and SVG files (text drawn as paths, so a file shows the same
+anywhere); :func:`figures` returns the figures themselves, which the report
+draws once, as SVG only.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from verify.atomic import SHARED, atomic_write, check_folder
 from verify.errors import InputError
 from verify.simulate.result import SimulationResult
 
-__all__ = ["plot"]
+__all__ = ["figures", "plot"]
 
 
 def _figure(rows: int, cols: int) -> tuple[Figure, np.ndarray]:
@@ -153,6 +156,31 @@ def _over_time(result: SimulationResult):
     return figure
 
 
+def figures(result: SimulationResult) -> dict[str, Figure]:
+    """The figures of a simulation by name, in the order described above (none without trials).
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+    """
+    if not result.trials:
+        return {}
+    drawn = {
+        "positions": _trials_compared(result, "q", "q_d", "rad", "position"),
+        "velocities": _trials_compared(result, "qd", "qd_d", "rad/s", "velocity"),
+        "position-errors": _errors(result),
+        "error-sup": _error_sup(result),
+        "lyapunov": _lyapunov(result),
+    }
+    if "ev" in result.trials[0].signals:
+        drawn["errors-over-time"] = _over_time(result)
+    return drawn
+
+
 def plot(result: SimulationResult, folder: str | os.PathLike[str]) -> list[Path]:
     """Draw the figures of a simulation into ``folder`` (created if needed), each atomically.
 
@@ -172,19 +200,8 @@ def plot(result: SimulationResult, folder: str | os.PathLike[str]) -> list[Path]
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(str(folder), "--plots", f"cannot create: {exc.strerror}") from None
-    if not result.trials:
-        return []
     stem = f"{result.case}-{result.scheme}"
-    figures = {
-        "positions": _trials_compared(result, "q", "q_d", "rad", "position"),
-        "velocities": _trials_compared(result, "qd", "qd_d", "rad/s", "velocity"),
-        "position-errors": _errors(result),
-        "error-sup": _error_sup(result),
-        "lyapunov": _lyapunov(result),
-    }
-    if "ev" in result.trials[0].signals:
-        figures["errors-over-time"] = _over_time(result)
     paths = []
-    for name, figure in figures.items():
+    for name, figure in figures(result).items():
         paths.extend(_save(figure, folder, f"{stem}-{name}"))
     return paths

@@ -1,0 +1,117 @@
+"""Progress of a long command on stderr: a bar on a terminal, one line per stage otherwise.
+
+A command that may run for more than a couple of seconds (bounds, check,
+tune, region, simulate, report) tells the user what it is doing.  It names
+its *stages* (``progress.stage("simulate doilc")``) and, within a stage,
+reports how far it is (``progress.update(fraction, detail)``).
+
+* On a terminal the stage, a bar and the detail are redrawn in place on
+  one line (at most ten times a second: the bounds engine reports after
+  every box), and the line is erased when the command is done.
+* Anywhere else (a log file, a pipe, CI) each stage is one line,
+  ``verify: <stage>``, written when it starts; the fractions are not
+  printed, so a log holds one line per stage and nothing else.
+* ``quiet=True`` (``--quiet``) writes nothing at all.
+
+The object is also the callback the stages below take, so it can be passed
+as is: ``progress(name, fraction, gap[, boxes])`` is the bounds engine's
+(:data:`verify.bounds.problem.ProgressCallback`; each constant is a stage)
+and :meth:`Progress.trials` is the simulator's ``progress(k, total)``.
+Only what is shown depends on the clock, never what is computed.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TextIO
+
+__all__ = ["Progress"]
+
+BAR = 30
+"""Characters of the bar."""
+
+REDRAW = 0.1
+"""Least seconds between two redraws of the terminal line (the last state is always drawn)."""
+
+
+class Progress:
+    """Stages and a bar on a stream (default stderr).
+
+    Parameters
+    ----------
+    stream : text stream, optional
+        Default ``sys.stderr``.
+    quiet : bool
+        Write nothing.
+    terminal : bool, optional
+        Draw the bar (default: when ``stream`` is a terminal).
+    """
+
+    def __init__(
+        self, stream: TextIO | None = None, *, quiet: bool = False, terminal: bool | None = None
+    ) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        self.quiet = quiet
+        if terminal is None:
+            isatty = getattr(self.stream, "isatty", None)
+            terminal = bool(isatty and isatty())
+        self.terminal = terminal and not quiet
+        self.current: str | None = None
+        self._width = 0
+        self._drawn_at = -float("inf")
+
+    def stage(self, name: str) -> None:
+        """Start the stage ``name`` (nothing happens when it is the current one)."""
+        if self.quiet or name == self.current:
+            return
+        self.current = name
+        if self.terminal:
+            self._draw(f"{name} ...", force=True)
+        else:
+            self.stream.write(f"verify: {name}\n")
+            self.stream.flush()
+
+    def update(self, fraction: float, detail: str = "") -> None:
+        """How far the current stage is (0 to 1), with a short detail; drawn on a terminal only."""
+        if not self.terminal or self.current is None:
+            return
+        fraction = min(max(float(fraction), 0.0), 1.0)
+        filled = int(BAR * fraction)
+        bar = "#" * filled + "." * (BAR - filled)
+        text = f"{self.current} [{bar}] {100 * fraction:5.1f}%"
+        self._draw(f"{text}  {detail}" if detail else text, force=fraction >= 1.0)
+
+    def __call__(self, name: str, fraction: float, gap: float, boxes: int | None = None) -> None:
+        """The bounds engine's callback: constant ``name`` is ``fraction`` done at ``gap``."""
+        self.stage(f"bound {name}")
+        detail = f"gap {gap:.2e}" + (f", {boxes} boxes" if boxes is not None else "")
+        self.update(fraction, detail)
+
+    def trials(self, k: int, total: int) -> None:
+        """The simulator's callback: trial ``k`` of ``total`` is done."""
+        self.update(k / total if total else 1.0, f"trial {k}/{total}")
+
+    def close(self) -> None:
+        """End the current stage; on a terminal, erase the line."""
+        if self.terminal and self._width:
+            self.stream.write("\r" + " " * self._width + "\r")
+            self.stream.flush()
+            self._width = 0
+        self.current = None
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _draw(self, text: str, *, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._drawn_at < REDRAW:
+            return
+        self._drawn_at = now
+        padding = " " * max(self._width - len(text), 0)
+        self.stream.write(f"\r{text}{padding}")
+        self.stream.flush()
+        self._width = len(text)
