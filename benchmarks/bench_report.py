@@ -2,32 +2,42 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_report.py [--repeat N] [CASE ...]
+    python benchmarks/bench_report.py [--repeat N] [--all] [--baseline DIR] [CASE ...]
 
-For each case (default ``bouakrif-puma560`` and ``tayebi-thm2``) it runs the
-command line in a subprocess, as a user does, with ``XDG_CACHE_HOME`` set to
-a fresh temporary folder:
+For each case (default: every bundled case) it runs the command line in a
+subprocess, as a user does, with ``XDG_CACHE_HOME`` set to a fresh
+temporary folder:
 
 cold
-    the cache folder empty: every constant is certified and every
-    simulation library compiled;
+    no certified constant and no drawn equation in the cache: each is
+    computed and kept.  The compiled closed loops of the simulation are
+    copied in from the user's own cache when it has them (gcc takes
+    minutes per scheme, which would drown the figures of the report
+    itself); without them they are compiled as well;
 warm
-    the same command again: constants read from the cache, libraries loaded;
+    the same command again: constants and equations read from the cache;
 no-cache
-    again with ``--no-cache``: libraries loaded, constants certified, which
-    isolates what the constants cache saves from what the compiled-code
-    cache saves.
+    again with ``--no-cache``: constants certified and equations drawn,
+    compiled loops still loaded.
 
-It prints the seconds (median over ``--repeat`` runs of warm and no-cache)
-and the ratios warm/cold and warm/no-cache measured in the same run, against
-the issue's goal of 10 s per bundled case; then the same three figures for
-``verify check CASE`` alone, the part of the report the constants cache serves.
+With ``--all`` it times ``verify report --all`` the same two ways.  It
+prints wall-clock seconds and the CPU seconds of the subprocess (user +
+system, steadier than the wall clock on a shared machine), the medians over
+``--repeat`` runs of warm and no-cache, the ratios warm/cold and
+warm/no-cache, and the issue's goals (10 s per case, 60 s for ``--all``).
+
+``--baseline DIR`` also runs every command with an earlier version of the
+package first on ``PYTHONPATH`` (a source tree, e.g. ``git archive REV |
+tar -x -C DIR``), in the same run and on the same machine, and prints the
+ratio of this version's warm time to the baseline's.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -35,63 +45,100 @@ import tempfile
 import time
 from pathlib import Path
 
-CASES = ("bouakrif-puma560", "tayebi-thm2")
 GOAL = 10.0  # seconds per bundled case (issue 15)
+GOAL_ALL = 60.0  # seconds for `verify report --all`
 COMMAND = [sys.executable, "-c", "from verify.cli import main; raise SystemExit(main())"]
 
 
-def _run(argv: list[str], env: dict[str, str]) -> float:
+def _bundled() -> list[str]:
+    from verify.case import bundled_cases
+
+    return list(bundled_cases())
+
+
+def _user_cache() -> Path:
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
+    return base / "verify"
+
+
+def _run(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float]:
+    """Wall-clock and CPU seconds of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     run = subprocess.run(
-        [*COMMAND, *argv],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=False,
+        [*COMMAND, *argv], env=env, cwd=cwd, capture_output=True, text=True, check=False
     )
     seconds = time.perf_counter() - start
-    # check exits 1 when a theorem fails (the PUMA case's does): that is a result, not a failure
-    if run.returncode not in (0, 1):
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if run.returncode != 0:
         raise SystemExit(f"verify {' '.join(argv)} failed ({run.returncode}): {run.stderr.strip()}")
-    return seconds
+    return seconds, cpu
 
 
-def _report(case: str, folder: Path, env: dict[str, str], *extra: str) -> float:
-    html, pdf = str(folder / f"{case}.html"), str(folder / f"{case}.pdf")
-    return _run(["report", case, "--simulate", "--html", html, "--pdf", pdf, *extra], env)
+def _fresh_cache(folder: Path) -> Path:
+    """An empty verify cache, holding only copies of the user's compiled simulation loops."""
+    cache = folder / "cache"
+    compiled = _user_cache() / "simulate"
+    (cache / "verify").mkdir(parents=True, mode=0o700)
+    os.chmod(cache / "verify", 0o700)
+    if compiled.is_dir():
+        shutil.copytree(compiled, cache / "verify" / "simulate")
+        os.chmod(cache / "verify" / "simulate", 0o700)
+    return cache
 
 
-def _check(case: str, folder: Path, env: dict[str, str], *extra: str) -> float:
-    return _run(["check", case, *extra], env)
-
-
-def _measure(label: str, command, case: str, repeat: int) -> None:
+def _measure(argv: list[str], repeat: int, pythonpath: str | None) -> dict[str, tuple]:
     with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
         folder = Path(tmp)
         env = {k: v for k, v in os.environ.items() if k != "VERIFY_NO_CACHE"}
-        env["XDG_CACHE_HOME"] = str(folder / "cache")
-        cold = command(case, folder, env)
-        warm = statistics.median(command(case, folder, env) for _ in range(repeat))
-        computed = statistics.median(
-            command(case, folder, env, "--no-cache") for _ in range(repeat)
-        )
-    flag = "" if label == "check" or warm <= GOAL else f"  (over the {GOAL:g} s goal)"
-    print(
-        f"{label:6s} {case:18s} cold {cold:6.1f} s  warm {warm:6.1f} s  "
-        f"no-cache {computed:6.1f} s  warm/cold {warm / cold:.2f}  "
-        f"warm/no-cache {warm / computed:.2f}{flag}"
+        env["XDG_CACHE_HOME"] = str(_fresh_cache(folder))
+        if pythonpath is not None:
+            env["PYTHONPATH"] = pythonpath
+        else:
+            argv = ["--quiet", *argv]  # the baseline may predate it; stderr is captured anyway
+        runs = {"cold": [_run(argv, env, folder)]}
+        runs["warm"] = [_run(argv, env, folder) for _ in range(repeat)]
+        runs["no-cache"] = [_run([*argv, "--no-cache"], env, folder) for _ in range(repeat)]
+    return {
+        k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
+        for k, v in runs.items()
+    }
+
+
+def _line(label: str, figures: dict[str, tuple], goal: float, base: dict | None) -> str:
+    cold, warm, computed = figures["cold"], figures["warm"], figures["no-cache"]
+    text = (
+        f"{label:26s} cold {cold[0]:6.1f} s ({cold[1]:5.1f} cpu)  "
+        f"warm {warm[0]:6.1f} s ({warm[1]:5.1f} cpu)  "
+        f"no-cache {computed[0]:6.1f} s ({computed[1]:5.1f} cpu)  "
+        f"warm/cold {warm[0] / cold[0]:.2f}  warm/no-cache {warm[0] / computed[0]:.2f}"
     )
+    if base is not None:
+        text += (
+            f"  vs baseline warm {base['warm'][0]:.1f} s: {warm[0] / base['warm'][0]:.2f} "
+            f"(cpu {warm[1] / base['warm'][1]:.2f})"
+        )
+    return text + ("" if warm[0] <= goal else f"  (over the {goal:g} s goal)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("cases", nargs="*", default=CASES)
-    parser.add_argument("--repeat", type=int, default=1, help="warm and no-cache runs per case")
+    parser.add_argument("cases", nargs="*", help="bundled cases (default: all)")
+    parser.add_argument("--repeat", type=int, default=1, help="warm and no-cache runs each")
+    parser.add_argument("--all", action="store_true", help="also time `verify report --all`")
+    parser.add_argument("--baseline", metavar="DIR", help="source tree of an earlier version")
     args = parser.parse_args()
-    for case in args.cases:
-        _measure("report", _report, case, args.repeat)
-    for case in args.cases:
-        _measure("check", _check, case, args.repeat)
+    baseline = str(Path(args.baseline).resolve()) if args.baseline else None
+    for case in args.cases or _bundled():
+        argv = ["report", case, "--simulate", "--html", "r.html", "--pdf", "r.pdf"]
+        base = _measure(argv, args.repeat, baseline) if baseline else None
+        print(_line(f"report {case}", _measure(argv, args.repeat, None), GOAL, base), flush=True)
+    if args.all:
+        argv = ["report", "--all"]
+        base = _measure(argv, args.repeat, baseline) if baseline else None
+        print(_line("report --all", _measure(argv, args.repeat, None), GOAL_ALL, base))
 
 
 if __name__ == "__main__":

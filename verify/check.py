@@ -241,6 +241,36 @@ class CheckReport:
             data["seconds"] = self.seconds
         return data
 
+    def _repr_html_(self) -> str:
+        """Each theorem's verdict and conditions, then the constants, as tables (notebooks).
+
+        A condition's row shows the ends its margin is computed from, as the
+        command line's table does: ``lhs.lo - rhs.hi``, rounded down.
+        """
+        from verify.tables import CONSTANTS_HEADER, constants_rows, html_table, number
+
+        parts = [f"<p><b>{self.case.name}</b>: {'holds' if self.holds else 'does not hold'}</p>"]
+        header = ("condition", "lhs (low end)", "rel", "rhs (high end)", "margin", "verdict")
+        for t in self.theorems:
+            rows = [
+                (
+                    c.id,
+                    number(c.lhs.lo),
+                    "=" if c.tight else c.relation,
+                    number(c.rhs.hi),
+                    "0 (exact)" if c.tight else number(c.margin.lo),
+                    c.verdict,
+                )
+                for c in t.conditions
+            ]
+            rows += [(a.id, "", "", "", "", a.verdict) for a in t.assumptions]
+            caption = f"{t.id}: {t.theorem.title}: {t.verdict}"
+            parts.append(html_table(header, rows, caption=caption))
+        parts.append(
+            html_table(CONSTANTS_HEADER, constants_rows(self.constants), caption="constants")
+        )
+        return "".join(parts)
+
 
 # -- gains --------------------------------------------------------------------
 

@@ -141,6 +141,13 @@ class Bound:
             data["source"] = self.source
         return data
 
+    def _repr_html_(self) -> str:
+        """The bound as a one-row table, for notebooks (:mod:`verify.tables`)."""
+        from verify.tables import CONSTANTS_HEADER, constants_rows, html_table
+
+        note = self.reason or None
+        return html_table(CONSTANTS_HEADER, constants_rows({self.name: self}), note=note)
+
     @classmethod
     def from_json(cls, data: Mapping[str, object]) -> Bound:
         """The Bound of ``to_json(timings=True)``, every field exactly (``gap`` is derived).

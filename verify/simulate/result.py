@@ -191,6 +191,35 @@ class SimulationResult:
     settings: dict[str, Any]
     timings: dict[str, float]
 
+    def _repr_html_(self) -> str:
+        """The run and its trials as a table (the first and last ten of a longer run)."""
+        from verify.tables import html_table, number
+
+        shown = list(range(len(self.trials)))
+        if len(shown) > 20:
+            shown = shown[:10] + shown[-10:]
+        rows = []
+        for index in shown:
+            t = self.trials[index]
+            rows.append(
+                (
+                    t.k,
+                    ", ".join(number(e) for e in t.error_sup),
+                    ", ".join(number(e) for e in t.velocity_error_sup),
+                    number(t.lyapunov),
+                )
+            )
+        verdict = "non-increasing" if self.lyapunov_nonincreasing else "increasing"
+        caption = (
+            f"{self.case} / {self.scheme} ({self.equations}): {len(self.trials)} of "
+            f"{self.requested} trials, Lyapunov-like sequence {verdict} "
+            f"(largest rise {number(self.max_increase)})"
+        )
+        header = ("k", "sup |e| per joint", "sup |edot| per joint", f"V_k [{self.lyapunov_unit}]")
+        left = len(self.trials) - len(shown)
+        note = f"{left} trials between not shown" if left else None
+        return html_table(header, rows, caption=caption, note=note)
+
     @property
     def finished(self) -> bool:
         """True when every requested trial ran without diverging."""
