@@ -89,7 +89,9 @@ def _fresh_cache(folder: Path) -> Path:
     return cache
 
 
-def _measure(argv: list[str], repeat: int, pythonpath: str | None) -> dict[str, tuple]:
+def _measure(
+    argv: list[str], repeat: int, pythonpath: str | None, no_cache: bool = True
+) -> dict[str, tuple]:
     with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
         folder = Path(tmp)
         env = {k: v for k, v in os.environ.items() if k != "VERIFY_NO_CACHE"}
@@ -100,7 +102,8 @@ def _measure(argv: list[str], repeat: int, pythonpath: str | None) -> dict[str, 
             argv = ["--quiet", *argv]  # the baseline may predate it; stderr is captured anyway
         runs = {"cold": [_run(argv, env, folder)]}
         runs["warm"] = [_run(argv, env, folder) for _ in range(repeat)]
-        runs["no-cache"] = [_run([*argv, "--no-cache"], env, folder) for _ in range(repeat)]
+        if no_cache:
+            runs["no-cache"] = [_run([*argv, "--no-cache"], env, folder) for _ in range(repeat)]
     return {
         k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
         for k, v in runs.items()
@@ -108,13 +111,17 @@ def _measure(argv: list[str], repeat: int, pythonpath: str | None) -> dict[str, 
 
 
 def _line(label: str, figures: dict[str, tuple], goal: float, base: dict | None) -> str:
-    cold, warm, computed = figures["cold"], figures["warm"], figures["no-cache"]
+    cold, warm = figures["cold"], figures["warm"]
     text = (
         f"{label:26s} cold {cold[0]:6.1f} s ({cold[1]:5.1f} cpu)  "
-        f"warm {warm[0]:6.1f} s ({warm[1]:5.1f} cpu)  "
-        f"no-cache {computed[0]:6.1f} s ({computed[1]:5.1f} cpu)  "
-        f"warm/cold {warm[0] / cold[0]:.2f}  warm/no-cache {warm[0] / computed[0]:.2f}"
+        f"warm {warm[0]:6.1f} s ({warm[1]:5.1f} cpu)  warm/cold {warm[0] / cold[0]:.2f}"
     )
+    if "no-cache" in figures:
+        computed = figures["no-cache"]
+        text += (
+            f"  no-cache {computed[0]:6.1f} s ({computed[1]:5.1f} cpu)  "
+            f"warm/no-cache {warm[0] / computed[0]:.2f}"
+        )
     if base is not None:
         text += (
             f"  vs baseline warm {base['warm'][0]:.1f} s: {warm[0] / base['warm'][0]:.2f} "
@@ -129,16 +136,21 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="warm and no-cache runs each")
     parser.add_argument("--all", action="store_true", help="also time `verify report --all`")
     parser.add_argument("--baseline", metavar="DIR", help="source tree of an earlier version")
+    parser.add_argument(
+        "--skip-no-cache", action="store_true", help="leave out the --no-cache runs"
+    )
     args = parser.parse_args()
+    extra = not args.skip_no_cache
     baseline = str(Path(args.baseline).resolve()) if args.baseline else None
     for case in args.cases or _bundled():
         argv = ["report", case, "--simulate", "--html", "r.html", "--pdf", "r.pdf"]
-        base = _measure(argv, args.repeat, baseline) if baseline else None
-        print(_line(f"report {case}", _measure(argv, args.repeat, None), GOAL, base), flush=True)
+        base = _measure(argv, args.repeat, baseline, extra) if baseline else None
+        figures = _measure(argv, args.repeat, None, extra)
+        print(_line(f"report {case}", figures, GOAL, base), flush=True)
     if args.all:
         argv = ["report", "--all"]
-        base = _measure(argv, args.repeat, baseline) if baseline else None
-        print(_line("report --all", _measure(argv, args.repeat, None), GOAL_ALL, base))
+        base = _measure(argv, args.repeat, baseline, extra) if baseline else None
+        print(_line("report --all", _measure(argv, args.repeat, None, extra), GOAL_ALL, base))
 
 
 if __name__ == "__main__":

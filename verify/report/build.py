@@ -6,7 +6,16 @@ shipped inside the package, and returns a :class:`Report` holding the HTML
 and the same content as plain data.  The HTML is self-contained: the
 stylesheet is inlined, every equation and figure is an inline SVG drawn by
 matplotlib, and nothing refers to a file or a network address, so the page
-opens offline and WeasyPrint prints it to the PDF unchanged.
+opens offline and WeasyPrint prints it to the PDF (each picture handed over
+as an image of the same SVG: :func:`verify.report.write.printable_html`).
+
+What a report costs, and what is done about it (``benchmarks/bench_report.py``):
+the constants come from the constants cache (:mod:`verify.bounds.cached`);
+the equations are drawn once per user and kept in the user's cache
+(:func:`cached_equation`); the simulation figures are drawn once, as SVG
+only, with their text as text (:func:`svg_document`); the property
+residuals are a short table, their full text an appendix shown on screen
+only.
 """
 
 from __future__ import annotations

@@ -38,11 +38,30 @@ from verify.simulate.result import SimulationResult
 __all__ = ["figures", "plot"]
 
 
+# Margins and gaps of the grid of axes, inches: room for the suptitle and an axes title
+# above, tick labels and an axis label below and left of each axes.  Fixed margins instead
+# of matplotlib's constrained layout, which measures every text again at every save and
+# took half the time of drawing the figures; every label here is one short line.
+_LEFT, _RIGHT, _TOP, _BOTTOM = 0.85, 0.2, 0.65, 0.5
+_ROW_GAP, _COLUMN_GAP = 0.8, 0.85
+
+
 def _figure(rows: int, cols: int) -> tuple[Figure, np.ndarray]:
     width = 5.0 * cols if cols > 1 else 8.0
-    figure = Figure(figsize=(width, 2.4 * rows + 0.8), layout="constrained")
+    height = 2.4 * rows + 0.8
+    axes_height = (height - _TOP - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
+    axes_width = (width - _LEFT - _RIGHT - _COLUMN_GAP * (cols - 1)) / cols
+    figure = Figure(figsize=(width, height))
     FigureCanvasAgg(figure)
-    axes = np.asarray(figure.subplots(rows, cols, squeeze=False))
+    grid = {
+        "left": _LEFT / width,
+        "right": 1 - _RIGHT / width,
+        "top": 1 - _TOP / height,
+        "bottom": _BOTTOM / height,
+        "hspace": _ROW_GAP / axes_height,
+        "wspace": _COLUMN_GAP / axes_width,
+    }
+    axes = np.asarray(figure.subplots(rows, cols, squeeze=False, gridspec_kw=grid))
     return figure, axes
 
 
