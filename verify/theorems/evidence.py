@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
+import weakref
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -23,6 +24,9 @@ from verify.theorems.core import AssumptionOutcome, Value, eigen_value, exact_si
 
 __all__ = ["Evidence"]
 
+# the properties depend on the model alone: id(model) -> (a weak reference to it, pid -> result)
+_MODEL_PROPERTIES: dict[int, tuple[weakref.ref, dict[str, PropertyResult]]] = {}
+
 
 @dataclass
 class Evidence:
@@ -33,10 +37,18 @@ class Evidence:
     _properties: dict[str, PropertyResult] = field(default_factory=dict)
 
     def property(self, pid: str) -> PropertyResult:
-        """A structural property of the case's model (computed once)."""
+        """A structural property of the case's model (computed once per model object)."""
         if pid not in self._properties:
-            report = check_properties(self.case.model, [pid], samples=200)
-            self._properties[pid] = report.properties[pid]
+            model = self.case.model
+            # shared by the Evidence of every theorem (and every re-check) of one loaded model
+            owner, known = _MODEL_PROPERTIES.get(id(model), (None, {}))
+            if owner is None or owner() is not model:
+                known = {}
+                _MODEL_PROPERTIES[id(model)] = (weakref.ref(model), known)
+                weakref.finalize(model, _MODEL_PROPERTIES.pop, id(model), None)
+            if pid not in known:
+                known[pid] = check_properties(model, [pid], samples=200).properties[pid]
+            self._properties[pid] = known[pid]
         return self._properties[pid]
 
     @functools.cached_property
