@@ -430,8 +430,9 @@ RESIDUAL_ENTRIES = 3
 """Residual entries of a failed identity shown in LaTeX, the largest first."""
 
 TERMS_PER_LINE = 3
-LINES_PER_ENTRY = 3
-"""A long residual entry is drawn as lines of its additive terms, this many at most."""
+LINES_PER_ENTRY = 2
+"""A long residual entry is drawn as lines of its additive terms, this many at most (each
+line's glyph outlines are most of what printing the PDF costs)."""
 
 
 def _residual_lines(terms: tuple[str, ...]) -> tuple[list[str], int]:
