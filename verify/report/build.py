@@ -50,7 +50,6 @@ from verify.properties import PropertyReport, check_properties
 from verify.report.advice import Advice, advise
 from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
-from verify.theorems import get_theorem
 
 if TYPE_CHECKING:
     from verify.simulate import SimulationResult
@@ -757,10 +756,8 @@ def _tuning_view(case: Case, theorem: str, check: CheckReport) -> dict[str, Any]
     """Gains tuned for one theorem of the case, side by side with the case's, and the re-check."""
     from verify.tune import tune
 
-    used = get_theorem(theorem, base_law=case.base_law, file=str(case.path)).constants
-    # the check certified them already
-    constants = {k: v for k, v in check.constants.items() if k in set(used)}
-    result = tune(case, theorem, tol=check.tol, constants=constants)
+    # the check certified them already (the theorem's and the case's, e.g. sup_qd)
+    result = tune(case, theorem, tol=check.tol, constants=dict(check.constants))
     rows = []
     for name in result.tuned:
         given = case.gains.get(name)
