@@ -394,6 +394,9 @@ def test_tune_of_a_relative_model_path_written_elsewhere(capsys, tmp_path, monke
     monkeypatch.chdir(tmp_path)
     code, _, err = run(capsys, "tune", str(path), "--theorem", "ailc-3")
     assert code == 2
+    # the stages done before tune refused the path (stderr is no terminal): one line each
+    *stages, err = err.splitlines(keepends=True)
+    assert all(line.startswith(("verify: bound ", "verify: tune ")) for line in stages), stages
     one_line(err, "--out", "relative path 'planar2.toml'")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cases"]
 
@@ -425,4 +428,5 @@ def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130
-    assert err == "verify: interrupted\n"
+    # stderr is no terminal: the stage under way (the trials) is one progress line before it
+    assert err == "verify: simulate ailc-1\nverify: interrupted\n"

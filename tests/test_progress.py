@@ -70,3 +70,15 @@ def test_report_names_its_stages_once_each(capsys, tmp_path):
         "verify: tayebi-thm2: draw the equations and figures",
         f"verify: tayebi-thm2: write {target}",
     ]
+
+
+def test_a_stage_that_fails_before_it_is_under_way_writes_nothing():
+    stream = io.StringIO()
+    try:
+        with Progress(stream, terminal=False) as progress:
+            progress("beta1", 1.0, 0.0)
+            progress.stage("simulate doilc")
+            raise ValueError("refused before the first trial")
+    except ValueError:
+        pass
+    assert stream.getvalue() == "verify: bound beta1\n"

@@ -180,16 +180,13 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
                 f"unknown constant {unknown[0]!r} (known: {', '.join(known)})",
             )
     budget = args.budget
-    progress = _progress(args)
-    try:
+    with _progress(args) as progress:
         if case is None:
             constants = bnd.compute_constants(
                 model, None, names, tol=tol, budget=budget, progress=progress
             )
         else:
             constants = case_constants(case, names, tol=tol, budget=budget, progress=progress)[0]
-    finally:
-        progress.close()
     if args.json:
         timings = not args.no_timings
         data = {
@@ -277,11 +274,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     case = _case(args.case)
     _corner_memory(case.model, str(case.model.path))
-    progress = _progress(args)
-    try:
+    with _progress(args) as progress:
         report = check_case(case, tol=_tolerance(args.tol), budget=args.budget, progress=progress)
-    finally:
-        progress.close()
     if args.json:
         print(json.dumps(report.to_json(timings=not args.no_timings), indent=2))
     else:
@@ -302,8 +296,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             "--scheme",
             f"{args.scheme!r} is not a theorem of {case.name} ({', '.join(case.theorems)})",
         )
-    progress = _progress(args)
-    try:
+    with _progress(args) as progress:
         progress.stage(f"simulate {args.scheme or case.theorems[0]}")
         result = simulate(
             case,
@@ -316,8 +309,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         if args.plots:
             progress.stage("draw the figures")
         figures = plot(result, Path(args.plots)) if args.plots else []
-    finally:
-        progress.close()
     if args.json:
         # written piece by piece: a run of a million trials is not built as one string
         for piece in result.iter_json(indent=2):

@@ -9,8 +9,11 @@ reports how far it is (``progress.update(fraction, detail)``).
   one line (at most ten times a second: the bounds engine reports after
   every box), and the line is erased when the command is done.
 * Anywhere else (a log file, a pipe, CI) each stage is one line,
-  ``verify: <stage>``, written when it starts; the fractions are not
-  printed, so a log holds one line per stage and nothing else.
+  ``verify: <stage>``, written once the stage is under way (its first
+  report of progress, the next stage, or the end of the command); the
+  fractions are not printed, so a log holds one line per stage.  A stage
+  that ends in an error before any of that writes nothing, so that bad
+  input found at the start of a stage is the one line of its error.
 * ``quiet=True`` (``--quiet``) writes nothing at all.
 
 The object is also the callback the stages below take, so it can be passed
@@ -58,6 +61,7 @@ class Progress:
             terminal = bool(isatty and isatty())
         self.terminal = terminal and not quiet
         self.current: str | None = None
+        self._pending: str | None = None  # a stage line not yet written (off a terminal)
         self._width = 0
         self._drawn_at = -float("inf")
 
@@ -65,15 +69,16 @@ class Progress:
         """Start the stage ``name`` (nothing happens when it is the current one)."""
         if self.quiet or name == self.current:
             return
+        self._write_pending()
         self.current = name
         if self.terminal:
             self._draw(f"{name} ...", force=True)
         else:
-            self.stream.write(f"verify: {name}\n")
-            self.stream.flush()
+            self._pending = name
 
     def update(self, fraction: float, detail: str = "") -> None:
         """How far the current stage is (0 to 1), with a short detail; drawn on a terminal only."""
+        self._write_pending()
         if not self.terminal or self.current is None:
             return
         fraction = min(max(float(fraction), 0.0), 1.0)
@@ -92,8 +97,15 @@ class Progress:
         """The simulator's callback: trial ``k`` of ``total`` is done."""
         self.update(k / total if total else 1.0, f"trial {k}/{total}")
 
-    def close(self) -> None:
-        """End the current stage; on a terminal, erase the line."""
+    def close(self, failed: bool = False) -> None:
+        """End the current stage; on a terminal, erase the line.
+
+        ``failed``: the stage ended in an error, and its line is not written
+        if it was not yet (off a terminal).
+        """
+        if not failed:
+            self._write_pending()
+        self._pending = None
         if self.terminal and self._width:
             self.stream.write("\r" + " " * self._width + "\r")
             self.stream.flush()
@@ -103,8 +115,14 @@ class Progress:
     def __enter__(self) -> Progress:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, kind: object, *exc: object) -> None:
+        self.close(failed=kind is not None)
+
+    def _write_pending(self) -> None:
+        if self._pending is not None:
+            self.stream.write(f"verify: {self._pending}\n")
+            self.stream.flush()
+            self._pending = None
 
     def _draw(self, text: str, *, force: bool = False) -> None:
         now = time.monotonic()
