@@ -15,7 +15,10 @@
   axis over all periods (Sadegh et al. Figs. 3-8).
 
 Figures are drawn with matplotlib's object-oriented API on the Agg canvas,
-so plotting never changes pyplot's global backend.
+so plotting never changes pyplot's global backend.  :func:`plot` writes each
+figure as PNG and SVG files (text drawn as paths, so a file shows the same
+anywhere); :func:`figures` returns the figures themselves, which the report
+draws once, as SVG only.
 """
 
 from __future__ import annotations
@@ -32,14 +35,33 @@ from verify.atomic import SHARED, atomic_write, check_folder
 from verify.errors import InputError
 from verify.simulate.result import SimulationResult
 
-__all__ = ["plot"]
+__all__ = ["figures", "plot"]
+
+
+# Margins and gaps of the grid of axes, inches: room for the suptitle and an axes title
+# above, tick labels and an axis label below and left of each axes.  Fixed margins instead
+# of matplotlib's constrained layout, which measures every text again at every save and
+# took half the time of drawing the figures; every label here is one short line.
+_LEFT, _RIGHT, _TOP, _BOTTOM = 0.85, 0.2, 0.65, 0.5
+_ROW_GAP, _COLUMN_GAP = 0.8, 0.85
 
 
 def _figure(rows: int, cols: int) -> tuple[Figure, np.ndarray]:
     width = 5.0 * cols if cols > 1 else 8.0
-    figure = Figure(figsize=(width, 2.4 * rows + 0.8), layout="constrained")
+    height = 2.4 * rows + 0.8
+    axes_height = (height - _TOP - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
+    axes_width = (width - _LEFT - _RIGHT - _COLUMN_GAP * (cols - 1)) / cols
+    figure = Figure(figsize=(width, height))
     FigureCanvasAgg(figure)
-    axes = np.asarray(figure.subplots(rows, cols, squeeze=False))
+    grid = {
+        "left": _LEFT / width,
+        "right": 1 - _RIGHT / width,
+        "top": 1 - _TOP / height,
+        "bottom": _BOTTOM / height,
+        "hspace": _ROW_GAP / axes_height,
+        "wspace": _COLUMN_GAP / axes_width,
+    }
+    axes = np.asarray(figure.subplots(rows, cols, squeeze=False, gridspec_kw=grid))
     return figure, axes
 
 
@@ -153,6 +175,31 @@ def _over_time(result: SimulationResult):
     return figure
 
 
+def figures(result: SimulationResult) -> dict[str, Figure]:
+    """The figures of a simulation by name, in the order described above (none without trials).
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+    """
+    if not result.trials:
+        return {}
+    drawn = {
+        "positions": _trials_compared(result, "q", "q_d", "rad", "position"),
+        "velocities": _trials_compared(result, "qd", "qd_d", "rad/s", "velocity"),
+        "position-errors": _errors(result),
+        "error-sup": _error_sup(result),
+        "lyapunov": _lyapunov(result),
+    }
+    if "ev" in result.trials[0].signals:
+        drawn["errors-over-time"] = _over_time(result)
+    return drawn
+
+
 def plot(result: SimulationResult, folder: str | os.PathLike[str]) -> list[Path]:
     """Draw the figures of a simulation into ``folder`` (created if needed), each atomically.
 
@@ -172,19 +219,8 @@ def plot(result: SimulationResult, folder: str | os.PathLike[str]) -> list[Path]
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(str(folder), "--plots", f"cannot create: {exc.strerror}") from None
-    if not result.trials:
-        return []
     stem = f"{result.case}-{result.scheme}"
-    figures = {
-        "positions": _trials_compared(result, "q", "q_d", "rad", "position"),
-        "velocities": _trials_compared(result, "qd", "qd_d", "rad/s", "velocity"),
-        "position-errors": _errors(result),
-        "error-sup": _error_sup(result),
-        "lyapunov": _lyapunov(result),
-    }
-    if "ev" in result.trials[0].signals:
-        figures["errors-over-time"] = _over_time(result)
     paths = []
-    for name, figure in figures.items():
+    for name, figure in figures(result).items():
         paths.extend(_save(figure, folder, f"{stem}-{name}"))
     return paths
