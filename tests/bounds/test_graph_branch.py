@@ -211,3 +211,15 @@ def test_graph_discretisation_error_agrees_with_sympy():
     assert graph.certified and closed.certified
     assert 0.0 < graph.lower <= graph.upper and 0.0 < closed.lower <= closed.upper
     assert graph.lower <= closed.upper and closed.lower <= graph.upper
+
+
+@pytest.mark.parametrize("budget", [1, 8])
+def test_the_starting_grid_never_exceeds_a_small_budget(budget):
+    # k_c of the Panda searches 12 variables (6 joints, 6 unit-vector components): the uniform
+    # grid would be 2**12 = 4096 boxes, so a budget below it halves only the widest variables
+    setup = GraphSetup(load_model("panda"))
+    problem = constant_problem("k_c", setup)
+    bound = solve(problem, tol=1e-3, budget=budget)
+    assert bound.stopped_by == "budget"
+    assert bound.boxes == budget
+    assert bound.lower <= bound.estimate <= bound.upper

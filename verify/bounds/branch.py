@@ -7,7 +7,8 @@
    (L-BFGS-B) from the best few; the certified value at the best points is
    the first lower bound ``L`` (a value of phi at a point never exceeds the
    supremum).
-2. *Bound.*  The box is cut into a uniform starting grid of about 256 boxes;
+2. *Bound.*  The box is cut into a uniform starting grid of about 256 boxes
+   (never more than the budget: then only the widest variables are halved);
    then, step after step, the whole frontier is bounded at once.  A box whose
    upper bound is at most ``L`` cannot hold a larger value and is dropped; a
    box whose upper bound is within 0.9 of the tolerance of ``L`` is *resolved*
@@ -202,13 +203,19 @@ def _local_search(
     best.offer(points, objective.lower_at(points), objective.values(points))
 
 
-def _grid(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _grid(lo: np.ndarray, hi: np.ndarray, budget: int) -> tuple[np.ndarray, np.ndarray]:
     d = lo.shape[0]
-    pieces = max(1, math.ceil(_START_BOXES ** (1.0 / d)))
-    edges = [np.linspace(lo[j], hi[j], pieces + 1) for j in range(d)]
+    pieces = [max(1, math.ceil(_START_BOXES ** (1.0 / d)))] * d
+    if pieces[0] ** d > budget:
+        # The budget counts the starting grid too: in many dimensions (a 7-joint arm's k_c has
+        # 12) the uniform grid alone would exceed a small budget, so halve only the widest
+        # ``floor(log2(budget))`` variables instead.
+        halved = np.argsort(-(hi - lo), kind="stable")[: int(math.log2(budget))]
+        pieces = [2 if j in halved else 1 for j in range(d)]
+    edges = [np.linspace(lo[j], hi[j], pieces[j] + 1) for j in range(d)]
     for j in range(d):  # linspace may miss the end points by rounding
         edges[j][0], edges[j][-1] = lo[j], hi[j]
-    index = np.indices((pieces,) * d).reshape(d, -1).T
+    index = np.indices(pieces).reshape(d, -1).T
     box_lo = np.stack([edges[j][index[:, j]] for j in range(d)], axis=1)
     box_hi = np.stack([edges[j][index[:, j] + 1] for j in range(d)], axis=1)
     return box_lo, box_hi
@@ -317,7 +324,7 @@ def maximize(
         if d:
             if search:
                 _local_search(objective, lo, hi, best, np.random.default_rng(seed))
-            box_lo, box_hi = _grid(lo, hi)
+            box_lo, box_hi = _grid(lo, hi, budget)
         else:
             box_lo, box_hi = lo[None, :], hi[None, :]
         executor = SerialExecutor() if executor is None else executor
