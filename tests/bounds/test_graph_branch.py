@@ -223,3 +223,16 @@ def test_the_starting_grid_never_exceeds_a_small_budget(budget):
     assert bound.stopped_by == "budget"
     assert bound.boxes == budget
     assert bound.lower <= bound.estimate <= bound.upper
+
+
+def test_the_brackets_do_not_depend_on_the_batch_size(puma6, monkeypatch):
+    # each box's bounds depend on that box alone, so an executor may choose its batch size
+    import verify.bounds.branch as branch
+
+    def bracket():
+        bounds = compute_constants(puma6, names=["l_g", "beta1"], budget=1500)
+        return json.dumps({k: b.to_json(False) for k, b in bounds.items()}, sort_keys=True)
+
+    whole = bracket()
+    monkeypatch.setattr(branch, "BATCH_BOXES", 100)
+    assert bracket() == whole

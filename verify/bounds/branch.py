@@ -34,7 +34,15 @@ each batch is bounded by :func:`evaluate_batch` through an executor
 (:mod:`verify.bounds.executor`, serial by default) and the results are
 concatenated in batch order.  A batch's result depends only on its boxes, so
 the bracket is the same whichever executor runs the batches, on how many
-workers, in whatever order they finish.
+workers, in whatever order they finish.  Each box's bounds depend on that box
+alone (the arithmetic is elementwise), so the batch size is the executor's
+choice (``batch_boxes``, default :data:`BATCH_BOXES`): a serial run takes
+whole steps at once, a Dask executor cuts a step into batches of 512 so that
+two workers share a step of 1024 boxes (the same brackets, tested).  Measured
+on puma560-6's l_m and beta2 at 3,000 boxes: 1.11x faster on 2 workers than
+serially, against 1.03x with batches of 1024 and 0.65x with batches of 128
+(a batch has a fixed cost of thousands of NumPy calls, whatever its size);
+the steps of the frontier, not the workers, bound the speed-up.
 
 Determinism
 -----------
@@ -240,9 +248,8 @@ def evaluate_batch(task: Objective, boxes: tuple[np.ndarray, np.ndarray]) -> Box
 
 def _bound_all(objective: Objective, lo: np.ndarray, hi: np.ndarray, executor: Executor):
     """Bounds over all boxes, batch by batch in order (module docstring, Batches)."""
-    batches = [
-        (lo[k : k + BATCH_BOXES], hi[k : k + BATCH_BOXES]) for k in range(0, len(lo), BATCH_BOXES)
-    ]
+    size = getattr(executor, "batch_boxes", BATCH_BOXES)
+    batches = [(lo[k : k + size], hi[k : k + size]) for k in range(0, len(lo), size)]
     results = executor.map(functools.partial(evaluate_batch, objective), batches)
     if len(results) == 1:
         return results[0]

@@ -39,6 +39,7 @@ workers on two cores do not oversubscribe them, and the cluster listens on
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 from collections.abc import Callable, Iterable, Iterator
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar
@@ -101,8 +102,22 @@ class DaskExecutor:
         Connected to a local or remote scheduler; not closed by this object.
     """
 
+    #: boxes per batch of the branch and bound: two workers share a step of 1024 boxes (the
+    #: brackets do not depend on it; the figures are in verify.bounds.branch)
+    batch_boxes = 512
+
     def __init__(self, client: Client) -> None:
         self.client = client
+        # id -> (object, its future on every worker): the objective of a branch and bound is
+        # the same object at every step, so its tapes travel to the workers once, not per step
+        self._shared: dict[int, tuple[Any, Any]] = {}
+
+    def _share(self, head: Any) -> Any:
+        entry = self._shared.get(id(head))
+        if entry is None or entry[0] is not head:  # the object is held, so its id is not reused
+            entry = (head, self.client.scatter(head, broadcast=True, hash=False))
+            self._shared[id(head)] = entry
+        return entry[1]
 
     @property
     def workers(self) -> int:
@@ -124,7 +139,12 @@ class DaskExecutor:
             return []
         # pure=False: keys are fresh, never tokenised from the items (which may be large and
         # need not tokenise deterministically); equal items are then computed twice, harmlessly
-        futures = self.client.map(fn, items, pure=False)
+        if isinstance(fn, functools.partial) and len(fn.args) == 1 and not fn.keywords:
+            # fn(x) = function(head, x): the head (an objective with its tapes) is scattered once
+            head = self._share(fn.args[0])
+            futures = self.client.map(_call, items, function=fn.func, head=head, pure=False)
+        else:
+            futures = self.client.map(fn, items, pure=False)
         try:
             # errors="skip" waits for every item; the failures are then raised in item order
             results = self.client.gather(futures, errors="skip")
@@ -135,6 +155,11 @@ class DaskExecutor:
         finally:
             for future in futures:
                 future.release()
+
+
+def _call(item: Any, function: Callable[..., Any], head: Any) -> Any:
+    """``function(head, item)`` on a worker (top-level, so that it pickles by reference)."""
+    return function(head, item)
 
 
 def versions() -> dict[str, str]:
