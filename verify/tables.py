@@ -22,8 +22,8 @@ __all__ = ["constants_rows", "html_table", "number"]
 CONSTANTS_HEADER = ("constant", "lower", "estimate", "upper", "gap", "stopped by", "source")
 
 
-def number(x: float | None) -> str:
-    """Six significant digits, ``-`` for None, infinities and NaN spelled, never "-0"."""
+def number(x: float | None, digits: int = 6) -> str:
+    """``digits`` significant digits, ``-`` for None, infinities and NaN spelled, never "-0"."""
     if x is None:
         return "-"
     x = float(x)
@@ -31,7 +31,7 @@ def number(x: float | None) -> str:
         return "nan"
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
-    return f"{x + 0.0:.6g}"
+    return f"{x + 0.0:.{digits}g}"  # + 0.0 turns -0.0 into 0.0
 
 
 def html_table(

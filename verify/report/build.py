@@ -26,7 +26,6 @@ import hashlib
 import importlib.metadata
 import io
 import json
-import math
 import os
 import platform
 import re
@@ -50,6 +49,7 @@ from verify.properties import PropertyReport, check_properties
 from verify.report.advice import Advice, advise
 from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
+from verify.tables import number
 
 if TYPE_CHECKING:
     from verify.simulate import SimulationResult
@@ -185,16 +185,7 @@ def svg_document(figure) -> bytes:
 # -- formatting -----------------------------------------------------------------
 
 
-def _num(x: float | None, digits: int = 6) -> str:
-    """A number as the report prints it (six significant digits, infinities spelled)."""
-    if x is None:
-        return "-"
-    x = float(x)
-    if math.isnan(x):
-        return "nan"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return f"{x + 0.0:.{digits}g}"  # + 0.0 turns -0.0 into 0.0
+_num = number  # a number as the report prints it, as the notebook tables do
 
 
 def _interval(lo: float, hi: float) -> str:
