@@ -592,7 +592,13 @@ def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
         if o.verdict == "undecided":
             constants = [n for n in needs if n in instance.values]
             refine = _most_sensitive(instance, c.id, env, constants)
-            note = f"undecided: refine {refine} (smaller --tol)" if refine else "undecided"
+            # a bound stopped by its budget narrows with --budget, one stopped at --tol with --tol
+            note = (
+                f"undecided: refine {refine} (smaller --tol, or larger --budget if its bound "
+                "stopped by budget)"
+                if refine
+                else "undecided"
+            )
         conditions.append(
             ConditionResult(
                 **vars(o),
