@@ -14,7 +14,10 @@ from verify.cli import CONDITION_HEADER, condition_rows, main
 
 @pytest.fixture(scope="module", params=sorted(bundled_cases()))
 def checked(request):
-    return check_case(load_case(request.param))
+    case = load_case(request.param)
+    # the URDF arms' l_m and k_c take hours at the default budget (README); the table's
+    # arithmetic is what is tested here, so they run at 2,000 boxes
+    return check_case(case, budget=2000 if case.model.dynamics is not None else None)
 
 
 def test_check_table_margin_is_lhs_minus_rhs_at_the_printed_ends(checked):
