@@ -13,9 +13,10 @@ from verify import bounds as bnd
 from verify.case import load_case
 from verify.check import case_constants, evaluate_case
 from verify.cli import main
-from verify.errors import InputError
+from verify.errors import ArgumentError
 from verify.region import FAILS, HOLDS, UNDECIDED, plot_region, region_map
-from verify.theorems import get_theorem
+from verify.theorems import Condition, get_theorem, register
+from verify.theorems import symbolic as sy
 
 
 def exact_bound(name: str, value: float) -> bnd.Bound:
@@ -150,15 +151,64 @@ def test_default_range_reaches_the_switch(puma, doilc_constants):
 
 
 def test_bad_arguments(puma, doilc_constants):
-    with pytest.raises(InputError, match="--x"):
+    # the library names its parameters (the command line maps them to flags)
+    with pytest.raises(ArgumentError, match="x: 'nope' is not a gain") as caught:
         region_map(puma, "doilc", doilc_constants, x="nope")
-    with pytest.raises(InputError, match="--range"):
+    assert caught.value.parameter == "x"
+    with pytest.raises(ArgumentError, match="ranges"):
         region_map(puma, "doilc", doilc_constants, ranges="1,0,0,1")
-    with pytest.raises(InputError, match="--size"):
+    with pytest.raises(ArgumentError, match="size"):
         region_map(puma, "doilc", doilc_constants, size=1)
-    # sigma and eta with K_v fixed: no closed form, so the cells are counted against the limit
-    with pytest.raises(InputError, match="--max-cells"):
-        region_map(puma, "doilc", doilc_constants, x="sigma", y="K_p", size=60)
+    with pytest.raises(ArgumentError, match="y: the two axes"):
+        region_map(puma, "doilc", doilc_constants, x="sigma", y="sigma")
+    # a two-gain condition without an exact form (an interval constant times both axes)
+    # is decided cell by cell, counted against the limit
+    with pytest.raises(ArgumentError, match="max_cells"):
+        region_map(puma, COUPLED.id, doilc_constants, size=60)
+
+
+# DO-ILC with a condition over both axes and an interval constant: no exact form, so the
+# checker decides it cell by cell
+COUPLED = dataclasses.replace(
+    get_theorem("doilc"),
+    id="region-coupled",
+    conditions=(
+        *get_theorem("doilc").conditions,
+        Condition(
+            "sigma_kv_psi",
+            r"\sigma \lambda_{\min}(K_v) \ge 2 \psi",
+            "test",
+            sy.scalar("sigma") * sy.lambda_min(sy.matrix("K_v")),
+            2 * sy.scalar("psi"),
+        ),
+    ),
+)
+register(COUPLED, replace=True)
+
+
+def test_coupled_condition_cell_by_cell(puma, doilc_constants):
+    r = region_map(puma, COUPLED.id, doilc_constants, ranges="0.5,20.5,0,1", size=10)
+    assert r.how["sigma_kv_psi"] == "checker cell by cell" and r.exact_cells >= 100
+    # psi = 8 as an interval: sigma k_v = 16 itself undecided
+    product = np.outer(r.y.floats, r.x.floats)
+    expected = np.where(product > 16, HOLDS, np.where(product < 16, FAILS, UNDECIDED))
+    assert (r.conditions["sigma_kv_psi"] == expected).all()
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["--x", "nope"], "--x: 'nope' is not a gain"),
+        (["--y", "K_P"], "--y: the two axes must be different"),
+        (["--range", "1,0,0,1"], "--range: each minimum"),
+        (["--range", "a,b"], "--range: expected XMIN,XMAX,YMIN,YMAX"),
+    ],
+)
+def test_cli_bad_arguments_one_line(argv, flag, capsys):
+    code = main(["region", "tayebi-thm3", "--theorem", "ailc-3", "--json", *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and flag in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
 
 
 def test_json_shape_and_figures(puma, doilc_constants, tmp_path):

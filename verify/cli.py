@@ -419,7 +419,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 def _cmd_region(args: argparse.Namespace) -> int:
     from verify.atomic import check_writable
     from verify.case import load_case
-    from verify.region import plot_region, region_map
+    from verify.region import check_arguments, plot_region, region_map
 
     case = load_case(args.case)
     if args.theorem not in case.theorems:
@@ -436,6 +436,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
         if Path(out).suffix not in (".svg", ".png"):
             raise InputError("<command line>", "--out", "the figure must be a .svg or .png file")
         check_writable(out, field="--out")  # before the work, not after it
+    check_arguments(case, args.theorem, x=args.x, y=args.y, ranges=args.range, size=args.size)
     with _progress(args) as progress:
         constants = _theorem_constants(case, args.theorem, args.tol, progress)
         progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
@@ -1025,6 +1026,13 @@ PARAMETER_FLAGS = {
     "scheme": "--scheme",
     "names": "--only",
     "nbytes": "--max-memory",
+    # verify.region.region_map
+    "x": "--x",
+    "y": "--y",
+    "ranges": "--range",
+    "size": "--size",
+    "max_cells": "--max-cells",
+    "tuned": "--tuned",
 }
 """The flag that sets each library parameter: the library names the parameter, this prints the
 flag (an error about a parameter no flag sets is printed as the library states it)."""

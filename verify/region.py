@@ -80,8 +80,9 @@ from verify.atomic import SHARED, atomic_write
 from verify.bounds import interval as ia
 from verify.case import Case
 from verify.check import base_values
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 from verify.theorems import Condition, Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems import symbolic as sy
 from verify.theorems.evidence import Evidence
 
 __all__ = [
@@ -91,6 +92,7 @@ __all__ = [
     "Axis",
     "RegionMap",
     "case_at",
+    "check_arguments",
     "default_axes",
     "plot_region",
     "region_map",
@@ -167,8 +169,9 @@ class RegionMap:
     how : dict of str to str
         How each condition's grid was decided.
     exact_cells : int
-        Cells decided one by one by the checker (straddling closed forms, or
-        two-axis conditions without one).
+        Points decided one by one: those an exact form's enclosure left open (decided
+        exactly at the rational point, else by the checker), and the cells of two-axis
+        conditions without an exact form (the checker's).
     assumptions : dict of str to str
         Verdicts of the theorem's assumptions (independent of the gains).
     ties : tuple of str
@@ -265,17 +268,15 @@ class _Law:
 
     def __init__(self, case: Case, theorem: Theorem, xg: str, yg: str) -> None:
         names = {s.name for s in theorem.gains}
-        for flag, g in (("--x", xg), ("--y", yg)):
+        for parameter, g in (("x", xg), ("y", yg)):
             if g not in names:
-                raise InputError(
-                    "<command line>",
-                    flag,
-                    f"{g!r} is not a gain of {theorem.id} ({', '.join(sorted(names))})",
+                raise ArgumentError(
+                    parameter, f"{g!r} is not a gain of {theorem.id} ({', '.join(sorted(names))})"
                 )
             if g not in case.gains:
                 raise InputError(str(case.path), f"gains.{g}", f"missing ({theorem.id} needs it)")
         if xg == yg:
-            raise InputError("<command line>", "--y", "the two axes must be different gains")
+            raise ArgumentError("y", "the two axes must be different gains")
         self.case, self.theorem = case, theorem
         self.xg, self.yg = xg, yg
         self.base = _exact_table(case)
@@ -357,11 +358,20 @@ class _Evaluator:
         self.instance = TheoremInstance(self.theorem, law.case, values)
         self.evaluations = 0
         moving = set(law.deps)
-        self.base = self.instance.environment()
+        # a gain of size m written as a scalar is a multiple of the identity of any size:
+        # the exact forms need no m, and finding it may take a symbolic regressor (dcal),
+        # so it is read only when a condition the checker decides needs it
+        self.unsized = {
+            s.name
+            for s in self.theorem.gains
+            if s.size == "m" and law.base[s.name].ndim == 0 and s.name not in moving
+        }
+        wanted = {n for c in self.theorem.all_conditions for n in c.reads} - self.unsized
+        self.base = self.instance.environment(wanted=wanted)
         self.static = {
             q.id: self.base[q.id]
             for q in self.theorem.quantities
-            if not set(self.theorem.dependencies(q.id)) & moving
+            if q.id in self.base and not set(self.theorem.dependencies(q.id)) & moving
         }
 
     def reduced(self, needs: set[str]) -> _Plan:
@@ -370,58 +380,311 @@ class _Evaluator:
 
     def at(
         self, x: sp.Rational, y: sp.Rational, conditions: Sequence[Condition], plan: _Plan
-    ) -> dict[str, tuple[str, tuple[str, ...]]]:
-        """Verdict and needs of each condition at one point (only the plan's gains read anew)."""
+    ) -> dict[str, str]:
+        """The checker's verdict of each condition at one point (only the plan's gains read
+        anew)."""
         self.evaluations += 1
+        wanted = {c.id for c in conditions}
+        needs = set().union(*(self.theorem.needs(c) for c in wanted))
+        base = self.base
+        if needs & self.unsized:
+            base = self.instance.environment(wanted=needs)
         outcomes = self.instance.evaluate(
             self.law.case_at(x, y),
-            conditions={c.id for c in conditions},
-            base=self.base,
+            conditions=wanted,
+            base=base,
             read=plan.moving,
             fixed=self.static,
         )
-        return {c.id: (outcomes[c.id].verdict, self.theorem.needs(c.id)) for c in conditions}
+        return {c.id: outcomes[c.id].verdict for c in conditions}
+
+    def form(self, c: Condition) -> _Form | None:
+        """The exact form of a condition, or None where the checker decides it."""
+        try:
+            return _Form(self.law, self.base, set(self.law.deps), c)
+        except _NoForm:
+            return None
 
 
 def _axes_of(law: _Law, needs: Sequence[str]) -> set[str]:
     return set().union(*(law.deps.get(n, set()) for n in needs))
 
 
-# Closed forms of the margins of two-axis conditions, where the law's ties give them: each
-# maps (sigma, k_v) enclosures (and the law) to an enclosure of lhs - rhs, or None when the
-# case's gains are not in the form the derivation assumes.
+# -- the exact form ----------------------------------------------------------------------
+#
+# A condition whose margin reads only gains and exact values has an exact scalar form over
+# the axes: the gains substituted (diagonal matrices by their entries, a multiple of the
+# identity by one entry), the quantities that move with the axes inlined, the declared
+# matrix functions of diagonal matrices written out (lambda_min(a I) = a, ...).  sympy's
+# own evaluation cancels what the law's ties make equal (K_p - sigma K_v = 0), and the
+# divisions and square roots met on the way are kept as the form's domain, so that a
+# cancelled quotient (0 / max|K_p|) still counts as undefined where its denominator is 0.
+
+_AX = {"x": sp.Symbol("x_axis", real=True), "y": sp.Symbol("y_axis", real=True)}
 
 
-def _doilc_applies(law: _Law) -> bool:
-    # the derivations take K_v = k_v I: the case writes K_v as a scalar
-    return law.mu is not None and not law.scaled("K_v")
+class _NoForm(Exception):
+    """No exact scalar form here (an interval, a numeric function, a non-diagonal matrix)."""
 
 
-def _fast_kp_pd(law: _Law, s, kv):
-    # K_p = sigma k_v I is diagonal and symmetric: definiteness(K_p) = lambda_min = sigma k_v
-    return ia.mul(s, kv)
+@dataclass(frozen=True)
+class _Diagonal:
+    """A diagonal matrix by its entries; a single entry is that multiple of the identity
+    of any size (so a gain written as a scalar needs no size)."""
+
+    entries: tuple[sp.Expr, ...]
+
+    def combine(self, other: _Diagonal, op: Callable[[sp.Expr, sp.Expr], sp.Expr]) -> _Diagonal:
+        a, b = self.entries, other.entries
+        if len(a) != len(b) and 1 not in (len(a), len(b)):
+            raise _NoForm("diagonal matrices of different sizes")
+        size = max(len(a), len(b))
+        a, b = (a * size if len(a) == 1 else a), (b * size if len(b) == 1 else b)
+        return _Diagonal(tuple(op(p, q) for p, q in zip(a, b, strict=True)))
+
+    def times(self, factor: sp.Expr) -> _Diagonal:
+        return _Diagonal(tuple(factor * e for e in self.entries))
 
 
-def _fast_kv_sigma_eta(law: _Law, s, kv):
-    # lambda_min(k_v I - sigma I) = k_v - sigma; lambda_max(mu k_v I) / 2 = mu k_v / 2
-    half_mu = ia.const(Fraction(int(law.mu.p), int(law.mu.q)) / 2)
-    return ia.sub(ia.sub(kv, s), ia.mul(half_mu, kv))
+def _diagonal_of(value: np.ndarray) -> sp.Expr | _Diagonal:
+    """A case's exact gain (scalar, diagonal list or matrix) as a form."""
+    if value.ndim == 0:
+        return value[()]
+    if value.ndim == 1:
+        return _Diagonal(tuple(value.tolist()))
+    n = value.shape[0]
+    if any(value[i, j] != 0 for i in range(n) for j in range(n) if i != j):
+        raise _NoForm("a matrix gain that is not diagonal")
+    return _Diagonal(tuple(value[i, i] for i in range(n)))
 
 
-def _fast_kp_sigma_kv(law: _Law, s, kv):
-    # K_p = sigma K_v exactly by the tie: -max|K_p - sigma K_v| / max|K_p| = 0 wherever
-    # K_p != 0 (sigma k_v certainly nonzero), undefined (unbounded) elsewhere
-    prod = ia.mul(s, kv)
-    nonzero = (prod[0] > 0) | (prod[1] < 0)
-    zero = np.zeros(np.broadcast(prod[0], prod[1]).shape)
-    return np.where(nonzero, zero, -math.inf), np.where(nonzero, zero, math.inf)
+class _Form:
+    """The exact scalar form of a condition's margin over the axis symbols, and its domain.
+
+    ``margin`` is lhs - rhs with the gains at a cell written over ``_AX``;
+    ``domain`` holds ``(expression, kind)`` pairs, kind ``"nonzero"`` (a
+    denominator) or ``"nonnegative"`` (under a square root): where one is not
+    certainly met the checker's evaluation is undefined or its own, and the
+    cell is decided by the checker.
+    """
+
+    def __init__(self, law: _Law, env: Mapping[str, Value], moving: set[str], c: Condition):
+        self.law, self.env, self.moving = law, env, moving
+        self.theorem = law.theorem
+        self.quantities = {q.id: q for q in self.theorem.quantities}
+        self.domain: list[tuple[sp.Expr, str]] = []
+        self._memo: dict[str, sp.Expr] = {}
+        self.relation = c.relation
+        self.margin = self.scalar(c.lhs) - self.scalar(c.rhs)
+        self.symbols = {a: s for a, s in _AX.items() if s in self.margin.free_symbols} | {
+            a: s for a, s in _AX.items() for e, _ in self.domain if s in e.free_symbols
+        }
+
+    # -- building
+
+    def gain(self, name: str) -> sp.Expr | _Diagonal:
+        law = self.law
+        for axis, gain in (("x", law.xg), ("y", law.yg)):
+            if name == gain:
+                if law.scaled(name):
+                    form = _diagonal_of(law.base[name])
+                    return form.times(_AX[axis]) if isinstance(form, _Diagonal) else _AX[axis]
+                spec = next(s for s in self.theorem.gains if s.name == name)
+                return _AX[axis] if spec.size == "scalar" else _Diagonal((_AX[axis],))
+        for gain, factor, base, ratio in law.tied:
+            if name == gain:
+                scale = self.gain(factor) if factor else ratio
+                form = self.gain(base)
+                if isinstance(scale, _Diagonal):
+                    raise _NoForm("a tie by a matrix")
+                return form.times(scale) if isinstance(form, _Diagonal) else scale * form
+        form = _diagonal_of(law.base[name])
+        spec = next(s for s in self.theorem.gains if s.name == name)
+        if spec.size != "scalar" and not isinstance(form, _Diagonal):
+            return _Diagonal((form,))
+        return form
+
+    def value(self, name: str) -> sp.Expr:
+        """A name that is not a gain: an inlined quantity that moves, or an exact value."""
+        if name in self._memo:
+            return self._memo[name]
+        quantity = self.quantities.get(name)
+        if quantity is not None and set(self.theorem.dependencies(name)) & self.moving:
+            if quantity.expr is None:
+                raise _NoForm(f"{name} is a numeric function of an axis gain")
+            result = self.scalar(quantity.expr)
+        else:
+            known = self.env[name].known if name in self.env else None
+            if known is None:
+                raise _NoForm(f"{name} is known only as an interval")
+            result = known
+        self._memo[name] = result
+        return result
+
+    def matrix(self, expr: sp.Basic) -> _Diagonal:
+        if isinstance(expr, sp.MatrixSymbol):
+            form = self.gain(expr.name)
+            if not isinstance(form, _Diagonal):
+                raise _NoForm("a scalar gain used as a matrix")
+            return form
+        if isinstance(expr, sp.Identity):
+            return _Diagonal((sp.Integer(1),))
+        if isinstance(expr, sp.MatAdd):
+            total = self.matrix(expr.args[0])
+            for a in expr.args[1:]:
+                total = total.combine(self.matrix(a), lambda p, q: p + q)
+            return total
+        if isinstance(expr, sp.MatMul):
+            coefficient, product = sp.Integer(1), None
+            for a in expr.args:
+                if not a.is_Matrix:
+                    coefficient = coefficient * self.scalar(a)
+                    continue
+                m = self.matrix(a)
+                product = m if product is None else product.combine(m, lambda p, q: p * q)
+            if product is None:
+                raise _NoForm("a matrix product without a matrix")
+            return product.times(coefficient)
+        raise _NoForm(f"unsupported matrix expression {expr}")
+
+    def divide(self, a: sp.Expr, b: sp.Expr) -> sp.Expr:
+        self.domain.append((b, "nonzero"))
+        return a / b
+
+    def gap(self, a: _Diagonal, b: _Diagonal, f: sp.Expr) -> sp.Expr:
+        # -max|A - f B| / max|A| over the entries; a diagonal's other entries are zeros,
+        # which neither maximum can exceed
+        gaps = a.combine(b.times(f), lambda p, q: p - q).entries
+        largest = sp.Max(*(sp.Abs(e) for e in a.entries))
+        return -self.divide(sp.Max(*(sp.Abs(e) for e in gaps)), largest)
+
+    def function(self, expr: sp.Function) -> sp.Expr:
+        if isinstance(expr, sy.lambda_min | sy.definiteness):
+            # a diagonal matrix is symmetric: definiteness is its smallest eigenvalue
+            return sp.Min(*self.matrix(expr.args[0]).entries)
+        if isinstance(expr, sy.lambda_max):
+            return sp.Max(*self.matrix(expr.args[0]).entries)
+        if isinstance(expr, sy.multiple_gap):
+            a, b = (self.matrix(x) for x in expr.args[:2])
+            return self.gap(a, b, self.scalar(expr.args[2]))
+        if isinstance(expr, sy.proportional_gap):
+            a, b = (self.matrix(x) for x in expr.args)
+            return self.gap(a, b, self.divide(a.entries[0], b.entries[0]))
+        if isinstance(expr, sy.integer_ratio):
+            num, den = (self.scalar(x) for x in expr.args)
+            if (num.free_symbols | den.free_symbols) or den == 0:
+                raise _NoForm("an integer ratio over an axis")
+            ratio = num / den
+            return ratio if ratio.is_integer else sp.Integer(-1)
+        raise _NoForm(f"no form for {expr.func}")
+
+    def scalar(self, expr: sp.Basic) -> sp.Expr:
+        if isinstance(expr, sp.Symbol):
+            if expr.name in self.theorem.gain_names:
+                form = self.gain(expr.name)
+                if isinstance(form, _Diagonal):
+                    raise _NoForm("a matrix gain used as a scalar")
+                return form
+            return self.value(expr.name)
+        if expr.is_Number:
+            return sp.Rational(float(expr)) if isinstance(expr, sp.Float) else expr
+        if isinstance(expr, sp.Add):
+            return sp.Add(*(self.scalar(a) for a in expr.args))
+        if isinstance(expr, sp.Mul):
+            num = [a for a in expr.args if not (a.is_Pow and a.exp.is_negative)]
+            den = [a for a in expr.args if a.is_Pow and a.exp.is_negative]
+            value = sp.Mul(*(self.scalar(a) for a in num))
+            for d in den:
+                value = self.divide(value, self.scalar(sp.Pow(d.base, -d.exp, evaluate=False)))
+            return value
+        if isinstance(expr, sp.Pow):
+            exponent = expr.exp
+            if exponent.is_negative:
+                return self.divide(sp.Integer(1), self.scalar(sp.Pow(expr.base, -exponent)))
+            base = self.scalar(expr.base)
+            if exponent.is_Integer:
+                return base**exponent
+            if exponent == sp.Rational(1, 2):
+                self.domain.append((base, "nonnegative"))
+                return sp.sqrt(base)
+            raise _NoForm(f"unsupported power {exponent}")
+        if isinstance(expr, sp.Max | sp.Min):
+            return expr.func(*(self.scalar(a) for a in expr.args))
+        if isinstance(expr, sp.Function):
+            return self.function(expr)
+        raise _NoForm(f"unsupported expression {expr}")
+
+    # -- deciding
+
+    def codes(self, points: Mapping[str, Sequence[sp.Rational]], shape: tuple[int, int]):
+        """Verdict codes on a grid (``shape`` rows y, columns x), and the points the
+        enclosure left open, each decided exactly (or by ``None``: the checker's)."""
+        enclosures = {a: _oriented(_enclose(points[a]), a) for a in self.symbols}
+        with np.errstate(all="ignore"):
+            margin = ia.sanitize(_interval(self.margin, enclosures))
+            codes = _classify(margin, self.relation)
+            for expr, kind in self.domain:
+                lo, hi = ia.sanitize(_interval(expr, enclosures))
+                met = ((lo > 0) | (hi < 0)) if kind == "nonzero" else (lo >= 0)
+                codes = np.where(met, codes, UNDECIDED).astype(np.int8)
+        codes = np.broadcast_to(codes, shape).copy()
+        return codes
+
+    def exact_at(self, x: sp.Rational, y: sp.Rational) -> int | None:
+        """The exact code at one point, or None where the checker must decide."""
+        at = {_AX["x"]: x, _AX["y"]: y}
+        for expr, kind in self.domain:
+            value = expr.xreplace(at)
+            if not value.is_Rational or (value == 0 if kind == "nonzero" else value < 0):
+                return None
+        value = self.margin.xreplace(at)
+        if not value.is_Rational:
+            return None
+        met = value >= 0 if self.relation == ">=" else value > 0
+        return HOLDS if met else FAILS
 
 
-_FAST: dict[str, tuple[Callable[[_Law], bool], Callable]] = {
-    "K_p_pd": (_doilc_applies, _fast_kp_pd),
-    "kv_sigma_eta": (_doilc_applies, _fast_kv_sigma_eta),
-    "kp_sigma_kv": (_doilc_applies, _fast_kp_sigma_kv),
-}
+def _interval(expr: sp.Expr, leaves: Mapping[str, ia.Interval]) -> ia.Interval:
+    """Outward-rounded enclosure of an exact form, vectorised over the axis enclosures."""
+    if isinstance(expr, sp.Symbol):
+        return leaves[next(a for a, s in _AX.items() if s == expr)]
+    if expr.is_Rational:
+        return ia.const(Fraction(int(expr.p), int(expr.q)))
+    args = [a for a in expr.args]
+    if isinstance(expr, sp.Add):
+        total = _interval(args[0], leaves)
+        for a in args[1:]:
+            total = ia.add(total, _interval(a, leaves))
+        return total
+    if isinstance(expr, sp.Mul):
+        num = [a for a in args if not (a.is_Pow and a.exp.is_negative)]
+        den = [a for a in args if a.is_Pow and a.exp.is_negative]
+        value = _interval(num[0], leaves) if num else ia.const(1)
+        for a in num[1:]:
+            value = ia.mul(value, _interval(a, leaves))
+        for d in den:
+            value = ia.div(value, _interval(sp.Pow(d.base, -d.exp), leaves))
+        return value
+    if isinstance(expr, sp.Pow):
+        base, k = _interval(expr.base, leaves), expr.exp
+        if k.is_Integer:
+            if k > 0:
+                return ia.pow_int(base, int(k))
+            return ia.div(ia.const(1), ia.pow_int(base, int(-k)))
+        if k == sp.Rational(1, 2):
+            return ia.sqrt(base)
+        if k == sp.Rational(-1, 2):
+            return ia.div(ia.const(1), ia.sqrt(base))
+    if isinstance(expr, sp.Abs):
+        return ia.abs_(_interval(args[0], leaves))
+    if isinstance(expr, sp.Max | sp.Min):
+        pick = np.maximum if isinstance(expr, sp.Max) else np.minimum
+        parts = [_interval(a, leaves) for a in args]
+        lo, hi = parts[0]
+        for p in parts[1:]:
+            lo, hi = pick(lo, p[0]), pick(hi, p[1])
+        return lo, hi
+    raise _NoForm(f"no interval evaluation of {expr}")
 
 
 def _classify(margin: tuple[np.ndarray, np.ndarray], relation: str) -> np.ndarray:
@@ -463,32 +726,83 @@ def _parse_range(text: str | Sequence[float] | None) -> tuple[float, float, floa
     except ValueError:
         values = []
     if len(values) != 4 or not all(math.isfinite(v) for v in values):
-        raise InputError("<command line>", "--range", f"expected XMIN,XMAX,YMIN,YMAX, got {text}")
+        raise ArgumentError("ranges", f"expected XMIN,XMAX,YMIN,YMAX, got {text}")
     if not (values[0] < values[1] and values[2] < values[3]):
-        raise InputError("<command line>", "--range", "each minimum must be below its maximum")
+        raise ArgumentError("ranges", "each minimum must be below its maximum")
     return values[0], values[1], values[2], values[3]
 
 
+class _Decider:
+    """Verdict codes of conditions on grids: the exact forms vectorised, the checker else.
+
+    A form's enclosure decides every point it certainly can (the form is exact, so it
+    agrees with the checker's exact decision there); the points it leaves open are
+    decided exactly from the form at the rational point, or, where the form is not
+    rational or its domain is not met there, by the checker.
+    """
+
+    def __init__(self, ev: _Evaluator, conditions: Sequence[Condition]) -> None:
+        self.ev = ev
+        self.forms = {c.id: ev.form(c) for c in conditions}
+        self.opened: dict[str, int] = {}
+        """Points of each condition the enclosure left open (decided one by one)."""
+
+    def codes(
+        self,
+        conditions: Sequence[Condition],
+        xs: Sequence[sp.Rational],
+        ys: Sequence[sp.Rational],
+        plan: _Plan,
+    ) -> dict[str, np.ndarray]:
+        """Codes ``(len(ys), len(xs))`` of each condition at the points (xs[i], ys[j])."""
+        out: dict[str, np.ndarray] = {}
+        shape = (len(ys), len(xs))
+        checked = []
+        for c in conditions:
+            form = self.forms[c.id]
+            if form is None:
+                checked.append(c)
+                continue
+            grid = form.codes({"x": xs, "y": ys}, shape)
+            open_points = np.argwhere(grid == UNDECIDED)
+            for j, i in open_points:
+                code = form.exact_at(xs[i], ys[j])
+                if code is None:
+                    code = _CODE[self.ev.at(xs[i], ys[j], [c], plan)[c.id]]
+                grid[j, i] = code
+            self.opened[c.id] = self.opened.get(c.id, 0) + len(open_points)
+            out[c.id] = grid
+        if checked:
+            grids = {c.id: np.zeros(shape, dtype=np.int8) for c in checked}
+            for j, yv in enumerate(ys):
+                for i, xv in enumerate(xs):
+                    for cid, verdict in self.ev.at(xv, yv, checked, plan).items():
+                        grids[cid][j, i] = _CODE[verdict]
+            out |= grids
+        return out
+
+
 def _switch_extent(
-    ev: _Evaluator, axis: str, conditions: list[Condition], plan: _Plan, c: float
+    decider: _Decider, axis: str, conditions: list[Condition], plan: _Plan, c: float
 ) -> float:
     """Upper end of the default range of one axis: 2c, or past the conditions' switch points."""
-    law = ev.law
+    law = decider.ev.law
     hi = 2 * c
     if not conditions:
         return hi
+    probes = [sp.Rational(f"{c * 2.0**k:.6g}") for k in _PROBES]
+    if axis == "x":
+        grids = decider.codes(conditions, probes, (law.case_coordinate(law.yg),), plan)
+    else:
+        grids = {
+            cid: g.T
+            for cid, g in decider.codes(
+                conditions, (law.case_coordinate(law.xg),), probes, plan
+            ).items()
+        }
     previous = None
-    for k in _PROBES:
-        v = sp.Rational(f"{c * 2.0**k:.6g}")
-        x, y = (
-            (v, law.case_coordinate(law.yg))
-            if axis == "x"
-            else (
-                law.case_coordinate(law.xg),
-                v,
-            )
-        )
-        verdicts = {cid: v for cid, (v, _) in ev.at(x, y, conditions, plan).items()}
+    for k, v in enumerate(probes):
+        verdicts = {cid: int(g[0, k]) for cid, g in grids.items()}
         if previous is not None and verdicts != previous and float(v) > hi / 1.25:
             hi = max(hi, 1.25 * float(v))
         previous = verdicts
@@ -496,6 +810,34 @@ def _switch_extent(
 
 
 # -- the map -------------------------------------------------------------------------------
+
+
+def _arguments(case: Case, theorem_id: str, x, y, ranges, size) -> tuple[_Law, Any]:
+    if not (isinstance(size, int) and 2 <= size <= _MAX_SIZE):
+        raise ArgumentError("size", f"must be an integer in [2, {_MAX_SIZE}]")
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    dx, dy = default_axes(theorem)
+    return _Law(case, theorem, x or dx, y or dy), _parse_range(ranges)
+
+
+def check_arguments(
+    case: Case,
+    theorem_id: str,
+    *,
+    x: str | None = None,
+    y: str | None = None,
+    ranges: str | Sequence[float] | None = None,
+    size: int = 200,
+) -> None:
+    """Refuse the arguments :func:`region_map` would refuse before any work is done (the
+    constants), with the same :class:`ArgumentError`.
+
+    Parameters
+    ----------
+    case, theorem_id, x, y, ranges, size
+        As for :func:`region_map`.
+    """
+    _arguments(case, theorem_id, x, y, ranges, size)
 
 
 def region_map(
@@ -509,6 +851,7 @@ def region_map(
     size: int = 200,
     tuned: Mapping[str, np.ndarray] | None = None,
     max_cells: int = 2500,
+    assumptions: Mapping[str, str] | None = None,
 ) -> RegionMap:
     """The certified region map of one theorem of a case over two gains.
 
@@ -529,7 +872,11 @@ def region_map(
     tuned : mapping of str to array, optional
         Tuned gains to mark (e.g. ``tune(...).gains``).
     max_cells : int
-        Most cells decided one by one for two-axis conditions without a closed form.
+        Most cells the checker decides one by one for a two-axis condition without an
+        exact form.
+    assumptions : mapping of str to str, optional
+        The verdicts of the theorem's assumptions when they are already decided on these
+        constants (a check's); default: decided here.  They do not depend on the gains.
 
     Returns
     -------
@@ -537,117 +884,96 @@ def region_map(
 
     Raises
     ------
-    InputError
-        Unknown axis gains, a bad range or size, or more one-by-one cells than ``max_cells``.
+    ArgumentError
+        Unknown axis gains (``x``, ``y``), a bad ``ranges`` or ``size``, tuned gains
+        without the axes (``tuned``), or more cells one by one than ``max_cells``.
     """
     start = time.perf_counter()
-    if not (isinstance(size, int) and 2 <= size <= _MAX_SIZE):
-        raise InputError("<command line>", "--size", f"must be an integer in [2, {_MAX_SIZE}]")
-    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
-    dx, dy = default_axes(theorem)
-    law = _Law(case, theorem, x or dx, y or dy)
+    law, given = _arguments(case, theorem_id, x, y, ranges, size)
+    theorem = law.theorem
     values = base_values(dict(constants), case)
     ev = _Evaluator(law, values)
     conditions = list(ev.theorem.all_conditions)
     cx, cy = law.case_coordinate(law.xg), law.case_coordinate(law.yg)
+    needs = {c.id: set(theorem.needs(c.id)) for c in conditions}
+    depends = {c.id: _axes_of(law, needs[c.id]) for c in conditions}
+    decider = _Decider(ev, conditions)
 
-    # 1. profile: what each condition reads at the case's point
-    profile = ev.at(cx, cy, conditions, _Plan(frozenset(law.deps)))
-    depends = {c.id: _axes_of(law, profile[c.id][1]) for c in conditions}
-    needs = {c.id: set(profile[c.id][1]) for c in conditions}
+    def group(axes: set[str]) -> list[Condition]:
+        return [c for c in conditions if depends[c.id] == axes]
+
+    def plan(group: list[Condition]) -> _Plan:
+        return ev.reduced(set().union(*(needs[c.id] for c in group)))
 
     # ranges
-    given = _parse_range(ranges)
     if given is None:
-        one = {a: [c for c in conditions if depends[c.id] == {a}] for a in ("x", "y")}
-        red = {a: ev.reduced(set().union(*(needs[c.id] for c in one[a]))) for a in one}
         base = {"x": float(cx), "y": float(cy)}
-        his = {a: _switch_extent(ev, a, one[a], red[a], base[a]) for a in ("x", "y")}
+        his = {
+            a: _switch_extent(decider, a, group({a}), plan(group({a})), base[a]) for a in ("x", "y")
+        }
         if any(d == {"x", "y"} for d in depends.values()):
             factor = max(his[a] / (2 * base[a]) for a in his)
             his = {a: max(his[a], factor * 2 * base[a]) for a in his}
         given = (0.0, his["x"], 0.0, his["y"])
     xs, ys = _grid(given[0], given[1], size), _grid(given[2], given[3], size)
+    decider.opened.clear()  # the probes of the ranges are not cells of the map
 
+    # each group on the coordinates it depends on, broadcast over the map
     grids: dict[str, np.ndarray] = {}
     how: dict[str, str] = {}
-    exact_cells = 0
-
-    # 2. conditions on one axis or none: the checker per coordinate, broadcast
-    for axis in ("x", "y", None):
-        group = [c for c in conditions if (depends[c.id] == {axis} if axis else not depends[c.id])]
-        if not group:
+    points = {"x": (xs, (cy,)), "y": ((cx,), ys), "": ((cx,), (cy,)), "xy": (xs, ys)}
+    for key, axes in (("x", {"x"}), ("y", {"y"}), ("", set()), ("xy", {"x", "y"})):
+        members = group(axes)
+        if not members:
             continue
-        red = ev.reduced(set().union(*(needs[c.id] for c in group)))
-        coords = (xs if axis == "x" else ys) if axis else (cx,)
-        codes = {c.id: np.zeros(len(coords), dtype=np.int8) for c in group}
-        for k, v in enumerate(coords):
-            point = (v, cy) if axis in ("x", None) else (cx, v)
-            for cid, (verdict, _) in ev.at(*point, group, red).items():
-                codes[cid][k] = _CODE[verdict]
-        for c in group:
-            line = codes[c.id]
-            if axis == "x":
-                grids[c.id] = np.broadcast_to(line[None, :], (size, size)).copy()
-            elif axis == "y":
-                grids[c.id] = np.broadcast_to(line[:, None], (size, size)).copy()
+        unformed = [c for c in members if decider.forms[c.id] is None]
+        if key == "xy" and unformed and size * size > max_cells:
+            raise ArgumentError(
+                "max_cells",
+                f"condition {unformed[0].id} depends on both {law.xg} and {law.yg} and has "
+                f"no exact form here: {size * size} cells one by one exceed the limit "
+                f"{max_cells} (a smaller size, or raise max_cells)",
+            )
+        found = decider.codes(members, *points[key], plan(members))
+        for c in members:
+            grids[c.id] = np.broadcast_to(found[c.id], (size, size)).copy()
+            if decider.forms[c.id] is not None:
+                how[c.id] = "exact form in interval arithmetic"
+            elif key == "xy":
+                how[c.id] = "checker cell by cell"
+            elif key:
+                how[c.id] = f"checker once per {key} coordinate"
             else:
-                grids[c.id] = np.full((size, size), line[0], dtype=np.int8)
-            how[c.id] = (
-                f"checker once per {axis} coordinate" if axis else "checker once (no axis gain)"
-            )
-    pending = [c for c in conditions if depends[c.id] == {"x", "y"}]
-
-    # 3. conditions on both axes: closed form in interval arithmetic, the checker where it
-    # straddles zero; else the checker cell by cell
-    sx, sy = _enclose(xs), _enclose(ys)
-    for c in pending:
-        fast = _FAST.get(c.id)
-        red = ev.reduced(needs[c.id])
-        if fast is not None and fast[0](law):
-            grid_s = _oriented(sx if law.xg == "sigma" else sy, "x" if law.xg == "sigma" else "y")
-            grid_kv = _oriented(sy if law.xg == "sigma" else sx, "y" if law.xg == "sigma" else "x")
-            codes = _classify(fast[1](law, grid_s, grid_kv), c.relation)
-            codes = np.broadcast_to(codes, (size, size)).copy()
-            _agree_at_corners(ev, c, codes, xs, ys, red)
-            straddle = np.argwhere(codes == UNDECIDED)
-            for j, i in straddle:
-                codes[j, i] = _CODE[ev.at(xs[i], ys[j], [c], red)[c.id][0]]
-            exact_cells += len(straddle)
-            grids[c.id] = codes
-            how[c.id] = (
-                f"closed form in interval arithmetic; {len(straddle)} straddling cells decided "
-                "by the checker"
-            )
-            continue
-        if size * size > max_cells:
-            raise InputError(
-                "<arguments>",
-                "--max-cells",
-                f"condition {c.id} depends on both {law.xg} and {law.yg} and has no closed form "
-                f"here: {size * size} cells one by one exceed the limit {max_cells} (a smaller "
-                "--size, or raise --max-cells)",
-            )
-        codes = np.zeros((size, size), dtype=np.int8)
-        for j, yv in enumerate(ys):
-            for i, xv in enumerate(xs):
-                codes[j, i] = _CODE[ev.at(xv, yv, [c], red)[c.id][0]]
-        exact_cells += size * size
-        grids[c.id] = codes
-        how[c.id] = "checker cell by cell"
+                how[c.id] = "checker once (no axis gain)"
+        for c in members:
+            if decider.opened.get(c.id):
+                how[c.id] += (
+                    f"; {decider.opened[c.id]} points it leaves open decided exactly one by one"
+                )
+    formed = [c for c in conditions if decider.forms[c.id] is not None and depends[c.id]]
+    _agree_at_corners(ev, formed, grids, xs, ys)
+    exact_cells = sum(decider.opened.values()) + sum(
+        size * size for c in group({"x", "y"}) if decider.forms[c.id] is None
+    )
 
     ordered = {c.id: grids[c.id] for c in conditions}
     stack = np.stack(list(ordered.values()))
     verdict = np.where(
         (stack == HOLDS).all(axis=0), HOLDS, np.where((stack == FAILS).any(axis=0), FAILS, 0)
     ).astype(np.int8)
-    evidence = Evidence(case, values)
-    assumptions = {a.id: a.evaluate(evidence).verdict for a in theorem.assumptions}
+    if assumptions is None:
+        evidence = Evidence(case, values)
+        assumptions = {a.id: a.evaluate(evidence).verdict for a in theorem.assumptions}
+    else:
+        missing = [a.id for a in theorem.assumptions if a.id not in assumptions]
+        if missing:
+            raise ArgumentError("assumptions", f"no verdict of {', '.join(missing)}")
+        assumptions = {a.id: assumptions[a.id] for a in theorem.assumptions}
     marks = {"case": (float(cx), float(cy))}
     if tuned is not None:
         missing = [g for g in (law.xg, law.yg) if g not in tuned]
         if missing:
-            raise InputError("<arguments>", "--tuned", f"the tuned gains lack {', '.join(missing)}")
+            raise ArgumentError("tuned", f"the tuned gains lack {', '.join(missing)}")
         marks["tuned"] = (_coordinate(law, law.xg, tuned), _coordinate(law, law.yg, tuned))
     return RegionMap(
         case=case.name,
@@ -666,18 +992,26 @@ def region_map(
     )
 
 
-def _agree_at_corners(ev: _Evaluator, c: Condition, codes: np.ndarray, xs, ys, plan: _Plan) -> None:
-    """The closed form and the checker agree at the corners (where the form decides)."""
+def _agree_at_corners(
+    ev: _Evaluator, formed: Sequence[Condition], grids: Mapping[str, np.ndarray], xs, ys
+) -> None:
+    """The exact forms and the checker agree at the map's corners (a disagreement is a bug).
+
+    A condition reading a gain the map left unsized (an m x m gain written as a scalar)
+    is not compared: the checker would need m, which may take a symbolic regressor.
+    """
+    chosen = [c for c in formed if not set(ev.theorem.needs(c.id)) & ev.unsized]
+    if not chosen:
+        return
+    plan = _Plan(frozenset(ev.law.deps))
     last = len(xs) - 1
     for j, i in ((0, 0), (0, last), (last, 0), (last, last)):
-        if codes[j, i] == UNDECIDED:
-            continue
-        checker = _CODE[ev.at(xs[i], ys[j], [c], plan)[c.id][0]]
-        if checker != codes[j, i]:
-            raise RuntimeError(
-                f"region: the closed form of {c.id} gives {_WORD[int(codes[j, i])]} at "
-                f"({xs[i]}, {ys[j]}), the checker {_WORD[checker]}"
-            )
+        for cid, verdict in ev.at(xs[i], ys[j], chosen, plan).items():
+            if _CODE[verdict] != grids[cid][j, i]:
+                raise RuntimeError(
+                    f"region: the exact form of {cid} gives {_WORD[int(grids[cid][j, i])]} "
+                    f"at ({xs[i]}, {ys[j]}), the checker {verdict}"
+                )
 
 
 def _axis(law: _Law, gain: str, values, lo: float, hi: float) -> Axis:
@@ -809,7 +1143,7 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
     if path is not None:
         target = Path(path)
         if target.suffix not in (".svg", ".png"):
-            raise InputError("<command line>", "--out", "the figure must be a .svg or .png file")
+            raise ArgumentError("path", "the figure must be a .svg or .png file")
         metadata = {"Date": None} if target.suffix == ".svg" else None
         atomic_write(
             target,
@@ -817,6 +1151,6 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
                 stream, format=target.suffix[1:], dpi=dpi, metadata=metadata
             ),
             mode=SHARED,
-            field="--out",
+            field="path",
         )
     return figure
