@@ -8,14 +8,16 @@ import json
 import numpy as np
 import pytest
 import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from verify import bounds as bnd
 from verify.case import load_case
-from verify.check import case_constants, evaluate_case
+from verify.check import base_values, case_constants, evaluate_case
 from verify.cli import main
 from verify.errors import ArgumentError
-from verify.region import FAILS, HOLDS, UNDECIDED, plot_region, region_map
-from verify.theorems import Condition, get_theorem, register
+from verify.region import FAILS, HOLDS, UNDECIDED, case_at, plot_region, region_map
+from verify.theorems import THEOREM_IDS, Condition, TheoremInstance, get_theorem, register
 from verify.theorems import symbolic as sy
 
 
@@ -237,3 +239,74 @@ def test_cli_region(tmp_path, capsys):
     assert code == 0 and data["x"]["gain"] == "K_P" and len(data["verdict"]) == 4
     code = main(["region", "tayebi-thm3", "--theorem", "doilc", "--json"])
     assert code == 2 and "--theorem" in capsys.readouterr().err
+
+
+# -- the generic fast path against the checker, every theorem ------------------------------
+
+_CASES = {
+    "bouakrif-puma560": ("doilc",),
+    "tayebi-thm1": ("ailc-1",),
+    "tayebi-thm2": ("ailc-2",),
+    "tayebi-thm3": ("ailc-3",),
+    "tayebi-thm4": ("ailc-4",),
+    "sadegh-scara": ("dccl", "dcal", "rcl", "hrcl"),
+}
+
+
+@pytest.fixture(scope="module")
+def certified():
+    """Each case with constants certified at a coarse tolerance (the agreement with the
+    checker does not depend on how tight they are), and its theorems."""
+    out = {}
+    for name, ids in _CASES.items():
+        case = load_case(name)
+        theorems = [get_theorem(t, base_law=case.base_law) for t in ids]
+        names = set().union(*(t.constants for t in theorems))
+        out[name] = (case, case_constants(case, names, tol=0.1)[0], theorems)
+    return out
+
+
+def test_every_theorem_is_covered():
+    assert sorted(t for ids in _CASES.values() for t in ids) == sorted(THEOREM_IDS)
+
+
+@pytest.mark.parametrize(("name", "theorem_id"), [(n, t) for n, ids in _CASES.items() for t in ids])
+def test_fast_path_matches_the_checker_at_sampled_cells(certified, name, theorem_id):
+    case, constants, theorems = certified[name]
+    theorem = next(t for t in theorems if t.id == theorem_id)
+    if theorem.parameter_count is not None:
+        count = theorem.parameter_count(case)  # found once, as tune's oracle does
+        theorem = dataclasses.replace(theorem, parameter_count=lambda _c, m=count: m)
+    r = region_map(case, theorem_id, constants, size=24)
+    values = base_values(constants, case)
+    rng = np.random.default_rng(7)
+    cells = [(0, 0), (23, 23), (0, 23), (23, 0), *map(tuple, rng.integers(0, 24, size=(16, 2)))]
+    for j, i in cells:
+        point = case_at(case, theorem_id, r.x.gain, r.y.gain, r.x.values[i], r.y.values[j])
+        verdicts = TheoremInstance(theorem, point, values).verdicts()
+        for cid, grid in r.conditions.items():
+            assert grid[j, i] == {"holds": 1, "undecided": 0, "fails": -1}[verdicts[cid]], cid
+    # every condition is decided by an exact form or by the checker's arithmetic along an
+    # axis: none of the nine theorems needs the checker cell by cell
+    for c in theorem.all_conditions:
+        assert r.how[c.id].startswith(("exact form", "checker's arithmetic")), r.how[c.id]
+
+
+@settings(
+    max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    x0=st.integers(-20, 40),
+    dx=st.integers(1, 40),
+    y0=st.integers(-20, 40),
+    dy=st.integers(1, 40),
+    size=st.integers(2, 5),
+)
+def test_doilc_random_ranges_match_the_checker(puma, doilc_constants, x0, dx, y0, dy, size):
+    # ranges across zero reach K_v = 0 and sigma = 0, where the gap conditions divide by 0
+    r = region_map(puma, "doilc", doilc_constants, ranges=(x0, x0 + dx, y0, y0 + dy), size=size)
+    for j, yv in enumerate(r.y.values):
+        for i, xv in enumerate(r.x.values):
+            verdicts = naive(puma, "doilc", doilc_constants, "sigma", "K_v", xv, yv)
+            for cid, grid in r.conditions.items():
+                assert grid[j, i] == {"holds": 1, "undecided": 0, "fails": -1}[verdicts[cid]]

@@ -33,26 +33,42 @@ Evaluation (the fast path)
 --------------------------
 The checker's exact evaluation costs milliseconds per point (sympy), so a
 200 x 200 map evaluated cell by cell takes minutes.  The map is the same
-evaluation, organised:
+evaluation, organised from the conditions' own expressions; nothing here
+knows a theorem or a condition by its id.
 
 1. *Profile.*  The names each condition depends on (its expressions' free
    symbols through the quantities, :meth:`verify.theorems.Theorem.needs`)
    say which axes it depends on.  Quantities that depend on no axis gain are
    derived once, at the case's point.
-2. *One axis or none.*  A condition depending on gains of one axis only is
-   evaluated by the checker once per grid coordinate of that axis (N
-   evaluations, not N^2) and broadcast; one reading neither, once.  Only the
-   quantities the condition needs are derived, and only the axis gains it
-   depends on are read anew.
-3. *Both axes.*  Where the law's structure gives the margin in closed form
-   (:data:`_FAST`, DO-ILC's tied conditions: each derivation beside it), the
-   margin is evaluated on the whole grid in outward-rounded interval
-   arithmetic (:mod:`verify.bounds.interval`); cells whose margin interval
-   contains zero are decided exactly by the checker, one by one.  The closed
-   forms are compared with the checker at the four corners of every map (a
-   disagreement is a bug and raises).  A two-axis condition without a closed
-   form is evaluated by the checker cell by cell, refused past
-   ``max_cells`` cells (exit 2; the user can raise it).
+2. *Exact forms.*  A condition whose margin reads only gains and exact values
+   (the gains' requirements, DO-ILC's tied conditions, Tayebi's definiteness)
+   gets an exact scalar form over the two axis symbols (:class:`_Form`): the
+   gains at a cell substituted (a diagonal matrix by its entries, a multiple
+   of the identity by one entry, which needs no size: dcal's Gamma = 1 is
+   1 I whatever m is), the quantities that move inlined, the declared matrix
+   functions written out (lambda_min(a I) = a, multiple_gap(A, B, f) =
+   -max|a_i - f b_i| / max|a_i|).  sympy's evaluation cancels what the law's
+   ties make equal (K_p - sigma K_v = 0); each division and square root met
+   is kept as the form's domain, so a cancelled 0 / max|K_p| still counts as
+   undefined where K_p = 0.  The form is evaluated on the whole grid at once
+   in outward-rounded interval arithmetic (:mod:`verify.bounds.interval`);
+   since it is exact, a decided cell is the checker's exact decision.  The
+   points it leaves open (on a boundary) are decided exactly from the form
+   at the rational point, or by the checker where the form is not rational
+   there or its domain not met.  The forms are compared with the checker at
+   the four corners of every map (a disagreement is a bug and raises).
+3. *The checker's arithmetic along an axis.*  A condition reading a
+   certified interval is decided as the checker decides it, bit for bit:
+   along the coordinates of its axis (:class:`_Lanes`) the same expression
+   trees are followed with :class:`Value`'s own rules, exact steps with the
+   Values point by point and interval steps, the same outward-rounded
+   primitive on the same floats, for all points at once; declared matrix
+   functions and the declared numeric quantities (Sadegh et al.'s splits,
+   HRCL's suprema) are evaluated point by point on each point's environment
+   (N evaluations on an axis of N coordinates, not N^2).
+4. *Both axes, no exact form.*  The checker cell by cell, refused past
+   ``max_cells`` cells (exit 2; the user can raise it).  None of the bundled
+   theorems needs it.
 
 Default ranges are [0, 2 c] around the case's coordinate c, widened so that
 the switch of each one-axis condition is inside: the condition is probed at
@@ -424,6 +440,12 @@ def _axes_of(law: _Law, needs: Sequence[str]) -> set[str]:
 _AX = {"x": sp.Symbol("x_axis", real=True), "y": sp.Symbol("y_axis", real=True)}
 
 
+def _quotient(factors: Sequence[sp.Basic]) -> tuple[list[sp.Basic], list[sp.Basic]]:
+    """A product's factors split into the numerator's and the divisors (negative powers)."""
+    den = [a for a in factors if a.is_Pow and a.exp.is_negative]
+    return [a for a in factors if a not in den], den
+
+
 class _NoForm(Exception):
     """No exact scalar form here (an interval, a numeric function, a non-diagonal matrix)."""
 
@@ -592,8 +614,7 @@ class _Form:
         if isinstance(expr, sp.Add):
             return sp.Add(*(self.scalar(a) for a in expr.args))
         if isinstance(expr, sp.Mul):
-            num = [a for a in expr.args if not (a.is_Pow and a.exp.is_negative)]
-            den = [a for a in expr.args if a.is_Pow and a.exp.is_negative]
+            num, den = _quotient(expr.args)
             value = sp.Mul(*(self.scalar(a) for a in num))
             for d in den:
                 value = self.divide(value, self.scalar(sp.Pow(d.base, -d.exp, evaluate=False)))
@@ -849,10 +870,9 @@ class _Lanes:
                 total = self._binary(total, self.evaluate(a), "add")
             return total
         if isinstance(expr, sp.Mul):
+            # as symbolic.evaluate: -x an exact negation, the divisors one by one
             negate = sum(1 for a in expr.args if a == sp.S.NegativeOne) % 2 == 1
-            args = [a for a in expr.args if a != sp.S.NegativeOne]
-            num = [a for a in args if not (a.is_Pow and a.exp.is_negative)]
-            den = [a for a in args if a.is_Pow and a.exp.is_negative]
+            num, den = _quotient([a for a in expr.args if a != sp.S.NegativeOne])
             value = self.evaluate(num[0]) if num else Value.exact(1)
             for a in num[1:]:
                 value = self._binary(value, self.evaluate(a), "mul")
@@ -937,8 +957,7 @@ def _interval(expr: sp.Expr, leaves: Mapping[str, ia.Interval]) -> ia.Interval:
             total = ia.add(total, _interval(a, leaves))
         return total
     if isinstance(expr, sp.Mul):
-        num = [a for a in args if not (a.is_Pow and a.exp.is_negative)]
-        den = [a for a in args if a.is_Pow and a.exp.is_negative]
+        num, den = _quotient(args)
         value = _interval(num[0], leaves) if num else ia.const(1)
         for a in num[1:]:
             value = ia.mul(value, _interval(a, leaves))
