@@ -310,3 +310,29 @@ def test_doilc_random_ranges_match_the_checker(puma, doilc_constants, x0, dx, y0
             verdicts = naive(puma, "doilc", doilc_constants, "sigma", "K_v", xv, yv)
             for cid, grid in r.conditions.items():
                 assert grid[j, i] == {"holds": 1, "undecided": 0, "fails": -1}[verdicts[cid]]
+
+
+def test_non_diagonal_and_list_gains_match_the_checker(tayebi):
+    # K_D a full matrix (no exact form: the checker's arithmetic along the axis, eigenvalues
+    # point by point), K_P a list (an exact form by its entries); both axes scaled
+    case, constants = tayebi
+    exact = dict(case.exact_gains)
+    exact["K_D"] = np.array([[sp.Integer(3), sp.Integer(1)], [sp.Integer(1), sp.Integer(2)]])
+    exact["K_P"] = np.array([sp.Integer(2), sp.Rational(1, 2)], dtype=object)
+    floats = {k: np.asarray(v, dtype=float) for k, v in exact.items()}
+    point = dataclasses.replace(case, gains=floats, exact_gains=exact)
+    r = region_map(point, "ailc-3", constants, ranges="-1,3,-1,3", size=6)
+    assert r.x.scaled and r.y.scaled
+    assert r.how["K_P_pd"].startswith("exact form")
+    assert r.how["K_D_pd"].startswith("checker's arithmetic")
+    theorem = get_theorem("ailc-3")
+    values = base_values(constants, case)
+    for j, yv in enumerate(r.y.values):
+        for i, xv in enumerate(r.x.values):
+            cell = case_at(point, "ailc-3", "K_P", "K_D", xv, yv)
+            verdicts = TheoremInstance(theorem, cell, values).verdicts()
+            for cid, grid in r.conditions.items():
+                assert grid[j, i] == {"holds": 1, "undecided": 0, "fails": -1}[verdicts[cid]]
+    # K_D = s [[3, 1], [1, 2]] has lambda_min = s (5 - sqrt 5) / 2 >= alpha = 1.29... only for s
+    # large enough, and K_P = s diag(2, 1/2) is positive definite exactly for s > 0
+    assert r.verdict_at(2.7, 2.7) == "holds" and r.verdict_at(-0.7, 2.7) == "fails"

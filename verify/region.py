@@ -270,7 +270,11 @@ def _exact_table(case: Case) -> dict[str, np.ndarray]:
 
 def _times(value: sp.Rational, array: np.ndarray) -> np.ndarray:
     out = np.empty(array.shape, dtype=object)
-    out[...] = [value * a for a in array.ravel()] if array.ndim else value * array[()]
+    if array.ndim:
+        # a view of the fresh (contiguous) array, so a matrix is filled entry by entry
+        out.reshape(-1)[:] = [value * a for a in array.ravel()]
+    else:
+        out[()] = value * array[()]
     return out
 
 
@@ -418,9 +422,13 @@ class _Evaluator:
     def form(self, c: Condition) -> _Form | None:
         """The exact form of a condition, or None where the checker decides it."""
         try:
-            return _Form(self.law, self.base, set(self.law.deps), c)
+            form = _Form(self.law, self.base, set(self.law.deps), c)
+            # a form with atoms the interval evaluation lacks (an eigenvalue that is a
+            # general algebraic number) is refused here, not on the grid
+            form.codes({"x": (sp.Integer(1),), "y": (sp.Integer(1),)}, (1, 1))
         except _NoForm:
             return None
+        return form
 
 
 def _axes_of(law: _Law, needs: Sequence[str]) -> set[str]:
