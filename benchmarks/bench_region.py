@@ -11,8 +11,10 @@ beforehand and not counted:
 * ``assumptions s``: deciding the theorem's assumptions (independent of the
   gains; a check decides them once per case, and ``region_map(...,
   assumptions=...)`` takes them from it);
-* ``map s``: one :func:`verify.region.region_map` of size N x N (default 200)
-  given those verdicts, goal <= 1 s;
+* ``map s`` and ``map cpu``: wall-clock and CPU seconds of one
+  :func:`verify.region.region_map` of size N x N (default 200) given those
+  verdicts, goal <= 1 s (on a shared machine the CPU time is the steadier
+  figure);
 * the baseline measured in the same run: the checker's idiom on every
   condition (as tune's oracle: validate the gains, derive the quantities,
   evaluate and decide each condition) on K cells spread over the map (default
@@ -60,8 +62,8 @@ def main() -> None:
     rng = np.random.default_rng(0)
     print(f"region maps {args.size} x {args.size}, naive baseline from {args.sample} cells")
     print(
-        f"{'case':<22} {'theorem':<8} {'assumptions s':>13} {'map s':>7} {'exact cells':>11} "
-        f"{'naive s':>9} {'ratio':>7}"
+        f"{'case':<22} {'theorem':<8} {'assumptions s':>13} {'map s':>7} {'map cpu':>7} "
+        f"{'exact cells':>11} {'naive s':>9} {'ratio':>7}"
     )
     for name in args.cases or bundled_cases():
         case = load_case(name)
@@ -75,9 +77,9 @@ def main() -> None:
             evidence = Evidence(case, values)
             assumptions = {a.id: a.evaluate(evidence).verdict for a in theorem.assumptions}
             decided = time.perf_counter() - start
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             region = region_map(case, tid, constants, size=args.size, assumptions=assumptions)
-            fast = time.perf_counter() - start
+            fast, cpu = time.perf_counter() - start, time.process_time() - cpu
             if theorem.parameter_count is not None:
                 # as tune's oracle does: the size m found once, not per cell
                 count = theorem.parameter_count(case)
@@ -92,8 +94,8 @@ def main() -> None:
             per_cell = (time.perf_counter() - start) / args.sample
             naive = per_cell * args.size**2
             print(
-                f"{name:<22} {tid:<8} {decided:13.3f} {fast:7.3f} {region.exact_cells:11d} "
-                f"{naive:9.1f} {naive / fast:7.0f}",
+                f"{name:<22} {tid:<8} {decided:13.3f} {fast:7.3f} {cpu:7.3f} "
+                f"{region.exact_cells:11d} {naive:9.1f} {naive / fast:7.0f}",
                 flush=True,
             )
 
