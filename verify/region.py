@@ -65,7 +65,9 @@ knows a theorem or a condition by its id.
    primitive on the same floats, for all points at once; declared matrix
    functions and the declared numeric quantities (Sadegh et al.'s splits,
    HRCL's suprema) are evaluated point by point on each point's environment
-   (N evaluations on an axis of N coordinates, not N^2).
+   (N evaluations on an axis of N coordinates, not N^2): those functions
+   branch on their inputs' ends, so they cannot run on all points at once,
+   and they are most of an HRCL map's time.
 4. *Both axes, no exact form.*  The checker cell by cell, refused past
    ``max_cells`` cells (exit 2; the user can raise it).  None of the bundled
    theorems needs it.
