@@ -1025,6 +1025,10 @@ PARAMETER_FLAGS = {
     "scheme": "--scheme",
     "names": "--only",
     "nbytes": "--max-memory",
+    "objective": "--objective",
+    "margin": "--margin",
+    "caps": "--cap",
+    "free_lambda_p": "--free-lambda-p",
 }
 """The flag that sets each library parameter: the library names the parameter, this prints the
 flag (an error about a parameter no flag sets is printed as the library states it)."""

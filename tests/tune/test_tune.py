@@ -12,7 +12,8 @@ import pytest
 
 from verify.case import case_from_data, load_case
 from verify.check import check_case
-from verify.errors import InputError
+from verify.cli import main
+from verify.errors import ArgumentError, InputError
 from verify.theorems import get_theorem
 from verify.tune import optimise, tune, tuning_constants, write_case
 from verify.tune.tomltext import format_value, replace_table
@@ -190,15 +191,31 @@ def test_doilc_sigma_cap_conflict(no_friction, no_friction_constants):
 
 
 def test_unknown_cap_and_bad_arguments():
+    """The library names the parameter (ArgumentError), the command line the flag."""
     case, constants = load_case("tayebi-thm1"), _constants("tayebi-thm1", "ailc-1")
-    with pytest.raises(InputError, match="--cap"):
-        tune(case, "ailc-1", caps={"K_X": 3}, constants=constants)
-    with pytest.raises(InputError, match="--cap"):
-        tune(case, "ailc-1", objective="margin", constants=constants)
-    with pytest.raises(InputError, match="--objective"):
-        tune(case, "ailc-1", objective="fastest", constants=constants)
-    with pytest.raises(InputError, match="--margin"):
-        tune(case, "ailc-1", margin=0, constants=constants)
+    for kwargs, parameter in (
+        ({"caps": {"K_X": 3}}, "caps"),
+        ({"objective": "margin"}, "caps"),
+        ({"objective": "fastest"}, "objective"),
+        ({"margin": 0}, "margin"),
+        ({"free_lambda_p": True}, "free_lambda_p"),
+    ):
+        with pytest.raises(ArgumentError) as caught:
+            tune(case, "ailc-1", constants=constants, **kwargs)
+        assert caught.value.parameter == parameter
+
+
+@pytest.mark.parametrize(
+    "args, flag",
+    [(["--objective", "fastest"], "--objective"), (["--cap", "K_X=3"], "--cap")],
+)
+def test_cli_names_the_flag(args, flag, tmp_path, capsys):
+    out = str(tmp_path / "never.toml")
+    assert main(["tune", "tayebi-thm1", "--theorem", "ailc-1", "--out", out, *args]) == 2
+    err = capsys.readouterr().err.splitlines()
+    # the progress lines of the constants, then the one error line
+    assert err[-1].startswith(f"verify: error: <command line>: {flag}: ")
+    assert not any("Traceback" in line for line in err)
 
 
 # -- objectives ---------------------------------------------------------------------------
@@ -265,7 +282,7 @@ def test_lambda_p_search_beats_the_kept_lambda_p(sadegh):
     )
     # the torque bound weighs lambda_p through e_v = edot + lambda_p e: another optimum
     assert float(torque.gains["lambda_p"]) != float(free.gains["lambda_p"])
-    with pytest.raises(InputError, match="lambda"):
+    with pytest.raises(ArgumentError, match="lambda"):
         optimise(load_case("tayebi-thm1"), "ailc-1", {}, free_lambda_p=True)
 
 

@@ -53,6 +53,7 @@ def _repetitive_disturbance(evidence) -> AssumptionOutcome:
 
 
 sigma, g_m, l_m, l_d, l_g, beta1 = map(scalar, ("sigma", "g_m", "l_m", "l_d", "l_g", "beta1"))
+beta2, e_max, edot_max = map(scalar, ("beta2", "e_max", "edot_max"))
 psi, lmin_kv_sigma, lmax_eta = map(scalar, ("psi", "lmin_Kv_sigma", "lmax_eta"))
 K_v, K_p, eta = map(matrix, ("K_v", "K_p", "eta"))
 
@@ -157,6 +158,8 @@ DOILC = Theorem(
     axes=("sigma", "K_v"),
     # K_p = sigma K_v (13) and eta = mu K_v (14), mu the case's
     ties=(("K_p", "sigma", "K_v"), ("eta", None, "K_v")),
+    # the PD part of (13) sits inside M(q)[K_v edot + K_p e]: |.| <= beta2 (...)
+    torque=beta2 * (lambda_max(K_p) * e_max + lambda_max(K_v) * edot_max),
     symbols={
         "beta1": r"\beta_1",
         "lmin_Kv_sigma": r"\lambda_{\min}(K_v - \sigma I_n)",

@@ -104,6 +104,10 @@ class GainSpec:
     feedback : {"position", "velocity", None}
         Whether the law multiplies the position or the velocity error by the
         gain (a PD gain), for the torque the gains ask for.
+    held : str
+        Why tuning keeps the case's value of the gain (empty: the tuner may
+        choose it): the conditions depend on it other than convexly, e.g. the
+        gain enters the constants' formulas nonlinearly.
     """
 
     name: str
@@ -113,6 +117,7 @@ class GainSpec:
     latex: str = ""
     source: str = ""
     feedback: Literal["position", "velocity"] | None = None
+    held: str = ""
 
     @property
     def symbol(self) -> sp.Basic:
@@ -307,7 +312,12 @@ class Theorem:
     ties : tuple of (gain, factor, base)
         Gains the law sets from others, ``gain = factor base`` (``factor`` a
         scalar gain, or None for a ratio the case fixes), which a map over
-        ``factor`` and ``base`` keeps at every cell.
+        ``factor`` and ``base`` keeps at every cell, and tuning substitutes.
+    torque : sympy expression or None
+        A bound on the law's feedback torque over the error envelope ``|e| <=
+        e_max``, ``|edot| <= edot_max`` (symbols ``e_max``, ``edot_max``), for
+        the torque objective of tuning; None: the sum over the gains declared
+        as ``feedback`` of lambda_max(gain) times the error it multiplies.
     """
 
     id: str
@@ -326,6 +336,7 @@ class Theorem:
     symbols: Mapping[str, str] = field(default_factory=dict)
     axes: tuple[str, str] | None = None
     ties: tuple[tuple[str, str | None, str], ...] = ()
+    torque: sp.Expr | None = None
 
     def __post_init__(self) -> None:
         self._order()  # refuse a cycle when the theorem is declared

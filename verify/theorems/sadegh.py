@@ -148,7 +148,14 @@ from verify.theorems.core import (
     Theorem,
     Value,
 )
-from verify.theorems.symbolic import Inputs, integer_ratio, lambda_min, matrix, scalar
+from verify.theorems.symbolic import (
+    Inputs,
+    integer_ratio,
+    lambda_max,
+    lambda_min,
+    matrix,
+    scalar,
+)
 from verify.theorems.values import eigen_value, exact_matrix
 
 __all__ = ["DCAL", "DCCL", "HRCL", "RCL", "lemma_residual"]
@@ -461,10 +468,34 @@ with sp.evaluate(False):
 
 _DCCL_GAINS = (
     GainSpec("F_v", "n", "pd", "velocity feedback gain", "F_v", "(3.7)"),
-    GainSpec("F_p", "n", "pd", "position feedback gain F_p = sigma_p^2 I", "F_p", "(3.4)"),
+    GainSpec(
+        "F_p",
+        "n",
+        "pd",
+        "position feedback gain F_p = sigma_p^2 I",
+        "F_p",
+        "(3.4)",
+        held="enters sigmabar_p^2, hence Q12 and c of (3.21), nonlinearly",
+    ),
     GainSpec("sigma_n", "scalar", "positive", "nonlinear gain of q_n (3.9)", r"\sigma_n", "(3.9)"),
-    GainSpec("lambda_p", "scalar", "positive", "reference-velocity gain", r"\lambda_p", "(3.2)"),
+    GainSpec(
+        "lambda_p",
+        "scalar",
+        "positive",
+        "reference-velocity gain",
+        r"\lambda_p",
+        "(3.2)",
+        held="enters b2, b3 (Lemma 3.1), Q12 and c (3.21) nonlinearly",
+    ),
 )
+e_max, edot_max = scalar("e_max"), scalar("edot_max")
+with sp.evaluate(False):
+    _TORQUE = (
+        lambda_max(matrix("F_v")) * (edot_max + lambda_p * e_max)
+        + lambda_max(matrix("F_p")) * e_max
+        + sigma_n * e_max**2 * (edot_max + lambda_p * e_max)
+    )
+    """|F_v e_v + F_p e + sigma_n |e|^2 e_v| over the envelope, e_v = edot + lambda_p e."""
 _DCCL_READING = (
     "(3.15) reads M^2 e_v where (3.17) needs M^{1/2} e_v",
     "the diagonal of (3.21) carries sigmatilde_v, lambdatilde_p (bars and tildes exchanged)",
@@ -482,6 +513,7 @@ DCCL = Theorem(
     source="Theorem 3.2, Lemma 3.1, proof (3.14)-(3.23)",
     law="(3.7)-(3.9)",
     gains=_DCCL_GAINS,
+    torque=_TORQUE,
     quantities=(*_dccl_quantities(), *_split_quantities(_dccl_split, "reported split")),
     assumptions=(_P1, _SKEW, _FP, _TRAJ, _WD),
     conditions=_DCCL_CONDITIONS,
@@ -656,7 +688,15 @@ with sp.evaluate(False):
         law="(6.3)-(6.7)",
         gains=(
             *_RCL_GAINS,
-            GainSpec("dt", "scalar", "positive", "learning update period", r"\Delta t", "(6.1)"),
+            GainSpec(
+                "dt",
+                "scalar",
+                "positive",
+                "learning update period",
+                r"\Delta t",
+                "(6.1)",
+                held="sets N = T / dt (6.1), an integer, and lambda_v through a numeric split",
+            ),
         ),
         quantities=(
             *_dccl_quantities(),

@@ -103,7 +103,7 @@ from verify import bounds as bnd
 from verify.atomic import SHARED, atomic_write, check_writable
 from verify.case import Case, case_from_data
 from verify.check import CheckReport, base_values, case_constants, check_case, number_text
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
 from verify.theorems.values import eigen_value
 from verify.tune.programs import SIGNIFICANT, Context, Formulation, formulate, round_up
@@ -282,13 +282,17 @@ def tuning_constants(case: Case, theorem_id: str, *, tol: float = 1e-3) -> dict[
 # -- the checker as oracle -------------------------------------------------------------
 
 
-def _oracle(instance: TheoremInstance, gains: dict[str, np.ndarray]) -> dict[str, str]:
-    """Verdict of each of the theorem's conditions for candidate gains, by the checker's code."""
+def _oracle(
+    instance: TheoremInstance, gains: dict[str, np.ndarray], conditions: list[str] | None = None
+) -> dict[str, str]:
+    """Verdict of the theorem's conditions (default: all) for candidate gains, by the
+    checker's code."""
     # each candidate float stands for the decimal the written file will hold
     try:
-        return instance.verdicts(gains)
+        return instance.verdicts(gains, conditions=conditions)
     except InputError:
-        return {c.id: "fails" for c in instance.theorem.all_conditions}
+        ids = conditions or [c.id for c in instance.theorem.all_conditions]
+        return dict.fromkeys(ids, "fails")
 
 
 def _holds(verdicts: dict[str, str]) -> bool:
@@ -323,6 +327,10 @@ def _objective(f: Formulation, objective: str, m: cp.Variable):
     if objective == "trace":
         return cp.Minimize(sum(f.trace.values()))
     if objective == "torque":
+        if f.torque is None:
+            raise ArgumentError(
+                "objective", f"the torque objective has no convex statement here: {f.torque_reason}"
+            )
         rest = [v for k, v in f.lmax.items() if k not in f.torque_gains]
         return cp.Minimize(f.torque + sum(rest))
     return cp.Minimize(sum(f.lmax.values()))
@@ -339,9 +347,9 @@ class _Program:
         search = f.search.name if f.search else None
         for name, cap in setup.caps.items():
             if name not in f.lmax:
-                raise InputError("<arguments>", "--cap", f"{name} is not a gain tune chooses here")
+                raise ArgumentError("caps", f"{name} is not a gain tune chooses here")
             if not (cap > 0 and math.isfinite(cap)):
-                raise InputError("<arguments>", "--cap", f"{name}: must be a positive number")
+                raise ArgumentError("caps", f"{name}: must be a positive number")
             if name != search:
                 tagged.append((f"cap:{name}", f.lmax[name] <= cap))
         self.tags = [t for t, _ in tagged] + list(f.impossible)
@@ -360,8 +368,7 @@ class _Program:
         if self.blocked:
             return "infeasible", None
         if s is not None:
-            self.f.search.param.value = s
-            self.f.search.square.value = s * s
+            self.f.search.set(s)
         try:
             with warnings.catch_warnings():
                 # an inaccurate solution is reported by the status; the oracle then decides
@@ -481,6 +488,17 @@ def _within(gains: dict[str, np.ndarray], caps: dict[str, float]) -> bool:
     return all(_largest_eigenvalue(gains[k]) <= c * (1 + _CAP_TOL) for k, c in caps.items())
 
 
+def _scale_factor(robust: Callable[[float], bool], rel: float) -> float | None:
+    """The smallest factor >= 1 (to relative ``rel``) at which ``robust`` holds, by
+    bracketing (times 1.5, up to 2^20) and bisection; None when it never does."""
+    k = 1.0
+    while not robust(k) and k < 2.0**20:
+        k *= 1.5
+    if not robust(k):
+        return None
+    return _bisect(robust, k / 1.5, k, rel)
+
+
 def _finish(
     setup: _Setup, theorem: Theorem, program: _Program, s: float | None
 ) -> tuple[str, dict[str, np.ndarray], tuple[str, ...], list[str]]:
@@ -500,7 +518,8 @@ def _finish(
     # re-check's) lies within tol |x| of this one, so conditions that hold on the intervals
     # widened by that much hold on the re-check's too (up to the reported split, which the
     # checker takes at the estimates; constants not bounded to tol, such as l_c, come out
-    # of the same computation again).
+    # of the same computation again).  Only the conditions the scaling is to mend are asked
+    # of the widened intervals: the others already hold on the exact ones (``good``).
     widened = {
         k: Value(
             v.lo - setup.tol * max(abs(v.lo), abs(v.hi)),
@@ -511,29 +530,33 @@ def _finish(
     }
     robustly = TheoremInstance(theorem, ctx.case, widened)
 
-    def robust(values: dict[str, np.ndarray], scalar: float | None) -> bool:
+    def robust(values: dict[str, np.ndarray], scalar: float | None, conditions: list[str]) -> bool:
         gains = table(values, scalar)
-        return _within(gains, setup.caps) and _holds(_oracle(robustly, gains))
+        return _within(gains, setup.caps) and _holds(_oracle(robustly, gains, conditions))
 
     notes: list[str] = []
-    if not good(free, s) and f.scale is not None:
+    if not good(free, s):
+        # the gains every condition the checker does not certify reads, in the law's order
+        failing = [k for k, v in _oracle(exact, table(free, s)).items() if v != "holds"]
+        candidates = [k for k in f.free if failing and all(k in theorem.needs(c) for c in failing)]
+        for name in candidates:
 
-        def scaled(k: float) -> dict[str, np.ndarray]:
-            return {**free, f.scale: free[f.scale] * k}
+            def scaled(x: float, name: str = name, base=free) -> dict[str, np.ndarray]:
+                return {**base, name: base[name] * x}
 
-        k = 1.0
-        while not robust(scaled(k), s) and k < 2.0**20:
-            k *= 1.5
-        if robust(scaled(k), s):
             # to a tenth of the margin the factor is then backed off by
-            k = _bisect(lambda x: robust(scaled(x), s), k / 1.5, k, setup.margin / 10)
+            k = _scale_factor(lambda x: robust(scaled(x), s, failing), setup.margin / 10)
+            if k is None:
+                continue
             # the smallest factor sits on the boundary: back off by the margin
-            k = k * (1 + setup.margin) if robust(scaled(k * (1 + setup.margin)), s) else k
+            backed = robust(scaled(k * (1 + setup.margin)), s, failing)
+            k = k * (1 + setup.margin) if backed else k
             free = scaled(k)
             notes.append(
-                f"{f.scale} scaled by {k:.6g} beyond the program's value so that the checker's "
-                "conditions at the split it reports hold (checker as oracle)"
+                f"{name} scaled by {k:.6g} beyond the program's value so that the checker's "
+                f"conditions hold on the constants' intervals widened by tol (checker as oracle)"
             )
+            break
     if not good(free, s):
         verdicts = _oracle(exact, table(free, s))
         failing = tuple(k for k, v in verdicts.items() if v != "holds")
@@ -551,7 +574,7 @@ def _finish(
     for k, g in f.free.items():
         g.var.value = free[k] if free[k].ndim else float(free[k])
     if f.search is not None:
-        f.search.param.value, f.search.square.value = s, s * s
+        f.search.set(s)
     return "optimal", table(free, s), (), notes
 
 
@@ -599,18 +622,19 @@ def optimise(
 
     Raises
     ------
-    InputError
+    ArgumentError
         For an unknown objective, a margin that is not positive, or a cap on a gain
-        the tuner does not choose.
+        the tuner does not choose (naming the parameter).
+    InputError
+        When the theorem's conditions have no convex statement ("not supported").
     """
-    where = "<arguments>"
     if objective not in OBJECTIVES:
-        raise InputError(where, "--objective", f"expected one of {', '.join(OBJECTIVES)}")
+        raise ArgumentError("objective", f"expected one of {', '.join(OBJECTIVES)}")
     if not (margin > 0 and math.isfinite(margin)):
-        raise InputError(where, "--margin", f"must be a positive number, got {margin}")
+        raise ArgumentError("margin", f"must be a positive number, got {margin}")
     caps = {k: float(v) for k, v in (caps or {}).items()}
     if objective == "margin" and not caps:
-        raise InputError(where, "--cap", "the margin objective needs caps on the gains")
+        raise ArgumentError("caps", "the margin objective needs caps on the gains")
     theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
     if theorem.parameter_count is not None:
         # the size m may take a symbolic regressor to find (dcal): find it once, not per oracle call
@@ -621,8 +645,8 @@ def optimise(
     start = time.perf_counter()
     if free_lambda_p:
         if "lambda_p" not in {g.name for g in theorem.gains} or objective == "margin":
-            raise InputError(
-                where, "--free-lambda-p", "searches lambda_p of the Sadegh laws, not with margin"
+            raise ArgumentError(
+                "free_lambda_p", "searches lambda_p of the Sadegh laws, not with margin"
             )
         sol = _search_lambda_p(case, theorem, values, objective, margin, caps, errors, tol)
     else:
@@ -835,8 +859,8 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
 
     Raises
     ------
-    ValueError
-        If the result is not verified.
+    ArgumentError
+        If the result is not verified (a ValueError too).
     InputError
         If the case names its model by a relative path that would not
         resolve from the new file's folder, or the target cannot be written
@@ -845,9 +869,10 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
         If ``path`` exists and ``force`` is not set.
     """
     if not result.verified or result.text is None:
-        raise ValueError(
+        raise ArgumentError(
+            "result",
             f"refusing to write the tuned {result.case} case: the re-check did not verify "
-            f"{result.theorem} (status {result.status})"
+            f"{result.theorem} (status {result.status})",
         )
     target = check_writable(path, field="--out")
     model = tomllib.loads(result.text)["case"]["model"]

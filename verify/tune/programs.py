@@ -1,71 +1,95 @@
-r"""The convex programs whose solutions are the tuned gains, one family of theorems each.
+r"""The convex program of a theorem, generated from its conditions' expressions.
 
-Every program is stated over the gains the theorem lets the tuner choose,
-written the way the case writes them: a scalar gain ``g`` of an n x n matrix
-is the variable ``g I``, a list is a diagonal variable, rows a full
-symmetric variable (its eigenvalue bounds are then LMIs).  The constants
-come from the checker's own quantities (:mod:`verify.theorems`) evaluated on
-the certified intervals, taken at their unfavourable end: for the monotone
-formulas (psi, alpha, b3) that is the formula at the upper ends of the
-upper-type constants and the lower end of beta1; for Q12 of Sadegh et al.,
-which has beta2 in numerator and denominator, it is the interval
-enclosure's upper end, which is more conservative still.  A margin ``m``
-makes every condition strict: ``lhs >= rhs (1 + m)`` on the scalar
-conditions and ``lambda >= bound + m`` on the eigenvalue conditions.
+No program is written here: :func:`formulate` reads the theorem's
+declarations (its gains, their requirements, the law's ties, which gains
+the law's conditions only admit as the case's values, the feedback torque)
+and translates every condition with :mod:`verify.tune.translate`; cvxpy's
+DCP analysis then decides whether the program is convex.  A condition the
+translator cannot state, or whose statement is not DCP, makes the theorem
+"not supported" (an input error, exit code 2): no program is guessed.
 
-Generated programs (:func:`generated`)
--------------------------------------
-Where every condition of a theorem bounds one gain's smallest eigenvalue
-(or one scalar gain) by a gain-free right side, the program is generated
-from the conditions' expressions: ``lambda_min(G) >= rhs_hi + m`` each, an
-SDP (an LP for scalar and diagonal gains).  Tayebi's ailc-1 .. ailc-4 are
-of that form (their program is generated, not written)::
+The roles of the gains
+----------------------
+* **tied**: a gain the law sets from another, ``gain = factor base``
+  (:attr:`verify.theorems.Theorem.ties`; DO-ILC's ``K_p = sigma K_v`` and
+  ``eta = mu K_v``), substituted into every expression; a factor the theorem
+  leaves unnamed is the case's ratio, exactly as written;
+* **searched**: a scalar gain a tie multiplies another gain by (sigma): the
+  tie is bilinear in it, so it is a :class:`cvxpy.Parameter` of the program
+  and searched outside it (:mod:`verify.tune`);
+* **held**: a gain the theorem declares the conditions nonlinear in
+  (:attr:`verify.theorems.GainSpec.held`, e.g. Sadegh et al.'s lambda_p, F_p,
+  dt), or one the caller searches outside (``outer``): the case's value;
+* **decision**: every other gain, a cvxpy variable in the form the case
+  writes it (a scalar ``g I``, a list a diagonal, rows a full symmetric
+  matrix whose eigenvalue bounds are then LMIs).
 
-    min  objective   s.t.  lambda_min(K_P), lambda_min(K_D), lambda_min(Gamma) >= m
-                           [ailc-3]  gamma >= m,  lambda_min(K_D) >= alpha_hi + m
+The conditions
+--------------
+Each condition ``lhs >= rhs`` (or ``>``), with the quantities that depend on
+a gain the program moves replaced by their expressions, is split into the
+terms that read such a gain (``G``) and the rest (``K``, evaluated once on
+the certified intervals); the translator gives a lower end of ``G`` valid
+for every constant in its interval, and the program states
 
-A theorem of another form needs a program of its own (:data:`PROGRAMS`);
-one with neither is "not supported" (an input error, exit code 2).
+    lo(G) >= K_hi + m |K_hi|   when K_hi != 0 and G is not lambda_min of one gain,
+    lo(G) >= K_hi + m          otherwise.
 
-Bouakrif et al., doilc, with K_p = sigma K_v and eta = mu K_v (mu kept at
-the case's ratio eta / K_v): for a fixed sigma an SDP in K_v::
+An eigenvalue bound ``lambda_min(G) >= b`` of one matrix gain is made strict
+in G's own units, ``G - b I >= m I`` (Tayebi's ``K_D - alpha I``, the
+requirements ``G > 0``); every other inequality relative to its bound where
+that is not zero (``sigma^2 >= 2 psi (1 + m)``, ``sigma_n >= (1 + lambda_p)
+b3 (1 + m)``, split_exists ``lambda_min(F_v) / beta2 >= (...)(1 + m)``), and
+absolutely where it is zero (``lambda_min(K_v - sigma I) - mu
+lambda_max(K_v) / 2 >= m``, ``gamma >= m``).  Besides:
 
-    min  objective   s.t.  sigma^2 >= 2 psi (1 + m)
-                           lambda_min(K_v) - sigma >= mu lambda_max(K_v) / 2 + m
+* a condition that reads no gain the program moves is decided by the
+  checker at the case's values: it is dropped when it holds, and makes the
+  program infeasible (``impossible``, with the reason) when it does not;
+* a condition that reads a quantity the theorem declares as a numeric
+  function rather than an expression (Sadegh et al.'s split, hrcl's
+  F_v1 and lambda_v) is left to the checker, the oracle of
+  :mod:`verify.tune` (which scales a gain until the checker certifies it);
+* a condition the ties make an identity (``K_p = sigma K_v``) is dropped;
+* the requirement of a tied gain follows from its base's and its factor's
+  (``sigma K_v > 0`` from ``K_v > 0`` and the search over sigma > 0), and the
+  searched scalar's from the search's domain: neither is stated, and the
+  checker re-checks both.
 
-It is not jointly convex in (sigma, K_v) because K_p = sigma K_v is
-bilinear, so sigma is searched (:mod:`verify.tune`).
+For example DO-ILC, for a fixed sigma, is the SDP (an LP for a diagonal K_v)
+
+    min  objective   s.t.  sigma^2 >= 2 psi_hi (1 + m)
+                           lambda_min(K_v - sigma I) >= mu lambda_max(K_v) / 2 + m
+                           lambda_min(K_v) >= m
+
+and the Sadegh laws, with lambda_p and F_p (and dt) kept, the LP in F_v,
+sigma_n and the learning gains
+
+    min  objective   s.t.  sigma_n >= ((1 + lambda_p) b3)_hi (1 + m)
+                           min(lambda_min(F_v) / beta2_hi, lambda_min(F_v) / beta2_lo)
+                                >= (lambda_p + (4 b1 + b3)/(4 beta1) + Q12^2 / a)_hi (1 + m)
+                           [requirements]  lambda_min(F_v), sigma_n, ... >= m
+
+(split_exists, ``d - Q12^2 / a > 0`` with ``d = lambda_min(F_v)/beta2 - ...``,
+as the theorem states it).
 
 Distance to the case's gains (the ``nearest`` objective)
 -------------------------------------------------------
-Each program also states how far its gains are from the case's, relatively:
 ``|g - g0| / |g0|`` for a scalar gain, the sum of that over the entries of a
 diagonal one, ``||G - G0||_F / ||G0||_F`` for a full one (a zero reference
-counts as 1), summed over the gains the engineer chooses independently
-(DO-ILC: sigma and K_v; K_p and eta follow from them by the law).  Each
-term is a norm of an affine expression, so the distance is convex and the
-programs stay convex; a relative rather than a logarithmic metric because
-``|log g - log g0|`` is not convex in g.
+counts as 1), summed over the gains the engineer chooses independently (the
+decision gains and the searched scalar; tied gains follow).  Each term is a
+norm of an affine expression, so the distance is convex; a relative rather
+than a logarithmic metric because ``|log g - log g0|`` is not convex in g.
 
-Sadegh et al., dccl/dcal/rcl/hrcl, with lambda_p, F_p (and dt) kept from the
-case, an LP (an SDP for a full F_v) in F_v, sigma_n and the learning gains::
-
-    min  objective   s.t.  sigma_n >= (1 + lambda_p) b3 (1 + m)
-                           lambda_min(F_v) >= beta2 s_v (1 + m)
-                           [dcal] lambda_min(Gamma) >= m,  [rcl, hrcl] lambda_min(K_L), delta >= m
-
-with ``s_v = lambda_p + (4 b1 + b3)/(4 beta1) + Q12^2 / (lambda_p - c)``: the
-derivation of :mod:`verify.theorems.sadegh` shows that a split (3.22)
-exists iff ``Q12^2 < a d`` with ``a = lambda_p - c`` and ``d = sigma_v -
-lambda_p - (4 b1 + b3)/(4 beta1)``, i.e. iff sigma_v exceeds ``s_v``, and
-sigma_v = lambda_min(F_v) / beta2, so the condition is linear in
-lambda_min(F_v).  Neither bound is restated here: sigma_n's is the right
-side of the condition ``sigma_n``, and ``beta2 s_v`` is the root of
-``split_exists``'s margin in lambda_min(F_v), solved from the condition's
-expressions (:func:`threshold_of`).  The conditions on the split the checker reports (Q-bar
-definite on the intervals, and for hrcl F_v1 > 0 and lambda_v > 0, which
-depend on that split) are not restated: the checker's own conditions are
-the oracle of a 1-D search on the scale of F_v (:mod:`verify.tune`).
+The torque objective
+--------------------
+The bound on the law's feedback torque over ``|e| <= e_max, |edot| <=
+edot_max`` is the theorem's declaration (:attr:`verify.theorems.Theorem.torque`,
+an expression in ``e_max`` and ``edot_max``), or, without one, the sum over
+the gains the law declares as feedback (:attr:`GainSpec.feedback`) of
+``lambda_max(G)`` times the envelope of the error it multiplies; it is
+translated like a condition, at its upper end.
 """
 
 from __future__ import annotations
@@ -83,9 +107,10 @@ import sympy as sp
 
 from verify.case import Case
 from verify.errors import InputError
-from verify.theorems import Condition, Quantities, Theorem, Value
+from verify.theorems import Quantities, Theorem, TheoremInstance, Value
 from verify.theorems import symbolic as sy
 from verify.theorems.core import GainSpec
+from verify.tune.translate import Matrix, NotFinite, Translator, Unsupported, terms
 
 __all__ = [
     "Context",
@@ -100,6 +125,9 @@ __all__ = [
 SIGNIFICANT = 6  # significant digits of the written gains
 
 Form = Literal["scalar", "diagonal", "full"]
+
+E_MAX, EDOT_MAX = sy.scalar("e_max"), sy.scalar("edot_max")
+"""The error envelope's symbols in a theorem's torque expression."""
 
 
 @dataclass(frozen=True)
@@ -155,6 +183,10 @@ class Gain:
             return (v + v.T) / 2
         return v if self.form == "diagonal" else np.array(float(v))
 
+    def matrix(self) -> Matrix:
+        """The gain as the translator's matrix (``s I``, ``diag(v)`` or ``X``)."""
+        return Matrix(self.form, self.var, self.size)
+
 
 def form_of(written: np.ndarray | None) -> Form:
     """How a case writes a gain (a missing gain is taken as a scalar)."""
@@ -175,14 +207,24 @@ def make_gain(name: str, form: Form, size: int) -> Gain:
     return Gain(name, form, size, x, cp.lambda_min(x), cp.lambda_max(x), cp.trace(x))
 
 
-@dataclass(frozen=True)
+@dataclass
 class Search:
-    """A scalar gain searched outside the convex program (it enters as a parameter)."""
+    """A scalar gain searched outside the convex program (it enters as a parameter).
+
+    ``derived`` are the parameters of the subtrees that read it alone
+    (``sigma^2``), each with the function giving its value.
+    """
 
     name: str
     param: cp.Parameter
-    square: cp.Parameter
     start: float
+    derived: list[tuple[cp.Parameter, Callable[[float], float]]] = field(default_factory=list)
+
+    def set(self, s: float) -> None:
+        """Give the searched scalar, and every parameter derived from it, their values."""
+        self.param.value = s
+        for param, function in self.derived:
+            param.value = function(s)
 
 
 @dataclass
@@ -194,48 +236,40 @@ class Formulation:
     free : dict of str to Gain
         Decision gains.
     constraints : list of (str, constraint)
-        Each tagged with the theorem condition (or the law's requirement on a gain,
-        ``NAME_pd`` / ``NAME_positive``) it states.
+        Each tagged with the theorem condition it states.
     lmax, trace : dict of str to expression
-        Largest eigenvalue and trace of every tuned gain, decided or derived.
-    torque : expression
-        Bound on the feedback (PD) torque over the error envelope.
+        Largest eigenvalue and trace of every tuned gain, decided, searched or tied.
+    torque : expression or None
+        Upper bound on the law's feedback torque over the error envelope (None
+        where the theorem's torque has no convex statement: ``torque_reason``).
     torque_gains : set of str
-        The gains the torque bound involves; the others are minimised beside it.
+        The tuned gains the torque bound accounts for; the others are minimised beside it.
     distance : expression
         Relative distance of the independent gains to the case's (module docstring).
     finish : callable
         Free values (and the searched scalar) -> every tuned gain in the case's form.
     search : Search or None
-    scale : str or None
-        The gain scaled by the oracle search when the checker's conditions on the
-        reported split need more than the program states.
     impossible : dict of str to str
         Conditions no choice of the free gains can meet, with the reason.
+    oracle : tuple of str
+        Conditions left to the checker (they read the theorem's numeric functions).
     notes : list of str
+    torque_reason : str
     """
 
     free: dict[str, Gain]
     constraints: list[tuple[str, cp.Constraint]]
     lmax: dict[str, cp.Expression]
     trace: dict[str, cp.Expression]
-    torque: cp.Expression
+    torque: cp.Expression | None
     torque_gains: set[str]
     distance: cp.Expression
     finish: Callable[[dict[str, np.ndarray], float | None], dict[str, np.ndarray]]
     search: Search | None = None
-    scale: str | None = None
     impossible: dict[str, str] = field(default_factory=dict)
+    oracle: tuple[str, ...] = ()
     notes: list[str] = field(default_factory=list)
-
-
-def _free(ctx: Context, names: list[str]) -> dict[str, Gain]:
-    specs = {s.name: s for s in ctx.theorem.gains}
-    return {
-        k: make_gain(k, form_of(ctx.case.gains.get(k)), ctx.size(specs[k]))
-        for k in names
-        if k in specs
-    }
+    torque_reason: str = ""
 
 
 def relative_distance(gain: Gain, written: np.ndarray) -> cp.Expression:
@@ -250,130 +284,357 @@ def relative_distance(gain: Gain, written: np.ndarray) -> cp.Expression:
     return cp.sum(cp.abs(gain.var - ref) / scale)
 
 
-def _distance(ctx: Context, free: dict[str, Gain]) -> cp.Expression:
-    return sum(relative_distance(g, ctx.case.gains[k]) for k, g in free.items())
+# -- the roles of the gains ------------------------------------------------------------
 
 
-def _requirements(ctx: Context, free: dict[str, Gain], m: cp.Variable):
-    """The law's own requirements on the free gains, strictly by the margin."""
-    out = []
-    for spec in ctx.theorem.gains:
-        if spec.name in free and spec.requirement in ("pd", "positive"):
-            tag = f"{spec.name}_pd" if spec.requirement == "pd" else f"{spec.name}_positive"
-            out.append((tag, free[spec.name].lmin >= m))
-    return out
+@dataclass(frozen=True)
+class _Tie:
+    gain: str
+    factor: str | None
+    base: str
+    ratio: Fraction | None  # the case's ratio, for a factor the theorem leaves unnamed
 
 
-def _values(free: dict[str, Gain]) -> Callable:
-    def finish(values: dict[str, np.ndarray], _: float | None) -> dict[str, np.ndarray]:
-        return {k: values[k] for k in free}
+@dataclass(frozen=True)
+class _Roles:
+    decision: tuple[str, ...]
+    searched: str | None
+    held: tuple[str, ...]
+    ties: tuple[_Tie, ...]
 
-    return finish
+    @property
+    def moving(self) -> set[str]:
+        """Every gain the program varies, tied ones included."""
+        return {*self.decision, *([self.searched] if self.searched else []), *self.tied}
 
-
-def _affine_bound(ctx: Context, condition: Condition) -> tuple[str, float | None] | None:
-    """A condition ``lhs >= rhs`` whose lhs is one gain's eigenvalue and whose rhs reads no gain.
-
-    Quantities are substituted by their expressions first, so ``lmin_K_D >= alpha``
-    is seen as ``lambda_min(K_D) >= k_c sup_qd``.  Returns (gain, rhs upper end),
-    the certified bound below which the gain's smallest eigenvalue must not
-    fall for any gains (the rhs does not depend on them), or None when the
-    condition is not of that form.
-    """
-    theorem = ctx.theorem
-    lhs = _inline(theorem, condition.lhs)
-    gains = set(theorem.gain_names)
-    if isinstance(lhs, sy.Declared) and type(lhs) in (sy.lambda_min, sy.definiteness):
-        (argument,) = lhs.args
-        gain = argument.name if isinstance(argument, sp.MatrixSymbol) else None
-    elif isinstance(lhs, sp.Symbol):
-        gain = lhs.name
-    else:
-        return None
-    if gain not in gains or set(theorem.needs(condition.id)) - {gain} & gains:
-        return None
-    if set(sy.names(_inline(theorem, condition.rhs))) & gains:
-        return None
-    return gain, condition.sides(ctx.quantities)[1].hi
+    @property
+    def tied(self) -> set[str]:
+        return {t.gain for t in self.ties}
 
 
-def _inline(theorem: Theorem, expr: sp.Expr, on: str | None = None) -> sp.Expr:
-    """``expr`` with every quantity given by an expression replaced by it, recursively
-    (with ``on``: only the quantities that depend on that gain)."""
-    table = {
-        sy.scalar(q.id): q.expr
-        for q in theorem.quantities
-        if q.expr is not None and (on is None or on in theorem.dependencies(q.id))
-    }
-    for _ in range(len(table) + 1):
-        replaced = expr.xreplace(table)
-        if replaced == expr:
-            return expr
-        expr = replaced
-    return expr
+def _unsupported(ctx: Context, reason: str) -> InputError:
+    return InputError(
+        str(ctx.case.path),
+        "theorem",
+        f"tuning is not supported for this theorem ({ctx.theorem.id}): {reason}",
+    )
 
 
-def threshold_of(ctx: Context, condition_id: str, gain: str) -> Value:
-    """The value of lambda_min(gain) at which a condition's margin crosses zero.
+def _roles(ctx: Context) -> _Roles:
+    theorem, case = ctx.theorem, ctx.case
+    specs = {s.name: s for s in theorem.gains}
+    ties = []
+    for gain, factor, base in theorem.ties:
+        ratio = None
+        if factor is None:
+            n = ctx.size(specs[base])
+            written = case.exact_gain(gain, n, theorem=theorem.id)[0, 0]
+            exact = written / case.exact_gain(base, n, theorem=theorem.id)[0, 0]
+            ratio = Fraction(int(exact.p), int(exact.q))
+        ties.append(_Tie(gain, factor, base, ratio))
+    factors = list(dict.fromkeys(t.factor for t in ties if t.factor is not None))
+    if len(factors) > 1:
+        raise _unsupported(ctx, f"the ties are bilinear in {', '.join(factors)}: one is searched")
+    searched = factors[0] if factors else None
+    if searched is not None and specs[searched].size != "scalar":
+        raise _unsupported(ctx, f"the tie factor {searched} is not a scalar gain")
+    tied = {t.gain for t in ties}
+    held = tuple(s.name for s in theorem.gains if s.held or s.name in ctx.outer)
+    decision = tuple(
+        s.name for s in theorem.gains if s.name not in tied | set(held) and s.name != searched
+    )
+    for t in ties:
+        if t.base not in decision:
+            raise _unsupported(ctx, f"{t.gain} is tied to {t.base}, which the program keeps")
+    return _Roles(decision, searched, held, tuple(ties))
 
-    The margin ``lhs - rhs``, with the quantities depending on the gain
-    replaced by their expressions, must be affine in ``x = lambda_min(gain)``
-    with a certified positive slope (so the condition holds exactly for x
-    above the root); the root is solved for symbolically and evaluated on the
-    context's intervals, the other quantities at their certified values.
+
+def _tie_table(ctx: Context, roles: _Roles) -> dict[sp.Basic, sp.Basic]:
+    specs = {s.name: s for s in ctx.theorem.gains}
+    table = {}
+    for t in roles.ties:
+        factor = (
+            sy.scalar(t.factor) if t.factor else sp.Rational(t.ratio.numerator, t.ratio.denominator)
+        )
+        table[specs[t.gain].symbol] = factor * specs[t.base].symbol
+    return table
+
+
+def _inline(theorem: Theorem, expr: sp.Expr, moving: set[str]) -> sp.Expr | None:
+    """``expr`` with each quantity that depends on a moving gain replaced by its expression,
+    recursively; None when it reads such a quantity that is a numeric function."""
+    table, numeric = {}, set()
+    for q in theorem.quantities:
+        if set(theorem.dependencies(q.id)) & moving:
+            if q.expr is None:
+                numeric.add(q.id)
+            else:
+                table[sy.scalar(q.id)] = q.expr
+    # the written tree is kept, so that the gain-free parts are evaluated in the
+    # conditions' own order of operations rather than a regrouped, wider one
+    with sp.evaluate(False):
+        for _ in range(len(table) + 1):
+            replaced = expr.xreplace(table)
+            if replaced == expr:
+                break
+            expr = replaced
+    return None if set(sy.names(expr)) & numeric else expr
+
+
+# -- the program ----------------------------------------------------------------------
+
+
+def _eigenvalue_of_gain(expr: sp.Basic) -> bool:
+    """Whether ``expr`` is the smallest eigenvalue of one matrix gain, as written."""
+    return isinstance(expr, sy.lambda_min | sy.definiteness) and isinstance(
+        expr.args[0], sp.MatrixSymbol
+    )
+
+
+class _Builder:
+    """Translates one theorem's conditions and objectives on one context."""
+
+    def __init__(self, ctx: Context, m: cp.Variable) -> None:
+        self.ctx, self.m = ctx, m
+        self.roles = _roles(ctx)
+        specs = {s.name: s for s in ctx.theorem.gains}
+        self.specs = specs
+        self.free = {
+            k: make_gain(k, form_of(ctx.case.gains.get(k)), ctx.size(specs[k]))
+            for k in self.roles.decision
+        }
+        searched = {}
+        self.search = None
+        if self.roles.searched:
+            name = self.roles.searched
+            start = ctx.case.scalar(name, theorem=ctx.theorem.id)
+            if not start > 0:
+                raise InputError(
+                    str(ctx.case.path), f"gains.{name}", "must be positive (it is searched)"
+                )
+            searched[name] = cp.Parameter(nonneg=True, name=name)
+            self.search = Search(name, searched[name], start)
+        self.tr = Translator(
+            ctx.quantities,
+            {k: g.matrix() if specs[k].size != "scalar" else g.var for k, g in self.free.items()},
+            searched,
+            self.search.derived if self.search else [],
+        )
+        self.ties = _tie_table(ctx, self.roles)
+        self._verdicts: dict[str, str] | None = None
+
+    def prepare(self, expr: sp.Expr) -> sp.Expr | None:
+        """Quantities inlined and the ties substituted (None: a numeric function moves)."""
+        expr = _inline(self.ctx.theorem, expr, self.roles.moving)
+        if expr is None:
+            return None
+        with sp.evaluate(False):
+            return expr.xreplace(self.ties)
+
+    def verdict(self, condition_id: str) -> str:
+        if self._verdicts is None:
+            ctx = self.ctx
+            self._verdicts = TheoremInstance(ctx.theorem, ctx.case, ctx.values).verdicts()
+        return self._verdicts[condition_id]
+
+    def conditions(self) -> tuple[list, dict[str, str], list[str]]:
+        """(tagged constraints, impossible conditions, conditions left to the oracle)."""
+        theorem, roles = self.ctx.theorem, self.roles
+        implied = {
+            spec.condition(theorem.law).id
+            for spec in theorem.gains
+            if spec.requirement and (spec.name in roles.tied or spec.name == roles.searched)
+        }
+        constraints, impossible, oracle = [], {}, []
+        for c in theorem.all_conditions:
+            if c.id in implied:
+                continue
+            lhs, rhs = self.prepare(c.lhs), self.prepare(c.rhs)
+            if lhs is None or rhs is None:
+                oracle.append(c.id)
+                continue
+            items = [*terms(lhs), *terms(rhs, -1)]
+            moving = [(s, t) for s, t in items if self.tr._moves(t)]
+            if not moving:
+                if self.verdict(c.id) != "holds":
+                    impossible[c.id] = (
+                        f"reads no gain the program moves, and is {self.verdict(c.id)} with "
+                        "the case's values"
+                    )
+                continue
+            try:
+                stated = self.state(c, items, moving)
+            except NotFinite as exc:
+                impossible[c.id] = f"a gain-free part is not finite: {exc}"
+                continue
+            except Unsupported as exc:
+                raise _unsupported(self.ctx, f"condition {c.id}: {exc}") from None
+            if isinstance(stated, str):
+                impossible[c.id] = stated
+            elif stated is not None:
+                constraints.append((c.id, stated))
+        return constraints, impossible, oracle
+
+    def state(self, c, items, moving) -> cp.Constraint | str | None:
+        """The constraint of one condition (None: an identity of the ties; str: impossible)."""
+        fixed = [
+            t if s > 0 else sp.Mul(-1, t, evaluate=False) for s, t in items if not self.tr._moves(t)
+        ]
+        bound = -float(self.tr.constant(sp.Add(*fixed, evaluate=False)).lo.value) if fixed else 0.0
+        total = None
+        for s, t in moving:
+            part = self.tr.scalar(t)
+            part = part if s > 0 else -part
+            total = part if total is None else total + part
+        strict = c.relation == ">"
+        if total.numeric:
+            value = float(total.lo.value)
+            if value > bound or (value == bound and not strict):
+                return None
+            return f"{value:g} against {bound:g} whatever the gains"
+        # an eigenvalue bound lambda_min(G) >= b is made strict in G's own units (G - b I >= m I);
+        # any other inequality relative to its bound, where that is not zero
+        eigenvalue = len(moving) == 1 and moving[0][0] > 0 and _eigenvalue_of_gain(moving[0][1])
+        weight = abs(bound) if not eigenvalue and bound != 0 else 1.0
+        constraint = total.lo >= bound + weight * self.m
+        if not constraint.is_dcp():
+            raise Unsupported("its statement in the gains is not convex (not DCP)")
+        return constraint
+
+    def tied_matrix(self, tie: _Tie) -> Matrix:
+        return self.tr.matrix(self.prepare(self.specs[tie.gain].symbol))
+
+    def torque(self) -> tuple[cp.Expression | None, set[str], str]:
+        """Upper bound of the theorem's feedback torque, the gains it reads, or why not."""
+        theorem = self.ctx.theorem
+        expr = theorem.torque
+        if expr is None:
+            envelope = {"position": E_MAX, "velocity": EDOT_MAX}
+            parts = [
+                sy.lambda_max(s.symbol) * envelope[s.feedback]
+                if s.size != "scalar"
+                else s.symbol * envelope[s.feedback]
+                for s in theorem.gains
+                if s.feedback
+            ]
+            if not parts:
+                return None, set(), "the law declares no feedback gains"
+            expr = sp.Add(*parts)
+        e, ed = self.ctx.errors
+        with sp.evaluate(False):
+            expr = expr.xreplace({E_MAX: sp.Float(e), EDOT_MAX: sp.Float(ed)})
+        expr = self.prepare(expr)
+        if expr is None:
+            return None, set(), "it reads a numeric function of the gains"
+        try:
+            hi = self.tr.scalar(expr).hi
+        except (Unsupported, NotFinite) as exc:
+            return None, set(), str(exc)
+        if not cp.Minimize(hi).is_dcp():
+            return None, set(), "it is not convex in the gains (not DCP)"
+        return hi, set(sy.names(expr)) & self.roles.moving, ""
+
+    def finish(self) -> Callable[[dict[str, np.ndarray], float | None], dict[str, np.ndarray]]:
+        roles, case, ctx = self.roles, self.ctx.case, self.ctx
+
+        def finish(values: dict[str, np.ndarray], s: float | None) -> dict[str, np.ndarray]:
+            out = {k: values[k] for k in roles.decision}
+            if roles.searched is not None:
+                out[roles.searched] = np.array(float(s))
+            if not roles.ties:
+                return out
+            # the checker decides the ties exactly on the decimals the case file writes: the
+            # factor and the base are rounded to short decimals (the margin covers that), the
+            # base on multiples of the ratios' denominators, so the products are exact too
+            factor = _short_decimal(float(s)) if roles.searched is not None else None
+            if factor is not None:
+                out[roles.searched] = np.array(_as_float(factor))
+            for base in dict.fromkeys(t.base for t in roles.ties):
+                on = [t for t in roles.ties if t.base == base]
+                step = math.lcm(*(t.ratio.denominator for t in on if t.ratio is not None), 1)
+                value = np.asarray(values[base], dtype=float)
+                n = ctx.size(self.specs[base])
+                matrix = value * np.eye(n) if value.ndim == 0 else value
+                matrix = np.diag(matrix) if matrix.ndim == 1 else matrix
+                k = np.vectorize(
+                    lambda x, step=step: _short_decimal(x, Fraction(step)) if x else Fraction(0),
+                    otypes=[object],
+                )(matrix)
+                out[base] = as_form(_floats(k), form_of(value))
+                for t in on:
+                    r = t.ratio if t.ratio is not None else factor
+                    out[t.gain] = as_form(_floats(k * r), form_of(case.gains.get(t.gain)))
+            return out
+
+        return finish
+
+    def notes(self, oracle: list[str]) -> list[str]:
+        notes = []
+        if self.roles.ties:
+            parts = [
+                f"{t.gain} = {t.factor} {t.base}" if t.factor else f"{t.gain} = mu {t.base}"
+                for t in self.roles.ties
+            ]
+            mus = [float(t.ratio) for t in self.roles.ties if t.ratio is not None]
+            kept = f" with mu = {mus[0]:.6g} kept at the case's ratio" if len(mus) == 1 else ""
+            notes.append(f"{' and '.join(parts)}{kept} (the law's ties)")
+        kept = [k for k in self.roles.held if k not in self.ctx.outer]
+        if kept:
+            notes.append(f"{', '.join(kept)} kept from the case")
+        if oracle:
+            notes.append(
+                f"{', '.join(oracle)} read numeric functions of the gains: decided by the "
+                "checker as oracle, not by the program"
+            )
+        return notes
+
+
+def _floats(x: np.ndarray) -> np.ndarray:
+    return np.vectorize(_as_float, otypes=[float])(x)
+
+
+def formulate(ctx: Context, m: cp.Variable) -> Formulation:
+    """The program of the context's theorem, generated from its declarations.
 
     Raises
     ------
-    ValueError
-        When the margin is not of that form.
+    InputError
+        When a condition cannot be stated in cvxpy or its statement is not DCP
+        (``verify tune`` answers "not supported", exit 2).
     """
-    theorem = ctx.theorem
-    condition = theorem.condition(condition_id)
-    x = sp.Dummy("x", real=True)
-    eig = sy.lambda_min(sy.matrix(gain))
-    # the written tree is kept (sympy.evaluate(False)), so that the root is evaluated in
-    # the conditions' own order of operations rather than a regrouped, wider one
-    with sp.evaluate(False):
-        margin = _inline(theorem, condition.lhs - condition.rhs, on=gain).xreplace({eig: x})
-        at_zero = margin.xreplace({x: sp.Integer(0)})
-    if gain in sy.names(margin):
-        raise ValueError(f"{condition_id} depends on {gain} other than through lambda_min")
-    slope = sp.diff(margin, x)
-    if slope.has(x) or not sy.evaluate(slope, ctx.quantities).lo > 0:
-        raise ValueError(f"{condition_id} is not increasing affinely in lambda_min({gain})")
-    return -sy.evaluate(at_zero, ctx.quantities) / sy.evaluate(slope, ctx.quantities)
-
-
-def generated(ctx: Context, m: cp.Variable) -> Formulation | None:
-    """The program generated from the conditions, when every one is a bound on one gain.
-
-    Each condition ``lambda_min(G) >= rhs`` (or ``g >= rhs``, the law's
-    requirements ``> 0`` among them) with a gain-free rhs becomes
-    ``lambda_min(G) >= rhs_hi + m``: an LMI (linear for scalar and diagonal
-    gains).  None when some condition is not of that form (the theorem then
-    needs a program of its own, :data:`PROGRAMS`).  The torque objective takes
-    the gains the law declares as its position and velocity feedback.
-    """
-    bounds = []
-    for c in ctx.theorem.all_conditions:
-        found = _affine_bound(ctx, c)
-        if found is None:
-            return None
-        bounds.append((c.id, *found))
-    free = _free(ctx, list(ctx.theorem.gain_names))
-    cons = [(cid, free[g].lmin >= rhs + m) for cid, g, rhs in bounds]
-    e, ed = ctx.errors
-    feedback = {s.name: s.feedback for s in ctx.theorem.gains if s.feedback}
-    torque = sum(free[g].lmax * (e if role == "position" else ed) for g, role in feedback.items())
+    b = _Builder(ctx, m)
+    constraints, impossible, oracle = b.conditions()
+    lmax = {}
+    trace = {}
+    for spec in ctx.theorem.gains:
+        k = spec.name
+        if k in b.free:
+            lmax[k], trace[k] = b.free[k].lmax, b.free[k].trace
+        elif k == b.roles.searched:
+            lmax[k] = trace[k] = b.search.param
+        elif k in b.roles.tied:
+            tie = next(t for t in b.roles.ties if t.gain == k)
+            matrix = b.tied_matrix(tie)
+            lmax[k], trace[k] = matrix.lmax(), matrix.trace(ctx.size(spec))
+    torque, read, reason = b.torque()
+    independent = {*b.free, *([b.roles.searched] if b.roles.searched else [])}
+    distance = sum(relative_distance(g, ctx.case.gains[k]) for k, g in b.free.items())
+    if b.search is not None:
+        distance = distance + cp.abs(b.search.param - b.search.start) / b.search.start
     return Formulation(
-        free=free,
-        constraints=cons,
-        lmax={k: g.lmax for k, g in free.items()},
-        trace={k: g.trace for k, g in free.items()},
+        free=b.free,
+        constraints=constraints,
+        lmax=lmax,
+        trace=trace,
         torque=torque,
-        torque_gains=set(feedback),
-        distance=_distance(ctx, free),
-        finish=_values(free),
+        torque_gains=set(lmax) - (independent - read),
+        distance=distance,
+        finish=b.finish(),
+        search=b.search,
+        impossible=impossible,
+        oracle=tuple(oracle),
+        notes=b.notes(oracle),
+        torque_reason=reason,
     )
 
 
@@ -410,26 +671,6 @@ def _as_float(x: Fraction) -> float:
     return float(Decimal(x.numerator) / Decimal(x.denominator))
 
 
-def tied_gains(
-    sigma: float, kv: np.ndarray, mu: Fraction
-) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-    """(sigma, K_v, K_p = sigma K_v, eta = mu K_v) as floats of decimals whose ties are exact.
-
-    The checker decides ``K_p = sigma K_v`` and ``eta = mu K_v`` exactly on the
-    decimals written in the case file; sigma and the entries of K_v are
-    rounded to _TIE_DIGITS digits (the program's margin covers that), K_v's on
-    multiples of mu's denominator, and the products are then exact decimals
-    of at most 15 digits, which floats carry through ``repr`` unchanged.
-    """
-    s = _short_decimal(sigma)
-    step = Fraction(mu.denominator)
-    k = np.vectorize(lambda x: _short_decimal(x, step) if x != 0 else Fraction(0), otypes=[object])(
-        kv
-    )
-    to_float = np.vectorize(_as_float, otypes=[float])
-    return _as_float(s), to_float(k), to_float(k * s), to_float(k * mu)
-
-
 def as_form(matrix: np.ndarray, form: Form) -> np.ndarray:
     """A matrix in the case's form when that form can hold it, else the next general one."""
     off = matrix - np.diag(np.diag(matrix))
@@ -439,128 +680,3 @@ def as_form(matrix: np.ndarray, form: Form) -> np.ndarray:
     if form == "scalar" and np.all(diag == diag[0]):
         return np.array(float(diag[0]))
     return diag if form != "full" else matrix
-
-
-def _doilc(ctx: Context, m: cp.Variable) -> Formulation:
-    case, n = ctx.case, ctx.case.model.n
-    free = _free(ctx, ["K_v"])
-    kv = free["K_v"]
-    # the case's ratio, exactly as written
-    exact_eta = case.exact_gain("eta", n, theorem=ctx.theorem.id)
-    exact_kv = case.exact_gain("K_v", n, theorem=ctx.theorem.id)
-    ratio = exact_eta[0, 0] / exact_kv[0, 0]
-    mu_exact = Fraction(int(ratio.p), int(ratio.q))
-    mu = float(mu_exact)
-    sigma = cp.Parameter(nonneg=True, name="sigma")
-    square = cp.Parameter(nonneg=True, name="sigma_squared")
-    # the right side of sigma^2 >= 2 psi from the condition itself, at its certified upper end
-    two_psi = ctx.theorem.condition("sigma2_ge_2psi").sides(ctx.quantities)[1].hi
-    cons = [
-        ("sigma2_ge_2psi", two_psi * (1 + m) <= square),
-        ("kv_sigma_eta", kv.lmin - sigma >= mu / 2 * kv.lmax + m),
-        *_requirements(ctx, free, m),
-    ]
-    e, ed = ctx.errors
-    beta2 = ctx.values["beta2"].hi
-    sigma0 = case.scalar("sigma", theorem=ctx.theorem.id)
-    forms = {k: form_of(case.gains.get(k)) for k in ("K_p", "eta")}
-
-    def finish(values: dict[str, np.ndarray], s: float | None) -> dict[str, np.ndarray]:
-        kv_value = np.asarray(values["K_v"], dtype=float)
-        matrix = kv_value * np.eye(n) if kv_value.ndim == 0 else kv_value
-        matrix = np.diag(matrix) if matrix.ndim == 1 else matrix
-        sigma, kv, kp, eta = tied_gains(float(s), matrix, mu_exact)
-        return {
-            "sigma": np.array(sigma),
-            "K_v": as_form(kv, form_of(kv_value)),
-            "K_p": as_form(kp, forms["K_p"]),
-            "eta": as_form(eta, forms["eta"]),
-        }
-
-    return Formulation(
-        free=free,
-        constraints=cons,
-        lmax={"sigma": sigma, "K_v": kv.lmax, "K_p": sigma * kv.lmax, "eta": mu * kv.lmax},
-        trace={"sigma": sigma, "K_v": kv.trace, "K_p": sigma * kv.trace, "eta": mu * kv.trace},
-        # the law's PD part sits inside M(q)[K_v edot + K_p e]: |.| <= beta2 (...)
-        torque=beta2 * (sigma * kv.lmax * e + kv.lmax * ed),
-        torque_gains={"sigma", "K_v", "K_p", "eta"},
-        # sigma is searched outside the program: its term is a constant of each inner program
-        distance=_distance(ctx, free) + cp.abs(sigma - sigma0) / sigma0,
-        finish=finish,
-        search=Search("sigma", sigma, square, case.scalar("sigma", theorem=ctx.theorem.id)),
-        notes=[
-            f"K_p = sigma K_v and eta = mu K_v with mu = {mu:.6g} kept at the case's ratio",
-        ],
-    )
-
-
-def _sadegh(ctx: Context, m: cp.Variable) -> Formulation:
-    case, q = ctx.case, ctx.quantities
-    free = _free(ctx, ["F_v", "sigma_n", "Gamma", "K_L", "delta"])
-    lam = q.lambda_p
-    theorem = ctx.theorem
-    # both bounds come from the conditions' own expressions: sigma_n's right side, and the
-    # lambda_min(F_v) at which split_exists's margin (increasing in it) crosses zero
-    a = theorem.condition("split_a_positive").sides(q)[0]
-    cons = [
-        ("sigma_n", free["sigma_n"].lmin >= theorem.condition("sigma_n").sides(q)[1].hi * (1 + m)),
-        *_requirements(ctx, free, m),
-    ]
-    impossible = {}
-    if a.lo > 0:
-        threshold = threshold_of(ctx, "split_exists", "F_v").hi
-        cons.append(("split_exists", free["F_v"].lmin >= threshold * (1 + m)))
-    else:
-        impossible["split_exists"] = (
-            f"lambda_p - c = {a.lo:.6g} <= 0: no F_v gives a split for lambda_p = {lam.est:g}"
-        )
-    e, ed = ctx.errors
-    ev = ed + lam.est * e
-    fp = float(np.max(np.linalg.eigvalsh(case.gain("F_p", case.model.n, theorem=ctx.theorem.id))))
-    names = {s.name for s in ctx.theorem.gains}
-    kept = [k for k in ("lambda_p", "F_p", "dt") if k in names and k not in ctx.outer]
-    return Formulation(
-        free=free,
-        constraints=cons,
-        lmax={k: g.lmax for k, g in free.items()},
-        trace={k: g.trace for k, g in free.items()},
-        # F_v e_v + F_p e + sigma_n |e|^2 e_v with e_v = edot + lambda_p e
-        torque=free["F_v"].lmax * ev + fp * e + free["sigma_n"].lmax * e**2 * ev,
-        torque_gains={"F_v", "sigma_n"},
-        distance=_distance(ctx, free),
-        finish=_values(free),
-        scale="F_v",
-        impossible=impossible,
-        notes=[f"{', '.join(kept)} kept from the case"],
-    )
-
-
-PROGRAMS: dict[str, Callable[[Context, cp.Variable], Formulation]] = {
-    "doilc": _doilc,
-    **dict.fromkeys(("dccl", "dcal", "rcl", "hrcl"), _sadegh),
-}
-"""Programs written out for theorems whose conditions are not all bounds on one gain
-(:func:`generated`), by theorem id."""
-
-
-def formulate(ctx: Context, m: cp.Variable) -> Formulation:
-    """The program of the context's theorem: generated from its conditions, else its own.
-
-    Raises
-    ------
-    InputError
-        When the theorem has neither (``verify tune`` answers "not supported", exit 2).
-    """
-    found = generated(ctx, m)
-    if found is not None:
-        return found
-    program = PROGRAMS.get(ctx.theorem.id)
-    if program is None:
-        raise InputError(
-            str(ctx.case.path),
-            "theorem",
-            f"tuning is not supported for this theorem ({ctx.theorem.id}): its conditions are "
-            "not all bounds on one gain, and it has no program of its own",
-        )
-    return program(ctx, m)

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from verify.errors import ArgumentError
+
 __all__ = ["format_value", "replace_table"]
 
 _ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r"}
@@ -50,7 +52,7 @@ def format_value(value: Any) -> str:
         return str(value)
     if isinstance(value, float):
         if not math.isfinite(value):
-            raise ValueError(f"TOML case files hold finite numbers only, got {value!r}")
+            raise ArgumentError("value", f"TOML case files hold finite numbers only, got {value!r}")
         # an integral float is written as an integer, the way case files write gains
         return str(int(value)) if value.is_integer() and abs(value) < 2**53 else repr(value)
     if isinstance(value, str):
@@ -59,7 +61,7 @@ def format_value(value: Any) -> str:
         return "[" + ", ".join(format_value(v) for v in value) + "]"
     if isinstance(value, Mapping):
         return "{" + ", ".join(f"{_key(k)} = {format_value(v)}" for k, v in value.items()) + "}"
-    raise TypeError(f"no TOML form for {type(value).__name__}")
+    raise ArgumentError("value", f"no TOML form for {type(value).__name__}")
 
 
 def _plain(value: Any) -> Any:
