@@ -2,7 +2,9 @@
 
 :func:`tune` states the conditions of one theorem as a convex program over
 the gains the theorem lets an engineer choose (:mod:`verify.tune.programs`
-writes each program out), solves it with Clarabel, writes a new case file
+generates it from the theorem's own expressions through
+:mod:`verify.tune.translate`, or answers "not supported" where a condition
+has no convex statement), solves it with Clarabel, writes a new case file
 with only its ``[gains]`` table replaced, and re-checks that file with
 :func:`verify.check.check_case`: the re-check, not the program, has the
 final word (``verified``).
@@ -22,11 +24,14 @@ Objectives
 ``"trace"``
     minimise the sum of their traces;
 ``"torque"``
-    minimise the bound ``lambda_max(K_P) e_max + lambda_max(K_D) edot_max``
-    on the law's feedback (PD) torque over the error envelope ``|e| <= e_max,
-    |edot| <= edot_max`` (for doilc times beta2, the PD part sitting inside
-    ``M(q)[.]``; for the Sadegh laws ``F_v e_v + F_p e + sigma_n |e|^2 e_v``),
-    the gains outside the PD part being minimised beside it; the envelope
+    minimise the bound the theorem declares on the law's feedback torque over
+    the error envelope ``|e| <= e_max, |edot| <= edot_max``
+    (:attr:`verify.theorems.Theorem.torque`; by default
+    ``lambda_max(K_P) e_max + lambda_max(K_D) edot_max`` from the gains the law
+    declares as feedback; doilc's is beta2 times that, the PD part sitting
+    inside ``M(q)[.]``, the Sadegh laws' ``F_v e_v + F_p e + sigma_n |e|^2
+    e_v``), the independent gains it does not read being minimised beside
+    it; the envelope
     is ``errors``, by default ``e_max = 0.1`` rad and ``edot_max`` the case's
     ``velocity_margin`` (the velocity error its bounds already assume) or
     1 rad/s;
@@ -35,8 +40,9 @@ Objectives
 
 Searches
 --------
-doilc's program is convex only for a fixed sigma (K_p = sigma K_v is
-bilinear), so sigma is searched: the feasible sigmas form an interval
+A program whose law ties a gain to another by a scalar gain is convex only
+for a fixed value of that scalar (doilc: K_p = sigma K_v is bilinear), so
+the scalar is searched.  For doilc the feasible sigmas form an interval
 (sigma^2 >= 2 psi (1 + m) from below, the caps through K_v >= sigma / (1 -
 mu/2) from above), found by bracketing and bisection on feasibility; on it
 the optimal value v(sigma) of the inner program is unimodal: for the
@@ -50,16 +56,20 @@ an increasing term (condition 1) and a nonincreasing one (condition 2 under
 the caps).  Golden-section search finds the minimum of a unimodal function
 without derivatives, which the inner optimal value does not offer.
 
-For the Sadegh laws the checker evaluates Q-bar (and for hrcl F_v1,
-lambda_v) at the split it reports, which the program does not restate; when
-the checker's own conditions do not all hold at the program's F_v, F_v is
-scaled up by the smallest factor (bracketing, then bisection) at which
-they do on the constants' intervals widened by tol (so that they hold on the
-re-check's own enclosures too), times (1 + margin), under any cap on F_v.
+The checker is the oracle of every program's solution.  Where its own
+conditions do not all hold at the program's gains (conditions the program
+leaves to it, such as hrcl's F_v1 and lambda_v at the split it reports, or
+an interval evaluation wider than the program's), the first decision gain
+(in the law's order) that every failing condition reads is scaled up by the
+smallest factor (bracketing, then bisection) at which those conditions hold
+on the constants' intervals widened by tol (so that they hold on the
+re-check's own enclosures too), times (1 + margin), under any cap; the
+others must still hold on the exact intervals.
 
 With ``free_lambda_p`` the Sadegh programs are solved over lambda_p too, by
 a grid and a golden-section refinement around its best point
-(:func:`_search_lambda_p`); otherwise lambda_p, F_p and dt are the case's.
+(:func:`_search_lambda_p`); otherwise lambda_p, F_p and dt are the case's
+(the theorem declares them held, :attr:`verify.theorems.GainSpec.held`).
 
 The margin objective is lexicographic: the largest margin m* first, then
 the smallest gains (the ``"gains"`` objective) at the margin m* (1 - 1e-6),
