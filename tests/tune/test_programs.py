@@ -248,3 +248,15 @@ def test_constants_enter_at_their_unfavourable_ends(a, b, d, e, x, t):
     corners = [cc * x + kk for cc in (c_lo, c_hi) for kk in (k_lo, k_hi)]
     assert bounds.lo.value == pytest.approx(min(corners), abs=1e-9)
     assert bounds.hi.value == pytest.approx(max(corners), abs=1e-9)
+
+
+def test_a_fixed_condition_that_fails_blocks_the_program():
+    """T = N dt reads only dt, which the program keeps: decided by the checker, it makes the
+    program infeasible with its reason rather than being stated or dropped."""
+    case, theorem, values, _ = _setup("sadegh-scara", "hrcl", "hrcl")
+    odd = case.with_gains({**case.gains, "dt": np.array(0.007)})
+    env = TheoremInstance(theorem, odd, values).environment()
+    f = formulate(Context(odd, theorem, values, env, ERRORS), cp.Variable(nonneg=True))
+    assert list(f.impossible) == ["T_multiple_of_dt"]
+    assert "is fails with the case's values" not in f.impossible["T_multiple_of_dt"]
+    assert "reads no gain the program moves" in f.impossible["T_multiple_of_dt"]

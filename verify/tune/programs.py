@@ -421,7 +421,6 @@ class _Builder:
             self.search.derived if self.search else [],
         )
         self.ties = _tie_table(ctx, self.roles)
-        self._verdicts: dict[str, str] | None = None
 
     def prepare(self, expr: sp.Expr) -> sp.Expr | None:
         """Quantities inlined and the ties substituted (None: a numeric function moves)."""
@@ -431,12 +430,6 @@ class _Builder:
         with sp.evaluate(False):
             return expr.xreplace(self.ties)
 
-    def verdict(self, condition_id: str) -> str:
-        if self._verdicts is None:
-            ctx = self.ctx
-            self._verdicts = TheoremInstance(ctx.theorem, ctx.case, ctx.values).verdicts()
-        return self._verdicts[condition_id]
-
     def conditions(self) -> tuple[list, dict[str, str], list[str]]:
         """(tagged constraints, impossible conditions, conditions left to the oracle)."""
         theorem, roles = self.ctx.theorem, self.roles
@@ -445,7 +438,7 @@ class _Builder:
             for spec in theorem.gains
             if spec.requirement and (spec.name in roles.tied or spec.name == roles.searched)
         }
-        constraints, impossible, oracle = [], {}, []
+        constraints, impossible, oracle, fixed = [], {}, [], []
         for c in theorem.all_conditions:
             if c.id in implied:
                 continue
@@ -456,11 +449,7 @@ class _Builder:
             items = [*terms(lhs), *terms(rhs, -1)]
             moving = [(s, t) for s, t in items if self.tr._moves(t)]
             if not moving:
-                if self.verdict(c.id) != "holds":
-                    impossible[c.id] = (
-                        f"reads no gain the program moves, and is {self.verdict(c.id)} with "
-                        "the case's values"
-                    )
+                fixed.append(c.id)
                 continue
             try:
                 stated = self.state(c, items, moving)
@@ -473,6 +462,16 @@ class _Builder:
                 impossible[c.id] = stated
             elif stated is not None:
                 constraints.append((c.id, stated))
+        if fixed:
+            # decided by the checker at the case's values, in one evaluation
+            ctx = self.ctx
+            instance = TheoremInstance(ctx.theorem, ctx.case, ctx.values)
+            for cid, verdict in instance.verdicts(conditions=fixed).items():
+                if verdict != "holds":
+                    impossible[cid] = (
+                        "reads no gain the program moves, and the checker finds it "
+                        f"{verdict} with the case's values"
+                    )
         return constraints, impossible, oracle
 
     def state(self, c, items, moving) -> cp.Constraint | str | None:

@@ -213,17 +213,23 @@ class Translator:
 
     def constant(self, expr: sp.Expr) -> Bounds:
         """A gain-free subtree, by the checker's outward interval evaluation."""
-        value = sy.guarded(lambda: sy.evaluate(expr, self.env))
+        value = self._value(expr)
         lo, hi = float(value.lo), float(value.hi)
         if not (np.isfinite(lo) and np.isfinite(hi)):
             raise NotFinite(f"{expr} has the certified interval [{lo:g}, {hi:g}]")
         return _point(lo) if lo == hi else Bounds(cp.Constant(lo), cp.Constant(hi))
 
+    def _value(self, expr: sp.Expr):
+        try:
+            return sy.guarded(lambda: sy.evaluate(expr, self.env))
+        except KeyError as exc:
+            raise Unsupported(f"{exc.args[0]} is not among the certified values") from None
+
     def _exact(self, expr: sp.Expr) -> Bounds:
         """A gain-free factor of a matrix: its nearest float when it is exact (DO-ILC's mu;
         the rounding, 2^-53 relative, lies far inside the margin, and the checker decides
         the tuned gains exactly), else its interval (which no matrix term can take)."""
-        value = sy.guarded(lambda: sy.evaluate(expr, self.env))
+        value = self._value(expr)
         if value.known is not None:
             return _point(float(value.known))
         return self.constant(expr)
