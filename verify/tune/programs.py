@@ -447,7 +447,7 @@ class _Builder:
                 oracle.append(c.id)
                 continue
             items = [*terms(lhs), *terms(rhs, -1)]
-            moving = [(s, t) for s, t in items if self.tr._moves(t)]
+            moving = [(s, t) for s, t in items if self.tr.moves(t)]
             if not moving:
                 fixed.append(c.id)
                 continue
@@ -477,7 +477,7 @@ class _Builder:
     def state(self, c, items, moving) -> cp.Constraint | str | None:
         """The constraint of one condition (None: an identity of the ties; str: impossible)."""
         fixed = [
-            t if s > 0 else sp.Mul(-1, t, evaluate=False) for s, t in items if not self.tr._moves(t)
+            t if s > 0 else sp.Mul(-1, t, evaluate=False) for s, t in items if not self.tr.moves(t)
         ]
         bound = -float(self.tr.constant(sp.Add(*fixed, evaluate=False)).lo.value) if fixed else 0.0
         total = None

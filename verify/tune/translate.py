@@ -206,7 +206,8 @@ class Translator:
         """The names the program varies."""
         return set(self.gains) | set(self.searched)
 
-    def _moves(self, expr: sp.Basic) -> set[str]:
+    def moves(self, expr: sp.Basic) -> set[str]:
+        """The names of ``expr`` the program varies."""
         return set(sy.names(expr)) & self.moving
 
     # -- scalars --------------------------------------------------------------------------
@@ -236,7 +237,7 @@ class Translator:
 
     def scalar(self, expr: sp.Expr) -> Bounds:
         """Outward ends of a scalar expression."""
-        moving = self._moves(expr)
+        moving = self.moves(expr)
         if not moving:
             return self.constant(expr)
         if set(sy.names(expr)) <= set(self.searched):
@@ -247,8 +248,8 @@ class Translator:
                 raise Unsupported(f"matrix gain {expr.name} used as a scalar")
             return _point(gain)
         if isinstance(expr, sp.Add):
-            fixed = [a for a in expr.args if not self._moves(a)]
-            parts = [self.scalar(a) for a in expr.args if self._moves(a)]
+            fixed = [a for a in expr.args if not self.moves(a)]
+            parts = [self.scalar(a) for a in expr.args if self.moves(a)]
             if fixed:
                 parts.append(self.constant(sp.Add(*fixed, evaluate=False)))
             total = parts[0]
@@ -294,8 +295,8 @@ class Translator:
         return _point(param)
 
     def _product(self, expr: sp.Mul) -> Bounds:
-        fixed = [a for a in expr.args if not self._moves(a)]
-        parts = [self.scalar(a) for a in expr.args if self._moves(a)]
+        fixed = [a for a in expr.args if not self.moves(a)]
+        parts = [self.scalar(a) for a in expr.args if self.moves(a)]
         if fixed:
             parts.insert(0, self.constant(sp.Mul(*fixed, evaluate=False)))
         total = parts[0]
@@ -305,7 +306,7 @@ class Translator:
 
     def _power(self, expr: sp.Pow) -> Bounds:
         base, k = expr.args
-        if self._moves(k) or not k.is_Number:
+        if self.moves(k) or not k.is_Number:
             raise Unsupported(f"a power with a non-numeric exponent ({expr})")
         b = self.scalar(base)
         if not b.point:
@@ -347,7 +348,7 @@ class Translator:
             result = self.matrix(matrices[0])
             if scalars:
                 factor = sp.Mul(*scalars, evaluate=False)
-                c = self.scalar(factor) if self._moves(factor) else self._exact(factor)
+                c = self.scalar(factor) if self.moves(factor) else self._exact(factor)
                 if not c.point:
                     raise Unsupported(f"an uncertain factor of a matrix ({expr})")
                 result = result.scaled(c.lo)
