@@ -2,7 +2,9 @@
 
 :func:`tune` states the conditions of one theorem as a convex program over
 the gains the theorem lets an engineer choose (:mod:`verify.tune.programs`
-writes each program out), solves it with Clarabel, writes a new case file
+generates it from the theorem's own expressions through
+:mod:`verify.tune.translate`, or answers "not supported" where a condition
+has no convex statement), solves it with Clarabel, writes a new case file
 with only its ``[gains]`` table replaced, and re-checks that file with
 :func:`verify.check.check_case`: the re-check, not the program, has the
 final word (``verified``).
@@ -22,11 +24,14 @@ Objectives
 ``"trace"``
     minimise the sum of their traces;
 ``"torque"``
-    minimise the bound ``lambda_max(K_P) e_max + lambda_max(K_D) edot_max``
-    on the law's feedback (PD) torque over the error envelope ``|e| <= e_max,
-    |edot| <= edot_max`` (for doilc times beta2, the PD part sitting inside
-    ``M(q)[.]``; for the Sadegh laws ``F_v e_v + F_p e + sigma_n |e|^2 e_v``),
-    the gains outside the PD part being minimised beside it; the envelope
+    minimise the bound the theorem declares on the law's feedback torque over
+    the error envelope ``|e| <= e_max, |edot| <= edot_max``
+    (:attr:`verify.theorems.Theorem.torque`; by default
+    ``lambda_max(K_P) e_max + lambda_max(K_D) edot_max`` from the gains the law
+    declares as feedback; doilc's is beta2 times that, the PD part sitting
+    inside ``M(q)[.]``, the Sadegh laws' ``F_v e_v + F_p e + sigma_n |e|^2
+    e_v``), the independent gains it does not read being minimised beside
+    it; the envelope
     is ``errors``, by default ``e_max = 0.1`` rad and ``edot_max`` the case's
     ``velocity_margin`` (the velocity error its bounds already assume) or
     1 rad/s;
@@ -35,8 +40,9 @@ Objectives
 
 Searches
 --------
-doilc's program is convex only for a fixed sigma (K_p = sigma K_v is
-bilinear), so sigma is searched: the feasible sigmas form an interval
+A program whose law ties a gain to another by a scalar gain is convex only
+for a fixed value of that scalar (doilc: K_p = sigma K_v is bilinear), so
+the scalar is searched.  For doilc the feasible sigmas form an interval
 (sigma^2 >= 2 psi (1 + m) from below, the caps through K_v >= sigma / (1 -
 mu/2) from above), found by bracketing and bisection on feasibility; on it
 the optimal value v(sigma) of the inner program is unimodal: for the
@@ -50,16 +56,20 @@ an increasing term (condition 1) and a nonincreasing one (condition 2 under
 the caps).  Golden-section search finds the minimum of a unimodal function
 without derivatives, which the inner optimal value does not offer.
 
-For the Sadegh laws the checker evaluates Q-bar (and for hrcl F_v1,
-lambda_v) at the split it reports, which the program does not restate; when
-the checker's own conditions do not all hold at the program's F_v, F_v is
-scaled up by the smallest factor (bracketing, then bisection) at which
-they do on the constants' intervals widened by tol (so that they hold on the
-re-check's own enclosures too), times (1 + margin), under any cap on F_v.
+The checker is the oracle of every program's solution.  Where its own
+conditions do not all hold at the program's gains (conditions the program
+leaves to it, such as hrcl's F_v1 and lambda_v at the split it reports, or
+an interval evaluation wider than the program's), the first decision gain
+(in the law's order) that every failing condition reads is scaled up by the
+smallest factor (bracketing, then bisection) at which those conditions hold
+on the constants' intervals widened by tol (so that they hold on the
+re-check's own enclosures too), times (1 + margin), under any cap; the
+others must still hold on the exact intervals.
 
 With ``free_lambda_p`` the Sadegh programs are solved over lambda_p too, by
 a grid and a golden-section refinement around its best point
-(:func:`_search_lambda_p`); otherwise lambda_p, F_p and dt are the case's.
+(:func:`_search_lambda_p`); otherwise lambda_p, F_p and dt are the case's
+(the theorem declares them held, :attr:`verify.theorems.GainSpec.held`).
 
 The margin objective is lexicographic: the largest margin m* first, then
 the smallest gains (the ``"gains"`` objective) at the margin m* (1 - 1e-6),
@@ -103,7 +113,7 @@ from verify import bounds as bnd
 from verify.atomic import SHARED, atomic_write, check_writable
 from verify.case import Case, case_from_data
 from verify.check import CheckReport, base_values, case_constants, check_case, number_text
-from verify.errors import InputError
+from verify.errors import ArgumentError, InputError
 from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
 from verify.theorems.values import eigen_value
 from verify.tune.programs import SIGNIFICANT, Context, Formulation, formulate, round_up
@@ -282,13 +292,17 @@ def tuning_constants(case: Case, theorem_id: str, *, tol: float = 1e-3) -> dict[
 # -- the checker as oracle -------------------------------------------------------------
 
 
-def _oracle(instance: TheoremInstance, gains: dict[str, np.ndarray]) -> dict[str, str]:
-    """Verdict of each of the theorem's conditions for candidate gains, by the checker's code."""
+def _oracle(
+    instance: TheoremInstance, gains: dict[str, np.ndarray], conditions: list[str] | None = None
+) -> dict[str, str]:
+    """Verdict of the theorem's conditions (default: all) for candidate gains, by the
+    checker's code."""
     # each candidate float stands for the decimal the written file will hold
     try:
-        return instance.verdicts(gains)
+        return instance.verdicts(gains, conditions=conditions)
     except InputError:
-        return {c.id: "fails" for c in instance.theorem.all_conditions}
+        ids = conditions or [c.id for c in instance.theorem.all_conditions]
+        return dict.fromkeys(ids, "fails")
 
 
 def _holds(verdicts: dict[str, str]) -> bool:
@@ -323,6 +337,10 @@ def _objective(f: Formulation, objective: str, m: cp.Variable):
     if objective == "trace":
         return cp.Minimize(sum(f.trace.values()))
     if objective == "torque":
+        if f.torque is None:
+            raise ArgumentError(
+                "objective", f"the torque objective has no convex statement here: {f.torque_reason}"
+            )
         rest = [v for k, v in f.lmax.items() if k not in f.torque_gains]
         return cp.Minimize(f.torque + sum(rest))
     return cp.Minimize(sum(f.lmax.values()))
@@ -339,9 +357,9 @@ class _Program:
         search = f.search.name if f.search else None
         for name, cap in setup.caps.items():
             if name not in f.lmax:
-                raise InputError("<arguments>", "--cap", f"{name} is not a gain tune chooses here")
+                raise ArgumentError("caps", f"{name} is not a gain tune chooses here")
             if not (cap > 0 and math.isfinite(cap)):
-                raise InputError("<arguments>", "--cap", f"{name}: must be a positive number")
+                raise ArgumentError("caps", f"{name}: must be a positive number")
             if name != search:
                 tagged.append((f"cap:{name}", f.lmax[name] <= cap))
         self.tags = [t for t, _ in tagged] + list(f.impossible)
@@ -360,8 +378,7 @@ class _Program:
         if self.blocked:
             return "infeasible", None
         if s is not None:
-            self.f.search.param.value = s
-            self.f.search.square.value = s * s
+            self.f.search.set(s)
         try:
             with warnings.catch_warnings():
                 # an inaccurate solution is reported by the status; the oracle then decides
@@ -481,6 +498,17 @@ def _within(gains: dict[str, np.ndarray], caps: dict[str, float]) -> bool:
     return all(_largest_eigenvalue(gains[k]) <= c * (1 + _CAP_TOL) for k, c in caps.items())
 
 
+def _scale_factor(robust: Callable[[float], bool], rel: float) -> float | None:
+    """The smallest factor >= 1 (to relative ``rel``) at which ``robust`` holds, by
+    bracketing (times 1.5, up to 2^20) and bisection; None when it never does."""
+    k = 1.0
+    while not robust(k) and k < 2.0**20:
+        k *= 1.5
+    if not robust(k):
+        return None
+    return _bisect(robust, k / 1.5, k, rel)
+
+
 def _finish(
     setup: _Setup, theorem: Theorem, program: _Program, s: float | None
 ) -> tuple[str, dict[str, np.ndarray], tuple[str, ...], list[str]]:
@@ -500,7 +528,8 @@ def _finish(
     # re-check's) lies within tol |x| of this one, so conditions that hold on the intervals
     # widened by that much hold on the re-check's too (up to the reported split, which the
     # checker takes at the estimates; constants not bounded to tol, such as l_c, come out
-    # of the same computation again).
+    # of the same computation again).  Only the conditions the scaling is to mend are asked
+    # of the widened intervals: the others already hold on the exact ones (``good``).
     widened = {
         k: Value(
             v.lo - setup.tol * max(abs(v.lo), abs(v.hi)),
@@ -511,29 +540,33 @@ def _finish(
     }
     robustly = TheoremInstance(theorem, ctx.case, widened)
 
-    def robust(values: dict[str, np.ndarray], scalar: float | None) -> bool:
+    def robust(values: dict[str, np.ndarray], scalar: float | None, conditions: list[str]) -> bool:
         gains = table(values, scalar)
-        return _within(gains, setup.caps) and _holds(_oracle(robustly, gains))
+        return _within(gains, setup.caps) and _holds(_oracle(robustly, gains, conditions))
 
     notes: list[str] = []
-    if not good(free, s) and f.scale is not None:
+    if not good(free, s):
+        # the gains every condition the checker does not certify reads, in the law's order
+        failing = [k for k, v in _oracle(exact, table(free, s)).items() if v != "holds"]
+        candidates = [k for k in f.free if failing and all(k in theorem.needs(c) for c in failing)]
+        for name in candidates:
 
-        def scaled(k: float) -> dict[str, np.ndarray]:
-            return {**free, f.scale: free[f.scale] * k}
+            def scaled(x: float, name: str = name, base=free) -> dict[str, np.ndarray]:
+                return {**base, name: base[name] * x}
 
-        k = 1.0
-        while not robust(scaled(k), s) and k < 2.0**20:
-            k *= 1.5
-        if robust(scaled(k), s):
             # to a tenth of the margin the factor is then backed off by
-            k = _bisect(lambda x: robust(scaled(x), s), k / 1.5, k, setup.margin / 10)
+            k = _scale_factor(lambda x: robust(scaled(x), s, failing), setup.margin / 10)
+            if k is None:
+                continue
             # the smallest factor sits on the boundary: back off by the margin
-            k = k * (1 + setup.margin) if robust(scaled(k * (1 + setup.margin)), s) else k
+            backed = robust(scaled(k * (1 + setup.margin)), s, failing)
+            k = k * (1 + setup.margin) if backed else k
             free = scaled(k)
             notes.append(
-                f"{f.scale} scaled by {k:.6g} beyond the program's value so that the checker's "
-                "conditions at the split it reports hold (checker as oracle)"
+                f"{name} scaled by {k:.6g} beyond the program's value so that the checker's "
+                f"conditions hold on the constants' intervals widened by tol (checker as oracle)"
             )
+            break
     if not good(free, s):
         verdicts = _oracle(exact, table(free, s))
         failing = tuple(k for k, v in verdicts.items() if v != "holds")
@@ -551,7 +584,7 @@ def _finish(
     for k, g in f.free.items():
         g.var.value = free[k] if free[k].ndim else float(free[k])
     if f.search is not None:
-        f.search.param.value, f.search.square.value = s, s * s
+        f.search.set(s)
     return "optimal", table(free, s), (), notes
 
 
@@ -599,18 +632,19 @@ def optimise(
 
     Raises
     ------
-    InputError
+    ArgumentError
         For an unknown objective, a margin that is not positive, or a cap on a gain
-        the tuner does not choose.
+        the tuner does not choose (naming the parameter).
+    InputError
+        When the theorem's conditions have no convex statement ("not supported").
     """
-    where = "<arguments>"
     if objective not in OBJECTIVES:
-        raise InputError(where, "--objective", f"expected one of {', '.join(OBJECTIVES)}")
+        raise ArgumentError("objective", f"expected one of {', '.join(OBJECTIVES)}")
     if not (margin > 0 and math.isfinite(margin)):
-        raise InputError(where, "--margin", f"must be a positive number, got {margin}")
+        raise ArgumentError("margin", f"must be a positive number, got {margin}")
     caps = {k: float(v) for k, v in (caps or {}).items()}
     if objective == "margin" and not caps:
-        raise InputError(where, "--cap", "the margin objective needs caps on the gains")
+        raise ArgumentError("caps", "the margin objective needs caps on the gains")
     theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
     if theorem.parameter_count is not None:
         # the size m may take a symbolic regressor to find (dcal): find it once, not per oracle call
@@ -621,8 +655,8 @@ def optimise(
     start = time.perf_counter()
     if free_lambda_p:
         if "lambda_p" not in {g.name for g in theorem.gains} or objective == "margin":
-            raise InputError(
-                where, "--free-lambda-p", "searches lambda_p of the Sadegh laws, not with margin"
+            raise ArgumentError(
+                "free_lambda_p", "searches lambda_p of the Sadegh laws, not with margin"
             )
         sol = _search_lambda_p(case, theorem, values, objective, margin, caps, errors, tol)
     else:
@@ -835,8 +869,8 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
 
     Raises
     ------
-    ValueError
-        If the result is not verified.
+    ArgumentError
+        If the result is not verified (a ValueError too).
     InputError
         If the case names its model by a relative path that would not
         resolve from the new file's folder, or the target cannot be written
@@ -845,9 +879,10 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
         If ``path`` exists and ``force`` is not set.
     """
     if not result.verified or result.text is None:
-        raise ValueError(
+        raise ArgumentError(
+            "result",
             f"refusing to write the tuned {result.case} case: the re-check did not verify "
-            f"{result.theorem} (status {result.status})"
+            f"{result.theorem} (status {result.status})",
         )
     target = check_writable(path, field="--out")
     model = tomllib.loads(result.text)["case"]["model"]
