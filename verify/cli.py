@@ -1033,6 +1033,7 @@ PARAMETER_FLAGS = {
     "size": "--size",
     "max_cells": "--max-cells",
     "tuned": "--tuned",
+    # verify.tune
     "objective": "--objective",
     "margin": "--margin",
     "caps": "--cap",

@@ -4,8 +4,9 @@ The theorem is Tayebi's Theorem 1 restated under a new id, with its own
 quantity and condition written here as expressions (lambda_min(K_D) >= a
 certified constant times a gain-free factor); nothing outside this file and
 its case (a bundled case with the new id) is touched.  A second theorem,
-whose condition is not a bound on one gain and which has no program of its
-own, shows tune refusing it as not supported (exit code 2 from the CLI).
+whose condition is bilinear in two chosen gains (no convex statement, and no
+tie that makes one of them a searched scalar), shows tune refusing it as not
+supported (exit code 2 from the CLI).
 """
 
 from __future__ import annotations

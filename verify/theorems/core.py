@@ -276,6 +276,9 @@ _TRAJECTORY = ("T", "sup_qd", "sup_qdd")
 """Names the check stage provides besides the bounds' constants: the horizon and the
 desired trajectory's bounds (always computed)."""
 
+TORQUE_ENVELOPE = ("e_max", "edot_max")
+"""The error envelope's names in a theorem's torque expression (tuning provides them)."""
+
 
 @dataclass(frozen=True)
 class Theorem:
@@ -434,15 +437,19 @@ class Theorem:
         """Names of the constants the theorem needs from the bounds stage (sorted).
 
         The names the expressions read that are neither gains, quantities nor
-        trajectory values, plus those the assumptions read; a pattern such as
+        trajectory values, plus those the assumptions and the torque bound read
+        (tuning's torque objective takes beta2 for DO-ILC); a pattern such as
         ``w_r_max_*`` stands for its constant family (``w_r``).
         """
         own = set(self.gain_names) | {q.id for q in self.quantities} | set(_TRAJECTORY)
         found = {c for a in self.assumptions for c in a.constants}
-        for item in (*self.quantities, *self.all_conditions):
-            for name in item.reads:
-                if name not in own:
-                    found.add(_family(name))
+        torque = () if self.torque is None else (str(s) for s in self.torque.free_symbols)
+        for name in (
+            *(n for item in (*self.quantities, *self.all_conditions) for n in item.reads),
+            *torque,
+        ):
+            if name not in own and name not in TORQUE_ENVELOPE:
+                found.add(_family(name))
         return tuple(sorted(found))
 
     @property

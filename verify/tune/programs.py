@@ -109,7 +109,7 @@ from verify.case import Case
 from verify.errors import InputError
 from verify.theorems import Quantities, Theorem, TheoremInstance, Value
 from verify.theorems import symbolic as sy
-from verify.theorems.core import GainSpec
+from verify.theorems.core import TORQUE_ENVELOPE, GainSpec
 from verify.tune.translate import Matrix, NotFinite, Translator, Unsupported, terms
 
 __all__ = [
@@ -126,7 +126,7 @@ SIGNIFICANT = 6  # significant digits of the written gains
 
 Form = Literal["scalar", "diagonal", "full"]
 
-E_MAX, EDOT_MAX = sy.scalar("e_max"), sy.scalar("edot_max")
+E_MAX, EDOT_MAX = (sy.scalar(name) for name in TORQUE_ENVELOPE)
 """The error envelope's symbols in a theorem's torque expression."""
 
 
