@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from verify.bounds.result import Bound
+from verify.bounds.value import Value
 from verify.case import load_case
 from verify.check import check_case
 from verify.disturbance import DISTURBANCES, Disturbance, NoDisturbance, RandomSine, register
@@ -51,7 +52,7 @@ class ConstantTorque(Disturbance):
         exact = math.sqrt(n) * abs(self.level)
         lower = math.nextafter(math.nextafter(exact, 0.0), 0.0)
         upper = math.nextafter(math.nextafter(exact, math.inf), math.inf)
-        return Bound("l_d", exact, max(lower, 0.0), upper, {}, "constant torque"), [
+        return Bound("l_d", Value(max(lower, 0.0), upper, exact), {}, "constant torque"), [
             f"a constant torque {self.level:g} on every joint"
         ]
 

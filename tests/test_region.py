@@ -10,6 +10,7 @@ import pytest
 import sympy as sp
 
 from verify import bounds as bnd
+from verify.bounds.value import Value
 from verify.case import load_case
 from verify.check import case_constants, evaluate_case
 from verify.cli import main
@@ -19,7 +20,7 @@ from verify.theorems import get_theorem
 
 
 def exact_bound(name: str, value: float) -> bnd.Bound:
-    return bnd.Bound(name, value, value, value, {}, "given")
+    return bnd.Bound(name, Value(value, value, value), {}, "given")
 
 
 @pytest.fixture(scope="module")

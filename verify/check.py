@@ -309,7 +309,7 @@ def _velocity_range(case: Case, index: int, tol: float, budget: int) -> tuple[fl
     def compute() -> cached.Payload:
         expr = case.trajectory.qd[index]
         lo, hi = trj.component_range(expr, _time_box(case), tol, budget)
-        found = bnd.Bound("range", math.nan, lo, hi, method="range of a desired velocity")
+        found = bnd.Bound("range", Value(lo, hi, math.nan), method="range of a desired velocity")
         return {"range": found}, []
 
     found = cached.cached_steps(step, compute)[0]["range"]
@@ -325,7 +325,7 @@ def base_values(constants: dict[str, bnd.Bound], case: Case) -> dict[str, Value]
     the horizon ``T`` and, when the repetitive signal is bounded,
     ``w_r_width = max_i (sup w_r,i - inf w_r,i)``.
     """
-    values = {k: Value(b.lower, b.upper, b.estimate) for k, b in constants.items()}
+    values = {k: b.value for k, b in constants.items()}
     values["T"] = Value.of_exact(case.trajectory.T_exact)
     widths = [
         values[f"w_r_max_{i}"] - values[f"w_r_min_{i}"]

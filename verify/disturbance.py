@@ -66,6 +66,7 @@ import numpy as np
 
 from verify.bounds.disturbance import coulomb_viscous, revised_friction, scaled, tayebi
 from verify.bounds.result import Bound
+from verify.bounds.value import Value
 from verify.errors import InputError
 
 __all__ = [
@@ -296,7 +297,7 @@ class NoDisturbance(Disturbance):
         return cls(description=description)
 
     def bound(self, *, n, T, velocity, source):
-        return Bound("l_d", 0.0, 0.0, 0.0, {}, "no disturbance"), []
+        return Bound("l_d", Value(0.0, 0.0, 0.0), {}, "no disturbance"), []
 
     def repetition(self, l_d):
         return True, "no disturbance: d = 0 is repetitive and bounded"

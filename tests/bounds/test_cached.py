@@ -11,6 +11,7 @@ import pytest
 
 from verify.bounds import branch, cached
 from verify.bounds.result import Bound
+from verify.bounds.value import Value
 from verify.case import bundled_cases
 from verify.cli import main
 
@@ -186,10 +187,14 @@ def test_memory_reuse_within_a_session_without_disk(monkeypatch, solver_calls):
 @pytest.mark.parametrize(
     "bound",
     [
-        Bound("a", 0.1, -0.0, 1 / 3, {"q1": -1e-308, "u[1]": 2.0**-1074}, "m", 1.5, "budget", 7),
-        Bound("b", math.nan, -math.inf, math.inf, {}, "not certified", 0.0, "budget", 0, "why"),
-        Bound("c", 5e-324, 5e-324, 1.7976931348623157e308, stopped_by="resolution"),
-        Bound("d", 1.0, 1.0, 1.0, stopped_by="formula", source="cache"),
+        Bound(
+            "a", Value(-0.0, 1 / 3, 0.1), {"q1": -1e-308, "u[1]": 2.0**-1074}, "m", 1.5, "budget", 7
+        ),
+        Bound(
+            "b", Value(-math.inf, math.inf, math.nan), {}, "not certified", 0.0, "budget", 0, "w"
+        ),
+        Bound("c", Value(5e-324, 1.7976931348623157e308, 5e-324), stopped_by="resolution"),
+        Bound("d", Value(1.0, 1.0, 1.0), stopped_by="formula", source="cache"),
     ],
 )
 def test_bound_json_round_trips_every_field(bound):
@@ -210,7 +215,7 @@ def test_bound_json_round_trips_every_field(bound):
     ],
 )
 def test_bound_from_json_refuses_what_to_json_never_writes(data):
-    good = Bound("a", 1.0, 0.5, 1.5, {"q1": 0.0}, "m", 0.1).to_json()
+    good = Bound("a", Value(0.5, 1.5, 1.0), {"q1": 0.0}, "m", 0.1).to_json()
     with pytest.raises((KeyError, TypeError, ValueError)):
         Bound.from_json(good | data)
 

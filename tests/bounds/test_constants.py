@@ -21,6 +21,7 @@ from verify.bounds import (
     g_m_paper,
     l_g,
 )
+from verify.bounds.value import Value
 from verify.errors import ComputationError
 
 TOL = 1e-3
@@ -174,10 +175,10 @@ def test_bound_json_is_plain(planar) -> None:
     data = bound.to_json()
     assert json.loads(json.dumps(data)) == data
     assert data["gap"] == bound.gap and data["witness"]["i"] in (1.0, 2.0)
-    open_ended = dataclasses.replace(bound, upper=math.inf)
+    open_ended = dataclasses.replace(bound, value=Value(bound.lower, math.inf, bound.estimate))
     assert open_ended.to_json()["upper"] == "inf"
     with pytest.raises(ValueError, match="lower"):
-        Bound(name="x", estimate=0.0, lower=1.0, upper=0.0)
+        Bound(name="x", value=Value(1.0, 0.0, 0.0))
 
 
 def test_zero_gravity_gives_exact_zeros(planar) -> None:

@@ -162,7 +162,7 @@ def test_hrcl_split_reads_f_v2_scale_or_falls_back_to_sigma_v_tilde():
 
 
 def _bound(name, lower, upper):
-    return Bound(name, 0.5 * (lower + upper), lower, upper)
+    return Bound(name, Value(lower, upper, 0.5 * (lower + upper)))
 
 
 def _fake_check(case, envelope, calls):

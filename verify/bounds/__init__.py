@@ -12,6 +12,9 @@ Layers, bottom up:
 
 ``interval``
     vectorised interval arithmetic with outward rounding;
+``value``
+    :class:`~verify.bounds.value.Value`, the interval (exact where known)
+    a :class:`Bound` holds and the theorem conditions compute with;
 ``compile``
     sympy expressions to interval tapes with forward-mode derivatives;
 ``spectral``

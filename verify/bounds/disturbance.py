@@ -41,6 +41,7 @@ import numpy as np
 
 from verify.bounds import interval as ia
 from verify.bounds.result import Bound
+from verify.bounds.value import Value
 from verify.errors import InputError
 
 __all__ = ["coulomb_viscous", "revised_friction", "scaled", "tayebi"]
@@ -113,9 +114,7 @@ def _norm_bound(name: str, lower_parts, upper_parts, estimate_parts, witness, me
     estimate = math.sqrt(sum(e * e for e in estimate_parts))
     return Bound(
         name=name,
-        estimate=min(max(estimate, lower), upper),
-        lower=lower,
-        upper=upper,
+        value=Value(lower, upper, min(max(estimate, lower), upper)),
         witness=witness,
         method=method,
         seconds=time.perf_counter() - start,
@@ -268,9 +267,7 @@ def tayebi(n: int, T: float, *, source: str = "<arguments>") -> Bound:
     upper = float(ia.up(float(root[1]) * float(sup)))
     return Bound(
         name="l_d",
-        estimate=min(max(math.sqrt(n) * math.sin(t_best), lower), upper),
-        lower=lower,
-        upper=upper,
+        value=Value(lower, upper, min(max(math.sqrt(n) * math.sin(t_best), lower), upper)),
         witness={"t": t_best},
         method="closed form: sqrt(n) times the largest |sin t| on [0, T]",
         seconds=time.perf_counter() - start,
@@ -306,9 +303,7 @@ def scaled(bound: Bound, factor: float, what: str) -> Bound:
         )
     return Bound(
         bound.name,
-        bound.estimate * factor,
-        max(float(lo), 0.0),  # a norm's
-        float(hi),
+        Value(max(float(lo), 0.0), float(hi), bound.estimate * factor),  # a norm's lower end
         dict(bound.witness),
         f"{bound.method}; times {what} {factor:g}",
         bound.seconds,

@@ -49,6 +49,7 @@ from verify.bounds.problem import Problem, solve
 from verify.bounds.result import Bound
 from verify.bounds.spectral import sum_up
 from verify.bounds.trajectory import _norm_lower, _status
+from verify.bounds.value import Value
 from verify.errors import ComputationError
 
 __all__ = [
@@ -177,9 +178,7 @@ def discretisation_error(
     gap = (upper - lower) / max(abs(upper), 1e-300)
     return Bound(
         "dw_d",
-        min(max(float(errors[k]), lower), upper),
-        lower,
-        upper,
+        Value(lower, upper, min(max(float(errors[k]), lower), upper)),
         {"t": float(times[k])},
         f"upper: dt * certified sup |wdot_r| ({square.upper:.6g}) on graph tapes; lower: the "
         f"largest of {len(times)} sampled errors, in interval arithmetic",
@@ -283,7 +282,7 @@ def coriolis_lipschitz(
     # free parameters are tape variables too: their second derivatives only raise the sum
     tape, variables, lo, hi = setup.tape(_upper(setup.M))
     if tape.dim == 0:
-        return Bound("l_c", 0.0, 0.0, 0.0, {}, "M is constant: dC/dq is identically zero")
+        return Bound("l_c", Value(0.0, 0.0, 0.0), {}, "M is constant: dC/dq is identically zero")
     problem = Problem(
         name="l_c",
         method="sqrt of sup sum (d^2 M / dq^2)^2 on the Hessian jets of M's graph tape",
@@ -300,9 +299,7 @@ def coriolis_lipschitz(
     gap = (upper - lower) / max(abs(upper), 1e-300)
     return Bound(
         "l_c",
-        min(max(estimate, lower), upper),
-        lower,
-        upper,
+        Value(lower, upper, min(max(estimate, lower), upper)),
         witness,
         "upper: Cauchy-Schwarz, 3/2 sqrt of a certified sup of sum (d^2 M_ab/dq_k dq_j)^2 on "
         f"graph tapes; lower: largest of {samples} seeded samples, in interval arithmetic",

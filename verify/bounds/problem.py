@@ -44,6 +44,7 @@ from verify.bounds.compile import Tape
 from verify.bounds.executor import Executor
 from verify.bounds.objective import EigenObjective, ScalarObjective
 from verify.bounds.result import Bound
+from verify.bounds.value import Value
 from verify.errors import ComputationError
 
 __all__ = [
@@ -231,9 +232,7 @@ def solve(
             progress(problem.name, 1.0, 0.0)
         bound = Bound(
             name=problem.name,
-            estimate=0.0,
-            lower=0.0,
-            upper=0.0,
+            value=Value(0.0, 0.0, 0.0),
             method=problem.method,
             seconds=time.perf_counter() - start,
             boxes=guard_boxes,
@@ -266,9 +265,7 @@ def solve(
         )
     bound = Bound(
         name=problem.name,
-        estimate=min(max(estimate, lower), upper),
-        lower=lower,
-        upper=upper,
+        value=Value(lower, upper, min(max(estimate, lower), upper)),
         witness=witness,
         method=f"{problem.method}; {m.boxes} boxes, {m.iterations} steps",
         seconds=time.perf_counter() - start,
@@ -298,7 +295,7 @@ def _undefined(
         return bound
     return dataclasses.replace(
         bound,
-        upper=math.inf,
+        value=Value(bound.lower, math.inf, bound.estimate),
         stopped_by="budget" if out_of_budget else "resolution",
         seconds=time.perf_counter() - start,
         reason=(

@@ -1,4 +1,14 @@
-"""The certified bound of one constant."""
+"""The certified bound of one constant: its bracket, a :class:`~verify.bounds.value.Value`,
+with the record of the computation that certified it.
+
+The bracket is the same interval type the theorem conditions compute with
+(:mod:`verify.bounds.value`), so a bound's ``value`` goes into the conditions
+as it is.  ``lower``, ``upper`` and ``estimate`` read it; the JSON (reports,
+``verify bounds --json``, the constants cache) keeps writing those three
+numbers, and :meth:`Bound.from_json` rebuilds the same ``Value`` from them
+bit for bit: a certified constant's value is an interval of floats with no
+exact number (``known`` is None), which three JSON floats hold exactly.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +16,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
+
+from verify.bounds.value import Value
 
 __all__ = ["GAP_FLOOR", "STOP_REASONS", "Bound"]
 
@@ -52,12 +64,11 @@ class Bound:
     ----------
     name : str
         The constant (``"beta1"``, ``"k_c"``, ...).
-    estimate : float
-        Best value found by sampling, local optimisation and the centres
-        of branch and bound (not certified).
-    lower, upper : float
-        Certified: ``lower <= true value <= upper``, floating-point
-        rounding included.
+    value : Value
+        The certified bracket ``value.lo <= true value <= value.hi``,
+        floating-point rounding included, with ``value.est`` the best value
+        found by sampling, local optimisation and the centres of branch and
+        bound (not certified).  No exact number (``value.known`` is None).
     witness : dict of str to float
         The point attaining ``estimate``: joint positions and parameters by
         symbol name (only those the constant depends on) and, for suprema
@@ -84,9 +95,7 @@ class Bound:
     """
 
     name: str
-    estimate: float
-    lower: float
-    upper: float
+    value: Value
     witness: Mapping[str, float] = field(default_factory=dict)
     method: str = ""
     seconds: float = 0.0
@@ -96,12 +105,32 @@ class Bound:
     source: Literal["computed", "cache"] = "computed"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.value, Value):
+            raise TypeError(f"{self.name}: the bracket is a Value, not {type(self.value).__name__}")
+        if self.value.known is not None:
+            # an exact number has no JSON form the cache could restore exactly
+            raise ValueError(f"{self.name}: a certified bound's value carries no exact number")
         if not self.lower <= self.upper:
             raise ValueError(f"{self.name}: lower {self.lower} > upper {self.upper}")
         if self.stopped_by not in STOP_REASONS:
             raise ValueError(f"{self.name}: unknown stopped_by {self.stopped_by!r}")
         if self.source not in ("computed", "cache"):
             raise ValueError(f"{self.name}: unknown source {self.source!r}")
+
+    @property
+    def lower(self) -> float:
+        """Certified lower end of the bracket (``value.lo``)."""
+        return self.value.lo
+
+    @property
+    def upper(self) -> float:
+        """Certified upper end of the bracket (``value.hi``)."""
+        return self.value.hi
+
+    @property
+    def estimate(self) -> float:
+        """Best value found, not certified (``value.est``)."""
+        return self.value.est
 
     @property
     def certified(self) -> bool:
@@ -162,9 +191,11 @@ class Bound:
             raise TypeError("witness is not a mapping")
         return cls(
             name=str(data["name"]),
-            estimate=_number_from_json(data["estimate"]),
-            lower=_number_from_json(data["lower"]),
-            upper=_number_from_json(data["upper"]),
+            value=Value(
+                _number_from_json(data["lower"]),
+                _number_from_json(data["upper"]),
+                _number_from_json(data["estimate"]),
+            ),
             witness={str(k): _number_from_json(v) for k, v in witness.items()},
             method=str(data["method"]),
             seconds=_number_from_json(data["seconds"]),

@@ -37,6 +37,7 @@ from verify.bounds import Bound, Envelope, maximize_expression
 from verify.bounds import interval as ia
 from verify.bounds.branch import DEFAULT_BUDGET
 from verify.bounds.compile import Tape
+from verify.bounds.value import Value
 
 __all__ = [
     "component_range",
@@ -53,9 +54,7 @@ def _sqrt_bound(square: Bound, name: str, what: str) -> Bound:
     est = float(np.sqrt(max(square.estimate, 0.0)))
     return Bound(
         name,
-        min(max(est, float(lo)), float(hi)),
-        float(lo),
-        float(hi),
+        Value(float(lo), float(hi), min(max(est, float(lo)), float(hi))),
         dict(square.witness),
         f"square root of a certified sup of {what} ({square.method})",
         square.seconds,
@@ -105,7 +104,7 @@ def norm_sup(
     """
     squared = sp.expand(sum(sp.expand(e) ** 2 for e in exprs))
     if squared == 0:
-        return Bound(name, 0.0, 0.0, 0.0, {}, "identically zero")
+        return Bound(name, Value(0.0, 0.0, 0.0), {}, "identically zero")
     # the square root halves the relative gap, so the square needs only 2 tol
     square = maximize_expression(squared, box, name=name, tol=2 * tol, budget=budget)
     return _sqrt_bound(square, name, what)
@@ -160,16 +159,17 @@ def repetitive_signal_bounds(
         if not expr.free_symbols:
             value = float(expr)
             for key in ("max", "min"):
-                result[f"w_r_{key}_{i + 1}"] = Bound(f"w_r_{key}_{i + 1}", value, value, value)
+                result[f"w_r_{key}_{i + 1}"] = Bound(
+                    f"w_r_{key}_{i + 1}", Value(value, value, value)
+                )
             continue
         top = maximize_expression(expr, box, name=f"w_r_max_{i + 1}", tol=tol, budget=budget)
         bottom = maximize_expression(-expr, box, name=f"w_r_min_{i + 1}", tol=tol, budget=budget)
         result[f"w_r_max_{i + 1}"] = top
         result[f"w_r_min_{i + 1}"] = Bound(
             f"w_r_min_{i + 1}",
-            -bottom.estimate,
-            -bottom.upper,
-            -bottom.lower,
+            # not -bottom.value, whose + 0.0 would turn a -0.0 end into 0.0 in the JSON
+            Value(-bottom.upper, -bottom.lower, -bottom.estimate),
             dict(bottom.witness),
             bottom.method,
             bottom.seconds,
@@ -239,9 +239,7 @@ def discretisation_error(
     gap = (upper - lower) / max(abs(upper), 1e-300)
     return Bound(
         "dw_d",
-        min(max(estimate, lower), upper),
-        lower,
-        upper,
+        Value(lower, upper, min(max(estimate, lower), upper)),
         {"t": float(times[k])},
         f"upper: dt * certified sup |wdot_r| ({rate.upper:.6g}); lower: the largest of "
         f"{len(times)} sampled errors (nominal parameters), in interval arithmetic",
@@ -322,9 +320,7 @@ def coriolis_lipschitz(
     gap = (upper - lower) / max(abs(upper), 1e-300)
     return Bound(
         "l_c",
-        min(max(best, lower), upper),
-        lower,
-        upper,
+        Value(lower, upper, min(max(best, lower), upper)),
         witness,
         "upper: Cauchy-Schwarz over the unit vectors with certified sup |dC_k/dq_j|_F; "
         f"lower: largest of {samples} seeded samples (nominal parameters), in interval "

@@ -1,7 +1,8 @@
 """Stage 4: the theorem catalogue, declarative objects to read next to the papers.
 
-``values`` defines the :class:`Value` (certified interval, exact number
-where known) and the verdicts without tolerance; ``symbolic`` the
+``values`` the verdicts without tolerance over :class:`Value` (certified
+interval, exact number where known: the type of :mod:`verify.bounds.value`
+that a certified constant's ``Bound`` holds); ``symbolic`` the
 expressions over named symbols that state quantities and conditions, and
 their evaluation; ``core`` the declarations (:class:`Theorem`,
 :class:`Condition`, :class:`Assumption`, :class:`Quantity`,
