@@ -98,6 +98,18 @@ BAD = [
     (CASE + "\n[envelope]\nvelocity = [[1, -1], [0, 1]]\n", "envelope.velocity[1]", "empty"),
     (CASE + "\n[bogus]\n", "bogus", "unknown table"),
     (CASE.replace('"sin(2*pi*t)"', "\"__import__('os')\""), "trajectory.q_d[1]", "not allowed"),
+    # which theorems run over a base law, and over which, is the registry's to say
+    (
+        CASE.replace('["ailc-2"]', '["ailc-4"]'),
+        "case.base_law",
+        "ailc-4 needs base_law = ailc-1 or ailc-2 or ailc-3",
+    ),
+    (
+        CASE.replace('["ailc-2"]', '["ailc-4"]\nbase_law = "doilc"'),
+        "case.base_law",
+        "ailc-4 needs base_law",
+    ),
+    (CASE.replace('["ailc-2"]', '["ailc-2"]\nbase_law = 2'), "case.base_law", "a theorem id"),
 ]
 
 
@@ -147,6 +159,7 @@ _paths = st.sampled_from(
         ("trajectory", "q_d"),
         ("case", "model"),
         ("case", "theorems"),
+        ("case", "base_law"),
         ("disturbance", "kind"),
         ("disturbance", "amplitude"),
         ("initial", "policy"),

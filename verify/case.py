@@ -192,7 +192,8 @@ class Case:
     psi : sympy.ImmutableMatrix or None
     simulation : dict
     base_law : str or None
-        For ``ailc-4``: the law (``ailc-1`` .. ``ailc-3``) run with alignment.
+        For a theorem registered as a variant over others (Tayebi's Theorem 4,
+        ``ailc-4``): the theorem whose law it runs (the registry checks which).
     notes : tuple of str
     sha256 : str
         Hash of the case file's bytes.
@@ -474,19 +475,19 @@ class _CaseReader:
             reported=self.read_reported(),
             psi=self.read_psi(model),
             simulation=self.read_simulation(),
-            base_law=self.read_base_law(meta, theorems),
+            base_law=self.read_base_law(meta),
             notes=self.strings(meta.get("notes", []), "case.notes"),
             sha256=file_sha256(self.path),
         )
 
-    def read_base_law(self, meta: dict[str, Any], theorems: tuple[str, ...]) -> str | None:
+    def read_base_law(self, meta: dict[str, Any]) -> str | None:
+        # Only its form: which theorems run over a base law, and over which, is the theorem
+        # registry's to say (verify.theorems.get_theorem refuses a missing or wrong one).
         base = meta.get("base_law")
         if base is None:
-            if "ailc-4" in theorems:
-                raise self.fail("case.base_law", "ailc-4 needs the law it runs: ailc-1, 2 or 3")
             return None
-        if base not in ("ailc-1", "ailc-2", "ailc-3"):
-            raise self.fail("case.base_law", f"expected ailc-1, ailc-2 or ailc-3, got {base!r}")
+        if not isinstance(base, str) or not base:
+            raise self.fail("case.base_law", f"expected a theorem id, got {base!r}")
         return base
 
     def read_model(self, value: Any) -> RobotModel:

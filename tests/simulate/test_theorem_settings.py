@@ -219,7 +219,7 @@ def test_model_constants_take_the_outer_ends_and_compute_nothing_twice(scara, mo
         return real(model, env, names, *args, **kwargs)
 
     monkeypatch.setattr(constants_module, "compute_constants", spy)
-    values = model_constants(case, required_constants(case, "hrcl"))
+    values = model_constants(case, required_constants(case, "hrcl"), "hrcl")
     assert calls == [("check_case", ("hrcl",))]
     assert computed == ([] if nominal else [("beta1", "beta2")])
     assert values["w_r_min_1"] == -112.8 and values["w_r_max_1"] == 98.9
@@ -239,7 +239,7 @@ def test_model_constants_take_the_outer_ends_and_compute_nothing_twice(scara, mo
 def certified(scara):
     """The theorem constants of sadegh-scara from the checker, as verify simulate gets them."""
     case, _ = scara
-    return model_constants(case, required_constants(case, "hrcl"))
+    return model_constants(case, required_constants(case, "hrcl"), "hrcl")
 
 
 def test_certified_projection_bounds_contain_the_sampled_nominal_ones(scara, certified):

@@ -10,7 +10,7 @@ from verify.check import envelope_of
 from verify.cli import main
 from verify.errors import InputError
 from verify.model.files import read_toml
-from verify.theorems.tayebi import AILC1, AILC2, AILC3
+from verify.theorems.tayebi import AILC1, AILC2, AILC3, alignment_variant
 
 
 def test_indefinite_gain_fails_with_its_margin(recheck_tayebi):
@@ -57,6 +57,16 @@ def test_alpha_threshold(recheck_tayebi):
         recheck_tayebi("ailc-3", gains={"gamma": 1, "K_D": above}).verdicts["KD_alpha_psd"]
         == "holds"
     )
+
+
+@pytest.mark.parametrize("base", [AILC1, AILC2, AILC3])
+def test_theorem_4_declares_alignment_over_the_base_laws_scheme(base):
+    variant = alignment_variant(base)
+    assert (variant.id, variant.scheme, variant.alignment) == ("ailc-4", base.scheme, "Theorem 4")
+    assert base.alignment is None
+    ids = [a.id for a in variant.assumptions]
+    assert "alignment" in ids and "A2" not in ids
+    assert variant.all_conditions == base.all_conditions
 
 
 def test_requirements_are_the_conditions_of_theorems_1_and_2():

@@ -45,8 +45,9 @@ lambda_v_lo, _hi    the checker's lambda_v interval (6.13), for a cross-check
 ==================  ===========================================================
 
 RCL's names are computed with :func:`verify.check.case_constants`, HRCL's
-with one :func:`verify.check.check_case` of ``hrcl`` (its constants give
-the bounds, its quantities the split).  Where that check already bounded
+with one :func:`verify.check.check_case` of the theorem simulated (the
+``theorem`` argument: its constants give the bounds, its quantities the
+split).  Where that check already bounded
 beta1 and beta2 over the envelope :func:`model_constants` would use (same
 joint box, parameters at their nominal values), they are taken from it
 rather than computed a second time.
@@ -118,14 +119,22 @@ def hrcl_split(quantities: Mapping[str, Any], beta2_upper: float) -> dict[str, f
     return {k: v for k, v in values.items() if math.isfinite(v)}
 
 
-def _theorem_constants(case: Case, names: set[str]) -> tuple[dict[str, float], dict, Any]:
+def _theorem_constants(
+    case: Case, names: set[str], theorem: str | None
+) -> tuple[dict[str, float], dict, Any]:
     """The theorem constants among ``names`` (see the module docstring).
 
     Returns the values, the certified bounds computed on the way (name ->
     Bound) and the envelope they are over.
     """
     if names & set(HRCL_QUANTITIES):
-        report = check_case(case, theorems=["hrcl"])
+        if theorem is None:
+            raise ArgumentError(
+                "theorem",
+                f"{', '.join(sorted(names & set(HRCL_QUANTITIES)))} come from the check of the "
+                "theorem whose law takes them: name it",
+            )
+        report = check_case(case, theorems=[theorem])
         bounds, envelope = report.constants, report.envelope
         values = hrcl_split(report.theorems[0].quantities, bounds["beta2"].upper)
     else:
@@ -142,7 +151,9 @@ def _theorem_constants(case: Case, names: set[str]) -> tuple[dict[str, float], d
     return {k: v for k, v in values.items() if math.isfinite(v)}, bounds, envelope
 
 
-def model_constants(case: Case, names: Sequence[str] | None = None) -> dict[str, float]:
+def model_constants(
+    case: Case, names: Sequence[str] | None = None, theorem: str | None = None
+) -> dict[str, float]:
     """The constants a simulation needs, from certified bounds.
 
     Parameters
@@ -153,6 +164,9 @@ def model_constants(case: Case, names: Sequence[str] | None = None) -> dict[str,
         Which constants: of :data:`CONSTANTS`, :func:`w_r_names`, ``dw_d``
         and :data:`HRCL_QUANTITIES` (default all of :data:`CONSTANTS`).
         A theorem constant that comes out infinite or NaN is left out.
+    theorem : str, optional
+        The theorem of the case whose check gives :data:`HRCL_QUANTITIES`
+        (the theorem simulated); needed only for those.
 
     Returns
     -------
@@ -164,16 +178,17 @@ def model_constants(case: Case, names: Sequence[str] | None = None) -> dict[str,
         When a constant cannot be bounded (e.g. Tayebi's beta with a friction
         disturbance).
     ArgumentError
-        For an unknown name (parameter ``names``).
+        For an unknown name (parameter ``names``), or HRCL quantities without
+        ``theorem``.
     """
     names = tuple(CONSTANTS if names is None else names)
-    theorem = {*w_r_names(case.model.n), "dw_d", *HRCL_QUANTITIES}
-    unknown = [n for n in names if n not in _SOURCES and n not in theorem]
+    from_theorem = {*w_r_names(case.model.n), "dw_d", *HRCL_QUANTITIES}
+    unknown = [n for n in names if n not in _SOURCES and n not in from_theorem]
     if unknown:
         raise ArgumentError(
             "names",
             f"unknown constants {unknown} (known: {', '.join(CONSTANTS)}, "
-            f"{', '.join(sorted(theorem))})",
+            f"{', '.join(sorted(from_theorem))})",
         )
     if not names:
         return {}
@@ -186,8 +201,8 @@ def model_constants(case: Case, names: Sequence[str] | None = None) -> dict[str,
     # The simulated plant has the nominal parameters, so its constants are taken there.
     nominal = {p.name: (p.nominal, p.nominal) for p in model.parameters}
     envelope = Envelope.from_model(model, joints=joints, parameters=nominal, source=str(case.path))
-    if set(names) & theorem:
-        values, bounds, checked = _theorem_constants(case, set(names) & theorem)
+    if set(names) & from_theorem:
+        values, bounds, checked = _theorem_constants(case, set(names) & from_theorem, theorem)
         if checked.joints == envelope.joints and checked.parameters == envelope.parameters:
             # beta1, beta2 depend on q and the parameters only: the check's are these.
             known = {k: bounds[k] for k in ("beta1", "beta2") if k in bounds}

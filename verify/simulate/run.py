@@ -413,7 +413,7 @@ def _setup(
     if not width > 0:
         raise ArgumentError("eps", f"must be positive, got {width!r}")
     if constants is None:
-        constants = model_constants(case, required_constants(case, scheme_id))
+        constants = model_constants(case, required_constants(case, scheme_id), scheme_id)
     plant = Plant.from_case(case, width)
     law = make_scheme(case, scheme_id, plant, times, constants, dead_zone)
     if law.policy == "continuous" and not periodic(case):

@@ -60,7 +60,7 @@ from verify.simulate.constants import HRCL_QUANTITIES, w_r_names
 from verify.simulate.expressions import matrix_to_casadi
 from verify.simulate.loop import Context, Law
 from verify.simulate.plant import Plant
-from verify.theorems import catalogue
+from verify.theorems import Theorem, get_theorem
 
 __all__ = [
     "SCHEMES",
@@ -71,6 +71,9 @@ __all__ = [
     "SadeghRcl",
     "Scheme",
     "TayebiLaw",
+    "TayebiLaw1",
+    "TayebiLaw2",
+    "TayebiLaw3",
     "make_scheme",
     "periodic",
     "required_constants",
@@ -98,6 +101,14 @@ class Scheme(abc.ABC):
     constants : mapping of str to float
         Model constants the Lyapunov-like quantity needs
         (:func:`required_constants`).
+    theorem : Theorem, optional
+        The theorem whose law this runs: its id names the run in messages
+        (default the scheme's own), and a theorem that declares
+        ``alignment`` (Tayebi's Theorem 4) has each trial start where the
+        previous one ended.
+
+    The class attribute ``id`` is the scheme's name, the ``scheme`` a
+    theorem declares (:attr:`verify.theorems.Theorem.scheme`).
     """
 
     id = ""
@@ -113,8 +124,19 @@ class Scheme(abc.ABC):
     plot_signals: tuple[str, ...] = ()
 
     def __init__(
-        self, case: Case, plant: Plant, times: np.ndarray, constants: Mapping[str, float]
+        self,
+        case: Case,
+        plant: Plant,
+        times: np.ndarray,
+        constants: Mapping[str, float],
+        theorem: Theorem | None = None,
     ) -> None:
+        if theorem is not None:
+            self.id = theorem.id
+            # a law run period after period already starts each period where the last ended
+            if theorem.alignment is not None and self.policy != "continuous":
+                self.policy = "alignment"
+                self.equations = f"{self.equations}; alignment condition of {theorem.alignment}"
         self.case = case
         self.plant = plant
         self.times = times
@@ -125,6 +147,11 @@ class Scheme(abc.ABC):
                 "constants", f"{self.id} needs the model constants {', '.join(missing)}"
             )
         self.constants = {name: float(constants[name]) for name in self.needs}
+
+    @classmethod
+    def required(cls, case: Case) -> tuple[str, ...]:
+        """The constants a run takes (:func:`required_constants`): by default ``needs``."""
+        return cls.needs
 
     def gain(self, name: str, size: int | None = None) -> np.ndarray:
         """A gain of the case as a square matrix (n x n unless ``size``)."""
@@ -186,8 +213,8 @@ class DoIlc(Scheme):
     n_quad = 1
     plot_signals = ("q", "qd", "q_d", "qd_d")
 
-    def __init__(self, case, plant, times, constants) -> None:
-        super().__init__(case, plant, times, constants)
+    def __init__(self, case, plant, times, constants, theorem=None) -> None:
+        super().__init__(case, plant, times, constants, theorem)
         self.n_input = self.n
         self.sigma = self.scalar("sigma")
         self.K_v = self.gain("K_v")
@@ -228,33 +255,26 @@ class TayebiLaw(Scheme):
     ``1/2 int_0^T (theta - thetahat_k)^T Gamma^{-1} (theta - thetahat_k)``,
     with alpha = k_c sup|qdot_d| and delta = beta + k_g + k_c sup|qdot_d|^2.
 
-    The policy is the case's (resetting, A2), or alignment for ailc-4
-    (Theorem 4: each trial starts where the previous one ended).
+    The policy is the case's (resetting, A2), or alignment where the theorem
+    declares it (Theorem 4 over any of the three laws: each trial starts
+    where the previous one ended).  One subclass per law
+    (:class:`TayebiLaw1` .. :class:`TayebiLaw3`).
     """
 
     plot_signals = ("q", "qd", "q_d", "qd_d")
     n_quad = 1
+    law_number = 0
+    needs = ("beta", "k_c", "k_g")
 
-    def __init__(self, case, plant, times, constants, law: int, theorem: str) -> None:
-        self.id = theorem
-        self.needs = ("beta",) if law == 1 else ("beta", "k_c", "k_g")
-        super().__init__(case, plant, times, constants)
-        self.law_number = law
-        self.equations = {
-            1: "Tayebi (2)-(3), W_k of (4)-(5)",
-            2: "Tayebi (15)-(16), W_k of (4)-(5)",
-            3: "Tayebi (22)-(23), W_k of (24) with (delta - deltahat_k)^2",
-        }[law]
-        if theorem == "ailc-4":
-            self.equations += "; alignment condition of Theorem 4"
-            self.policy = "alignment"
-        else:
-            self.policy = case.initial_policy
+    def __init__(self, case, plant, times, constants, theorem=None) -> None:
+        self.policy = case.initial_policy
+        super().__init__(case, plant, times, constants, theorem)
+        law = self.law_number
         self.K_P = self.gain("K_P")
         self.K_D = self.gain("K_D")
         if law == 1:
             if case.psi is None:
-                raise InputError(str(case.path), "regressor.Psi", f"missing ({theorem} needs it)")
+                raise InputError(str(case.path), "regressor.Psi", f"missing ({self.id} needs it)")
             self.m = case.psi.shape[1] + 1
         else:
             self.m = 2 if law == 2 else 1
@@ -320,6 +340,31 @@ class TayebiLaw(Scheme):
         return out
 
 
+class TayebiLaw1(TayebiLaw):
+    """Tayebi's law (2)-(3) of Theorem 1 (see :class:`TayebiLaw`)."""
+
+    id = "ailc-1"
+    law_number = 1
+    needs = ("beta",)
+    equations = "Tayebi (2)-(3), W_k of (4)-(5)"
+
+
+class TayebiLaw2(TayebiLaw):
+    """Tayebi's law (15)-(16) of Theorem 2 (see :class:`TayebiLaw`)."""
+
+    id = "ailc-2"
+    law_number = 2
+    equations = "Tayebi (15)-(16), W_k of (4)-(5)"
+
+
+class TayebiLaw3(TayebiLaw):
+    """Tayebi's law (22)-(23) of Theorem 3 (see :class:`TayebiLaw`)."""
+
+    id = "ailc-3"
+    law_number = 3
+    equations = "Tayebi (22)-(23), W_k of (24) with (delta - deltahat_k)^2"
+
+
 class _Sadegh(Scheme):
     """Common part of Sadegh et al.'s laws.
 
@@ -338,8 +383,8 @@ class _Sadegh(Scheme):
     policy: Policy = "continuous"
     plot_signals = ("q", "qd", "q_d", "qd_d", "ev")
 
-    def __init__(self, case, plant, times, constants) -> None:
-        super().__init__(case, plant, times, constants)
+    def __init__(self, case, plant, times, constants, theorem=None) -> None:
+        super().__init__(case, plant, times, constants, theorem)
         self.F_v = self.gain("F_v")
         self.F_p = self.gain("F_p")
         self.sigma_n = self.scalar("sigma_n")
@@ -413,8 +458,8 @@ class SadeghDcal(_Sadegh):
     id = "dcal"
     equations = "Sadegh et al. (4.1)-(4.2), V of (3.17) + Theta_tilde^T Gamma^-1 Theta_tilde / 2"
 
-    def __init__(self, case, plant, times, constants) -> None:
-        super().__init__(case, plant, times, constants)
+    def __init__(self, case, plant, times, constants, theorem=None) -> None:
+        super().__init__(case, plant, times, constants, theorem)
         reg = regressor(case.model)
         if reg is None:
             raise ComputationError(f"{case.model.name} has no linear parametrization for DCAL")
@@ -466,8 +511,13 @@ class _Repetitive(_Sadegh):
 
     theorem = ""
 
-    def __init__(self, case, plant, times, constants) -> None:
-        super().__init__(case, plant, times, constants)
+    @classmethod
+    def required(cls, case):
+        # the certified bounds of w_r that set the projection (5.6), optional
+        return (*cls.needs, *w_r_names(case.model.n))
+
+    def __init__(self, case, plant, times, constants, theorem=None) -> None:
+        super().__init__(case, plant, times, constants, theorem)
         self.n_input = self.n
         self.K_L = self.gain("K_L")
         self.K_L_inv = np.linalg.inv(self.K_L)
@@ -513,8 +563,8 @@ class SadeghRcl(_Repetitive):
 
     theorem = "Theorem 5.1"
 
-    def __init__(self, case, plant, times, constants, dead_zone: float = 0.0) -> None:
-        super().__init__(case, plant, times, constants)
+    def __init__(self, case, plant, times, constants, theorem=None, dead_zone=0.0) -> None:
+        super().__init__(case, plant, times, constants, theorem)
         self.dead_zone = dead_zone
         if dead_zone > 0:
             self.outside.append(
@@ -579,8 +629,12 @@ class SadeghHrcl(_Repetitive):
 
     theorem = "Theorem 6.1"
 
-    def __init__(self, case, plant, times, constants) -> None:
-        super().__init__(case, plant, times, constants)
+    @classmethod
+    def required(cls, case):
+        return (*super().required(case), "dw_d", *HRCL_QUANTITIES)
+
+    def __init__(self, case, plant, times, constants, theorem=None) -> None:
+        super().__init__(case, plant, times, constants, theorem)
         self.n_quad = self.n + 1
         self.dt_L = self.scalar("dt")
         steps = len(times) - 1
@@ -704,67 +758,94 @@ class SadeghHrcl(_Repetitive):
         }
 
 
-SCHEMES = tuple(dict.fromkeys(t.scheme for t in catalogue() if t.scheme is not None))
-"""Scheme ids: those the theorem registry's theorems name (:func:`verify.theorems.catalogue`)."""
+SCHEME_CLASSES: dict[str, type[Scheme]] = {
+    cls.id: cls
+    for cls in (
+        DoIlc,
+        TayebiLaw1,
+        TayebiLaw2,
+        TayebiLaw3,
+        SadeghDccl,
+        SadeghDcal,
+        SadeghRcl,
+        SadeghHrcl,
+    )
+}
+"""The implemented schemes by name: the ``scheme`` a theorem declares selects one."""
+
+SCHEMES = tuple(SCHEME_CLASSES)
+"""Names of the implemented schemes (:attr:`verify.theorems.Theorem.scheme`)."""
 
 
-def required_constants(case: Case, scheme: str) -> tuple[str, ...]:
-    """Names of the constants a run of the scheme takes (:mod:`verify.simulate.constants`).
+def _scheme_of(case: Case, theorem_id: str) -> tuple[Theorem, type[Scheme]]:
+    """The theorem of the case (over ``case.base_law`` for a variant) and its scheme's class.
+
+    Raises
+    ------
+    InputError
+        For an id the registry does not know, or a variant without its base law.
+    ArgumentError
+        For a theorem that declares no scheme, or one not implemented here.
+    """
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    cls = SCHEME_CLASSES.get(theorem.scheme) if theorem.scheme is not None else None
+    if cls is None:
+        declared = "declares none" if theorem.scheme is None else f"{theorem.scheme!r} is not one"
+        raise ArgumentError(
+            "scheme",
+            f"{theorem_id} has no simulation scheme ({declared} of {', '.join(SCHEMES)})",
+        )
+    return theorem, cls
+
+
+def required_constants(case: Case, theorem_id: str) -> tuple[str, ...]:
+    """The constants a run of the theorem's scheme takes (:mod:`verify.simulate.constants`).
 
     The model constants its Lyapunov-like quantity needs and, for RCL and
     HRCL, the theorem constants that set the law as Theorem 5.1 or 6.1 does
     (optional: without them the scheme runs outside its theorem and says so).
+
+    Raises
+    ------
+    InputError, ArgumentError
+        As :func:`make_scheme`.
     """
-    if scheme == "doilc":
-        return ()
-    if scheme.startswith("ailc-"):
-        base = case.base_law if scheme == "ailc-4" else scheme
-        return ("beta",) if base == "ailc-1" else ("beta", "k_c", "k_g")
-    if scheme in ("dccl", "dcal"):
-        return ("beta1", "beta2")
-    if scheme == "rcl":
-        return ("beta1", "beta2", *w_r_names(case.model.n))
-    if scheme == "hrcl":
-        return ("beta1", "beta2", *w_r_names(case.model.n), "dw_d", *HRCL_QUANTITIES)
-    raise ValueError(f"unknown scheme {scheme!r} (known: {', '.join(SCHEMES)})")
+    return _scheme_of(case, theorem_id)[1].required(case)
 
 
 def make_scheme(
     case: Case,
-    scheme: str,
+    theorem_id: str,
     plant: Plant,
     times: np.ndarray,
     constants: Mapping[str, float],
     dead_zone: float | None = None,
 ) -> Scheme:
-    """The scheme object for a theorem id of the case.
+    """The scheme object that runs a theorem of the case.
 
     Parameters
     ----------
     case, plant, times, constants
         See :class:`Scheme`.
-    scheme : str
-        One of :data:`SCHEMES`; ``ailc-4`` runs ``case.base_law`` with alignment.
+    theorem_id : str
+        A registered theorem id; the scheme its theorem declares runs, with
+        alignment where the theorem declares it (``ailc-4`` runs
+        ``case.base_law``'s law so).
     dead_zone : float, optional
         RCL only: the width eps of Remark 2's dead zone (default 0: none, the
         law of Theorem 5.1).
+
+    Raises
+    ------
+    InputError
+        For an id the registry does not know, or a variant without its base law.
+    ArgumentError
+        (parameter ``scheme``) for a theorem without a simulation scheme.
     """
-    if scheme == "doilc":
-        return DoIlc(case, plant, times, constants)
-    if scheme.startswith("ailc-") and scheme in SCHEMES:
-        base = case.base_law if scheme == "ailc-4" else scheme
-        if base is None:
-            raise InputError(str(case.path), "case.base_law", "ailc-4 needs the law it runs")
-        return TayebiLaw(case, plant, times, constants, int(base[-1]), scheme)
-    if scheme == "dccl":
-        return SadeghDccl(case, plant, times, constants)
-    if scheme == "dcal":
-        return SadeghDcal(case, plant, times, constants)
-    if scheme == "rcl":
-        return SadeghRcl(case, plant, times, constants, dead_zone or 0.0)
-    if scheme == "hrcl":
-        return SadeghHrcl(case, plant, times, constants)
-    raise ValueError(f"unknown scheme {scheme!r} (known: {', '.join(SCHEMES)})")
+    theorem, cls = _scheme_of(case, theorem_id)
+    if issubclass(cls, SadeghRcl):
+        return cls(case, plant, times, constants, theorem, dead_zone or 0.0)
+    return cls(case, plant, times, constants, theorem)
 
 
 def periodic(case: Case, tolerance: float = 1e-9) -> bool:

@@ -300,6 +300,11 @@ class Theorem:
         How ambiguous or misprinted passages of the paper were read.
     scheme : str or None
         The simulation scheme of the law (a name the simulate stage resolves).
+    alignment : str or None
+        Where the paper lets the law run under the alignment condition instead
+        of resetting (each trial starts where the previous one ended), e.g.
+        ``"Theorem 4"``; None for a law whose trials start as the case says.
+        The simulate stage reads it, so no stage tests a theorem id for it.
     symbols : mapping of str to str
         LaTeX of symbols in derived formulas (gains and quantities give their own).
     axes : (str, str) or None
@@ -323,6 +328,7 @@ class Theorem:
     parameter_count: Callable[[Any], int] | None = None
     reading: tuple[str, ...] = field(default=())
     scheme: str | None = None
+    alignment: str | None = None
     symbols: Mapping[str, str] = field(default_factory=dict)
     axes: tuple[str, str] | None = None
     ties: tuple[tuple[str, str | None, str], ...] = ()

@@ -189,5 +189,6 @@ def alignment_variant(base: Theorem) -> Theorem:
         conclusion=r"\lim_{k\to\infty} \tilde q_k(t) = \varepsilon,\ \varepsilon \to 0 "
         r"\text{ as } \lambda_{\min}(K_P) \to \infty",
         reading=(*base.reading, "the first trial starts at the case's initial state"),
-        scheme="ailc-4",
+        # the base law's scheme, run with alignment: the declaration simulate reads
+        alignment="Theorem 4",
     )
