@@ -6,6 +6,7 @@ import re
 from html.parser import HTMLParser
 
 from verify.bounds import Bound
+from verify.bounds.value import Value
 from verify.tables import html_table, number
 
 
@@ -46,7 +47,7 @@ def test_cells_are_escaped_and_numbers_printed_as_the_cli_does():
 
 
 def test_a_bound_is_a_one_row_table():
-    bound = Bound("beta1", 2.5, 2.25, 2.75, stopped_by="budget")  # gap 0.5 / 2.75
+    bound = Bound("beta1", Value(2.25, 2.75, 2.5), stopped_by="budget")  # gap 0.5 / 2.75
     assert _rows(bound._repr_html_()) == [
         ["constant", "lower", "estimate", "upper", "gap", "stopped by", "source"],
         ["beta1", "2.25", "2.5", "2.75", "1.8e-01", "budget", "computed"],
