@@ -35,6 +35,7 @@ def thm1():
         (lambda c: compute_constants(c.model, budget=0), "budget", "must be positive, got 0"),
         (lambda c: compute_constants(c.model, names=["g_x"]), "names", "unknown constants"),
         (lambda c: model_constants(c, ["nonsense"]), "names", "unknown constants"),
+        (lambda c: model_constants(c, ["lambda_v_lo"]), "theorem", "come from the check of"),
         (lambda c: simulate(c, 0), "iterations", "must be a positive integer, got 0"),
         (lambda c: simulate(c, 1, scheme="dccl"), "scheme", "not among the case's theorems"),
         (lambda c: simulate(c, 1, constants={}), "constants", "needs the model constants beta"),
