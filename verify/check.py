@@ -321,8 +321,9 @@ def _time_box(case: Case) -> dict:
 
 
 def base_values(constants: dict[str, bnd.Bound], case: Case) -> dict[str, Value]:
-    """The values the theorems are evaluated on: every constant as an interval Value,
-    the horizon ``T`` and, when the repetitive signal is bounded,
+    """The values the theorems are evaluated on: every constant's own ``bound.value``
+    (the interval type the conditions compute with, handed on as it is), the
+    horizon ``T`` and, when the repetitive signal is bounded,
     ``w_r_width = max_i (sup w_r,i - inf w_r,i)``.
     """
     values = {k: b.value for k, b in constants.items()}
