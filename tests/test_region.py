@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from verify import bounds as bnd
+from verify.bounds.value import Value
 from verify.case import load_case
 from verify.check import base_values, case_constants, evaluate_case
 from verify.cli import main
@@ -22,7 +23,7 @@ from verify.theorems import symbolic as sy
 
 
 def exact_bound(name: str, value: float) -> bnd.Bound:
-    return bnd.Bound(name, value, value, value, {}, "given")
+    return bnd.Bound(name, Value(value, value, value), {}, "given")
 
 
 @pytest.fixture(scope="module")
