@@ -73,10 +73,25 @@ jets: on the PUMA-6 at equal boxes beta2's bound was the same within 1.2 %
 in 55 % of the time, but g_m no longer reached 1e-3 in 4,000 boxes (gap
 5.2e-3 against 8.7e-4).  Budgets count boxes, so order 2 is the default.
 
-What bounds the rest: l_m and k_c range over 9 and 10 variables (joints and
-the angles of the unit vector) and their tapes carry the derivatives of M
-(the combination of the ``C_j`` for k_c); at about 100 boxes a second they
-do not get below relative gaps of order 1 within budgets of 10^4 boxes.
+*A relaxation over q alone for the unit vector.*  For every unit ``u``,
+``||sum_j u_j A_j x|| = ||[A_1 x, ..., A_k x] u|| <= (sum_j |A_j x|^2)^(1/2)``,
+so ``l_m, k_c <= sqrt(sup_q lambda_max(sum_j A_j^T A_j))`` (``A_j = dM/dq_j``,
+resp. ``C_j``): an eigenvalue problem in the joints only (5 variables instead
+of 9 and 10 on the six-joint PUMA).  It is not loose where it matters: its
+certified lower end on the PUMA is 2.9245 against l_m's 2.9232.
+:func:`verify.bounds.problem.solve` gives it half the budget and caps the
+unit-vector problem by its upper end.  Measured on puma560-6 at a budget of
+2,000 boxes (tol 1e-2, same run, load 9): l_m [2.923, 295.96] in 3,584 boxes
+and 70.6 s without it, [2.923, 59.64] in 2,336 boxes and 63.5 s with it;
+k_c [1.847, 590.08] in 3,072 boxes and 97.1 s, [1.847, 57.23] in 2,336 boxes
+and 63.4 s.  Tried and not kept: lowering each child's upper bound to its
+parent's (the vertex forms are not inclusion-monotone): at 2,000 boxes
+beta2, g_m, l_m, k_c of the PUMA came out bit for bit the same.
+
+What bounds the rest: the unit-vector problems still range over 9 and 10
+variables, and the relaxation's own eigenvalue enclosures over five joints
+are wide (like beta2's, [5.556, 22.55] at 3,072 boxes); the gaps of l_m and
+k_c stay of order 1 within budgets of 10^4 boxes.
 """
 
 from __future__ import annotations

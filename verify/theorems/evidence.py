@@ -184,7 +184,7 @@ class Evidence:
         case = self.case
         if case.initial_policy != "alignment":
             return AssumptionOutcome(
-                "fails", "the case uses resetting; ailc-4 needs initial.policy = 'alignment'"
+                "fails", "the case uses resetting; alignment needs initial.policy = 'alignment'"
             )
         traj = case.trajectory
         horizon = sp.nsimplify(traj.T, rational=True)
