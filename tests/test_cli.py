@@ -171,6 +171,11 @@ def test_every_subcommand_walked_with_an_unwritable_output(capsys, monkeypatch, 
         assert code == 2, name
         assert err.startswith("verify: error: "), (name, err)
         assert "No space left" in err or "/proc" in err, (name, err)
-        # before it, at most the progress lines of the stages that ran (stderr is no terminal)
-        assert not any(line.startswith("verify: error") for line in stages), (name, stages)
+        if any(a.startswith("/proc") for a in argv):
+            # an output path is bad input, refused before any work: the one line on stderr
+            assert stages == [], (name, stages)
+        else:
+            # standard output fails only when the result is printed, after the work: the
+            # progress lines of the stages that ran precede it (stderr is no terminal)
+            assert not any(line.startswith("verify: error") for line in stages), (name, stages)
     assert list(tmp_path.iterdir()) == []

@@ -394,9 +394,7 @@ def test_tune_of_a_relative_model_path_written_elsewhere(capsys, tmp_path, monke
     monkeypatch.chdir(tmp_path)
     code, _, err = run(capsys, "tune", str(path), "--theorem", "ailc-3")
     assert code == 2
-    # the stages done before tune refused the path (stderr is no terminal): one line each
-    *stages, err = err.splitlines(keepends=True)
-    assert all(line.startswith(("verify: bound ", "verify: tune ")) for line in stages), stages
+    # refused before any constant is computed: no progress line precedes the error
     one_line(err, "--out", "relative path 'planar2.toml'")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cases"]
 

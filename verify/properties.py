@@ -38,6 +38,7 @@ function :func:`regressor_span`.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -428,6 +429,9 @@ class Regressor:
     a: tuple[sp.Symbol, ...]
 
 
+_REGRESSORS: weakref.WeakKeyDictionary[RobotModel, Regressor | None] = weakref.WeakKeyDictionary()
+
+
 def regressor(model: RobotModel) -> Regressor | None:
     """Linear parametrization of the model in products of its parameters.
 
@@ -436,7 +440,17 @@ def regressor(model: RobotModel) -> Regressor | None:
     column of Y.  Columns that are constant multiples of one another are
     merged, so theta has no redundant components of that kind.  Returns None
     when the dynamics are not polynomial in the parameters.
+
+    Found once per model object (a model is immutable): the check, the region
+    maps, the advice, the simulation of DCAL and the property checks of one
+    report each ask for it, and sympy takes seconds to find it.
     """
+    if model not in _REGRESSORS:
+        _REGRESSORS[model] = _regressor(model)
+    return _REGRESSORS[model]
+
+
+def _regressor(model: RobotModel) -> Regressor | None:
     params = model.parameter_symbols
     v = tuple(sp.Symbol(f"v{i + 1}", real=True) for i in range(model.n))
     a = tuple(sp.Symbol(f"a{i + 1}", real=True) for i in range(model.n))

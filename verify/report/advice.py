@@ -71,22 +71,55 @@ class TheoremModel:
                 self.written_as_scalar.add(spec.name)
             self.matrices[spec.name] = written
         self.derived = {x.id for x in self.theorem.quantities}
-        self.current = self.quantities()
+        # the case's gains read once; a search step reads anew only the gain it changes
+        self.gains = self.instance.read_gains()
+        self._unaffected: dict[tuple[str, ...], dict[str, Value]] = {}
+        self.current = self.instance.environment(base=self.gains, read=())
+
+    def reads(self, condition_id: str) -> tuple[str, ...]:
+        """What a condition reads (a search step derives only the quantities behind it)."""
+        return self.theorem.condition(condition_id).reads
 
     def quantities(
         self,
         scalars: dict[str, float] | None = None,
         matrices: dict[str, float] | None = None,
+        wanted: tuple[str, ...] | None = None,
     ) -> Quantities:
         """Gains (the case's, scalar gains replaced, matrix gains scaled by the given factors)
-        and every derived quantity."""
+        and the derived quantities (those ``wanted`` depends on, default all)."""
         gains = {k: np.asarray(v) for k, v in (scalars or {}).items()}
         gains |= {k: self.matrices[k] * f for k, f in (matrices or {}).items()}
-        return self.instance.environment(gains or None)
+        if not gains and wanted is None:
+            return self.current
+        return self.instance.environment(
+            gains or None,
+            base=self.gains,
+            read=tuple(gains),
+            fixed=self.unaffected(tuple(gains)),
+            wanted=wanted,
+        )
 
-    def with_quantity(self, name: str, x: float) -> Quantities:
+    def with_quantity(
+        self, name: str, x: float, wanted: tuple[str, ...] | None = None
+    ) -> Quantities:
         """The case's gains with a derived quantity set to ``x`` (those reading it re-derived)."""
-        return self.instance.environment(fixed={name: Value.exact(x)})
+        fixed = {**self.unaffected((name,)), name: Value.exact(x)}
+        return self.instance.environment(fixed=fixed, base=self.gains, read=(), wanted=wanted)
+
+    def unaffected(self, names: tuple[str, ...]) -> dict[str, Value]:
+        """The derived quantities that depend on none of ``names``, at the case's values.
+
+        A search step takes them as given instead of deriving them again: they are
+        functions of what the step leaves unchanged, so they would come out the same.
+        """
+        if names not in self._unaffected:
+            self._unaffected[names] = {
+                q.id: self.current[q.id]
+                for q in self.theorem.quantities
+                if q.id not in names and not set(names) & set(self.theorem.dependencies(q.id))
+            }
+        return self._unaffected[names]
 
     def evaluate(self, q: Quantities, condition_id: str) -> tuple[str, Value]:
         """Certified verdict and margin of one condition on ``q``."""
@@ -227,31 +260,34 @@ def _further(holds: Callable[[float], bool], x0: float, x: float, up: bool, mult
 def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
     others = [c for c in model.result.conditions if c.id != result.id and c.verdict == "holds"]
     remedies = []
+    reads = model.reads(result.id)
     for name in result.needs:
         if name in model.scalars:
             kind, x0, mult = "gain", model.scalars[name], True
 
-            def build(x: float, name=name) -> Quantities:
-                return model.quantities(scalars={name: x})
+            def build(x: float, wanted=None, name=name) -> Quantities:
+                return model.quantities(scalars={name: x}, wanted=wanted)
 
         elif name in model.matrices:
             kind, x0, mult = "matrix", 1.0, True
 
-            def build(x: float, name=name) -> Quantities:
-                return model.quantities(matrices={name: x})
+            def build(x: float, wanted=None, name=name) -> Quantities:
+                return model.quantities(matrices={name: x}, wanted=wanted)
 
         elif name in model.derived:
             kind, x0 = "quantity", model.current[name].est
             mult = x0 > 0
 
-            def build(x: float, name=name) -> Quantities:
-                return model.with_quantity(name, x)
+            def build(x: float, wanted=None, name=name) -> Quantities:
+                return model.with_quantity(name, x, wanted=wanted)
 
         else:
             continue
 
         def evaluate(x: float, build=build) -> tuple[str, Value]:
-            return model.evaluate(build(x), result.id)
+            # only what the condition reads is derived: the other quantities (Sadegh's split
+            # search among them) do not enter its margin
+            return model.evaluate(build(x, reads), result.id)
 
         def holds(x: float, build=build) -> bool:
             return evaluate(x)[0] == "holds"
