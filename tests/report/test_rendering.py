@@ -10,7 +10,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 import verify.report.build as build
-from verify.report.write import printable_html
+from verify.report.write import flat_equation, printable_html
 
 
 @pytest.fixture
@@ -79,3 +79,49 @@ def test_the_printed_document_has_every_picture_as_an_svg_image(reports, case_na
     assert re.sub(r"<img [^>]*>", "", printable) == re.sub(
         r'<svg class="(?:math|figure)".*?</svg>', "", html, flags=re.DOTALL
     )
+
+
+def test_a_flat_equation_places_each_glyph_by_its_transforms():
+    body = (
+        '<g transform="translate(0 9) scale(0.5 -0.5)"><defs>'
+        '<path id="m0-a" d="M 0 0 L 64 0 L 64 64 z" transform="scale(0.015625)"/></defs>'
+        '<use href="#m0-a" transform="translate(10 0)"/>'
+        '<use href="#m0-a" transform="translate(10.5 0) scale(2)"/>'
+        '<path d="M 0 4 L 30 4 L 30 6 L 0 6 z"/></g>'
+    )
+    flat = flat_equation(body)
+    # the glyph (a unit triangle) at x = 10 and, doubled, at x = 10.5; then the rule, each
+    # scaled by 0.5 and flipped about y = 9
+    first = "M 5.00 9.00 L 5.50 9.00 L 5.50 8.50 z"
+    second = "M 5.25 9.00 L 6.25 9.00 L 6.25 8.00 z"
+    rule = "M 0.00 7.00 L 15.00 7.00 L 15.00 6.00 L 0.00 6.00 z"
+    # the second glyph's box meets the first's: it gets a path of its own (so that no
+    # winding of one cancels the other's); the rule, clear of the first, shares its path
+    assert flat == f'<path d="{first} {rule}"/><path d="{second}"/>'
+    assert flat_equation(body.replace('href="#m0-a"', 'href="#m0-b"', 1)) is None  # no such glyph
+    assert flat_equation(body.replace("scale(2)", "rotate(30)")) is None
+    assert flat_equation(body.replace("L 30 4", "H 30")) is None
+    assert flat_equation(body.replace("<g ", '<g style="fill: red" ')) is None
+
+
+def test_disjoint_pieces_share_a_path():
+    body = (
+        '<defs><path id="g" d="M 0 0 L 1 0 L 1 1 z"/></defs>'
+        '<use href="#g" transform="translate(0 0)"/><use href="#g" transform="translate(3 0)"/>'
+    )
+    assert (
+        flat_equation(body)
+        == '<path d="M 0.00 0.00 L 1.00 0.00 L 1.00 1.00 z M 3.00 0.00 L 4.00 0.00 L 4.00 1.00 z"/>'
+    )
+
+
+def test_the_printed_equations_are_flat(reports, case_name):
+    printable = printable_html(reports[case_name].html)
+    sources = re.findall(
+        r'<img class="math" [^>]*src="data:image/svg\+xml;base64,([^"]*)"', printable
+    )
+    assert sources
+    for data in sources:
+        document = base64.b64decode(data).decode()
+        assert "<use" not in document and "transform" not in document
+        assert "<path d=" in document

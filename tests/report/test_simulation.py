@@ -25,3 +25,25 @@ def test_simulation_section(report_of):
     assert f"{result.integrator['cvodes_deviation']:.6g}" in section
     assert "run for ailc-2" in report.data["provenance"]["simulation"]
     assert not re.search(r"[A-Za-z][A-Za-z0-9+.-]*://", html)
+
+
+def test_figures_are_drawn_once_then_read_from_the_cache(report_of, tmp_path, monkeypatch):
+    import dataclasses
+
+    import verify.simulate.plots as plots
+    from verify.report import build
+
+    (result,) = report_of("tayebi-thm2", simulate=None).simulations
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    drawn = []
+    original = plots.figures
+    monkeypatch.setattr(plots, "figures", lambda r: drawn.append(r) or original(r))
+    first = build.cached_figures(result)
+    second = build.cached_figures(result)
+    assert len(drawn) == 1 and first == second
+    assert [name for name, _ in first] == list(original(result))
+    assert all(svg.startswith("<?xml") for _, svg in first)
+    # a result that would be drawn differently is another entry
+    other = dataclasses.replace(result, title=result.title + " (other)")
+    assert build._result_digest(result) != build._result_digest(other)

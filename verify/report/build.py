@@ -32,6 +32,7 @@ import re
 import shlex
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -115,17 +116,48 @@ def _renderer_fingerprint() -> str:
     return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
 
 
+def _cached(folder: str, parts: dict[str, Any], draw: Callable[[], Any]) -> Any:
+    """``draw()``'s JSON-typed result, kept in the user's cache under the hash of ``parts``.
+
+    Each entry is named by the SHA-256 of ``parts`` (everything the drawing
+    depends on), with its digest recorded beside it and compared before it is
+    read (:func:`verify.cache.read_verified`); a missing or mismatching entry is
+    drawn again and rewritten.  With the constants cache off (``--no-cache``,
+    ``VERIFY_NO_CACHE=1``) nothing is read or written.
+    """
+    from verify.bounds import cached
+
+    if not cached.disk_enabled():
+        return draw()
+    from verify.atomic import PRIVATE, atomic_write
+    from verify.cache import FIELD, cache_dir, digest_path, read_verified
+
+    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+    entry = cache_dir(folder) / f"{name}.json"
+    data = read_verified(entry)
+    if data is not None:
+        try:
+            stored = json.loads(data)
+            if stored["key"] == name:
+                return stored["value"]
+        except (ValueError, KeyError, TypeError):
+            pass  # drawn again and rewritten below
+    value = draw()
+    text = json.dumps({"key": name, "value": value}).encode()
+    # the digest first: a reader finding new bytes with the old digest rejects them
+    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
+    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
+    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
+    return value
+
+
 def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     """:func:`verify.report.equations.render_svg`, kept in the user's cache between runs.
 
     mathtext parses each formula with pyparsing, a tenth of a second for a
     PUMA inertia entry, and a report draws the same formulas every time.
     Each drawing is an entry named by the SHA-256 of the LaTeX, the size and
-    :func:`_renderer_fingerprint`, with its digest recorded beside it and
-    compared before it is read (:func:`verify.cache.read_verified`); a
-    missing or mismatching entry is drawn again and rewritten.  With the
-    constants cache off (``--no-cache``, ``VERIFY_NO_CACHE=1``) nothing is
-    read or written either.
+    :func:`_renderer_fingerprint` (:func:`_cached`).
 
     Parameters
     ----------
@@ -137,31 +169,57 @@ def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     (svg, depth)
         As :func:`render_svg`.
     """
-    from verify.bounds import cached
-
-    if not cached.disk_enabled():
-        return render_svg(latex, size)
-    from verify.atomic import PRIVATE, atomic_write
-    from verify.cache import FIELD, cache_dir, digest_path, read_verified
-
     parts = {"latex": latex, "size": float(size), "renderer": _renderer_fingerprint()}
-    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
-    entry = cache_dir(EQUATION_FOLDER) / f"{name}.json"
-    data = read_verified(entry)
-    if data is not None:
-        try:
-            stored = json.loads(data)
-            if stored["key"] == name and isinstance(stored["svg"], str):
-                return stored["svg"], float(stored["depth"])
-        except (ValueError, KeyError, TypeError):
-            pass  # drawn again and rewritten below
-    svg, depth = render_svg(latex, size)
-    text = json.dumps({"key": name, "svg": svg, "depth": depth}).encode()
-    # the digest first: a reader finding new bytes with the old digest rejects them
-    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
-    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
-    return svg, depth
+    svg, depth = _cached(EQUATION_FOLDER, parts, lambda: list(render_svg(latex, size)))
+    return svg, float(depth)
+
+
+FIGURE_FOLDER = "figures"
+"""Subfolder of the user's cache keeping the drawn simulation figures."""
+
+
+@functools.cache
+def _plots_fingerprint() -> str:
+    """What a simulation figure depends on besides the result: the plotting code, the SVG
+    writer and matplotlib's version."""
+    import matplotlib
+
+    from verify.simulate import plots
+
+    source = Path(plots.__file__).read_bytes() + Path(__file__).read_bytes()
+    return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
+
+
+def _result_digest(result: SimulationResult) -> str:
+    """SHA-256 of everything of a simulation result a figure may show (not its seconds)."""
+    digest = hashlib.sha256()
+    parts = result.to_json()
+    parts.pop("seconds", None)
+    head = {"json": parts, "title": result.title, "joints": list(result.joints)}
+    digest.update(json.dumps(head, sort_keys=True, default=str).encode())
+    digest.update(np.ascontiguousarray(result.times, dtype=float).tobytes())
+    for trial in result.trials:
+        digest.update(f"trial {trial.k}".encode())
+        for name in sorted(trial.signals):
+            array = np.ascontiguousarray(trial.signals[name], dtype=float)
+            digest.update(f"{name} {array.shape}".encode() + array.tobytes())
+    return digest.hexdigest()
+
+
+def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
+    """The simulation's figures as SVG documents, ``(name, svg)`` in plot's order, kept in the
+    user's cache between runs (:func:`_cached`, keyed by :func:`_result_digest`).
+
+    matplotlib takes seconds to draw and write a report's figures, and a
+    simulation gives the same numbers every time its inputs are the same.
+    """
+    from verify.simulate.plots import figures as drawn
+
+    def draw() -> list[list[str]]:
+        return [[n, svg_document(f).decode()] for n, f in drawn(result).items()]
+
+    parts = {"result": _result_digest(result), "renderer": _plots_fingerprint()}
+    return [(name, svg) for name, svg in _cached(FIGURE_FOLDER, parts, draw)]
 
 
 def svg_document(figure) -> bytes:
@@ -636,12 +694,9 @@ def _simulate(case: Case, progress: Progress) -> tuple[list[SimulationResult], l
 
 
 def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
-    from verify.simulate.plots import figures as drawn
-
     figures = []
     # in plot's order: the trials first, then the sequences over the trials
-    for n, (name, figure) in enumerate(drawn(result).items()):
-        document = svg_document(figure)
+    for n, (name, document) in enumerate(cached_figures(result)):
         label = f"{result.title}: {name.replace('-', ' ')}"
         svg = inline_svg(document, f"f{index}-{n}-", label=label)
         figures.append(

@@ -12,6 +12,15 @@ handed to WeasyPrint as an image of the same SVG (:func:`printable_html`):
 inline, every element of every picture is part of the page's DOM and goes
 through the CSS cascade, which took half of the layout time of a PUMA
 report; as images they are parsed as SVG only and drawn the same.
+
+An equation is handed over flattened (:func:`flat_equation`): matplotlib
+writes each glyph once as a path and places it with a ``<use>`` and a
+transform, and WeasyPrint resolves, cascades and transforms every such
+use, which was most of the time it spent painting a PUMA report's
+equations (6.7 of 15.6 s).  The flat form is the same outlines with the
+transforms applied, gathered into a few paths whose pieces never overlap,
+so that it fills exactly the same area under any fill rule; it stays
+vector.
 """
 
 from __future__ import annotations
@@ -45,8 +54,153 @@ _PICTURE = re.compile(r'<svg class="(math|figure)"([^>]*)>(.*?)</svg>', re.DOTAL
 _ATTRIBUTE = re.compile(r'\s([A-Za-z:-]+)="([^"]*)"')
 
 
+_TRANSFORM = re.compile(r"\s*(translate|scale)\(([^)]*)\)")
+_SEGMENT = re.compile(r"([MLQCz])([^MLQCz]*)")
+_PATH_DATA = re.compile(r"[MLQCz0-9eE.+\-\s]*")
+_FLAT_TAGS = {"g", "defs", "path", "use"}
+_FLAT_ATTRIBUTES = {"id", "d", "href", "transform"}
+_IDENTITY = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+Affine = tuple[float, float, float, float, float, float]
+
+
+def _compose(p: Affine, q: Affine) -> Affine:
+    """The affine map ``p`` after ``q`` (SVG's ``matrix(a b c d e f)`` order)."""
+    a, b, c, d, e, f = p
+    qa, qb, qc, qd, qe, qf = q
+    return (
+        a * qa + c * qb,
+        b * qa + d * qb,
+        a * qc + c * qd,
+        b * qc + d * qd,
+        a * qe + c * qf + e,
+        b * qe + d * qf + f,
+    )
+
+
+def _affine(text: str | None) -> Affine | None:
+    """An SVG transform list of translations and scalings; None for anything else."""
+    matrix = _IDENTITY
+    rest = text or ""
+    while rest.strip():
+        match = _TRANSFORM.match(rest)
+        if match is None:
+            return None
+        values = [float(v) for v in match.group(2).replace(",", " ").split()]
+        if not 1 <= len(values) <= 2:
+            return None
+        if match.group(1) == "translate":
+            step = (1.0, 0.0, 0.0, 1.0, values[0], values[1] if len(values) == 2 else 0.0)
+        else:
+            step = (values[0], 0.0, 0.0, values[-1], 0.0, 0.0)
+        matrix = _compose(matrix, step)
+        rest = rest[match.end() :]
+    return matrix
+
+
+def _outline(d: str, m: Affine) -> tuple[str, tuple[float, float, float, float]] | None:
+    """Path data with ``m`` applied, and the box of its points; None for other commands."""
+    if not _PATH_DATA.fullmatch(d):
+        return None  # a command other than M, L, Q, C, z
+    a, b, c, dd, e, f = m
+    parts, xs, ys = [], [], []
+    for letter, args in _SEGMENT.findall(d):
+        values = [float(v) for v in args.split()]
+        if len(values) % 2 or (letter == "z") != (not values):
+            return None
+        parts.append(letter)
+        for x, y in zip(values[::2], values[1::2], strict=True):
+            px, py = a * x + c * y + e, b * x + dd * y + f
+            xs.append(px)
+            ys.append(py)
+            parts.append(f"{px:.2f} {py:.2f}")
+    if not xs:
+        return "", (0.0, 0.0, 0.0, 0.0)
+    return " ".join(parts), (min(xs), min(ys), max(xs), max(ys))
+
+
+def flat_equation(body: str) -> str | None:
+    """An equation's SVG content (as :func:`verify.report.equations.render_svg` draws it)
+    with every glyph placed: ``<path>`` elements only, no ``<use>`` and no transform.
+
+    Each glyph outline and rule of the formula becomes path data with its
+    transforms applied (to 0.01 of the picture's unit, a hundredth of a
+    point), and they are gathered greedily into paths in which no two pieces'
+    boxes of control points intersect: pieces that cannot touch fill the same
+    area together as apart, whatever the winding of their contours.
+
+    Parameters
+    ----------
+    body : str
+        The children of the ``<svg class="math">`` element.
+
+    Returns
+    -------
+    str or None
+        The flat content, or None when the picture holds anything other than
+        groups, glyph definitions, uses and paths of M, L, Q, C, z placed by
+        translations and scalings (it is then printed as it is).
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(f"<g>{body}</g>")
+    except ET.ParseError:
+        return None
+    glyphs: dict[str, tuple[str, Affine]] = {}
+    for element in root.iter():
+        if element.tag not in _FLAT_TAGS or set(element.attrib) - _FLAT_ATTRIBUTES:
+            return None
+        if element.tag == "path" and element.get("id"):
+            own = _affine(element.get("transform"))
+            if own is None:
+                return None
+            glyphs[element.get("id")] = (element.get("d") or "", own)
+    pieces: list[tuple[str, tuple[float, float, float, float]]] = []
+
+    def place(element, outer: Affine, in_defs: bool) -> bool:
+        own = _affine(element.get("transform"))
+        if own is None:
+            return False
+        m = _compose(outer, own)
+        in_defs = in_defs or element.tag == "defs"
+        if element.tag == "use":
+            glyph = glyphs.get((element.get("href") or "").removeprefix("#"))
+            if glyph is None:
+                return False
+            piece = _outline(glyph[0], _compose(m, glyph[1]))
+        elif element.tag == "path" and not in_defs:
+            piece = _outline(element.get("d") or "", m)
+        else:
+            return all(place(child, m, in_defs) for child in element)
+        if piece is None:
+            return False
+        if piece[0]:
+            pieces.append(piece)
+        return True
+
+    if not place(root, _IDENTITY, False):
+        return None
+    paths: list[tuple[list[str], list[tuple[float, float, float, float]]]] = []
+    for data, box in pieces:
+        for datas, boxes in paths:
+            if not any(_meet(box, other) for other in boxes):
+                datas.append(data)
+                boxes.append(box)
+                break
+        else:
+            paths.append(([data], [box]))
+    return "".join(f'<path d="{" ".join(datas)}"/>' for datas, _ in paths)
+
+
+def _meet(p: tuple[float, ...], q: tuple[float, ...]) -> bool:
+    """Whether two boxes (x0, y0, x1, y1) intersect or touch."""
+    return p[0] <= q[2] and q[0] <= p[2] and p[1] <= q[3] and q[1] <= p[3]
+
+
 def _as_image(match: re.Match[str]) -> str:
     kind, head, body = match.groups()
+    if kind == "math":
+        body = flat_equation(body) or body
     attributes = dict(_ATTRIBUTE.findall(head))
     width, height = attributes.pop("width"), attributes.pop("height")
     style = attributes.pop("style", "")
