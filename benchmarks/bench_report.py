@@ -77,25 +77,31 @@ def _run(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float]
     return seconds, cpu
 
 
-def _fresh_cache(folder: Path) -> Path:
-    """An empty verify cache, holding only copies of the user's compiled simulation loops."""
+def _fresh_cache(folder: Path, constants: bool = False) -> Path:
+    """An empty verify cache, holding only copies of the user's compiled simulation loops
+    (and, with ``constants``, of the user's certified constants)."""
     cache = folder / "cache"
-    compiled = _user_cache() / "simulate"
     (cache / "verify").mkdir(parents=True, mode=0o700)
     os.chmod(cache / "verify", 0o700)
-    if compiled.is_dir():
-        shutil.copytree(compiled, cache / "verify" / "simulate")
-        os.chmod(cache / "verify" / "simulate", 0o700)
+    for kept in ("simulate", "constants") if constants else ("simulate",):
+        source = _user_cache() / kept
+        if source.is_dir():
+            shutil.copytree(source, cache / "verify" / kept)
+            os.chmod(cache / "verify" / kept, 0o700)
     return cache
 
 
 def _measure(
-    argv: list[str], repeat: int, pythonpath: str | None, no_cache: bool = True
+    argv: list[str],
+    repeat: int,
+    pythonpath: str | None,
+    no_cache: bool = True,
+    constants: bool = False,
 ) -> dict[str, tuple]:
     with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
         folder = Path(tmp)
         env = {k: v for k, v in os.environ.items() if k != "VERIFY_NO_CACHE"}
-        env["XDG_CACHE_HOME"] = str(_fresh_cache(folder))
+        env["XDG_CACHE_HOME"] = str(_fresh_cache(folder, constants))
         if pythonpath is not None:
             env["PYTHONPATH"] = pythonpath
         else:
@@ -139,18 +145,24 @@ def main() -> None:
     parser.add_argument(
         "--skip-no-cache", action="store_true", help="leave out the --no-cache runs"
     )
+    parser.add_argument(
+        "--user-constants",
+        action="store_true",
+        help="start from a copy of the user's certified constants: cold then means only "
+        "the report's own drawings are not cached (the URDF cases' constants take hours)",
+    )
     args = parser.parse_args()
-    extra = not args.skip_no_cache
+    options = {"no_cache": not args.skip_no_cache, "constants": args.user_constants}
     baseline = str(Path(args.baseline).resolve()) if args.baseline else None
     for case in args.cases or _bundled():
         argv = ["report", case, "--simulate", "--html", "r.html", "--pdf", "r.pdf"]
-        base = _measure(argv, args.repeat, baseline, extra) if baseline else None
-        figures = _measure(argv, args.repeat, None, extra)
+        base = _measure(argv, args.repeat, baseline, **options) if baseline else None
+        figures = _measure(argv, args.repeat, None, **options)
         print(_line(f"report {case}", figures, GOAL, base), flush=True)
     if args.all:
         argv = ["report", "--all"]
-        base = _measure(argv, args.repeat, baseline, extra) if baseline else None
-        print(_line("report --all", _measure(argv, args.repeat, None, extra), GOAL_ALL, base))
+        base = _measure(argv, args.repeat, baseline, **options) if baseline else None
+        print(_line("report --all", _measure(argv, args.repeat, None, **options), GOAL_ALL, base))
 
 
 if __name__ == "__main__":
