@@ -173,13 +173,14 @@ def test_write_bundled_reports_writes_each_case(checked, report_of, monkeypatch,
 
     def properties_of(model):
         models.append(model.name)
-        return next(p for c, _, p in map(checked, names) if c.model.name == model.name)
+        return next(p for c, _, p in map(checked, names) if c.model.name == model.name), False
 
-    monkeypatch.setattr(write_module, "check_properties", properties_of)
+    monkeypatch.setattr(write_module, "cached_properties", properties_of)
     shared = []
 
-    def build(case, *, properties, progress, **options):
+    def build(case, *, properties, properties_cached, progress, **options):
         shared.append(properties)
+        assert properties_cached is False
         return report_of(case.name, **options)
 
     monkeypatch.setattr(write_module, "build_report", build)

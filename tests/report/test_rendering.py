@@ -125,3 +125,26 @@ def test_the_printed_equations_are_flat(reports, case_name):
         document = base64.b64decode(data).decode()
         assert "<use" not in document and "transform" not in document
         assert "<path d=" in document
+
+
+def test_property_checks_are_read_back_whole_from_the_cache(tmp_path, monkeypatch):
+    import dataclasses
+
+    from verify.model import load_model
+    from verify.properties import check_properties
+
+    model = load_model("planar2")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    first, read_first = build.cached_properties(model)
+    second, read_second = build.cached_properties(model)
+    assert (read_first, read_second) == (False, True)
+    direct = check_properties(model)
+    for report in (first, second):
+        assert report.to_json() == direct.to_json()
+        assert [dataclasses.asdict(r) for r in report.properties.values()] == [
+            dataclasses.asdict(r) for r in direct.properties.values()
+        ]
+    (entry,) = (tmp_path / "xdg" / "verify" / build.PROPERTY_FOLDER).glob("*.json")
+    entry.write_bytes(entry.read_bytes().replace(b'"holds": true', b'"holds": false', 1))
+    assert build.cached_properties(model) == (first, False)  # tampered: checked again

@@ -20,6 +20,7 @@ only.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import functools
 import hashlib
@@ -46,13 +47,14 @@ from verify.check import CheckReport, check_case
 from verify.errors import ArgumentError, InputError
 from verify.model.files import file_sha256
 from verify.progress import Progress
-from verify.properties import PropertyReport, check_properties
+from verify.properties import PropertyReport, PropertyResult, ResidualEntry, check_properties
 from verify.report.advice import Advice, advise
 from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
 from verify.tables import number
 
 if TYPE_CHECKING:
+    from verify.model.symbolic import RobotModel
     from verify.simulate import SimulationResult
 
 __all__ = ["Report", "build_report"]
@@ -238,6 +240,67 @@ def svg_document(figure) -> bytes:
     with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": TOOLKIT}):
         figure.savefig(buffer, format="svg", metadata={"Date": None})
     return buffer.getvalue()
+
+
+PROPERTY_FOLDER = "properties"
+"""Subfolder of the user's cache keeping the property checks of model files."""
+
+
+@functools.cache
+def _properties_fingerprint() -> str:
+    """What the property checks depend on besides the model file: their code, the model
+    readers' and the versions of sympy, numpy and Python."""
+    import sympy
+
+    from verify import model as model_package
+    from verify import properties as checks
+
+    digest = hashlib.sha256(Path(checks.__file__).read_bytes())
+    for source in sorted(Path(model_package.__file__).parent.glob("*.py")):
+        digest.update(source.name.encode() + source.read_bytes())
+    digest.update(f"{sympy.__version__} {np.__version__} {platform.python_version()}".encode())
+    return digest.hexdigest()
+
+
+def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
+    """:func:`verify.properties.check_properties` of a model file, kept in the user's cache.
+
+    sympy takes seconds to decide a model's identities (the regressor alone
+    is 3 s for the planar arm), and they depend on the model file alone: an
+    entry is named by the file's SHA-256, its name, the sampling and
+    :func:`_properties_fingerprint` (:func:`_cached`).  A model built in code
+    (no file) or from a URDF graph is checked every time.
+
+    Returns
+    -------
+    (PropertyReport, bool)
+        The checks and whether they were read from the cache.
+    """
+    samples, seed = 2000, 0  # check_properties' defaults, which a report uses
+    if model.path is None or model.dynamics is not None:
+        return check_properties(model, samples=samples, seed=seed), False
+    computed = []
+
+    def check() -> dict[str, Any]:
+        computed.append(True)
+        report = check_properties(model, samples=samples, seed=seed)
+        return {pid: dataclasses.asdict(r) for pid, r in report.properties.items()}
+
+    parts = {
+        "model": model.name,
+        "file": file_sha256(Path(model.path)),
+        "samples": samples,
+        "seed": seed,
+        "code": _properties_fingerprint(),
+    }
+    stored = _cached(PROPERTY_FOLDER, parts, check)
+    results = {}
+    for pid, fields in stored.items():
+        largest = tuple(
+            ResidualEntry(**{**e, "terms": tuple(e["terms"])}) for e in fields["largest"]
+        )
+        results[pid] = PropertyResult(**{**fields, "largest": largest})
+    return PropertyReport(model.name, results, samples, seed), not computed
 
 
 # -- formatting -----------------------------------------------------------------
@@ -853,6 +916,7 @@ def build_report(
     properties: PropertyReport | None = None,
     tol: float = 1e-3,
     progress: Progress | None = None,
+    properties_cached: bool = False,
 ) -> Report:
     """Check a case and build its report.
 
@@ -878,6 +942,9 @@ def build_report(
     progress : verify.progress.Progress, optional
         Where the stages (check, properties, each simulation, tuning,
         drawing) and the bars of the constants and trials are shown.
+    properties_cached : bool
+        Whether the given ``properties`` were read from the cache
+        (:func:`cached_properties`), as the report then says.
 
     Returns
     -------
@@ -902,7 +969,7 @@ def build_report(
         raise ArgumentError("check", "was computed for another case")
     if properties is None:
         progress.stage(f"{case.name}: property checks of {case.model.name}")
-        properties = check_properties(case.model)
+        properties, properties_cached = cached_properties(case.model)
     elif properties.model != case.model.name:
         raise ArgumentError("properties", "were computed for another model")
     run = bool(case.simulation) if simulate is None else simulate
@@ -940,7 +1007,13 @@ def build_report(
         },
         "model": _model_view(case, math_renderer),
         "properties": _properties_view(properties, math_renderer),
-        "property_sampling": f"{properties.samples} samples, seed {properties.seed}",
+        "property_sampling": f"{properties.samples} samples, seed {properties.seed}"
+        + (
+            " (read from the cache: checked by an earlier run of the same code on the same "
+            "model file)"
+            if properties_cached
+            else ""
+        ),
         "constants": _constants_view(check),
         "constants_source": _source_note(check),
         "audit": [

@@ -34,8 +34,8 @@ from verify.atomic import SHARED, atomic_write
 from verify.case import bundled_cases, load_case
 from verify.model.files import file_sha256
 from verify.progress import Progress
-from verify.properties import PropertyReport, check_properties
-from verify.report.build import Report, build_report
+from verify.properties import PropertyReport
+from verify.report.build import Report, build_report, cached_properties
 
 __all__ = [
     "DEFAULT_FOLDER",
@@ -339,7 +339,7 @@ def write_bundled_reports(
     progress = Progress(quiet=True) if progress is None else progress
     folder = Path(folder)
     written = []
-    checked: dict[tuple[str, str | None], PropertyReport] = {}
+    checked: dict[tuple[str, str | None], tuple[PropertyReport, bool]] = {}
     for name in bundled_cases():
         case = load_case(name)
         model = case.model
@@ -347,12 +347,14 @@ def write_bundled_reports(
         key = (model.name, file_sha256(Path(model.path)) if model.path is not None else None)
         if key not in checked:
             progress.stage(f"{name}: property checks of {model.name}")
-            checked[key] = check_properties(model)
+            checked[key] = cached_properties(model)
+        properties, properties_cached = checked[key]
         report = build_report(
             case,
             simulate=simulate,
             command=command,
-            properties=checked[key],
+            properties=properties,
+            properties_cached=properties_cached,
             progress=progress,
         )
         written.append(write_html(report, folder / f"{name}.html"))
