@@ -12,10 +12,13 @@ as an image of the same SVG: :func:`verify.report.write.printable_html`).
 What a report costs, and what is done about it (``benchmarks/bench_report.py``):
 the constants come from the constants cache (:mod:`verify.bounds.cached`);
 the equations are drawn once per user and kept in the user's cache
-(:func:`cached_equation`); the simulation figures are drawn once, as SVG
-only, with their text as text (:func:`svg_document`); the property
-residuals are a short table, their full text an appendix shown on screen
-only.
+(:func:`cached_equation`), and so are the simulation figures, by the hash of
+the result they draw (:func:`cached_figures`; SVG only, with their text as
+text: :func:`svg_document`) and the property checks of a model file
+(:func:`cached_properties`); the property residuals are a short table,
+their full text an appendix shown on screen only.  The check's constants
+are handed to the advice, the tuning and the region maps, none of which
+certifies anything again.
 """
 
 from __future__ import annotations
