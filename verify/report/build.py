@@ -12,14 +12,18 @@ as an image of the same SVG: :func:`verify.report.write.printable_html`).
 What a report costs, and what is done about it (``benchmarks/bench_report.py``):
 the constants come from the constants cache (:mod:`verify.bounds.cached`);
 the equations are drawn once per user and kept in the user's cache
-(:func:`cached_equation`); the simulation figures are drawn once, as SVG
-only, with their text as text (:func:`svg_document`); the property
-residuals are a short table, their full text an appendix shown on screen
-only.
+(:func:`cached_equation`), and so are the simulation figures, by the hash of
+the result they draw (:func:`cached_figures`; SVG only, with their text as
+text: :func:`svg_document`) and the property checks of a model file
+(:func:`cached_properties`); the property residuals are a short table,
+their full text an appendix shown on screen only.  The check's constants
+are handed to the advice, the tuning and the region maps, none of which
+certifies anything again.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import functools
 import hashlib
@@ -32,6 +36,7 @@ import re
 import shlex
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -45,13 +50,14 @@ from verify.check import CheckReport, check_case
 from verify.errors import ArgumentError, InputError
 from verify.model.files import file_sha256
 from verify.progress import Progress
-from verify.properties import PropertyReport, check_properties
+from verify.properties import PropertyReport, PropertyResult, ResidualEntry, check_properties
 from verify.report.advice import Advice, advise
 from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
 from verify.tables import number
 
 if TYPE_CHECKING:
+    from verify.model.symbolic import RobotModel
     from verify.simulate import SimulationResult
 
 __all__ = ["Report", "build_report"]
@@ -115,17 +121,48 @@ def _renderer_fingerprint() -> str:
     return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
 
 
+def _cached(folder: str, parts: dict[str, Any], draw: Callable[[], Any]) -> Any:
+    """``draw()``'s JSON-typed result, kept in the user's cache under the hash of ``parts``.
+
+    Each entry is named by the SHA-256 of ``parts`` (everything the drawing
+    depends on), with its digest recorded beside it and compared before it is
+    read (:func:`verify.cache.read_verified`); a missing or mismatching entry is
+    drawn again and rewritten.  With the constants cache off (``--no-cache``,
+    ``VERIFY_NO_CACHE=1``) nothing is read or written.
+    """
+    from verify.bounds import cached
+
+    if not cached.disk_enabled():
+        return draw()
+    from verify.atomic import PRIVATE, atomic_write
+    from verify.cache import FIELD, cache_dir, digest_path, read_verified
+
+    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+    entry = cache_dir(folder) / f"{name}.json"
+    data = read_verified(entry)
+    if data is not None:
+        try:
+            stored = json.loads(data)
+            if stored["key"] == name:
+                return stored["value"]
+        except (ValueError, KeyError, TypeError):
+            pass  # drawn again and rewritten below
+    value = draw()
+    text = json.dumps({"key": name, "value": value}).encode()
+    # the digest first: a reader finding new bytes with the old digest rejects them
+    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
+    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
+    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
+    return value
+
+
 def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     """:func:`verify.report.equations.render_svg`, kept in the user's cache between runs.
 
     mathtext parses each formula with pyparsing, a tenth of a second for a
     PUMA inertia entry, and a report draws the same formulas every time.
     Each drawing is an entry named by the SHA-256 of the LaTeX, the size and
-    :func:`_renderer_fingerprint`, with its digest recorded beside it and
-    compared before it is read (:func:`verify.cache.read_verified`); a
-    missing or mismatching entry is drawn again and rewritten.  With the
-    constants cache off (``--no-cache``, ``VERIFY_NO_CACHE=1``) nothing is
-    read or written either.
+    :func:`_renderer_fingerprint` (:func:`_cached`).
 
     Parameters
     ----------
@@ -137,31 +174,57 @@ def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     (svg, depth)
         As :func:`render_svg`.
     """
-    from verify.bounds import cached
-
-    if not cached.disk_enabled():
-        return render_svg(latex, size)
-    from verify.atomic import PRIVATE, atomic_write
-    from verify.cache import FIELD, cache_dir, digest_path, read_verified
-
     parts = {"latex": latex, "size": float(size), "renderer": _renderer_fingerprint()}
-    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
-    entry = cache_dir(EQUATION_FOLDER) / f"{name}.json"
-    data = read_verified(entry)
-    if data is not None:
-        try:
-            stored = json.loads(data)
-            if stored["key"] == name and isinstance(stored["svg"], str):
-                return stored["svg"], float(stored["depth"])
-        except (ValueError, KeyError, TypeError):
-            pass  # drawn again and rewritten below
-    svg, depth = render_svg(latex, size)
-    text = json.dumps({"key": name, "svg": svg, "depth": depth}).encode()
-    # the digest first: a reader finding new bytes with the old digest rejects them
-    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
-    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
-    return svg, depth
+    svg, depth = _cached(EQUATION_FOLDER, parts, lambda: list(render_svg(latex, size)))
+    return svg, float(depth)
+
+
+FIGURE_FOLDER = "figures"
+"""Subfolder of the user's cache keeping the drawn simulation figures."""
+
+
+@functools.cache
+def _plots_fingerprint() -> str:
+    """What a simulation figure depends on besides the result: the plotting code, the SVG
+    writer and matplotlib's version."""
+    import matplotlib
+
+    from verify.simulate import plots
+
+    source = Path(plots.__file__).read_bytes() + Path(__file__).read_bytes()
+    return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
+
+
+def _result_digest(result: SimulationResult) -> str:
+    """SHA-256 of everything of a simulation result a figure may show (not its seconds)."""
+    digest = hashlib.sha256()
+    parts = result.to_json()
+    parts.pop("seconds", None)
+    head = {"json": parts, "title": result.title, "joints": list(result.joints)}
+    digest.update(json.dumps(head, sort_keys=True, default=str).encode())
+    digest.update(np.ascontiguousarray(result.times, dtype=float).tobytes())
+    for trial in result.trials:
+        digest.update(f"trial {trial.k}".encode())
+        for name in sorted(trial.signals):
+            array = np.ascontiguousarray(trial.signals[name], dtype=float)
+            digest.update(f"{name} {array.shape}".encode() + array.tobytes())
+    return digest.hexdigest()
+
+
+def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
+    """The simulation's figures as SVG documents, ``(name, svg)`` in plot's order, kept in the
+    user's cache between runs (:func:`_cached`, keyed by :func:`_result_digest`).
+
+    matplotlib takes seconds to draw and write a report's figures, and a
+    simulation gives the same numbers every time its inputs are the same.
+    """
+    from verify.simulate.plots import figures as drawn
+
+    def draw() -> list[list[str]]:
+        return [[n, svg_document(f).decode()] for n, f in drawn(result).items()]
+
+    parts = {"result": _result_digest(result), "renderer": _plots_fingerprint()}
+    return [(name, svg) for name, svg in _cached(FIGURE_FOLDER, parts, draw)]
 
 
 def svg_document(figure) -> bytes:
@@ -180,6 +243,67 @@ def svg_document(figure) -> bytes:
     with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": TOOLKIT}):
         figure.savefig(buffer, format="svg", metadata={"Date": None})
     return buffer.getvalue()
+
+
+PROPERTY_FOLDER = "properties"
+"""Subfolder of the user's cache keeping the property checks of model files."""
+
+
+@functools.cache
+def _properties_fingerprint() -> str:
+    """What the property checks depend on besides the model file: their code, the model
+    readers' and the versions of sympy, numpy and Python."""
+    import sympy
+
+    from verify import model as model_package
+    from verify import properties as checks
+
+    digest = hashlib.sha256(Path(checks.__file__).read_bytes())
+    for source in sorted(Path(model_package.__file__).parent.glob("*.py")):
+        digest.update(source.name.encode() + source.read_bytes())
+    digest.update(f"{sympy.__version__} {np.__version__} {platform.python_version()}".encode())
+    return digest.hexdigest()
+
+
+def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
+    """:func:`verify.properties.check_properties` of a model file, kept in the user's cache.
+
+    sympy takes seconds to decide a model's identities (the regressor alone
+    is 3 s for the planar arm), and they depend on the model file alone: an
+    entry is named by the file's SHA-256, its name, the sampling and
+    :func:`_properties_fingerprint` (:func:`_cached`).  A model built in code
+    (no file) or from a URDF graph is checked every time.
+
+    Returns
+    -------
+    (PropertyReport, bool)
+        The checks and whether they were read from the cache.
+    """
+    samples, seed = 2000, 0  # check_properties' defaults, which a report uses
+    if model.path is None or model.dynamics is not None:
+        return check_properties(model, samples=samples, seed=seed), False
+    computed = []
+
+    def check() -> dict[str, Any]:
+        computed.append(True)
+        report = check_properties(model, samples=samples, seed=seed)
+        return {pid: dataclasses.asdict(r) for pid, r in report.properties.items()}
+
+    parts = {
+        "model": model.name,
+        "file": file_sha256(Path(model.path)),
+        "samples": samples,
+        "seed": seed,
+        "code": _properties_fingerprint(),
+    }
+    stored = _cached(PROPERTY_FOLDER, parts, check)
+    results = {}
+    for pid, fields in stored.items():
+        largest = tuple(
+            ResidualEntry(**{**e, "terms": tuple(e["terms"])}) for e in fields["largest"]
+        )
+        results[pid] = PropertyResult(**{**fields, "largest": largest})
+    return PropertyReport(model.name, results, samples, seed), not computed
 
 
 # -- formatting -----------------------------------------------------------------
@@ -636,12 +760,9 @@ def _simulate(case: Case, progress: Progress) -> tuple[list[SimulationResult], l
 
 
 def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
-    from verify.simulate.plots import figures as drawn
-
     figures = []
     # in plot's order: the trials first, then the sequences over the trials
-    for n, (name, figure) in enumerate(drawn(result).items()):
-        document = svg_document(figure)
+    for n, (name, document) in enumerate(cached_figures(result)):
         label = f"{result.title}: {name.replace('-', ' ')}"
         svg = inline_svg(document, f"f{index}-{n}-", label=label)
         figures.append(
@@ -798,6 +919,7 @@ def build_report(
     properties: PropertyReport | None = None,
     tol: float = 1e-3,
     progress: Progress | None = None,
+    properties_cached: bool = False,
 ) -> Report:
     """Check a case and build its report.
 
@@ -823,6 +945,9 @@ def build_report(
     progress : verify.progress.Progress, optional
         Where the stages (check, properties, each simulation, tuning,
         drawing) and the bars of the constants and trials are shown.
+    properties_cached : bool
+        Whether the given ``properties`` were read from the cache
+        (:func:`cached_properties`), as the report then says.
 
     Returns
     -------
@@ -847,7 +972,7 @@ def build_report(
         raise ArgumentError("check", "was computed for another case")
     if properties is None:
         progress.stage(f"{case.name}: property checks of {case.model.name}")
-        properties = check_properties(case.model)
+        properties, properties_cached = cached_properties(case.model)
     elif properties.model != case.model.name:
         raise ArgumentError("properties", "were computed for another model")
     run = bool(case.simulation) if simulate is None else simulate
@@ -885,7 +1010,13 @@ def build_report(
         },
         "model": _model_view(case, math_renderer),
         "properties": _properties_view(properties, math_renderer),
-        "property_sampling": f"{properties.samples} samples, seed {properties.seed}",
+        "property_sampling": f"{properties.samples} samples, seed {properties.seed}"
+        + (
+            " (read from the cache: checked by an earlier run of the same code on the same "
+            "model file)"
+            if properties_cached
+            else ""
+        ),
         "constants": _constants_view(check),
         "constants_source": _source_note(check),
         "audit": [
