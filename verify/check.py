@@ -664,7 +664,7 @@ def case_constants(
         if "dt" in case.gains:
             names.add("dw_d")
     names = set(names)
-    budget = bnd.DEFAULT_BUDGET if budget is None else budget
+    budget = bnd.default_budget(case.model) if budget is None else budget
     envelope, stated = envelope_of(case, tol, budget)
     model_names = [n for n in bnd.CONSTANT_NAMES if n in names]
     constants = bnd.compute_constants(
@@ -787,7 +787,7 @@ def check_case(
         Relative gap to which the constants are bounded.
     budget : int, optional
         Boxes per constant for the branch and bound (default
-        :data:`verify.bounds.DEFAULT_BUDGET`); the verdicts depend on it and on
+        :func:`verify.bounds.default_budget` of the model); the verdicts depend on it and on
         nothing machine-dependent.
     progress : callable, optional
         ``progress(name, fraction, gap)`` while constants are computed.
@@ -824,5 +824,5 @@ def check_case(
         seconds=time.perf_counter() - start,
         tol=tol,
         envelope=envelope,
-        budget=bnd.DEFAULT_BUDGET if budget is None else budget,
+        budget=bnd.default_budget(case.model) if budget is None else budget,
     )

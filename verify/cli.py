@@ -179,7 +179,7 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
                 "--only",
                 f"unknown constant {unknown[0]!r} (known: {', '.join(known)})",
             )
-    budget = args.budget
+    budget = bnd.default_budget(model) if args.budget is None else args.budget
     with _progress(args) as progress, bnd.open_executor(args.workers, args.scheduler) as executor:
         work = {"tol": tol, "budget": budget, "progress": progress, "executor": executor}
         if case is None:
@@ -965,13 +965,15 @@ def _quiet_option(parser: argparse.ArgumentParser, default) -> None:
 
 def _work_options(p: argparse.ArgumentParser) -> None:
     """``--budget``, ``--json`` and ``--no-timings`` of the commands that bound constants."""
-    from verify.bounds import DEFAULT_BUDGET
+    from verify.bounds import DEFAULT_BUDGET, GRAPH_BUDGET
 
     p.add_argument(
         "--budget",
         type=_budget,
-        default=DEFAULT_BUDGET,
-        help=f"boxes per constant for the branch and bound (default {DEFAULT_BUDGET})",
+        default=None,
+        help="boxes per constant for the branch and bound (default "
+        f"{DEFAULT_BUDGET} for a closed-form model, {GRAPH_BUDGET} for a URDF one; a "
+        "constant stopped by it is flagged 'budget (gap > tol)')",
     )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument(

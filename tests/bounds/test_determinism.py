@@ -122,3 +122,21 @@ def test_case_constants_are_honestly_labelled() -> None:
         assert 0.0 < bound.lower <= bound.estimate <= bound.upper, name
     for name in ("sup_qd", "sup_qdd"):
         assert constants[name].stopped_by == "tolerance" and constants[name].gap <= 1e-3
+
+
+def test_urdf_default_budget_is_the_graph_engines_and_its_stop_is_flagged() -> None:
+    """A URDF arm's constants stop by the per-engine default budget, flagged as such."""
+    from verify.bounds import GRAPH_BUDGET, default_budget
+    from verify.cli import _constants_table
+    from verify.model import load_model
+
+    puma = load_model("puma560-6")
+    assert default_budget(puma) == GRAPH_BUDGET < DEFAULT_BUDGET
+    constants = compute_constants(puma, names=["beta2"])
+    beta2 = constants["beta2"]
+    # beta2 of the six-joint PUMA does not reach 1e-3 in GRAPH_BUDGET boxes (module
+    # verify.bounds.graph_problems): the stop must say budget, never tolerance
+    assert beta2.stopped_by == "budget" and beta2.gap > 1e-3
+    assert GRAPH_BUDGET <= beta2.boxes < 3 * GRAPH_BUDGET
+    row = next(line for line in _constants_table(constants).splitlines() if "beta2" in line)
+    assert "budget (gap > tol)" in row and "tolerance" not in row

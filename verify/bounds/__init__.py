@@ -29,12 +29,14 @@ Layers, bottom up:
     where independent pieces run: serially, or on a Dask cluster.
 """
 
+from verify.bounds.branch import GRAPH_BUDGET
 from verify.bounds.constants import (
     CONSTANT_NAMES,
     beta1,
     beta2,
     compute_constants,
     constant_problem,
+    default_budget,
     g_m,
     g_m_paper,
     k_c,
@@ -60,6 +62,7 @@ __all__ = [
     "CONSTANT_NAMES",
     "DEFAULT_BUDGET",
     "DEFAULT_VELOCITY",
+    "GRAPH_BUDGET",
     "Bound",
     "DaskExecutor",
     "Envelope",
@@ -72,6 +75,7 @@ __all__ = [
     "compute_constants",
     "constant_problem",
     "coulomb_viscous",
+    "default_budget",
     "g_m",
     "g_m_paper",
     "k_c",

@@ -46,6 +46,7 @@ import sympy as sp
 
 from verify.bounds import cached
 from verify.bounds import interval as ia
+from verify.bounds.branch import GRAPH_BUDGET
 from verify.bounds.envelope import Envelope
 from verify.bounds.executor import Executor
 from verify.bounds.problem import (
@@ -72,6 +73,7 @@ __all__ = [
     "beta2",
     "compute_constants",
     "constant_problem",
+    "default_budget",
     "g_m",
     "g_m_paper",
     "k_c",
@@ -410,12 +412,23 @@ def l_g(
     return _compute("l_g", model, envelope, tol, budget, progress)
 
 
+def default_budget(model: RobotModel) -> int:
+    """Boxes per constant when the caller gives no budget: per engine.
+
+    :data:`verify.bounds.branch.GRAPH_BUDGET` for a model with a CasADi dynamics
+    graph (a URDF arm, whose six- to twelve-dimensional problems bound tens to
+    thousands of boxes a second), :data:`verify.bounds.branch.DEFAULT_BUDGET` for a
+    closed-form model (whose bundled cases reach ``tol`` well within it).
+    """
+    return GRAPH_BUDGET if model.dynamics is not None else DEFAULT_BUDGET
+
+
 def compute_constants(
     model: RobotModel,
     envelope: Envelope | None = None,
     names: Sequence[str] | None = None,
     tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
+    budget: int | None = None,
     progress: ProgressCallback | None = None,
     executor: Executor | None = None,
 ) -> dict[str, Bound]:
@@ -430,9 +443,10 @@ def compute_constants(
         Which of :data:`CONSTANT_NAMES` to compute (default all), in order.
     tol : float
         Relative gap ``(upper - lower) / |upper|`` to reach.
-    budget : int
+    budget : int, optional
         Boxes per constant after which its branch and bound stops (see
-        :func:`verify.bounds.problem.solve`).
+        :func:`verify.bounds.problem.solve`); default :func:`default_budget`
+        of the model.  A bound stopped by it says ``stopped_by == "budget"``.
     progress : callable, optional
         ``progress(name, fraction, gap)``, see
         :data:`verify.bounds.problem.ProgressCallback`.
@@ -466,6 +480,7 @@ def compute_constants(
         )
     if not tol > 0:
         raise ArgumentError("tol", f"must be positive, got {tol!r}")
+    budget = default_budget(model) if budget is None else budget
     if not budget > 0:
         raise ArgumentError("budget", f"must be positive, got {budget!r}")
     budget = int(budget)
