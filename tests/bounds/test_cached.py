@@ -226,3 +226,45 @@ def test_envelope_text_is_exact():
     )
     assert cached.envelope_text(a) != cached.envelope_text(b)
     assert cached.envelope_text(a)["parameters"]["m"] == ["1/3", "1/3"]
+
+
+def test_urdf_fingerprint_is_the_same_on_every_load_and_follows_the_dynamics(tmp_path):
+    from verify.model import load_model
+
+    first = cached.model_fingerprint(load_model("puma560-6"))
+    assert first is not None and first == cached.model_fingerprint(load_model("puma560-6"))
+    assert first != cached.model_fingerprint(load_model("ur5"))
+    # the same overlay on a URDF with one mass changed is another model
+    models = bundled_cases()["bouakrif-puma560-6"].parent
+    urdf = (models / "puma560.urdf").read_text()
+    assert '<mass value="4.8"/>' in urdf
+    (tmp_path / "puma560.urdf").write_text(
+        urdf.replace('<mass value="4.8"/>', '<mass value="4.9"/>')
+    )
+    (tmp_path / "puma560-6.toml").write_text((models / "puma560-6.toml").read_text())
+    changed = load_model(str(tmp_path / "puma560-6.toml"))
+    assert cached.model_fingerprint(changed) not in (None, first)
+
+
+def test_urdf_constants_are_cached_for_bounds_and_check(store, capsys, solver_calls):
+    """A URDF arm's constants (and its case's) are read back, numbers unchanged."""
+    runs = []
+    for expected in ("computed", "cache"):
+        solver_calls.clear()
+        assert (
+            main(["bounds", "puma560-6", "--only", "l_g,beta1", "--budget", "300", "--json"]) == 0
+        )
+        data = json.loads(capsys.readouterr().out)
+        assert {b["source"] for b in data["constants"].values()} == {expected}
+        assert bool(solver_calls) == (expected == "computed")
+        runs.append(numbers(data))
+    assert runs[0] == runs[1]
+    reports = []
+    for expected in ("computed", "cache"):
+        main(["check", "tayebi-thm2-panda", "--json", "--budget", "1"])
+        report = json.loads(capsys.readouterr().out)
+        # (the check still bounds the desired trajectory's range over time, uncached, to test
+        # that it stays in the case's joint box: a few boxes in one dimension)
+        assert {b["source"] for b in report["constants"].values()} == {expected}
+        reports.append(numbers(report))
+    assert reports[0] == reports[1]

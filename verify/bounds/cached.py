@@ -26,8 +26,14 @@ Plan
   is kept in memory (library callers and tests see no hidden state).
 * ``VERIFY_NO_CACHE=1`` or :func:`disable` (``--no-cache``) turns the disk
   off; in-session reuse stays, since it is the same computation.
-* Models with a CasADi dynamics graph (URDF) are not cached: their content
-  has no canonical text here to hash, so no key could be trusted.
+* Models with a CasADi dynamics graph (URDF) are keyed by their file's bytes,
+  the exact chain description the graph is built from (``sympy.srepr`` of
+  :class:`verify.model.chain.ChainModel`: bodies, joint frames, axes, armature,
+  gravity), the exact data inputs, and CasADi's serialisation of the ``M, C, G``
+  graph itself (the same bytes on every load, tested), with CasADi's version in
+  :func:`key`: so a graph altered in memory, or built by another CasADi, never
+  meets the entry of its file.  Hashing costs 20 ms for the six-joint PUMA, its
+  constants minutes.
 
 A bound read from disk carries ``source="cache"``, like its ``seconds`` a
 fact about this run, not about the constant (left out of
@@ -148,32 +154,43 @@ def envelope_text(envelope: Envelope) -> dict[str, object]:
 def model_fingerprint(model: RobotModel) -> str | None:
     """SHA-256 of the model's file bytes and of the M, C, G and declarations in use.
 
-    None for a model with a CasADi dynamics graph (not cached, see the module
-    docstring).  Computed once per model object.
+    For a model with a CasADi dynamics graph (URDF) the M, C, G in use are its
+    chain description and graph (see the module docstring).  Computed once per
+    model object.
     """
     if model in _fingerprints:
         return _fingerprints[model]
-    value = None
+    digest = hashlib.sha256()
+    if model.path is not None and model.path.is_file():
+        digest.update(hashlib.sha256(model.path.read_bytes()).digest())
+    common = (model.form, model.c_origin, repr(model.joints), repr(model.parameters))
     if model.dynamics is None:
-        digest = hashlib.sha256()
-        if model.path is not None and model.path.is_file():
-            digest.update(hashlib.sha256(model.path.read_bytes()).digest())
-        for part in (
-            model.form,
-            model.c_origin,
-            repr(model.joints),
-            repr(model.parameters),
-            repr(model.q),
-            repr(model.qd),
-            sp.srepr(model.M),
-            sp.srepr(model.C),
-            sp.srepr(model.G),
-        ):
-            digest.update(part.encode())
-            digest.update(b"\0")
-        value = digest.hexdigest()
+        content = (sp.srepr(model.M), sp.srepr(model.C), sp.srepr(model.G))
+    else:
+        content = _graph_content(model.dynamics)
+    for part in (*common, repr(model.q), repr(model.qd), *content):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    value = digest.hexdigest()
     _fingerprints[model] = value
     return value
+
+
+def _graph_content(dynamics: Any) -> tuple[str, ...]:
+    """The texts a CasADi dynamics graph is determined by (see the module docstring)."""
+    import casadi as ca
+
+    graph = ca.Function(
+        "mcg",
+        [dynamics.q, dynamics.qd, dynamics.p, dynamics.data],
+        [dynamics.M, dynamics.C, dynamics.G],
+    )
+    return (
+        "casadi " + ca.__version__,
+        sp.srepr(dynamics.chain),
+        sp.srepr(tuple(dynamics.data_values)),
+        hashlib.sha256(graph.serialize().encode()).hexdigest(),
+    )
 
 
 def key(parts: Mapping[str, Any]) -> str:

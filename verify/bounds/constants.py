@@ -458,11 +458,10 @@ def compute_constants(
     Returns
     -------
     dict of str to Bound
-        For a model with a CasADi dynamics graph (URDF), computed on the
-        graph's tapes (:mod:`verify.bounds.graph_problems`) and never cached.
-        Otherwise each read from the constants cache when an entry of the same inputs
+        Each read from the constants cache when an entry of the same inputs
         exists (``source == "cache"``), else computed and kept there
-        (:mod:`verify.bounds.cached`).
+        (:mod:`verify.bounds.cached`).  For a model with a CasADi dynamics graph
+        (URDF) computed on the graph's tapes (:mod:`verify.bounds.graph_problems`).
 
     Raises
     ------
@@ -485,9 +484,18 @@ def compute_constants(
         raise ArgumentError("budget", f"must be positive, got {budget!r}")
     budget = int(budget)
     envelope = Envelope.from_model(model) if envelope is None else envelope
-    if model.dynamics is not None:
-        return graph_constants(model, envelope, names, tol, budget, progress, executor)
-    return {name: _kept(name, model, envelope, tol, budget, progress, executor) for name in names}
+    if model.dynamics is None:
+        return {
+            name: _kept(name, model, envelope, tol, budget, progress, executor) for name in names
+        }
+    parts = model_parts(model, envelope, tol, budget)
+    solver = _GraphSolver(model, envelope, tol, budget, progress, executor)
+    found = {}
+    for name in names:
+        step = {**parts, "step": name, "engine": "graph"}
+        bounds, _ = cached.cached_steps(step, lambda name=name: ({name: solver(name)}, []))
+        found[name] = bounds[name]
+    return found
 
 
 def graph_constants(
@@ -506,15 +514,23 @@ def graph_constants(
     (:func:`verify.bounds.graph_problems.dynamics_graph`), which the tests use
     to hold the two engines against each other.
     """
-    from verify.bounds import graph_problems
+    solver = _GraphSolver(model, envelope, tol, budget, progress, executor)
+    return {name: solver(name) for name in names}
 
-    start = time.perf_counter()
-    setup = graph_problems.GraphSetup(model, envelope)
-    found = {}
-    for name in names:
-        began = start if not found else time.perf_counter()
-        problem = graph_problems.constant_problem(name, setup)
-        found[name] = solve(
-            problem, tol=tol, budget=budget, progress=progress, started=began, executor=executor
-        )
-    return found
+
+class _GraphSolver:
+    """Solves constants on one graph setup, built at the first constant not in the cache."""
+
+    def __init__(self, model, envelope, tol, budget, progress, executor) -> None:
+        self.model, self.envelope = model, envelope
+        self.work = {"tol": tol, "budget": budget, "progress": progress, "executor": executor}
+        self.setup = None
+
+    def __call__(self, name: str) -> Bound:
+        from verify.bounds import graph_problems
+
+        start = time.perf_counter()  # the first constant's seconds include the setup
+        if self.setup is None:
+            self.setup = graph_problems.GraphSetup(self.model, self.envelope)
+        problem = graph_problems.constant_problem(name, self.setup)
+        return solve(problem, started=start, **self.work)
