@@ -177,3 +177,24 @@ def test_cli_workers_json_equals_serial(cluster, capsys):
     serial = capsys.readouterr().out
     assert cli.main([*args, "--scheduler", address]) == 0
     assert capsys.readouterr().out == serial
+
+
+def test_urdf_constants_as_tasks_and_as_batches_are_those_of_serial(cluster):
+    """Several constants of a URDF arm run as one task each, one alone in shared batches."""
+    from verify.model import load_model
+
+    model = load_model("puma560-6")
+    names = ["g_m", "l_g", "beta1", "g_m_paper"]  # g_m_paper's witness names an entry
+    serial = compute_constants(model, None, names, budget=600)
+    seen = []
+    tasks = compute_constants(
+        model, None, names, budget=600, executor=cluster, progress=lambda *a: seen.append(a)
+    )
+    batches = compute_constants(model, None, ["g_m"], budget=600, executor=cluster)
+
+    def text(bounds):
+        return json.dumps({k: b.to_json(timings=False) for k, b in bounds.items()})
+
+    assert list(tasks) == names and text(tasks) == text(serial)
+    assert [a[0] for a in seen] == names and all(a[1] == 1.0 for a in seen)
+    assert text(batches) == text({"g_m": serial["g_m"]})

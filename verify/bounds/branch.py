@@ -42,7 +42,16 @@ two workers share a step of 1024 boxes (the same brackets, tested).  Measured
 on puma560-6's l_m and beta2 at 3,000 boxes: 1.11x faster on 2 workers than
 serially, against 1.03x with batches of 1024 and 0.65x with batches of 128
 (a batch has a fixed cost of thousands of NumPy calls, whatever its size);
-the steps of the frontier, not the workers, bound the speed-up.
+the steps of the frontier, not the workers, bound the speed-up.  So several
+constants of a URDF model on several workers run as one task each instead
+(:func:`verify.bounds.constants.compute_constants`): all six of puma560-6 at
+a budget of 1,000 boxes, in one run at load 12 on 2 cores, serial 67.1 s,
+2 workers sharing step batches 93.7 s (0.72x), constants as tasks 58.1 s
+(1.16x; k_c alone is 35.7 s of the serial 67.1 s, so the makespan cannot
+beat 1.88x), byte-identical JSON.  Profiled at 3,000 boxes (same load), a
+512-box batch costs the worker 0.85-0.95 CPU s against 0.70 s in the main
+process, its transfer and scheduling under 0.15 s: on a machine loaded past
+its cores the workers' wall time, not serialisation, is what is lost.
 
 Determinism
 -----------

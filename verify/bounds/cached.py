@@ -48,7 +48,7 @@ import hashlib
 import json
 import os
 import weakref
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
@@ -62,6 +62,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SCHEMA",
+    "cached_many",
     "cached_steps",
     "disable",
     "disk_enabled",
@@ -247,16 +248,34 @@ def cached_steps(parts: Mapping[str, Any] | None, compute: Callable[[], Payload]
     compute : callable
         Returns the step's bounds by name and its statements.
     """
-    if parts is None:
-        return compute()
-    name = key(parts)
-    if _memory is not None and name in _memory:
-        return _memory[name]
-    payload = _read(name) if disk_enabled() else None
-    if payload is None:
-        payload = compute()
-        if disk_enabled():
-            _write(name, payload)
-    if _memory is not None:
-        _memory[name] = payload
-    return payload
+    return cached_many([parts], lambda missing: [compute() for _ in missing])[0]
+
+
+def cached_many(
+    parts: Sequence[Mapping[str, Any] | None],
+    compute: Callable[[list[int]], list[Payload]],
+) -> list[Payload]:
+    """The payloads of several steps, those not kept computed together by ``compute``.
+
+    ``compute(missing)`` gets the positions of the steps found neither in memory
+    nor on disk (in order) and returns their payloads in that order, so that
+    independent steps can be computed at once (on several workers).
+    """
+    names = [None if p is None else key(p) for p in parts]
+    found: list[Payload | None] = []
+    for name in names:
+        payload = None
+        if name is not None and _memory is not None:
+            payload = _memory.get(name)
+        if name is not None and payload is None and disk_enabled():
+            payload = _read(name)
+        found.append(payload)
+    missing = [i for i, payload in enumerate(found) if payload is None]
+    for i, payload in zip(missing, compute(missing) if missing else [], strict=True):
+        found[i] = payload
+        if names[i] is not None and disk_enabled():
+            _write(names[i], payload)
+    for name, payload in zip(names, found, strict=True):
+        if name is not None and _memory is not None:
+            _memory[name] = payload
+    return found

@@ -36,6 +36,7 @@ cancels to 0 and ``sqrt(q)**2`` simplifies to ``q``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Sequence
 from fractions import Fraction
@@ -490,12 +491,14 @@ def compute_constants(
         }
     parts = model_parts(model, envelope, tol, budget)
     solver = _GraphSolver(model, envelope, tol, budget, progress, executor)
-    found = {}
-    for name in names:
-        step = {**parts, "step": name, "engine": "graph"}
-        bounds, _ = cached.cached_steps(step, lambda name=name: ({name: solver(name)}, []))
-        found[name] = bounds[name]
-    return found
+    steps = [{**parts, "step": name, "engine": "graph"} for name in names]
+
+    def compute(missing: list[int]) -> list[cached.Payload]:
+        todo = [names[i] for i in missing]
+        return [({n: b}, []) for n, b in zip(todo, solver.many(todo), strict=True)]
+
+    payloads = cached.cached_many(steps, compute)
+    return {name: payload[0][name] for name, payload in zip(names, payloads, strict=True)}
 
 
 def graph_constants(
@@ -515,22 +518,72 @@ def graph_constants(
     to hold the two engines against each other.
     """
     solver = _GraphSolver(model, envelope, tol, budget, progress, executor)
-    return {name: solver(name) for name in names}
+    return dict(zip(names, solver.many(list(names)), strict=True))
 
 
 class _GraphSolver:
-    """Solves constants on one graph setup, built at the first constant not in the cache."""
+    """Solves constants on one graph setup, built at the first constant not in the cache.
+
+    On an executor of several workers the constants are independent tasks, each
+    a serial branch and bound on one worker, handed out most variables first (a
+    worker takes the next when it is free), instead of sharing each step's
+    batches: a step's batches wait for the slowest and for the main process's
+    frontier work between steps, a whole constant does not.  Which worker runs
+    a constant changes nothing in its bound (batches are independent of their
+    size, :mod:`verify.bounds.branch`); the progress of a constant computed as
+    a task is reported when it finishes.
+    """
 
     def __init__(self, model, envelope, tol, budget, progress, executor) -> None:
-        self.model, self.envelope = model, envelope
-        self.work = {"tol": tol, "budget": budget, "progress": progress, "executor": executor}
+        self.model, self.envelope, self.progress = model, envelope, progress
+        self.tol, self.budget, self.executor = tol, budget, executor
         self.setup = None
 
-    def __call__(self, name: str) -> Bound:
+    def _problem(self, name: str) -> Problem:
         from verify.bounds import graph_problems
 
-        start = time.perf_counter()  # the first constant's seconds include the setup
         if self.setup is None:
             self.setup = graph_problems.GraphSetup(self.model, self.envelope)
-        problem = graph_problems.constant_problem(name, self.setup)
-        return solve(problem, started=start, **self.work)
+        return graph_problems.constant_problem(name, self.setup)
+
+    def many(self, names: list[str]) -> list[Bound]:
+        """The bounds of ``names``, in order."""
+        workers = getattr(self.executor, "workers", 1) if self.executor is not None else 1
+        if len(names) < 2 or workers < 2:
+            found = []
+            for name in names:
+                start = time.perf_counter()  # the first constant's seconds include the setup
+                found.append(
+                    solve(
+                        self._problem(name),
+                        tol=self.tol,
+                        budget=self.budget,
+                        progress=self.progress,
+                        started=start,
+                        executor=self.executor,
+                    )
+                )
+            return found
+        problems = [self._problem(name) for name in names]
+        order = sorted(range(len(names)), key=lambda i: (-len(problems[i].lo), i))
+        task = functools.partial(_solve_task, self.tol, self.budget)
+        # a witness map is a closure on the graph (CasADi SX does not pickle): the task names
+        # the maximising point by its variables, exactly (floats), and it is mapped here
+        bare = [dataclasses.replace(problems[i], witness=None) for i in order]
+        results = self.executor.map(task, bare)
+        found: list[Bound | None] = [None] * len(names)
+        for i, bound in zip(order, results, strict=True):
+            witness = problems[i].witness
+            if witness is not None:
+                point = np.array(list(bound.witness.values()), dtype=float)
+                bound = dataclasses.replace(bound, witness=witness(point))
+            found[i] = bound
+        if self.progress is not None:
+            for bound in found:
+                self.progress(bound.name, 1.0, bound.gap)
+        return found
+
+
+def _solve_task(tol: float, budget: int, problem: Problem) -> Bound:
+    """One constant's branch and bound, serially (a task on a worker)."""
+    return solve(problem, tol=tol, budget=budget)
