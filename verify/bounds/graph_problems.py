@@ -519,9 +519,22 @@ def _beta2(setup: GraphSetup) -> Problem:
     return _eigen(setup, "beta2", _symmetric_part(setup), largest=True)
 
 
+def _relaxed(setup: GraphSetup, problem: Problem, parts: list[tuple[int, ca.SX]]) -> Problem:
+    """``problem`` with the relaxation over q alone of :data:`RELAXATION` (module docstring)."""
+    if problem.objective is None or len(parts) < 2:
+        return problem
+    gram = sum((a.T @ a for _, a in parts), ca.SX.zeros(setup.n, setup.n))
+    base = _eigen(setup, problem.name, gram, largest=True)
+    relaxation = dataclasses.replace(
+        base, method="sqrt(lambda_max(sum_j A_j^T A_j))", transform="sqrt"
+    )
+    return dataclasses.replace(problem, relaxation=relaxation)
+
+
 def _l_m(setup: GraphSetup) -> Problem:
     parts = setup.derivatives(setup.M, setup.graph.q)
-    return _unit_combination(setup, "l_m", parts, _symmetric(setup), "u")
+    problem = _unit_combination(setup, "l_m", parts, _symmetric(setup), "u")
+    return _relaxed(setup, problem, parts)
 
 
 def _linear_in_velocities(model: RobotModel) -> bool:
@@ -537,7 +550,7 @@ def _k_c(setup: GraphSetup) -> Problem:
     if not _linear_in_velocities(setup.model):
         raise ComputationError("C is not shown to be linear in the joint velocities")
     parts = setup.derivatives(setup.C, setup.graph.qd)
-    return _unit_combination(setup, "k_c", parts, False, "v")
+    return _relaxed(setup, _unit_combination(setup, "k_c", parts, False, "v"), parts)
 
 
 def _jacobian(setup: GraphSetup) -> ca.SX:

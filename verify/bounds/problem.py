@@ -147,6 +147,10 @@ class Problem:
     cap : float
         A certified upper bound of the supremum known from the structure of
         the problem (e.g. ``-min armature`` for ``-lambda_min(M)``).
+    relaxation : Problem, optional
+        A problem whose constant is at least this one's, in fewer variables:
+        :func:`solve` gives it half the budget first and caps this problem's
+        boxes by its certified upper end (identity or sqrt transforms only).
     """
 
     name: str
@@ -163,6 +167,7 @@ class Problem:
     guard_box: Box = field(default_factory=dict)
     search: bool = True
     cap: float = math.inf
+    relaxation: Problem | None = None
 
     def tolerance(self, tol: float) -> float:
         """Tolerance for the supremum that gives relative gap ``tol`` on the constant."""
@@ -245,16 +250,20 @@ def solve(
         def report(fraction: float, gap: float) -> None:
             progress(problem.name, fraction, gap)
 
+    cap, relaxed, note = problem.cap, 0, ""
+    if problem.relaxation is not None and budget >= 2:
+        cap, relaxed, note = _relaxed_cap(problem, tol, budget // 2, executor)
     m = maximize(
         problem.objective,
         problem.lo,
         problem.hi,
         tol=problem.tolerance(tol),
-        budget=budget,
+        # the other half of the budget, or what the relaxation's last step left of it
+        budget=max(budget - relaxed, budget - budget // 2),
         progress=report,
         executor=executor,
         search=problem.search,
-        cap=problem.cap,
+        cap=cap,
     )
     lower, upper, estimate = problem.bracket(m)
     witness = (problem.witness or problem.point_witness)(m.point)
@@ -270,13 +279,39 @@ def solve(
         lower=lower,
         upper=upper,
         witness=witness,
-        method=f"{problem.method}; {m.boxes} boxes, {m.iterations} steps",
+        method=f"{problem.method}; {m.boxes} boxes, {m.iterations} steps{note}",
         seconds=time.perf_counter() - start,
         stopped_by=m.stopped_by,
-        boxes=m.boxes + guard_boxes,
+        boxes=m.boxes + relaxed + guard_boxes,
         reason=reason,
     )
     return _undefined(bound, problem, undefined_at, start, guard_boxes >= budget)
+
+
+def _relaxed_cap(
+    problem: Problem, tol: float, budget: int, executor: Executor | None
+) -> tuple[float, int, str]:
+    """The cap on ``problem``'s supremum from its relaxation, the boxes spent, a note."""
+    relaxation = problem.relaxation
+    r = maximize(
+        relaxation.objective,
+        relaxation.lo,
+        relaxation.hi,
+        tol=relaxation.tolerance(tol),
+        budget=budget,
+        executor=executor,
+        search=relaxation.search,
+        cap=relaxation.cap,
+    )
+    top = relaxation.bracket(r)[1]
+    if problem.transform == "identity":
+        cap = top
+    elif problem.transform == "sqrt":
+        cap = float(ia.up(top * top)) if math.isfinite(top) else math.inf
+    else:
+        raise ValueError(f"no relaxation cap for the transform {problem.transform!r}")
+    note = f"; capped by {relaxation.method} <= {top:.6g} ({r.boxes} boxes)"
+    return min(problem.cap, cap), r.boxes, note
 
 
 def _where(problem: Problem, point: np.ndarray | None) -> str:
