@@ -48,10 +48,14 @@ constants of a URDF model on several workers run as one task each instead
 a budget of 1,000 boxes, in one run at load 12 on 2 cores, serial 67.1 s,
 2 workers sharing step batches 93.7 s (0.72x), constants as tasks 58.1 s
 (1.16x; k_c alone is 35.7 s of the serial 67.1 s, so the makespan cannot
-beat 1.88x), byte-identical JSON.  Profiled at 3,000 boxes (same load), a
-512-box batch costs the worker 0.85-0.95 CPU s against 0.70 s in the main
-process, its transfer and scheduling under 0.15 s: on a machine loaded past
-its cores the workers' wall time, not serialisation, is what is lost.
+beat 1.88x), byte-identical JSON; with the relaxation of l_m and k_c
+(:mod:`verify.bounds.graph_problems`), at load 3: serial 29.2 s, shared
+batches 34.7 s (0.84x), tasks 28.0 s (1.04x), k_c 14.8 s of the serial:
+the tasks do not yet reach their makespan bound (not profiled further).
+Profiled at 3,000 boxes (load 12), a 512-box batch costs the worker
+0.85-0.95 CPU s against 0.70 s in the main process, its transfer and
+scheduling under 0.15 s: on a machine loaded past its cores the workers'
+wall time, not serialisation, is what is lost.
 
 Determinism
 -----------
