@@ -32,12 +32,14 @@ Layers, bottom up:
     where independent pieces run: serially, or on a Dask cluster.
 """
 
+from verify.bounds.branch import GRAPH_BUDGET
 from verify.bounds.constants import (
     CONSTANT_NAMES,
     beta1,
     beta2,
     compute_constants,
     constant_problem,
+    default_budget,
     g_m,
     g_m_paper,
     k_c,
@@ -63,6 +65,7 @@ __all__ = [
     "CONSTANT_NAMES",
     "DEFAULT_BUDGET",
     "DEFAULT_VELOCITY",
+    "GRAPH_BUDGET",
     "Bound",
     "DaskExecutor",
     "Envelope",
@@ -75,6 +78,7 @@ __all__ = [
     "compute_constants",
     "constant_problem",
     "coulomb_viscous",
+    "default_budget",
     "g_m",
     "g_m_paper",
     "k_c",

@@ -42,7 +42,20 @@ two workers share a step of 1024 boxes (the same brackets, tested).  Measured
 on puma560-6's l_m and beta2 at 3,000 boxes: 1.11x faster on 2 workers than
 serially, against 1.03x with batches of 1024 and 0.65x with batches of 128
 (a batch has a fixed cost of thousands of NumPy calls, whatever its size);
-the steps of the frontier, not the workers, bound the speed-up.
+the steps of the frontier, not the workers, bound the speed-up.  So several
+constants of a URDF model on several workers run as one task each instead
+(:func:`verify.bounds.constants.compute_constants`): all six of puma560-6 at
+a budget of 1,000 boxes, in one run at load 12 on 2 cores, serial 67.1 s,
+2 workers sharing step batches 93.7 s (0.72x), constants as tasks 58.1 s
+(1.16x; k_c alone is 35.7 s of the serial 67.1 s, so the makespan cannot
+beat 1.88x), byte-identical JSON; with the relaxation of l_m and k_c
+(:mod:`verify.bounds.graph_problems`), at load 3: serial 29.2 s, shared
+batches 34.7 s (0.84x), tasks 28.0 s (1.04x), k_c 14.8 s of the serial:
+the tasks do not yet reach their makespan bound (not profiled further).
+Profiled at 3,000 boxes (load 12), a 512-box batch costs the worker
+0.85-0.95 CPU s against 0.70 s in the main process, its transfer and
+scheduling under 0.15 s: on a machine loaded past its cores the workers'
+wall time, not serialisation, is what is lost.
 
 Determinism
 -----------
@@ -87,6 +100,7 @@ if TYPE_CHECKING:
 __all__ = [
     "BATCH_BOXES",
     "DEFAULT_BUDGET",
+    "GRAPH_BUDGET",
     "Maximum",
     "evaluate_batch",
     "maximize",
@@ -100,7 +114,22 @@ varying with the number of workers)."""
 DEFAULT_BUDGET = 400_000
 """Boxes per constant.  The bundled cases reach ``tol = 1e-3`` with at most 194 246
 boxes (sadegh-scara's beta1; see ``benchmarks/bench_bounds.py``), about 5 s on the
-2-core reference machine."""
+2-core reference machine.  Models with a CasADi graph (URDF arms) default to
+:data:`GRAPH_BUDGET` instead (:func:`verify.bounds.constants.default_budget`)."""
+
+GRAPH_BUDGET = 4_096
+"""Default boxes per constant for a model with a CasADi dynamics graph (a URDF arm).
+
+Chosen from measured throughput, so that ``verify bounds`` and ``verify check`` of a
+bundled six- or seven-joint arm finish in minutes by default: on the six-joint PUMA
+(load 4 on 2 cores) l_m bounds 124 boxes/s and k_c 57 boxes/s (their tapes carry the
+derivatives of M), the other constants over 1,000 boxes/s; at this budget (a step may
+overshoot it by up to 4,096 children) k_c stops after at most about 8,000 boxes, two
+minutes, and every constant of the arm takes about four.  The six-dimensional
+eigenvalue and norm problems of these arms do not reach ``tol`` at such budgets (l_m,
+k_c, beta2 of the PUMA stay at relative gaps above 0.1), so their bounds say
+``stopped_by = "budget"``; ``--budget`` raises it.  It counts boxes, never seconds, so
+the bounds do not depend on the machine or its load."""
 
 _TINY = float(np.finfo(float).tiny)
 _START_BOXES = 256

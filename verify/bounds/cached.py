@@ -26,8 +26,14 @@ Plan
   is kept in memory (library callers and tests see no hidden state).
 * ``VERIFY_NO_CACHE=1`` or :func:`disable` (``--no-cache``) turns the disk
   off; in-session reuse stays, since it is the same computation.
-* Models with a CasADi dynamics graph (URDF) are not cached: their content
-  has no canonical text here to hash, so no key could be trusted.
+* Models with a CasADi dynamics graph (URDF) are keyed by their file's bytes,
+  the exact chain description the graph is built from (``sympy.srepr`` of
+  :class:`verify.model.chain.ChainModel`: bodies, joint frames, axes, armature,
+  gravity), the exact data inputs, and CasADi's serialisation of the ``M, C, G``
+  graph itself (the same bytes on every load, tested), with CasADi's version in
+  :func:`key`: so a graph altered in memory, or built by another CasADi, never
+  meets the entry of its file.  Hashing costs 20 ms for the six-joint PUMA, its
+  constants minutes.
 
 A bound read from disk carries ``source="cache"``, like its ``seconds`` a
 fact about this run, not about the constant (left out of
@@ -42,7 +48,7 @@ import hashlib
 import json
 import os
 import weakref
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
@@ -56,6 +62,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SCHEMA",
+    "cached_many",
     "cached_steps",
     "disable",
     "disk_enabled",
@@ -148,32 +155,43 @@ def envelope_text(envelope: Envelope) -> dict[str, object]:
 def model_fingerprint(model: RobotModel) -> str | None:
     """SHA-256 of the model's file bytes and of the M, C, G and declarations in use.
 
-    None for a model with a CasADi dynamics graph (not cached, see the module
-    docstring).  Computed once per model object.
+    For a model with a CasADi dynamics graph (URDF) the M, C, G in use are its
+    chain description and graph (see the module docstring).  Computed once per
+    model object.
     """
     if model in _fingerprints:
         return _fingerprints[model]
-    value = None
+    digest = hashlib.sha256()
+    if model.path is not None and model.path.is_file():
+        digest.update(hashlib.sha256(model.path.read_bytes()).digest())
+    common = (model.form, model.c_origin, repr(model.joints), repr(model.parameters))
     if model.dynamics is None:
-        digest = hashlib.sha256()
-        if model.path is not None and model.path.is_file():
-            digest.update(hashlib.sha256(model.path.read_bytes()).digest())
-        for part in (
-            model.form,
-            model.c_origin,
-            repr(model.joints),
-            repr(model.parameters),
-            repr(model.q),
-            repr(model.qd),
-            sp.srepr(model.M),
-            sp.srepr(model.C),
-            sp.srepr(model.G),
-        ):
-            digest.update(part.encode())
-            digest.update(b"\0")
-        value = digest.hexdigest()
+        content = (sp.srepr(model.M), sp.srepr(model.C), sp.srepr(model.G))
+    else:
+        content = _graph_content(model.dynamics)
+    for part in (*common, repr(model.q), repr(model.qd), *content):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    value = digest.hexdigest()
     _fingerprints[model] = value
     return value
+
+
+def _graph_content(dynamics: Any) -> tuple[str, ...]:
+    """The texts a CasADi dynamics graph is determined by (see the module docstring)."""
+    import casadi as ca
+
+    graph = ca.Function(
+        "mcg",
+        [dynamics.q, dynamics.qd, dynamics.p, dynamics.data],
+        [dynamics.M, dynamics.C, dynamics.G],
+    )
+    return (
+        "casadi " + ca.__version__,
+        sp.srepr(dynamics.chain),
+        sp.srepr(tuple(dynamics.data_values)),
+        hashlib.sha256(graph.serialize().encode()).hexdigest(),
+    )
 
 
 def key(parts: Mapping[str, Any]) -> str:
@@ -230,16 +248,34 @@ def cached_steps(parts: Mapping[str, Any] | None, compute: Callable[[], Payload]
     compute : callable
         Returns the step's bounds by name and its statements.
     """
-    if parts is None:
-        return compute()
-    name = key(parts)
-    if _memory is not None and name in _memory:
-        return _memory[name]
-    payload = _read(name) if disk_enabled() else None
-    if payload is None:
-        payload = compute()
-        if disk_enabled():
-            _write(name, payload)
-    if _memory is not None:
-        _memory[name] = payload
-    return payload
+    return cached_many([parts], lambda missing: [compute() for _ in missing])[0]
+
+
+def cached_many(
+    parts: Sequence[Mapping[str, Any] | None],
+    compute: Callable[[list[int]], list[Payload]],
+) -> list[Payload]:
+    """The payloads of several steps, those not kept computed together by ``compute``.
+
+    ``compute(missing)`` gets the positions of the steps found neither in memory
+    nor on disk (in order) and returns their payloads in that order, so that
+    independent steps can be computed at once (on several workers).
+    """
+    names = [None if p is None else key(p) for p in parts]
+    found: list[Payload | None] = []
+    for name in names:
+        payload = None
+        if name is not None and _memory is not None:
+            payload = _memory.get(name)
+        if name is not None and payload is None and disk_enabled():
+            payload = _read(name)
+        found.append(payload)
+    missing = [i for i, payload in enumerate(found) if payload is None]
+    for i, payload in zip(missing, compute(missing) if missing else [], strict=True):
+        found[i] = payload
+        if names[i] is not None and disk_enabled():
+            _write(names[i], payload)
+    for name, payload in zip(names, found, strict=True):
+        if name is not None and _memory is not None:
+            _memory[name] = payload
+    return found

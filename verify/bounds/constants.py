@@ -36,6 +36,7 @@ cancels to 0 and ``sqrt(q)**2`` simplifies to ``q``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Sequence
 from fractions import Fraction
@@ -46,6 +47,7 @@ import sympy as sp
 
 from verify.bounds import cached
 from verify.bounds import interval as ia
+from verify.bounds.branch import GRAPH_BUDGET
 from verify.bounds.envelope import Envelope
 from verify.bounds.executor import Executor
 from verify.bounds.problem import (
@@ -72,6 +74,7 @@ __all__ = [
     "beta2",
     "compute_constants",
     "constant_problem",
+    "default_budget",
     "g_m",
     "g_m_paper",
     "k_c",
@@ -410,12 +413,23 @@ def l_g(
     return _compute("l_g", model, envelope, tol, budget, progress)
 
 
+def default_budget(model: RobotModel) -> int:
+    """Boxes per constant when the caller gives no budget: per engine.
+
+    :data:`verify.bounds.branch.GRAPH_BUDGET` for a model with a CasADi dynamics
+    graph (a URDF arm, whose six- to twelve-dimensional problems bound tens to
+    thousands of boxes a second), :data:`verify.bounds.branch.DEFAULT_BUDGET` for a
+    closed-form model (whose bundled cases reach ``tol`` well within it).
+    """
+    return GRAPH_BUDGET if model.dynamics is not None else DEFAULT_BUDGET
+
+
 def compute_constants(
     model: RobotModel,
     envelope: Envelope | None = None,
     names: Sequence[str] | None = None,
     tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
+    budget: int | None = None,
     progress: ProgressCallback | None = None,
     executor: Executor | None = None,
 ) -> dict[str, Bound]:
@@ -430,9 +444,10 @@ def compute_constants(
         Which of :data:`CONSTANT_NAMES` to compute (default all), in order.
     tol : float
         Relative gap ``(upper - lower) / |upper|`` to reach.
-    budget : int
+    budget : int, optional
         Boxes per constant after which its branch and bound stops (see
-        :func:`verify.bounds.problem.solve`).
+        :func:`verify.bounds.problem.solve`); default :func:`default_budget`
+        of the model.  A bound stopped by it says ``stopped_by == "budget"``.
     progress : callable, optional
         ``progress(name, fraction, gap)``, see
         :data:`verify.bounds.problem.ProgressCallback`.
@@ -444,11 +459,10 @@ def compute_constants(
     Returns
     -------
     dict of str to Bound
-        For a model with a CasADi dynamics graph (URDF), computed on the
-        graph's tapes (:mod:`verify.bounds.graph_problems`) and never cached.
-        Otherwise each read from the constants cache when an entry of the same inputs
+        Each read from the constants cache when an entry of the same inputs
         exists (``source == "cache"``), else computed and kept there
-        (:mod:`verify.bounds.cached`).
+        (:mod:`verify.bounds.cached`).  For a model with a CasADi dynamics graph
+        (URDF) computed on the graph's tapes (:mod:`verify.bounds.graph_problems`).
 
     Raises
     ------
@@ -466,13 +480,25 @@ def compute_constants(
         )
     if not tol > 0:
         raise ArgumentError("tol", f"must be positive, got {tol!r}")
+    budget = default_budget(model) if budget is None else budget
     if not budget > 0:
         raise ArgumentError("budget", f"must be positive, got {budget!r}")
     budget = int(budget)
     envelope = Envelope.from_model(model) if envelope is None else envelope
-    if model.dynamics is not None:
-        return graph_constants(model, envelope, names, tol, budget, progress, executor)
-    return {name: _kept(name, model, envelope, tol, budget, progress, executor) for name in names}
+    if model.dynamics is None:
+        return {
+            name: _kept(name, model, envelope, tol, budget, progress, executor) for name in names
+        }
+    parts = model_parts(model, envelope, tol, budget)
+    solver = _GraphSolver(model, envelope, tol, budget, progress, executor)
+    steps = [{**parts, "step": name, "engine": "graph"} for name in names]
+
+    def compute(missing: list[int]) -> list[cached.Payload]:
+        todo = [names[i] for i in missing]
+        return [({n: b}, []) for n, b in zip(todo, solver.many(todo), strict=True)]
+
+    payloads = cached.cached_many(steps, compute)
+    return {name: payload[0][name] for name, payload in zip(names, payloads, strict=True)}
 
 
 def graph_constants(
@@ -491,15 +517,73 @@ def graph_constants(
     (:func:`verify.bounds.graph_problems.dynamics_graph`), which the tests use
     to hold the two engines against each other.
     """
-    from verify.bounds import graph_problems
+    solver = _GraphSolver(model, envelope, tol, budget, progress, executor)
+    return dict(zip(names, solver.many(list(names)), strict=True))
 
-    start = time.perf_counter()
-    setup = graph_problems.GraphSetup(model, envelope)
-    found = {}
-    for name in names:
-        began = start if not found else time.perf_counter()
-        problem = graph_problems.constant_problem(name, setup)
-        found[name] = solve(
-            problem, tol=tol, budget=budget, progress=progress, started=began, executor=executor
-        )
-    return found
+
+class _GraphSolver:
+    """Solves constants on one graph setup, built at the first constant not in the cache.
+
+    On an executor of several workers the constants are independent tasks, each
+    a serial branch and bound on one worker, handed out most variables first (a
+    worker takes the next when it is free), instead of sharing each step's
+    batches: a step's batches wait for the slowest and for the main process's
+    frontier work between steps, a whole constant does not.  Which worker runs
+    a constant changes nothing in its bound (batches are independent of their
+    size, :mod:`verify.bounds.branch`); the progress of a constant computed as
+    a task is reported when it finishes.
+    """
+
+    def __init__(self, model, envelope, tol, budget, progress, executor) -> None:
+        self.model, self.envelope, self.progress = model, envelope, progress
+        self.tol, self.budget, self.executor = tol, budget, executor
+        self.setup = None
+
+    def _problem(self, name: str) -> Problem:
+        from verify.bounds import graph_problems
+
+        if self.setup is None:
+            self.setup = graph_problems.GraphSetup(self.model, self.envelope)
+        return graph_problems.constant_problem(name, self.setup)
+
+    def many(self, names: list[str]) -> list[Bound]:
+        """The bounds of ``names``, in order."""
+        workers = getattr(self.executor, "workers", 1) if self.executor is not None else 1
+        if len(names) < 2 or workers < 2:
+            found = []
+            for name in names:
+                start = time.perf_counter()  # the first constant's seconds include the setup
+                found.append(
+                    solve(
+                        self._problem(name),
+                        tol=self.tol,
+                        budget=self.budget,
+                        progress=self.progress,
+                        started=start,
+                        executor=self.executor,
+                    )
+                )
+            return found
+        problems = [self._problem(name) for name in names]
+        order = sorted(range(len(names)), key=lambda i: (-len(problems[i].lo), i))
+        task = functools.partial(_solve_task, self.tol, self.budget)
+        # a witness map is a closure on the graph (CasADi SX does not pickle): the task names
+        # the maximising point by its variables, exactly (floats), and it is mapped here
+        bare = [dataclasses.replace(problems[i], witness=None) for i in order]
+        results = self.executor.map(task, bare)
+        found: list[Bound | None] = [None] * len(names)
+        for i, bound in zip(order, results, strict=True):
+            witness = problems[i].witness
+            if witness is not None:
+                point = np.array(list(bound.witness.values()), dtype=float)
+                bound = dataclasses.replace(bound, witness=witness(point))
+            found[i] = bound
+        if self.progress is not None:
+            for bound in found:
+                self.progress(bound.name, 1.0, bound.gap)
+        return found
+
+
+def _solve_task(tol: float, budget: int, problem: Problem) -> Bound:
+    """One constant's branch and bound, serially (a task on a worker)."""
+    return solve(problem, tol=tol, budget=budget)
