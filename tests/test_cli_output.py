@@ -15,8 +15,8 @@ from verify.cli import CONDITION_HEADER, condition_rows, main
 @pytest.fixture(scope="module", params=sorted(bundled_cases()))
 def checked(request):
     case = load_case(request.param)
-    # the URDF arms' l_m and k_c take hours at the default budget (README); the table's
-    # arithmetic is what is tested here, so they run at 2,000 boxes
+    # the URDF arms' l_m and k_c take minutes at their default budget of 4,096 boxes; the
+    # table's arithmetic is what is tested here, so they run at 2,000 boxes
     return check_case(case, budget=2000 if case.model.dynamics is not None else None)
 
 

@@ -121,6 +121,19 @@ def test_changed_tolerance_misses(store, capsys):
     assert {b["source"] for b in report["constants"].values()} == {"computed"}
 
 
+def test_changed_engine_source_misses(store, capsys, monkeypatch):
+    # the version string stays across commits: the code's own digest keeps a changed engine
+    # from reading the entries of the one before it
+    check_json(capsys)
+    digest = cached._code_digest()
+    monkeypatch.setattr(cached, "_code_digest", lambda: "0" * 64)
+    report = check_json(capsys)
+    assert {b["source"] for b in report["constants"].values()} == {"computed"}
+    monkeypatch.setattr(cached, "_code_digest", lambda: digest)
+    report = check_json(capsys)
+    assert {b["source"] for b in report["constants"].values()} == {"cache"}
+
+
 def test_changed_model_file_misses(store, capsys, tmp_path):
     case = bundled_cases()[CASE]
     copied = tmp_path / case.name

@@ -13,8 +13,13 @@ Plan
   declarations actually used, so a model altered in memory after loading
   never meets the entry of its file), the envelope (every end exactly, floats
   in hexadecimal, rationals as fractions), the step's name, ``tol``, the
-  budget, the case file's SHA-256 for case steps, and the versions of verify,
-  sympy, numpy, scipy and of the entry format (:data:`SCHEMA`).
+  budget, the case file's SHA-256 for case steps, the versions of verify,
+  sympy, numpy, scipy and of the entry format (:data:`SCHEMA`), and the
+  SHA-256 of the source of the code that computes the numbers
+  (:func:`_code_digest`: ``verify.bounds``, ``verify.model``,
+  ``verify.disturbance``, ``verify.case``), since the version string does not
+  change between commits: a tightened or corrected engine never reads the
+  entries of the one before it.
 * On disk an entry is ``<key>.json`` in ``cache_dir("constants")``
   (:mod:`verify.cache`: a 0700 folder of the user, files 0600 written
   atomically, each with its digest recorded beside it).  An entry is used
@@ -44,12 +49,14 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import os
 import weakref
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from fractions import Fraction
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import sympy as sp
@@ -108,6 +115,24 @@ def session() -> Iterator[None]:
         _memory = outer
 
 
+@functools.cache
+def _code_digest() -> str:
+    # hashed once per process (about 1 ms): the files are read in a fixed order by their
+    # path relative to the package, so two installs of the same source share entries
+    root = Path(__file__).resolve().parents[1]
+    files = [
+        *sorted((root / "bounds").glob("*.py")),
+        *sorted((root / "model").glob("*.py")),
+        root / "disturbance.py",
+        root / "case.py",
+    ]
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()
+
+
 def _versions() -> dict[str, str]:
     import numpy
     import scipy
@@ -120,6 +145,7 @@ def _versions() -> dict[str, str]:
         "numpy": numpy.__version__,
         "scipy": scipy.__version__,
         "schema": str(SCHEMA),
+        "code": _code_digest(),
     }
 
 
