@@ -8,7 +8,12 @@
    the first lower bound ``L`` (a value of phi at a point never exceeds the
    supremum).
 2. *Bound.*  The box is cut into a uniform starting grid of about 256 boxes
-   (never more than the budget: then only the widest variables are halved);
+   (never more than a quarter of a budget of 2,048 boxes or more, else never
+   more than the budget: then only the widest variables are halved, so that
+   most of the budget follows the widths the boxes contribute; a uniform grid
+   of 4^5 = 1,024 boxes spent half of l_m's relaxation budget on the six-joint
+   PUMA and left its upper end at 97.4 at the default 4,096 boxes against 59.6
+   at 2,000; with the quarter rule it is 48.6, and k_c's 88.7 -> 47.1);
    then, step after step, the whole frontier is bounded at once.  A box whose
    upper bound is at most ``L`` cannot hold a larger value and is dropped; a
    box whose upper bound is within 0.9 of the tolerance of ``L`` is *resolved*
@@ -243,11 +248,13 @@ def _local_search(
 def _grid(lo: np.ndarray, hi: np.ndarray, budget: int) -> tuple[np.ndarray, np.ndarray]:
     d = lo.shape[0]
     pieces = [max(1, math.ceil(_START_BOXES ** (1.0 / d)))] * d
-    if pieces[0] ** d > budget:
-        # The budget counts the starting grid too: in many dimensions (a 7-joint arm's k_c has
-        # 12) the uniform grid alone would exceed a small budget, so halve only the widest
-        # ``floor(log2(budget))`` variables instead.
-        halved = np.argsort(-(hi - lo), kind="stable")[: int(math.log2(budget))]
+    # The budget counts the starting grid too: in many dimensions (a 7-joint arm's k_c has 12)
+    # the uniform grid alone would take most of the budget, its boxes cut without regard to
+    # what they contribute, so past a quarter of it halve only the widest variables instead;
+    # a budget too small to hold a few of the smallest steps after the grid is the grid's.
+    limit = budget // 4 if budget >= 4 * _SMALL_STEP else budget
+    if pieces[0] ** d > limit:
+        halved = np.argsort(-(hi - lo), kind="stable")[: int(math.log2(limit))]
         pieces = [2 if j in halved else 1 for j in range(d)]
     edges = [np.linspace(lo[j], hi[j], pieces[j] + 1) for j in range(d)]
     for j in range(d):  # linspace may miss the end points by rounding
