@@ -630,14 +630,22 @@ def _region_view(
 ) -> dict[str, Any]:
     """The theorem's certified region map over its default gains, as inline SVG.
 
-    From the constants the check certified (nothing is recomputed); a map the
-    region stage refuses (a two-gain condition without a closed form) is named
-    with the reason instead.
+    From the constants and the assumption verdicts the check certified (nothing
+    is recomputed: the assumptions do not depend on the gains); a map the region
+    stage refuses is named with the reason instead.
     """
     from verify.region import plot_region, region_map
 
+    decided = {r.id: r.verdict for t in check.theorems if t.id == theorem for r in t.assumptions}
     try:
-        region = region_map(check.case, theorem, check.constants, size=REGION_SIZE, tuned=tuned)
+        region = region_map(
+            check.case,
+            theorem,
+            check.constants,
+            size=REGION_SIZE,
+            tuned=tuned,
+            assumptions=decided or None,
+        )
     except InputError as exc:
         return {"svg": None, "reason": exc.reason}
     label = f"certified region of {theorem} over {region.x.gain} and {region.y.gain}"
