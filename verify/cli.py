@@ -372,15 +372,19 @@ def _caps(items: Sequence[str] | None) -> dict[str, float] | None:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
+    import tomllib
+
     from verify.atomic import check_writable
-    from verify.tune import tune, write_case
+    from verify.tune import check_destination, tune, write_case
 
     case = _case(args.case)
     target = Path(args.out or f"{case.name}-{args.theorem}-tuned.toml")
     check_writable(target, field="--out")
     if target.exists() and not args.force:
         raise InputError("<command line>", "--out", f"{target} exists; --force to overwrite it")
-    _refuse_moved_relative_model(case, target)
+    # the model path as the case file writes it (the loaded case holds it resolved)
+    written_model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
+    check_destination(written_model, case.path, target)
     _corner_memory(case.model, str(case.model.path))
     with _progress(args) as progress:
         # the constants first, with their bars; tune reuses them
@@ -415,22 +419,6 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         else:
             print(f"no case file written: {result.status}, not verified by a re-check")
     return 0 if result.verified else 1
-
-
-def _refuse_moved_relative_model(case, target: Path) -> None:
-    """Refuse, before any work, the --out that :func:`verify.tune.write_case` would refuse
-    after it: a tuned case naming its model by a relative path must sit beside the case."""
-    import tomllib
-
-    model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
-    relative = model.endswith(".toml") or "/" in model
-    if relative and target.resolve().parent != Path(case.path).resolve().parent:
-        raise InputError(
-            str(target),
-            "--out",
-            f"the case names its model by the relative path {model!r}; write the tuned case "
-            f"next to {case.path} so that it still resolves",
-        )
 
 
 def _cmd_region(args: argparse.Namespace) -> int:

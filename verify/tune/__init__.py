@@ -125,6 +125,7 @@ __all__ = [
     "Solution",
     "TuneResult",
     "case_text",
+    "check_destination",
     "optimise",
     "tune",
     "tuning_constants",
@@ -860,6 +861,28 @@ def tune(
     )
 
 
+def check_destination(model: str, source: str | os.PathLike[str], target: Path) -> None:
+    """Refuse a tuned case's destination from which its model would not resolve.
+
+    A case naming its model by a relative path (``model = "x.toml"`` or a path
+    with a folder) must sit beside the case it was tuned from; the CLI calls
+    this before any work, :func:`write_case` again before writing.
+
+    Raises
+    ------
+    InputError
+        If ``model`` is relative and ``target`` is not in ``source``'s folder.
+    """
+    relative = model.endswith(".toml") or "/" in model
+    if relative and Path(target).resolve().parent != Path(source).resolve().parent:
+        raise InputError(
+            str(target),
+            "--out",
+            f"the case names its model by the relative path {model!r}; write the tuned case "
+            f"next to {source} so that it still resolves",
+        )
+
+
 def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool = False) -> Path:
     """Write the tuned case atomically (mode 0644); refuse a case the re-check did not verify.
 
@@ -885,15 +908,7 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
             f"{result.theorem} (status {result.status})",
         )
     target = check_writable(path, field="--out")
-    model = tomllib.loads(result.text)["case"]["model"]
-    relative = model.endswith(".toml") or "/" in model
-    if relative and target.resolve().parent != result.source.resolve().parent:
-        raise InputError(
-            str(target),
-            "--out",
-            f"the case names its model by the relative path {model!r}; write the tuned case "
-            f"next to {result.source} so that it still resolves",
-        )
+    check_destination(tomllib.loads(result.text)["case"]["model"], result.source, target)
     return atomic_write(
         target, result.text.encode("utf-8"), mode=SHARED, field="--out", replace=force
     )
