@@ -22,12 +22,13 @@ from __future__ import annotations
 import hashlib
 import os
 import stat
+from collections.abc import Sequence
 from pathlib import Path
 
 from verify.atomic import PRIVATE, atomic_write
 from verify.errors import InputError
 
-__all__ = ["cache_dir", "digest_path", "read_verified", "record_digest"]
+__all__ = ["cache_dir", "digest_path", "read_verified", "record_digest", "source_digest"]
 
 FIELD = "cache directory"
 
@@ -130,3 +131,21 @@ def read_verified(entry: Path) -> bytes | None:
     except (OSError, UnicodeDecodeError):
         return None
     return data if hashlib.sha256(data).hexdigest() == recorded else None
+
+
+def source_digest(sources: Sequence[Path], *versions: str) -> str:
+    """SHA-256 naming what cached results depend on: source files of the package and versions.
+
+    The version string of verify does not change between commits, so an entry
+    computed by code that has since changed is told apart by the code itself.
+    Each file is named by its path relative to the package (two installs of the
+    same source share entries), in the order given.
+    """
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sources:
+        digest.update(Path(path).resolve().relative_to(package).as_posix().encode() + b"\0")
+        digest.update(hashlib.sha256(Path(path).read_bytes()).digest())
+    for version in versions:
+        digest.update(version.encode() + b"\0")
+    return digest.hexdigest()

@@ -117,20 +117,18 @@ def session() -> Iterator[None]:
 
 @functools.cache
 def _code_digest() -> str:
-    # hashed once per process (about 1 ms): the files are read in a fixed order by their
-    # path relative to the package, so two installs of the same source share entries
+    # hashed once per process (about 1 ms)
+    from verify.cache import source_digest
+
     root = Path(__file__).resolve().parents[1]
-    files = [
-        *sorted((root / "bounds").glob("*.py")),
-        *sorted((root / "model").glob("*.py")),
-        root / "disturbance.py",
-        root / "case.py",
-    ]
-    digest = hashlib.sha256()
-    for path in files:
-        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
-        digest.update(hashlib.sha256(path.read_bytes()).digest())
-    return digest.hexdigest()
+    return source_digest(
+        [
+            *sorted((root / "bounds").glob("*.py")),
+            *sorted((root / "model").glob("*.py")),
+            root / "disturbance.py",
+            root / "case.py",
+        ]
+    )
 
 
 def _versions() -> dict[str, str]:

@@ -115,10 +115,10 @@ def _renderer_fingerprint() -> str:
     """What a drawing depends on besides its LaTeX: the drawing code and matplotlib's version."""
     import matplotlib
 
+    from verify.cache import source_digest
     from verify.report import equations
 
-    source = Path(equations.__file__).read_bytes()
-    return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
+    return source_digest([Path(equations.__file__)], matplotlib.__version__)
 
 
 def _cached(folder: str, parts: dict[str, Any], draw: Callable[[], Any]) -> Any:
@@ -189,10 +189,10 @@ def _plots_fingerprint() -> str:
     writer and matplotlib's version."""
     import matplotlib
 
+    from verify.cache import source_digest
     from verify.simulate import plots
 
-    source = Path(plots.__file__).read_bytes() + Path(__file__).read_bytes()
-    return hashlib.sha256(source + matplotlib.__version__.encode()).hexdigest()
+    return source_digest([Path(plots.__file__), Path(__file__)], matplotlib.__version__)
 
 
 def _result_digest(result: SimulationResult) -> str:
@@ -257,12 +257,10 @@ def _properties_fingerprint() -> str:
 
     from verify import model as model_package
     from verify import properties as checks
+    from verify.cache import source_digest
 
-    digest = hashlib.sha256(Path(checks.__file__).read_bytes())
-    for source in sorted(Path(model_package.__file__).parent.glob("*.py")):
-        digest.update(source.name.encode() + source.read_bytes())
-    digest.update(f"{sympy.__version__} {np.__version__} {platform.python_version()}".encode())
-    return digest.hexdigest()
+    sources = [Path(checks.__file__), *sorted(Path(model_package.__file__).parent.glob("*.py"))]
+    return source_digest(sources, sympy.__version__, np.__version__, platform.python_version())
 
 
 def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
