@@ -12,6 +12,7 @@ from verify.report.equations import (
     MathError,
     MathRenderer,
     expression_latex,
+    own_fonts,
     render_svg,
     to_mathtext,
 )
@@ -165,3 +166,37 @@ def test_inline_svg_strips_what_a_page_must_not_carry():
     assert 'stroke-linejoin="round"' in svg.split(">", 1)[0]
     assert svg.count("<path") == 1  # the invisible background is gone
     assert 'aria-label="x"' in svg
+
+
+def test_the_math_fonts_are_matplotlibs_own_whatever_its_font_list_says(monkeypatch):
+    """A cached font list without matplotlib's own fonts (as found on a development machine)
+    would draw STIX formulas in DejaVu Sans: the drawing is the same as with a full list."""
+    from pathlib import Path
+
+    import matplotlib
+    from matplotlib import font_manager
+
+    latex = r"\lambda_{\min}(K_v) \geq \frac{\beta_2}{2} + \sqrt{k_c}"
+
+    def drawing() -> tuple[str, float]:
+        # the standalone document carries the date; the inlined picture does not
+        document, depth = render_svg.__wrapped__(latex)
+        return inline_svg(document, "p-"), depth
+
+    expected = drawing()
+    own = Path(matplotlib.get_data_path(), "fonts", "ttf")
+    manager = font_manager.fontManager
+    system_only = [f for f in manager.ttflist if Path(f.fname).parent != own]
+    assert len(system_only) < len(manager.ttflist)
+    monkeypatch.setattr(manager, "ttflist", system_only)
+    manager._findfont_cached.cache_clear()
+    with pytest.raises(ValueError):
+        font_manager.findfont("STIXGeneral", fallback_to_default=False)
+    own_fonts.cache_clear()
+    try:
+        assert drawing() == expected
+        found = font_manager.findfont("STIXGeneral", fallback_to_default=False)
+        assert Path(found).parent == own
+    finally:
+        manager._findfont_cached.cache_clear()
+        own_fonts.cache_clear()

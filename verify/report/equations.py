@@ -36,11 +36,12 @@ import io
 import re
 from collections.abc import Callable, Mapping
 from decimal import Decimal
+from pathlib import Path
 
 import matplotlib
 import sympy as sp
 from markupsafe import Markup
-from matplotlib import mathtext
+from matplotlib import font_manager, mathtext
 from matplotlib.font_manager import FontProperties
 from matplotlib.mathtext import MathTextParser
 
@@ -137,6 +138,25 @@ def to_mathtext(latex: str) -> str:
     return _brace_fractions(text)
 
 
+@functools.cache
+def own_fonts() -> None:
+    """Make matplotlib's own fonts (STIX, Computer Modern, DejaVu) known to its font manager.
+
+    The font manager reads its list of fonts from a file in the user's cache
+    directory, shared by every installation of the same matplotlib version.
+    A list written without the package's own fonts (found on a development
+    machine: only the system's fonts were listed) makes mathtext draw the
+    STIX formulas in DejaVu Sans, with a "findfont" warning per family, so
+    the drawings would depend on that file.  Each of the package's font
+    files not listed (by file name) is added for this process.
+    """
+    manager = font_manager.fontManager
+    listed = {Path(font.fname).name for font in manager.ttflist}
+    for path in sorted(Path(matplotlib.get_data_path(), "fonts", "ttf").glob("*.ttf")):
+        if path.name not in listed:
+            manager.addfont(path)
+
+
 @functools.lru_cache(maxsize=4096)
 def render_svg(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     """Draw one formula as a standalone SVG document.
@@ -160,6 +180,7 @@ def render_svg(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     MathError
         When mathtext cannot parse the converted string.
     """
+    own_fonts()
     text = f"${to_mathtext(latex)}$"
     # STIX, a Times-like math font: mathtext's Computer Modern draws \left( ... \right) around
     # a single symbol too small; the font set is taken from the properties, not from rcParams
