@@ -140,3 +140,17 @@ def test_urdf_default_budget_is_the_graph_engines_and_its_stop_is_flagged() -> N
     assert GRAPH_BUDGET <= beta2.boxes < 3 * GRAPH_BUDGET
     row = next(line for line in _constants_table(constants).splitlines() if "beta2" in line)
     assert "budget (gap > tol)" in row and "tolerance" not in row
+
+
+def test_the_one_constant_functions_are_compute_constants_of_that_name() -> None:
+    """``verify.bounds.l_g(model)`` is the same engine and default budget as
+    ``compute_constants``: on a URDF arm the graph engine, not the sympy one."""
+    from verify.bounds import l_g
+    from verify.model import load_model
+
+    puma = load_model("puma560-6")
+    alone = l_g(puma)
+    among = compute_constants(puma, names=["l_g"])["l_g"]
+    for field in ("lower", "upper", "estimate", "boxes", "stopped_by", "method"):
+        assert getattr(alone, field) == getattr(among, field), field
+    assert "graph tapes" in alone.method

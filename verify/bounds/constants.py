@@ -38,7 +38,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
@@ -303,114 +303,47 @@ def _kept(
     return bounds[name]
 
 
-def beta1(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """``inf lambda_min(M)`` over the envelope (the theorems use ``lower``).
+def _one(name: str, summary: str, raises: str = "") -> Callable[..., Bound]:
+    """The public function of one constant: :func:`compute_constants` of that name alone."""
 
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
+    def constant(
+        model: RobotModel,
+        envelope: Envelope | None = None,
+        *,
+        tol: float = 1e-3,
+        budget: int | None = None,
+        progress: ProgressCallback | None = None,
+    ) -> Bound:
+        return compute_constants(
+            model, envelope, names=[name], tol=tol, budget=budget, progress=progress
+        )[name]
+
+    constant.__name__ = constant.__qualname__ = name
+    constant.__doc__ = (
+        f"{summary}\n\n    Parameters are those of :func:`compute_constants` (the same engine,"
+        " cache and default budget); returns a :class:`Bound`.\n" + raises
+    )
+    return constant
+
+
+beta1 = _one("beta1", "``inf lambda_min(M)`` over the envelope (the theorems use ``lower``).")
+beta2 = _one("beta2", "``sup lambda_max(M)`` over the envelope.")
+l_m = _one("l_m", "Lipschitz constant of M: ``sup_{q, |u|=1} || sum_j u_j dM/dq_j ||``.")
+k_c = _one(
+    "k_c",
+    "``sup_{q, |v|=1} || C(q, v) ||`` for C linear in the velocities.",
     """
-    return _compute("beta1", model, envelope, tol, budget, progress)
-
-
-def beta2(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """``sup lambda_max(M)`` over the envelope.
-
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
-    """
-    return _compute("beta2", model, envelope, tol, budget, progress)
-
-
-def l_m(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """Lipschitz constant of M: ``sup_{q, |u|=1} || sum_j u_j dM/dq_j ||``.
-
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
-    """
-    return _compute("l_m", model, envelope, tol, budget, progress)
-
-
-def k_c(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """``sup_{q, |v|=1} || C(q, v) ||`` for C linear in the velocities.
-
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
-
     Raises
     ------
     ComputationError
         If C is not shown to be linear and homogeneous in the velocities.
-    """
-    return _compute("k_c", model, envelope, tol, budget, progress)
-
-
-def g_m(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """``sup_q || dG/dq ||_2`` over the envelope.
-
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
-    """
-    return _compute("g_m", model, envelope, tol, budget, progress)
-
-
-def g_m_paper(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """``n sup_{q, i, j} |dG_i/dq_j|``, the entrywise bound quoted in the papers.
-
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
-    """
-    return _compute("g_m_paper", model, envelope, tol, budget, progress)
-
-
-def l_g(
-    model: RobotModel,
-    envelope: Envelope | None = None,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
-) -> Bound:
-    """``sup_q || G(q) ||`` over the envelope.
-
-    Parameters are those of :func:`compute_constants`; returns a :class:`Bound`.
-    """
-    return _compute("l_g", model, envelope, tol, budget, progress)
+    """,
+)
+g_m = _one("g_m", "``sup_q || dG/dq ||_2`` over the envelope.")
+g_m_paper = _one(
+    "g_m_paper", "``n sup_{q, i, j} |dG_i/dq_j|``, the entrywise bound quoted in the papers."
+)
+l_g = _one("l_g", "``sup_q || G(q) ||`` over the envelope.")
 
 
 def default_budget(model: RobotModel) -> int:
