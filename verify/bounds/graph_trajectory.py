@@ -47,7 +47,7 @@ from verify.bounds.graph_problems import upper_triangle as _upper
 from verify.bounds.objective import BoxBounds, ScalarObjective
 from verify.bounds.problem import Problem, solve
 from verify.bounds.result import Bound
-from verify.bounds.spectral import sum_up
+from verify.bounds.spectral import largest_singular, sum_up
 from verify.bounds.trajectory import _norm_lower, _status
 from verify.bounds.value import Value
 from verify.errors import ComputationError
@@ -332,7 +332,7 @@ def _coriolis_sample(setup: GraphSetup, samples: int, seed: int, upper: float):
             norms = np.linalg.norm(points[:, cols], axis=1, keepdims=True)
             points[:, cols] = points[:, cols] / np.where(norms > 0, norms, 1.0)
     matrices = a_tape.floats(points).reshape(-1, n, n).swapaxes(1, 2)  # column-major vec
-    values = np.linalg.norm(matrices, ord=2, axis=(1, 2))
+    values, tops = largest_singular(matrices)
     k = int(np.argmax(values))
     at = points[k : k + 1]
     enclosure = a_tape.enclose(at, at).value
@@ -342,7 +342,7 @@ def _coriolis_sample(setup: GraphSetup, samples: int, seed: int, upper: float):
         if cols:
             squares = ia.sqr((at[0, cols], at[0, cols]))[1]
             scale = ia.mul(scale, ia.sqrt((np.float64(0.0), np.float64(_sum_up(squares)))))
-    x = np.linalg.svd(matrices[k])[2][0]
+    x = tops[k]
     raw = _norm_lower((enclosure[0][0].reshape(n, n).T, enclosure[1][0].reshape(n, n).T), x)
     lower = float(ia.div((np.float64(raw),) * 2, (scale[1], scale[1]))[0]) if raw > 0 else 0.0
     lower = min(max(lower, 0.0), upper)

@@ -364,7 +364,7 @@ class EigenObjective:
         centre = ia.mid(matrices)
         finite = np.isfinite(centre).all(axis=(1, 2))
         with np.errstate(all="ignore"):
-            eigenvalues, vectors = np.linalg.eigh(np.where(finite[:, None, None], centre, 0.0))
+            eigenvalues, vectors = spectral.eigh(np.where(finite[:, None, None], centre, 0.0))
         lower = spectral.rayleigh_lower(matrices, vectors[:, :, -1])
         lower = np.where(finite, lower, -np.inf)
         value = np.where(finite, eigenvalues[:, -1], -np.inf)
@@ -375,7 +375,8 @@ class EigenObjective:
         matrices = spectral.assemble(self.tape.floats(x), self.n)
         finite = np.isfinite(matrices).all(axis=(1, 2))
         with np.errstate(all="ignore"):
-            top = np.linalg.eigvalsh(np.where(finite[:, None, None], matrices, 0.0))[:, -1]
+            safe = np.where(finite[:, None, None], matrices, 0.0)
+            top = spectral.eigh(safe, vectors=False)[0][:, -1]
         return np.where(finite, top, -np.inf)
 
     def lower_at(self, x: np.ndarray) -> np.ndarray:

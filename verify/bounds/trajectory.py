@@ -37,6 +37,7 @@ from verify.bounds import Bound, Envelope, maximize_expression
 from verify.bounds import interval as ia
 from verify.bounds.branch import DEFAULT_BUDGET
 from verify.bounds.compile import Tape
+from verify.bounds.spectral import largest_singular
 from verify.bounds.value import Value
 
 __all__ = [
@@ -300,7 +301,7 @@ def coriolis_lipschitz(
         v = rng.normal(size=model.n)
         u, v = u / np.linalg.norm(u), v / np.linalg.norm(v)
         a = sum(uj * np.asarray(f(*q, *v), dtype=float) for uj, f in zip(u, dC, strict=True))
-        value = float(np.linalg.norm(a, 2))
+        value = float(largest_singular(a)[0])
         if value > best:
             best, best_point = value, (q, u, v, a)
             witness = {str(s): float(x) for s, x in zip(model.q, q, strict=True)}
@@ -315,7 +316,7 @@ def coriolis_lipschitz(
             lo, hi = _point_enclosure(list(d), [*model.q, *model.qd], np.concatenate([q, v]))
             term = ia.mul((lo.reshape(n, n), hi.reshape(n, n)), (uj, uj))
             matrix = ia.add(matrix, term)
-        x = np.linalg.svd(a)[2][0]
+        x = largest_singular(a)[1]
         lower = min(_norm_lower(matrix, x), upper)
     gap = (upper - lower) / max(abs(upper), 1e-300)
     return Bound(
