@@ -4,7 +4,7 @@
 :mod:`verify.bounds.objective`:
 
 1. *Estimate.*  Seeded uniform samples, then a bounded local optimisation
-   (L-BFGS-B) from the best few; the certified value at the best points is
+   (projected BFGS, :func:`_descend`) from the best few; the certified value at the best points is
    the first lower bound ``L`` (a value of phi at a point never exceeds the
    supremum).
 2. *Bound.*  The box is cut into a uniform starting grid of about 256 boxes
@@ -65,13 +65,16 @@ wall time, not serialisation, is what is lost.
 Determinism
 -----------
 The budget counts boxes, never seconds, and everything else is a function
-of the inputs: the seeded samples, L-BFGS-B with fixed iteration limits and
-a fixed finite-difference step, and a frontier ordered by ``argpartition``
-on the bounds (ties broken by position).  The same inputs give the same
-bracket under any load; across machines the bracket is the same as long as
-NumPy's elementary functions and LAPACK give the same floats (their SIMD
-kernels may differ in the last bit between processors, e.g. between
-OpenBLAS core types; the bracket stays certified either way).
+of the inputs: the seeded samples, a local descent with fixed iteration
+limits and a fixed finite-difference step, and a frontier ordered by
+``argpartition`` on the bounds (ties broken by position).  The same inputs
+give the same bracket under any load.  No step calls BLAS or LAPACK, whose
+OpenBLAS kernels differ in the last bits between processors: the descent
+is elementwise (:func:`_descend`), the eigenvalues are Jacobi's
+(:func:`verify.bounds.spectral.eigh`); so the bracket is the same on every
+OpenBLAS kernel, as long as NumPy's elementary functions (``sin``, ``exp``:
+SIMD code chosen per processor) give the same floats (the bracket stays
+certified either way).
 
 Unbounded objectives
 --------------------
@@ -90,7 +93,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from scipy.optimize import minimize
 
 from verify.bounds.executor import Executor, SerialExecutor
 from verify.bounds.objective import BoxBounds
@@ -141,6 +143,8 @@ _START_BOXES = 256
 _BATCH = 2048
 _SAMPLES = 2048
 _LOCAL_STARTS = 3
+_DESCENT_STEPS = 100  # iterations of one local descent (L-BFGS-B's maxiter was 100)
+_HALVINGS = 30  # step halvings of one line search
 _SMALL_STEP = 512  # fewer children than this in a step: bisect them again
 _RESOLVE = 0.9  # resolved boxes keep the final gap at most 0.9 tol
 
@@ -232,17 +236,72 @@ def _local_search(
 
     found = [starts]
     for x0 in starts:
-        result = minimize(
-            negative_with_gradient,
-            x0,
-            jac=True,
-            method="L-BFGS-B",
-            bounds=list(zip(lo, hi, strict=True)),
-            options={"maxiter": 100},
-        )
-        found.append(np.clip(result.x, lo, hi)[None, :])
+        found.append(_descend(negative_with_gradient, x0, lo, hi)[None, :])
     points = np.vstack(found)
     best.offer(points, objective.lower_at(points), objective.values(points))
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a * b).sum())
+
+
+def _descend(
+    fun: Callable[[np.ndarray], tuple[float, np.ndarray]],
+    x0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+) -> np.ndarray:
+    """A local minimum of ``fun`` (value and gradient) in the box from ``x0``: projected BFGS.
+
+    Replaces SciPy's L-BFGS-B, whose BLAS calls run on OpenBLAS's kernels and
+    took other paths on other processors (``OPENBLAS_CORETYPE=Haswell``: the
+    six-joint PUMA's witnesses moved by 1e-6 and the certified ends computed
+    at them in the last digits).  Here every operation is elementwise or a
+    NumPy sum (no BLAS), so the path is the same on every processor.  The
+    variables at a bound whose gradient points outward are held; the inverse
+    Hessian approximation ``H`` is updated by BFGS where the curvature
+    ``s^T y`` is positive; the step is halved until Armijo's condition holds
+    along the projected path.  It stops as L-BFGS-B did by default: projected
+    gradient below 1e-5, relative decrease below 1e7 eps, or
+    :data:`_DESCENT_STEPS` iterations.
+    """
+    d = x0.shape[0]
+    eye = np.eye(d)
+    inverse = eye.copy()
+    x = np.clip(x0, lo, hi)
+    value, gradient = fun(x)
+    for _ in range(_DESCENT_STEPS):
+        held = ((x <= lo) & (gradient > 0.0)) | ((x >= hi) & (gradient < 0.0))
+        projected = np.where(held, 0.0, gradient)
+        if not np.isfinite(value) or np.abs(projected).max(initial=0.0) <= 1e-5:
+            break
+        direction = np.where(held, 0.0, -(inverse * projected[None, :]).sum(axis=1))
+        if not _dot(direction, projected) < 0.0:  # not downhill: restart from the gradient
+            inverse, direction = eye.copy(), -projected
+        step = 1.0
+        for _ in range(_HALVINGS):
+            trial = np.clip(x + step * direction, lo, hi)
+            trial_value, trial_gradient = fun(trial)
+            if trial_value <= value + 1e-4 * _dot(gradient, trial - x):
+                break
+            step *= 0.5
+        else:
+            break
+        s, y = trial - x, trial_gradient - gradient
+        curvature = _dot(s, y)
+        if curvature > 1e-12 * math.sqrt(_dot(s, s) * _dot(y, y)):
+            left = eye - np.outer(s, y) / curvature
+            inverse = _product(_product(left, inverse), left.T) + np.outer(s, s) / curvature
+        decrease = value - trial_value
+        x, value, gradient = trial, trial_value, trial_gradient
+        if decrease <= 1e7 * 2.0**-52 * max(abs(value), abs(value + decrease), 1.0):
+            break
+    return x
+
+
+def _product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` as a NumPy sum, not a BLAS call (see :func:`_descend`)."""
+    return (a[:, :, None] * b[None, :, :]).sum(axis=1)
 
 
 def _grid(lo: np.ndarray, hi: np.ndarray, budget: int) -> tuple[np.ndarray, np.ndarray]:
