@@ -8,6 +8,7 @@ not change by a byte between runs, nor with two busy-loop processes beside it.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -154,3 +155,40 @@ def test_the_one_constant_functions_are_compute_constants_of_that_name() -> None
     for field in ("lower", "upper", "estimate", "boxes", "stopped_by", "method"):
         assert getattr(alone, field) == getattr(among, field), field
     assert "graph tapes" in alone.method
+
+
+_KERNEL_SCRIPT = """
+import json
+import os
+from verify.bounds import compute_constants
+from verify.model import load_model
+out = {}
+for model, names, budget in (
+    ("puma560-3", ["beta1", "beta2", "l_m"], 2000), ("puma560-6", ["l_g"], 300)
+):
+    for name, b in compute_constants(load_model(model), names=names, budget=budget).items():
+        witness = {k: float(v).hex() for k, v in b.witness.items()}
+        out[model + " " + name] = [b.lower.hex(), b.upper.hex(), b.estimate.hex(), witness]
+print(json.dumps(out, sort_keys=True))
+"""
+
+
+def test_the_bounds_and_witnesses_are_the_same_on_every_openblas_kernel() -> None:
+    """Bit for bit under OpenBLAS's default, Haswell and Prescott kernels.
+
+    With LAPACK's eigenvalues and SciPy's L-BFGS-B the three gave three different
+    witnesses and ends (in the last digits); no step of the bounds calls BLAS now
+    (verify.bounds.branch, Determinism).  On a processor where a kernel is the default
+    two of the runs coincide trivially, the third still differs from them."""
+    outputs = set()
+    for kernel in ("", "Haswell", "Prescott"):
+        run = subprocess.run(
+            [sys.executable, "-c", _KERNEL_SCRIPT],
+            env={**os.environ, "OPENBLAS_CORETYPE": kernel, "VERIFY_NO_CACHE": "1"},
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=True,
+        )
+        outputs.add(run.stdout)
+    assert len(outputs) == 1, outputs
