@@ -47,6 +47,7 @@ import numpy as np
 import sympy as sp
 
 from verify.errors import ArgumentError
+from verify.linalg import eigh
 from verify.model.algebra import is_zero, trig_coefficients, trig_normal_form
 from verify.model.chain import by_construction
 from verify.model.symbolic import RobotModel, christoffel_matrix, inertia_derivative
@@ -308,7 +309,7 @@ def inertia_symmetric(model: RobotModel, sampler: _Sampler) -> PropertyResult:
 def inertia_positive_definite_sampled(model: RobotModel, sampler: _Sampler) -> PropertyResult:
     """lambda_min(M(q)) > 0 at the sampled joint positions (nominal parameters)."""
     data = ModelData(model)
-    eig = np.linalg.eigvalsh(data.M(sampler.q))
+    eig = eigh(data.M(sampler.q), vectors=False)[0]  # the same floats on every processor
     lowest = eig[:, 0]
     k = int(np.argmin(lowest))
     witness = {s.name: float(v) for s, v in zip(model.q, sampler.q[k], strict=True)}

@@ -14,12 +14,10 @@ from fractions import Fraction
 import flint
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra import numpy as hnp
 
 from verify.bounds import interval as ia
 from verify.bounds import spectral
+from verify.linalg import eigh
 
 
 def _exceeds_lambda_max(mu: float, a: np.ndarray) -> bool:
@@ -73,7 +71,7 @@ def test_max_eig_upper_bounds_every_member_and_is_tight(n: int) -> None:
     centre = 0.5 * (lo + hi)
     tight = spectral.max_eig_upper((centre, centre))
     closed = _proof_slack(centre, spectral.top_eigenvalue(centre))
-    jacobi = _proof_slack(centre, spectral.eigh(centre, vectors=False)[0][:, -1])
+    jacobi = _proof_slack(centre, eigh(centre, vectors=False)[0][:, -1])
     assert np.all((tight == closed) | (tight == jacobi))
     assert all(_exceeds_lambda_max(tight[k], centre[k]) for k in range(0, 300, 10))
 
@@ -107,7 +105,7 @@ def test_nearly_double_top_eigenvalue_is_still_verified() -> None:
     assert not spectral.closed_form_is_reliable(a[None])[0]
     bound = spectral.max_eig_upper((a[None], a[None]))[0]
     assert _exceeds_lambda_max(bound, a)
-    assert bound == _proof_slack(a[None], spectral.eigh(a[None], vectors=False)[0][:, -1])[0]
+    assert bound == _proof_slack(a[None], eigh(a[None], vectors=False)[0][:, -1])[0]
 
 
 def test_rayleigh_lower_bounds_lambda_max_of_every_member() -> None:
@@ -148,55 +146,3 @@ def test_gershgorin_is_an_upper_bound() -> None:
     bound = spectral.gershgorin_upper((lo, hi))
     member = _symmetric_members(lo, hi, np.random.default_rng(8))
     assert np.all(np.linalg.eigvalsh(member)[:, -1] <= bound)
-
-
-_ENTRIES = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, allow_subnormal=False)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.integers(1, 8).flatmap(lambda n: hnp.arrays(np.float64, (3, n, n), elements=_ENTRIES)))
-def test_jacobi_diagonalises_to_the_accuracy_of_a_backward_stable_method(b: np.ndarray) -> None:
-    """A V = V diag(w), V^T V = I and the eigenvalues LAPACK's, to 64 n^2 eps ||A||.
-
-    Jacobi is backward stable: a rotation errs by O(eps ||A||), a sweep by O(n eps ||A||),
-    and it converges quadratically.  Measured on 15,000 random matrices of sizes 2 to 12 and
-    scales e^-5 to e^5 (``||A|| <= n max |a_ij|``): at most 0.41 n^2 eps ||A|| for the
-    residual, 0.89 n^2 eps for the orthogonality, 0.55 n^2 eps ||A|| from LAPACK's
-    eigenvalues (Weyl: both are exact for matrices that close to A).  Degenerate inputs
-    (zeros, equal entries, tiny and huge entries) come from hypothesis."""
-    a = np.triu(b) + np.swapaxes(np.triu(b, 1), 1, 2)
-    n = a.shape[-1]
-    w, v = spectral.eigh(a)
-    norm = n * np.abs(a).max(axis=(1, 2))[:, None, None]  # >= ||A||_2; squares may underflow
-    bound = 64 * n * n * 2.0**-52 * norm
-    assert np.all(np.diff(w, axis=1) >= 0)
-    assert np.all(np.abs(np.einsum("kij,kjl->kil", a, v) - v * w[:, None, :]) <= bound)
-    assert np.all(np.abs(np.einsum("kji,kjl->kil", v, v) - np.eye(n)) <= 64 * n * n * 2.0**-52)
-    assert np.all(np.abs(w - np.linalg.eigvalsh(a)) <= bound[:, :, 0])
-    # each matrix's floats depend on it alone, not on the rest of its batch
-    for k in range(3):
-        alone, vectors = spectral.eigh(a[k : k + 1])
-        assert np.array_equal(alone[0], w[k]) and np.array_equal(vectors[0], v[k])
-    assert np.array_equal(spectral.eigh(a, vectors=False)[0], w)
-
-
-def test_jacobi_reads_the_upper_triangle_and_marks_non_finite_matrices() -> None:
-    a = np.array(
-        [[[2.0, 1.0], [99.0, 2.0]], [[1.0, np.inf], [0.0, 1.0]], [[np.nan, 0.0], [0.0, 1.0]]]
-    )
-    w, _ = spectral.eigh(a)
-    assert np.all(np.abs(w[0] - [1.0, 3.0]) <= 4 * 2.0**-52 * 3.0)
-    assert np.isnan(w[1:]).all()
-    assert spectral.eigh(np.zeros((0, 4, 4)))[0].shape == (0, 4)
-
-
-def test_largest_singular_value_and_vector_are_lapacks_to_rounding() -> None:
-    """sqrt(lambda_max(A^T A)) by Jacobi: the largest singular value to 64 n^2 eps ||A||
-    relative to it (squaring keeps the largest one's relative accuracy), and A x of that norm."""
-    a = np.random.default_rng(4).standard_normal((500, 4, 3))
-    value, x = spectral.largest_singular(a)
-    expected = np.linalg.norm(a, ord=2, axis=(1, 2))
-    assert np.all(np.abs(value - expected) <= 64 * 9 * 2.0**-52 * expected)
-    image = np.linalg.norm(np.einsum("kij,kj->ki", a, x), axis=1)
-    assert np.all(np.abs(image - expected) <= 64 * 9 * 2.0**-52 * expected)
-    assert np.all(np.abs(np.linalg.norm(x, axis=1) - 1.0) <= 64 * 9 * 2.0**-52)

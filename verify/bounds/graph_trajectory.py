@@ -47,10 +47,11 @@ from verify.bounds.graph_problems import upper_triangle as _upper
 from verify.bounds.objective import BoxBounds, ScalarObjective
 from verify.bounds.problem import Problem, solve
 from verify.bounds.result import Bound
-from verify.bounds.spectral import largest_singular, sum_up
+from verify.bounds.spectral import sum_up
 from verify.bounds.trajectory import _norm_lower, _status
 from verify.bounds.value import Value
 from verify.errors import ComputationError
+from verify.linalg import largest_singular
 
 __all__ = [
     "SecondDerivativeNorm",

@@ -62,6 +62,7 @@ import sympy as sp
 from verify.bounds import interval as ia
 from verify.bounds import spectral
 from verify.bounds.compile import Jets, Tape, hessian_pairs
+from verify.linalg import eigh
 
 __all__ = ["BoxBounds", "EigenObjective", "ScalarObjective", "centre_radius"]
 
@@ -364,7 +365,7 @@ class EigenObjective:
         centre = ia.mid(matrices)
         finite = np.isfinite(centre).all(axis=(1, 2))
         with np.errstate(all="ignore"):
-            eigenvalues, vectors = spectral.eigh(np.where(finite[:, None, None], centre, 0.0))
+            eigenvalues, vectors = eigh(np.where(finite[:, None, None], centre, 0.0))
         lower = spectral.rayleigh_lower(matrices, vectors[:, :, -1])
         lower = np.where(finite, lower, -np.inf)
         value = np.where(finite, eigenvalues[:, -1], -np.inf)
@@ -376,7 +377,7 @@ class EigenObjective:
         finite = np.isfinite(matrices).all(axis=(1, 2))
         with np.errstate(all="ignore"):
             safe = np.where(finite[:, None, None], matrices, 0.0)
-            top = spectral.eigh(safe, vectors=False)[0][:, -1]
+            top = eigh(safe, vectors=False)[0][:, -1]
         return np.where(finite, top, -np.inf)
 
     def lower_at(self, x: np.ndarray) -> np.ndarray:

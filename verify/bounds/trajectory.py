@@ -37,8 +37,8 @@ from verify.bounds import Bound, Envelope, maximize_expression
 from verify.bounds import interval as ia
 from verify.bounds.branch import DEFAULT_BUDGET
 from verify.bounds.compile import Tape
-from verify.bounds.spectral import largest_singular
 from verify.bounds.value import Value
+from verify.linalg import largest_singular
 
 __all__ = [
     "component_range",
@@ -299,7 +299,7 @@ def coriolis_lipschitz(
         q = rng.uniform(lows, highs)
         u = rng.normal(size=model.n)
         v = rng.normal(size=model.n)
-        u, v = u / np.linalg.norm(u), v / np.linalg.norm(v)
+        u, v = u / np.sqrt((u * u).sum()), v / np.sqrt((v * v).sum())  # not BLAS ddot
         a = sum(uj * np.asarray(f(*q, *v), dtype=float) for uj, f in zip(u, dC, strict=True))
         value = float(largest_singular(a)[0])
         if value > best:
