@@ -97,7 +97,9 @@ def _affine(text: str | None) -> Affine | None:
     return matrix
 
 
-def _outline(d: str, m: Affine) -> tuple[str, tuple[float, float, float, float]] | None:
+def _outline(
+    d: str, m: Affine, digits: int = 2
+) -> tuple[str, tuple[float, float, float, float]] | None:
     """Path data with ``m`` applied, and the box of its points; None for other commands."""
     if not _PATH_DATA.fullmatch(d):
         return None  # a command other than M, L, Q, C, z
@@ -112,7 +114,7 @@ def _outline(d: str, m: Affine) -> tuple[str, tuple[float, float, float, float]]
             px, py = a * x + c * y + e, b * x + dd * y + f
             xs.append(px)
             ys.append(py)
-            parts.append(f"{px:.2f} {py:.2f}")
+            parts.append(f"{px:.{digits}f} {py:.{digits}f}")
     if not xs:
         return "", (0.0, 0.0, 0.0, 0.0)
     return " ".join(parts), (min(xs), min(ys), max(xs), max(ys))
@@ -192,6 +194,119 @@ def flat_equation(body: str) -> str | None:
     return "".join(f'<path d="{" ".join(datas)}"/>' for datas, _ in paths)
 
 
+# presentation properties that a <use> hands down to what it references (all inherited ones),
+# so that the use can become the referenced path itself; anything else (opacity, clip-path,
+# transform, width...) keeps the <use>
+_INHERITED = {
+    "fill",
+    "fill-opacity",
+    "fill-rule",
+    "stroke",
+    "stroke-width",
+    "stroke-opacity",
+    "stroke-linecap",
+    "stroke-linejoin",
+    "stroke-miterlimit",
+    "stroke-dasharray",
+    "stroke-dashoffset",
+}
+_REFERENCE = re.compile(r'(?:href="#|url\(#)([^")]+)')
+_NO_ROTATION = re.compile(r"rotate\(-?0(?:\.0*)?(?:[ ,][^)]*)?\)")
+
+
+def lean_figure(body: str) -> str | None:
+    """A figure's SVG content (as matplotlib writes it) with the same drawing in fewer nodes.
+
+    WeasyPrint handles every element of a picture, a group included, with a
+    saved and restored graphics state, a transform, a cascade of attributes
+    and a selector match; matplotlib wraps each tick, label and line in
+    groups of their own (5,500 groups in the 28 figures of a SCARA report),
+    that carry nothing but an id.  Here:
+
+    * ids nothing refers to are dropped, and a group left without attributes
+      is replaced by its children (it sets nothing they could inherit);
+    * a ``<use>`` of a path (the tick marks, markers) that sets only ``x``,
+      ``y`` and inherited presentation properties becomes that path, moved by
+      ``x, y`` (to 0.01 of the picture's unit, as :func:`flat_equation`), with
+      the use's properties under the path's own, as SVG inherits them;
+    * definitions nothing refers to any more are dropped, and the identity
+      rotation ``rotate(-0 x y)`` matplotlib puts on every label;
+    * whitespace between elements, outside text, is dropped.
+
+    Parameters
+    ----------
+    body : str
+        The children of the ``<svg class="figure">`` element.
+
+    Returns
+    -------
+    str or None
+        The lean content, or None when it does not parse as XML (it is then
+        printed as it is).
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(f"<g>{body}</g>")
+    except ET.ParseError:
+        return None
+    paths = {e.get("id"): e for e in root.iter("path") if e.get("id")}
+
+    def inlined(use: ET.Element) -> ET.Element | None:
+        target = paths.get((use.get("href") or "").removeprefix("#"))
+        if target is None or "transform" in target.attrib or len(target):
+            return None
+        own = set(use.attrib) - {"href", "x", "y", "id"}
+        if own - _INHERITED:
+            return None
+        try:
+            x, y = float(use.get("x") or 0), float(use.get("y") or 0)
+        except ValueError:
+            return None
+        moved = _outline(target.get("d") or "", (1.0, 0.0, 0.0, 1.0, x, y), 6)
+        if moved is None:
+            return None
+        attributes = {k: use.get(k) for k in own}
+        attributes |= {k: v for k, v in target.attrib.items() if k != "id"}
+        attributes["d"] = moved[0]
+        return ET.Element("path", attributes)
+
+    def lean(element: ET.Element) -> None:
+        children = []
+        for child in element:
+            if child.tag == "use" and (path := inlined(child)) is not None:
+                child = path
+            if child.tag != "text":
+                lean(child)
+            children.append(child)
+        element[:] = children
+
+    lean(root)
+    referenced = set(_REFERENCE.findall(ET.tostring(root, encoding="unicode")))
+
+    def prune(element: ET.Element, defined: bool) -> list[ET.Element]:
+        """What ``element`` becomes: itself, its children, or nothing (``defined``: it is a
+        child of ``<defs>``, drawn only where it is referenced)."""
+        if element.get("id") not in referenced:
+            element.attrib.pop("id", None)
+            if defined:
+                return []
+        if element.tag == "text":
+            if _NO_ROTATION.fullmatch(element.get("transform", "")):
+                del element.attrib["transform"]
+            element.tail = None
+            return [element]
+        element[:] = [e for child in element for e in prune(child, element.tag == "defs")]
+        element.text = element.tail = None
+        if element.tag == "defs" and not len(element):
+            return []
+        if element.tag == "g" and not element.attrib:
+            return list(element)
+        return [element]
+
+    return "".join(ET.tostring(e, encoding="unicode") for e in prune(root, False))
+
+
 def _meet(p: tuple[float, ...], q: tuple[float, ...]) -> bool:
     """Whether two boxes (x0, y0, x1, y1) intersect or touch."""
     return p[0] <= q[2] and q[0] <= p[2] and p[1] <= q[3] and q[1] <= p[3]
@@ -199,8 +314,8 @@ def _meet(p: tuple[float, ...], q: tuple[float, ...]) -> bool:
 
 def _as_image(match: re.Match[str]) -> str:
     kind, head, body = match.groups()
-    if kind == "math":
-        body = flat_equation(body) or body
+    lean = flat_equation if kind == "math" else lean_figure
+    body = lean(body) or body
     attributes = dict(_ATTRIBUTE.findall(head))
     width, height = attributes.pop("width"), attributes.pop("height")
     style = attributes.pop("style", "")

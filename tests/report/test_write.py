@@ -1,0 +1,109 @@
+"""What the PDF is printed from: figures with fewer nodes, drawn the same."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from matplotlib import image
+
+from verify.report.build import svg_document
+from verify.report.svg import inline_svg
+from verify.report.write import lean_figure
+
+
+def test_a_lean_figure_keeps_what_is_drawn_and_referenced():
+    body = (
+        "<defs>\n <path id='f-m' d='M 0 0 L 0 3.5' stroke='#000'/>\n"
+        "<clipPath id='f-c'><rect x='0' y='0' width='9' height='9'/></clipPath>"
+        "<path id='f-unused' d='M 0 0 L 1 1'/></defs>\n"
+        "<g id='f-figure'><g id='f-tick'><g><use href='#f-m' x='2.5' y='4' stroke-width='0.8'/>"
+        "</g></g><g id='f-line' clip-path='url(#f-c)'><path d='M 0 0 L 9 9'/></g>"
+        "<use href='#f-m' x='1' y='1' opacity='0.5'/>"
+        "<text x='1' y='2' transform='rotate(-0 1 2)'>a<tspan> b</tspan> c</text>"
+        "<text x='1' y='2' transform='rotate(-90 1 2)'>d</text></g>"
+    )
+    lean = lean_figure(body)
+    assert lean is not None
+    root = ET.fromstring(f"<g>{lean}</g>")
+    # the first tick's groups are gone, its use is the marker's path moved by (2.5, 4), the
+    # use's stroke-width under the path's own stroke
+    tick = root[1]
+    assert tick.tag == "path" and tick.attrib == {
+        "stroke-width": "0.8",
+        "stroke": "#000",
+        "d": "M 2.500000 4.000000 L 2.500000 7.500000",
+    }
+    # the definitions left: the marker (the half-opaque use keeps it) and the clip
+    defs = root[0]
+    assert defs.tag == "defs" and [e.get("id") for e in defs] == ["f-m", "f-c"]
+    assert defs[1][0].tag == "rect"  # a clip's shape has no id and stays
+    assert root[2].tag == "g" and root[2].attrib == {"clip-path": "url(#f-c)"}
+    assert root[3].tag == "use" and root[3].get("opacity") == "0.5"
+    # the identity rotation is dropped, any other kept; text and its spaces untouched
+    first, second = root[4], root[5]
+    assert "transform" not in first.attrib and second.get("transform") == "rotate(-90 1 2)"
+    assert ET.tostring(first, encoding="unicode") == '<text x="1" y="2">a<tspan> b</tspan> c</text>'
+    assert not any(e.get("id") == "f-figure" or e.get("id") == "f-unused" for e in root.iter())
+    assert lean_figure("<g>") is None
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(4, 3))
+    axes = figure.add_subplot()
+    t = np.linspace(0, 3, 50)
+    axes.plot(t, np.sin(3 * t), label="sin 3t")
+    axes.plot(t[::5], np.cos(t[::5]), "o", label="cos t")
+    axes.axhline(0.2, color="tab:red", alpha=0.5)
+    axes.set_xlabel("time t [s]")
+    axes.set_ylabel("e")
+    axes.set_ylim(-0.8, 0.8)  # the sine is clipped
+    axes.legend()
+    return figure
+
+
+def _printed_pixels(svg: str, pdftoppm: str, folder, name: str) -> np.ndarray:
+    import weasyprint
+
+    pdf = folder / f"{name}.pdf"
+    weasyprint.HTML(string=f"<body style='margin: 0'>{svg}</body>").write_pdf(pdf)
+    subprocess.run([pdftoppm, "-png", "-r", "90", str(pdf), str(folder / name)], check=True)
+    (png,) = folder.glob(f"{name}*.png")
+    return image.imread(png)
+
+
+def test_a_lean_figure_prints_the_same_pixels(pdf_tools, tmp_path):
+    svg = inline_svg(svg_document(_figure()), "f0-")
+    head, body = svg.split(">", 1)
+    body = body.removesuffix("</svg>")
+    lean = lean_figure(body)
+    assert lean is not None
+    before = ET.fromstring(svg)
+    after = ET.fromstring(f"{head}>{lean}</svg>")
+    count = lambda root, tag: sum(1 for e in root.iter(tag))  # noqa: E731
+    assert count(after, "g") < count(before, "g") / 5
+    assert count(before, "use") > 0 and count(after, "use") == 0
+    assert count(after, "text") == count(before, "text")
+    pdftoppm = pdf_tools[1]
+    original = _printed_pixels(svg, pdftoppm, tmp_path, "original")
+    printed = _printed_pixels(f"{head}>{lean}</svg>", pdftoppm, tmp_path, "lean")
+    assert original.shape == printed.shape
+    assert (original[..., :3] < 0.9).any(axis=-1).mean() > 0.003  # the figure is drawn
+    assert np.array_equal(original, printed)
+
+
+@pytest.mark.parametrize("attribute", ["transform", "opacity", "clip-path"])
+def test_a_use_that_is_more_than_a_move_stays_a_use(attribute):
+    value = "scale(2)" if attribute == "transform" else "0.5"
+    body = f"<defs><path id='m' d='M 0 0 L 1 0'/></defs><use href='#m' {attribute}='{value}'/>"
+    lean = lean_figure(body)
+    assert lean is not None and re.search(r"<use [^>]*href=\"#m\"", lean)
+    assert '<path id="m"' in lean
