@@ -107,3 +107,24 @@ def test_a_use_that_is_more_than_a_move_stays_a_use(attribute):
     lean = lean_figure(body)
     assert lean is not None and re.search(r"<use [^>]*href=\"#m\"", lean)
     assert '<path id="m"' in lean
+
+
+def test_printed_facts_tables_have_the_columns_of_the_automatic_layout(pdf_tools, tmp_path):
+    from importlib.resources import files
+
+    css = files("verify.report").joinpath("templates/report.css").read_text()
+    assert "table.facts { table-layout: fixed; }" in css
+    rows = [
+        ("paper", "N. Sadegh, R. Horowitz, W.-W. Kao, M. Tomizuka, A unified approach " * 3),
+        ("integrator", "RK4, compiled C (gcc -O3 -march=native -fPIC -shared), cached"),
+        ("k", "1"),
+    ]
+    table = "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows)
+    page = f"<table class='facts'>{table}</table><p>after</p>"
+    automatic = "@media print { table.facts { table-layout: auto; } }"
+    pixels = [
+        _printed_pixels(f"<style>{css}{extra}</style>{page}", pdf_tools[1], tmp_path, name)
+        for name, extra in (("fixed", ""), ("automatic", automatic))
+    ]
+    assert (pixels[0][..., :3] < 0.9).any(axis=-1).mean() > 0.003
+    assert np.array_equal(*pixels)
