@@ -128,3 +128,25 @@ def test_printed_facts_tables_have_the_columns_of_the_automatic_layout(pdf_tools
     ]
     assert (pixels[0][..., :3] < 0.9).any(axis=-1).mean() > 0.003
     assert np.array_equal(*pixels)
+
+
+def test_the_collector_runs_again_after_printing(pdf_tools, tmp_path):
+    import gc
+    import types
+
+    from verify.errors import InputError
+    from verify.report import write_pdf
+
+    report = types.SimpleNamespace(html="<p>x</p>")
+    assert write_pdf(report, tmp_path / "x.pdf").read_bytes().startswith(b"%PDF-")
+    assert gc.isenabled()
+    (tmp_path / "file").write_text("")
+    with pytest.raises(InputError):
+        write_pdf(report, tmp_path / "file" / "x.pdf")  # a file where a folder should be
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        write_pdf(report, tmp_path / "y.pdf")
+        assert not gc.isenabled()  # left as it was found
+    finally:
+        gc.enable()

@@ -26,6 +26,7 @@ vector.
 from __future__ import annotations
 
 import base64
+import gc
 import os
 import re
 from pathlib import Path
@@ -385,10 +386,24 @@ def write_pdf(report: Report, path: str | os.PathLike[str]) -> Path:
     # imported here: WeasyPrint loads Pango when imported, which only the PDF needs
     import weasyprint
 
-    document = weasyprint.HTML(string=printable_html(report.html)).render()
-    return atomic_write(
-        path, lambda stream: document.write_pdf(stream), mode=SHARED, field="--pdf", parents=True
-    )
+    # WeasyPrint makes a few hundred thousand objects that live until the PDF is written
+    # (boxes, styles, text layouts), and Python's cyclic collector scans them again and again
+    # as they pile up: a tenth of the CPU of a 34-page report.  It is paused while printing
+    # (the garbage it would find meanwhile is a few MB) and resumed after.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        document = weasyprint.HTML(string=printable_html(report.html)).render()
+        return atomic_write(
+            path,
+            lambda stream: document.write_pdf(stream),
+            mode=SHARED,
+            field="--pdf",
+            parents=True,
+        )
+    finally:
+        if collecting:
+            gc.enable()
 
 
 def report_paths(
