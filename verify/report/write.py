@@ -20,7 +20,12 @@ use, which was most of the time it spent painting a PUMA report's
 equations (6.7 of 15.6 s).  The flat form is the same outlines with the
 transforms applied, gathered into a few paths whose pieces never overlap,
 so that it fills exactly the same area under any fill rule; it stays
-vector.
+vector.  A figure is handed over lean (:func:`lean_figure`): the same
+drawing without the id-only groups matplotlib wraps around every tick and
+label, and with its tick marks as paths rather than uses (5,548 groups and
+1,157 uses in a SCARA report's 28 figures; the same pixels).  In print, the
+facts tables are laid out fixed (the stylesheet), which gives them the
+columns the automatic layout would, without measuring every value.
 """
 
 from __future__ import annotations
