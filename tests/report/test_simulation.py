@@ -47,3 +47,31 @@ def test_figures_are_drawn_once_then_read_from_the_cache(report_of, tmp_path, mo
     # a result that would be drawn differently is another entry
     other = dataclasses.replace(result, title=result.title + " (other)")
     assert build._result_digest(result) != build._result_digest(other)
+
+
+def test_figures_keep_every_text_on_the_canvas(report_of):
+    """A case's long title is wrapped to the figure's width, and the saved canvas holds every
+    artist: SCARA's title ran off both edges, and the tick labels of its log axis of errors of
+    1e-11 ("6 x 10^-11") pushed the axis label off the left edge."""
+    import dataclasses
+    import re
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    import verify.simulate.plots as plots
+    from verify.report import build
+
+    (result,) = report_of("tayebi-thm2", simulate=None).simulations
+    title = "Desired compensation and repetitive laws on a SCARA arm (Sadegh et al., Sec. 7)"
+    long = dataclasses.replace(result, title=title + ", again and again")
+    for name, figure in plots.figures(long).items():
+        renderer = FigureCanvasAgg(figure).get_renderer()
+        assert max(map(len, figure.get_suptitle().splitlines())) <= 12 * figure.get_figwidth()
+        extent = figure._suptitle.get_window_extent(renderer)
+        assert 0 <= extent.x0 and extent.x1 <= figure.bbox.width, name
+        needed = figure.get_tightbbox(renderer)  # inches, every artist
+        svg = build.svg_document(figure).decode()
+        width, height = (
+            float(v) for v in re.search(r'width="([\d.]+)pt" height="([\d.]+)pt"', svg).groups()
+        )
+        assert width / 72 >= needed.width and height / 72 >= needed.height, name

@@ -239,9 +239,11 @@ def svg_document(figure) -> bytes:
     """
     import matplotlib
 
+    from verify.simulate.plots import SAVE_OPTIONS
+
     buffer = io.BytesIO()
     with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": TOOLKIT}):
-        figure.savefig(buffer, format="svg", metadata={"Date": None})
+        figure.savefig(buffer, format="svg", metadata={"Date": None}, **SAVE_OPTIONS)
     return buffer.getvalue()
 
 

@@ -24,6 +24,7 @@ draws once, as SVG only.
 from __future__ import annotations
 
 import os
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -35,33 +36,44 @@ from verify.atomic import SHARED, atomic_write, check_folder
 from verify.errors import InputError
 from verify.simulate.result import SimulationResult
 
-__all__ = ["figures", "plot"]
+__all__ = ["SAVE_OPTIONS", "figures", "plot"]
 
 
 # Margins and gaps of the grid of axes, inches: room for the suptitle and an axes title
 # above, tick labels and an axis label below and left of each axes.  Fixed margins instead
 # of matplotlib's constrained layout, which measures every text again at every save and
-# took half the time of drawing the figures; every label here is one short line.
+# took half the time of drawing the figures.  The suptitle (a case's title can be long) is
+# wrapped to the figure's width, each further line adding its height above the axes; what
+# still sticks out (the tick labels "6 x 10^-11" of a log axis, wider than the margin, put
+# the axis label off the canvas) is kept by saving the drawing's tight bounding box.
 _LEFT, _RIGHT, _TOP, _BOTTOM = 0.85, 0.2, 0.65, 0.5
 _ROW_GAP, _COLUMN_GAP = 0.8, 0.85
+_TITLE_CHARACTERS = 12  # per inch of the figure's width, a 10 pt DejaVu Sans line
+_TITLE_LINE = 0.2  # inches
+
+SAVE_OPTIONS = {"bbox_inches": "tight", "pad_inches": 0.08}
+"""Options of every ``savefig`` of these figures (here and in the report)."""
 
 
-def _figure(rows: int, cols: int) -> tuple[Figure, np.ndarray]:
+def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
     width = 5.0 * cols if cols > 1 else 8.0
-    height = 2.4 * rows + 0.8
-    axes_height = (height - _TOP - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
+    lines = textwrap.wrap(title, width=int(width * _TITLE_CHARACTERS)) or [""]
+    extra = _TITLE_LINE * (len(lines) - 1)
+    height = 2.4 * rows + 0.8 + extra
+    axes_height = (height - _TOP - extra - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
     axes_width = (width - _LEFT - _RIGHT - _COLUMN_GAP * (cols - 1)) / cols
     figure = Figure(figsize=(width, height))
     FigureCanvasAgg(figure)
     grid = {
         "left": _LEFT / width,
         "right": 1 - _RIGHT / width,
-        "top": 1 - _TOP / height,
+        "top": 1 - (_TOP + extra) / height,
         "bottom": _BOTTOM / height,
         "hspace": _ROW_GAP / axes_height,
         "wspace": _COLUMN_GAP / axes_width,
     }
     axes = np.asarray(figure.subplots(rows, cols, squeeze=False, gridspec_kw=grid))
+    figure.suptitle("\n".join(lines), fontsize="medium")
     return figure, axes
 
 
@@ -71,7 +83,7 @@ def _save(figure: Figure, folder: Path, stem: str) -> list[Path]:
         path = folder / f"{stem}.{suffix}"
         atomic_write(
             path,
-            lambda stream: figure.savefig(stream, format=suffix, dpi=120),  # noqa: B023
+            lambda stream: figure.savefig(stream, format=suffix, dpi=120, **SAVE_OPTIONS),  # noqa: B023
             mode=SHARED,
             field="--plots",
         )
@@ -83,7 +95,8 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
     first, last = result.trials[0], result.trials[-1]
     shown = [first] if first is last else [first, last]
     n = len(result.joints)
-    figure, axes = _figure(n, len(shown))
+    plural = {"position": "positions", "velocity": "velocities"}.get(what, what)
+    figure, axes = _figure(n, len(shown), f"{result.title}: {plural}, first and last trial")
     for col, trial in enumerate(shown):
         for i in range(n):
             ax = axes[i, col]
@@ -93,15 +106,13 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
             ax.set_xlabel("time t [s]")
             ax.set_ylabel(f"{what} [{unit}]")
             ax.legend(loc="best", fontsize="small")
-    plural = {"position": "positions", "velocity": "velocities"}.get(what, what)
-    figure.suptitle(f"{result.title}: {plural}, first and last trial", fontsize="medium")
     return figure
 
 
 def _errors(result: SimulationResult):
     first, last = result.trials[0], result.trials[-1]
     n = len(result.joints)
-    figure, axes = _figure(n, 1)
+    figure, axes = _figure(n, 1, f"{result.title}: position errors, first and last trial")
     for i in range(n):
         ax = axes[i, 0]
         for trial, style in ((first, "C3"), (last, "C0")):
@@ -111,12 +122,11 @@ def _errors(result: SimulationResult):
         ax.set_xlabel("time t [s]")
         ax.set_ylabel("q_d - q [rad]")
         ax.legend(loc="best", fontsize="small")
-    figure.suptitle(f"{result.title}: position errors, first and last trial", fontsize="medium")
     return figure
 
 
 def _error_sup(result: SimulationResult):
-    figure, axes = _figure(1, 1)
+    figure, axes = _figure(1, 1, result.title)
     ax = axes[0, 0]
     ks = [t.k for t in result.trials]
     sup = result.error_sup()
@@ -126,13 +136,12 @@ def _error_sup(result: SimulationResult):
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("sup_t |q_d - q| [rad]")
     ax.set_title("sup-norm of the tracking error against the trial")
-    figure.suptitle(result.title, fontsize="medium")
     ax.legend(loc="best", fontsize="small")
     return figure
 
 
 def _lyapunov(result: SimulationResult):
-    figure, axes = _figure(1, 1)
+    figure, axes = _figure(1, 1, result.title)
     ax = axes[0, 0]
     ks = np.array([t.k for t in result.trials])
     values = result.lyapunov
@@ -149,7 +158,6 @@ def _lyapunov(result: SimulationResult):
     ax.set_ylabel(f"Lyapunov-like value [{result.lyapunov_unit}]")
     verdict = "non-increasing" if result.lyapunov_nonincreasing else "increases"
     ax.set_title(f"Lyapunov-like sequence ({verdict})")
-    figure.suptitle(result.title, fontsize="medium")
     ax.legend(loc="best", fontsize="small")
     return figure
 
@@ -161,7 +169,8 @@ def _over_time(result: SimulationResult):
     if "w_error" in result.trials[0].signals:
         rows.append(("feedforward error w_r - what_r", "N m", lambda s: -s["w_error"]))
     n = len(result.joints)
-    figure, axes = _figure(len(rows), n)
+    title = f"{result.title}: errors over {len(result.trials)} periods"
+    figure, axes = _figure(len(rows), n, title)
     for r, (label, unit, signal) in enumerate(rows):
         for i in range(n):
             ax = axes[r, i]
@@ -171,7 +180,6 @@ def _over_time(result: SimulationResult):
             ax.set_title(f"axis {result.joints[i]}: {label}")
             ax.set_xlabel("time t [s]")
             ax.set_ylabel(f"[{unit}]")
-    figure.suptitle(f"{result.title}: errors over {len(result.trials)} periods", fontsize="medium")
     return figure
 
 
