@@ -72,3 +72,19 @@ def test_numbers_with_latex_braces_are_filled(checked):
     _, check, _ = checked("tayebi-thm2")
     c = next(c for c in check.theorems[0].conditions if c.id == "K_P_pd")
     assert c.numbers == r"\lambda_{\min}(K_P) = 10 > 0"
+
+
+def test_the_shared_memo_changes_no_remedy(checked):
+    from verify.report.advice import _remedies
+    from verify.theorems.instance import Memo
+
+    _, check, _ = checked("bouakrif-puma560")
+    memo = Memo()
+    for result in check.theorems:
+        for c in (c for c in result.conditions if c.verdict == "fails"):
+            alone = _remedies(TheoremModel(check, result), c)
+            assert _remedies(TheoremModel(check, result, memo), c) == alone
+            # a second search answered from the memo finds the same again
+            hits = memo.hits
+            assert _remedies(TheoremModel(check, result, memo), c) == alone
+            assert memo.hits > hits

@@ -28,6 +28,7 @@ import numpy as np
 from verify.check import CheckReport, ConditionResult, TheoremResult
 from verify.check import base_values as check_base_values
 from verify.theorems import Quantities, TheoremInstance, Value
+from verify.theorems.instance import Memo
 
 __all__ = ["Advice", "Remedy", "TheoremModel", "advise", "base_values"]
 
@@ -52,13 +53,17 @@ class TheoremModel:
     check : CheckReport
     result : TheoremResult
         One theorem of ``check``.
+    memo : Memo, optional
+        Kept evaluations, shared by the models of one check (the searches of
+        theorems stating the same condition on the same quantities then
+        evaluate it once per value tried).
     """
 
-    def __init__(self, check: CheckReport, result: TheoremResult) -> None:
+    def __init__(self, check: CheckReport, result: TheoremResult, memo: Memo | None = None) -> None:
         self.theorem = result.theorem
         self.result = result
         self.case = check.case
-        self.instance = TheoremInstance(self.theorem, self.case, base_values(check))
+        self.instance = TheoremInstance(self.theorem, self.case, base_values(check), memo=memo)
         self.scalars: dict[str, float] = {}
         self.matrices: dict[str, np.ndarray] = {}
         self.written_as_scalar: set[str] = set()
@@ -364,11 +369,12 @@ def advise(check: CheckReport) -> list[Advice]:
         other than those that decided the verdict).
     """
     advice = []
+    memo = Memo()
     for result in check.theorems:
         failing = [c for c in result.conditions if c.verdict != "holds"]
         if not failing:
             continue
-        model = TheoremModel(check, result)
+        model = TheoremModel(check, result, memo)
         searchable = model.consistent
         for c in failing:
             remedies = tuple(_remedies(model, c)) if searchable and c.verdict == "fails" else ()

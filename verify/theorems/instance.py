@@ -20,20 +20,32 @@ For given gains the instance
 
 A float gain stands for the decimal it prints as (``repr``), which is what a
 case file written from it says (:meth:`verify.case.Case.with_gains`).
+
+Many evaluations on the same constants (the advice's threshold searches, a
+few thousand per case) share a :class:`Memo`: each derived quantity and each
+decided condition is kept under the exact key of what it reads
+(:func:`verify.theorems.symbolic.reads_key`: every float by its bits, every
+exact number as itself), so a second evaluation on the same inputs, by this
+theorem or by another that states the same quantity (Sadegh's four laws share
+Theorem 3.2's), returns the object the first computed instead of computing it
+again, operation for operation the same.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Hashable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
-from verify.theorems.core import Quantities, Theorem
+from verify.theorems.core import Condition, Quantities, Quantity, Theorem
+from verify.theorems.symbolic import reads_key
 from verify.theorems.values import Value, verdict_of
 
-__all__ = ["Outcome", "TheoremInstance"]
+__all__ = ["Memo", "Outcome", "TheoremInstance"]
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True)
@@ -49,6 +61,61 @@ class Outcome:
     tight: bool
 
 
+class Memo:
+    """Derived quantities and decided conditions kept by the exact key of what they read.
+
+    The key of a quantity is the quantity itself (a frozen dataclass: its
+    expression, or its function and declared inputs) with
+    :func:`verify.theorems.symbolic.reads_key` of its reads; that of a
+    condition likewise.  Equal keys mean the same operations on the same
+    floats and exact numbers, so a hit is what recomputing would give.  An
+    environment holding an unhashable input (a numpy matrix) is computed, not
+    kept.  A memo lives as long as its user keeps it (the advice: one check).
+
+    Attributes
+    ----------
+    hits, misses : int
+        Lookups answered from the memo, and computed.
+    """
+
+    def __init__(self) -> None:
+        self._store: dict[Hashable, Any] = {}
+        self.hits = 0
+        self.misses = 0
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    def _get(
+        self, item: Hashable, reads: tuple[str, ...], env: Quantities, compute: Callable[[], _T]
+    ) -> _T:
+        try:
+            key = (item, reads_key(env, reads))
+            found = self._store.get(key, self)
+        except TypeError:  # an unhashable input: computed every time
+            return compute()
+        if found is self:
+            self.misses += 1
+            found = self._store[key] = compute()
+        else:
+            self.hits += 1
+        return found
+
+    def quantity(self, quantity: Quantity, env: Quantities) -> Value:
+        """``quantity.evaluate(env)``, kept by the exact key of what it reads."""
+        return self._get(quantity, quantity.reads, env, lambda: quantity.evaluate(env))
+
+    def outcome(self, condition: Condition, env: Quantities) -> Outcome:
+        """The :class:`Outcome` of ``condition`` on ``env``, kept likewise."""
+        return self._get(condition, condition.reads, env, lambda: _outcome(condition, env))
+
+
+def _outcome(c: Condition, env: Quantities) -> Outcome:
+    lhs, rhs = c.sides(env)
+    verdict, margin, tight = verdict_of(lhs, rhs, c.relation)
+    return Outcome(c.id, lhs, rhs, margin, c.relation, verdict, tight)
+
+
 class TheoremInstance:
     """A theorem on a case's certified constants; the gains are its parameters.
 
@@ -59,12 +126,22 @@ class TheoremInstance:
     values : mapping of str to Value
         The certified constants (and trajectory values) as intervals, as
         :func:`verify.check.base_values` gives them.
+    memo : Memo, optional
+        Where derived quantities and outcomes are kept between evaluations
+        (shared by instances on the same constants); default none kept.
     """
 
-    def __init__(self, theorem: Theorem, case: Any, values: Mapping[str, Value]) -> None:
+    def __init__(
+        self,
+        theorem: Theorem,
+        case: Any,
+        values: Mapping[str, Value],
+        memo: Memo | None = None,
+    ) -> None:
         self.theorem = theorem
         self.case = case
         self.values = dict(values)
+        self.memo = memo
         self._count: int | None = None
 
     def size(self, size: str) -> int:
@@ -170,7 +247,9 @@ class TheoremInstance:
             if fixed and quantity.id in fixed:
                 q[quantity.id] = fixed[quantity.id]
             elif needed is None or quantity.id in needed:
-                q[quantity.id] = quantity.evaluate(q)
+                q[quantity.id] = (
+                    quantity.evaluate(q) if self.memo is None else self.memo.quantity(quantity, q)
+                )
         return q
 
     def _closure(self, names: Collection[str]) -> set[str]:
@@ -213,12 +292,9 @@ class TheoremInstance:
             if conditions is not None:
                 wanted = {n for c in chosen for n in c.reads}
             env = self.environment(gains, wanted=wanted, **options)
-        out = {}
-        for c in chosen:
-            lhs, rhs = c.sides(env)
-            verdict, margin, tight = verdict_of(lhs, rhs, c.relation)
-            out[c.id] = Outcome(c.id, lhs, rhs, margin, c.relation, verdict, tight)
-        return out
+        if self.memo is None:
+            return {c.id: _outcome(c, env) for c in chosen}
+        return {c.id: self.memo.outcome(c, env) for c in chosen}
 
     def verdicts(self, gains: Mapping[str, Any] | Any | None = None, **options: Any) -> dict:
         """Verdict of each condition by id."""

@@ -34,7 +34,9 @@ declared dependencies are the ones it uses.
 from __future__ import annotations
 
 import fnmatch
-from collections.abc import Callable, Iterable, Mapping
+import functools
+import struct
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from typing import Any
 
 import sympy as sp
@@ -47,6 +49,7 @@ __all__ = [
     "Inputs",
     "definiteness",
     "evaluate",
+    "exact_key",
     "integer_ratio",
     "lambda_max",
     "lambda_min",
@@ -56,6 +59,7 @@ __all__ = [
     "names",
     "numbers",
     "proportional_gap",
+    "reads_key",
     "scalar",
 ]
 
@@ -182,6 +186,76 @@ class Inputs(NamedAccess, Mapping):
 
     def __len__(self) -> int:
         return sum(1 for _ in self)
+
+    def key(self) -> tuple:
+        """:func:`reads_key` of the declared inputs: equal keys, equal results of a function
+        that reads only these."""
+        return reads_key(self._env, self._inputs)
+
+
+# -- exact keys (memos of evaluations) ----------------------------------------------------
+
+_FLOATS = struct.Struct("<ddd")
+_MISSING = ("missing",)
+
+
+def exact_key(x: Any) -> Hashable:
+    """A key that two inputs share only when every evaluation gives the same result on them.
+
+    A :class:`Value` is keyed by the bits of its three floats (``Value``'s own
+    ``==`` takes -0.0 for 0.0 and ignores the exact number), their types, and
+    its exact number with that number's type; a matrix (an exact sympy matrix
+    of gains) by its type and entries.  No two floats that differ in any bit
+    share a key, so a memo keyed on it returns what recomputing would.
+    Hashing the key raises TypeError for an unhashable input (a numpy array):
+    such an input is not memoized.
+    """
+    if isinstance(x, Value):
+        return (
+            _FLOATS.pack(x.lo, x.hi, x.est),
+            type(x.lo),
+            type(x.hi),
+            type(x.est),
+            type(x.known),
+            x.known,
+        )
+    return (type(x), x)
+
+
+@functools.cache
+def _split_patterns(names: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(plain names, fnmatch patterns) of a declared tuple (the patterns' names are found by
+    scanning the environment, the plain ones looked up)."""
+    patterns = tuple(n for n in names if any(ch in n for ch in "*?["))
+    return tuple(n for n in names if n not in patterns), patterns
+
+
+def _entry_key(env: Any, name: str) -> Hashable:
+    """The name with the exact keys of its value and of its matrix (either may be missing)."""
+    matrices = getattr(env, "matrices", {})
+    return (name, exact_key(env.get(name, _MISSING)), exact_key(matrices.get(name, _MISSING)))
+
+
+def reads_key(env: Any, names: tuple[str, ...]) -> tuple:
+    """The exact keys (:func:`exact_key`) of everything ``names`` (names or ``fnmatch``
+    patterns) reads from ``env``: its values and its matrices (``env.matrices``).
+
+    A quantity or condition evaluated on two environments with equal keys of what
+    it reads computes the same operations on the same numbers.
+    """
+    plain, patterns = _split_patterns(tuple(names))
+    key = tuple(_entry_key(env, n) for n in plain)
+    if patterns:
+        matrices = getattr(env, "matrices", {})
+        found = sorted(
+            {
+                n
+                for n in (*env.keys(), *matrices)
+                if n not in plain and any(fnmatch.fnmatchcase(n, p) for p in patterns)
+            }
+        )
+        key += (patterns, *(_entry_key(env, n) for n in found))
+    return key
 
 
 # -- evaluation -------------------------------------------------------------------------
