@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import struct
 
+import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -75,3 +76,53 @@ def test_an_unhashable_input_is_computed_not_kept():
     memo = Memo()
     env = Quantities({"a": Value.exact(1)}, {"K": np.array([[2.0]])})
     assert memo.quantity(DIAGONAL, env) == DIAGONAL.evaluate(env) and len(memo) == 0
+
+
+def test_recent_results_see_only_their_inputs_and_are_the_recomputed_ones():
+    calls = []
+
+    @sy.recent(("a", "b"), size=2)
+    def total(q, scale):
+        calls.append(scale)
+        return (q.a + q.b) * scale
+
+    env = Quantities({"a": Value.exact(1), "b": Value(2.0, 3.0, 2.5), "c": Value.exact(9)})
+    first = total(env, 2)
+    assert total(Quantities(env), 2) is first and calls == [2]
+    assert bits(total(env, 3)) == bits((env["a"] + env["b"]) * 3) and calls == [2, 3]
+    # the least recently used of more than ``size`` keys is computed again
+    total(env, 4)
+    total(env, 2)
+    assert calls == [2, 3, 4, 2]
+
+    @sy.recent(("a",))
+    def sneaky(q):
+        return q.c
+
+    with pytest.raises(AttributeError, match="c"):
+        sneaky(env)
+
+
+positive = st.floats(1e-3, 1e4, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def positive_values(draw):
+    lo = draw(positive)
+    return Value(lo, lo * (1 + draw(st.floats(0, 0.1))), lo)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(positive_values(), min_size=7, max_size=7), st.sampled_from([0, 1]))
+def test_sadegh_split_kept_is_the_split_recomputed(parts, which):
+    from verify.theorems import sadegh
+
+    names = ("lambda_p", "b1", "b3", "beta1", "c_split", "d_split", "Q12")
+    env = Quantities(dict(zip(names, parts, strict=True)))
+    split = (sadegh._dccl_split, sadegh._hrcl_split)[which]
+    kept = split(env)
+    fresh = split.__wrapped__(sy.Inputs(env, sadegh._SPLIT_INPUTS))
+    assert {k: bits(v) for k, v in kept.items()} == {k: bits(v) for k, v in fresh.items()}
+    assert split(Quantities(env)) is kept
+    term = sadegh._velocity_term(env)
+    assert bits(term) == bits(sadegh._velocity_term.__wrapped__(env))

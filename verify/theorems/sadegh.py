@@ -154,6 +154,7 @@ from verify.theorems.symbolic import (
     lambda_max,
     lambda_min,
     matrix,
+    recent,
     scalar,
 )
 from verify.theorems.values import eigen_value, exact_matrix
@@ -196,6 +197,10 @@ _VELOCITY_INPUTS = ("lambda_p", "b1", "b3", "beta1")
 _SPLIT_INPUTS = (*_VELOCITY_INPUTS, "c_split", "d_split", "Q12")
 
 
+# The split search and its parts are kept by the exact key of their inputs (symbolic.recent):
+# the four split quantities read one split, and a threshold search of the advice calls them
+# again with every input but the varied one unchanged.
+@recent(_VELOCITY_INPUTS)
 def _velocity_term(q: Inputs) -> Value:
     return q.lambda_p + (4 * q.b1 + q.b3) / (4 * q.beta1)
 
@@ -229,6 +234,7 @@ def _split_at(q: Inputs, x: float, y: float) -> dict[str, Value]:
 _SPLIT_NAMES = ("lambda_p_tilde", "sigma_v_tilde", "qbar_11", "qbar_schur")
 
 
+@recent(_SPLIT_INPUTS)
 def _dccl_split(q: Inputs) -> dict[str, Value]:
     """The reported split of Theorem 3.2: half the largest rate certified at the worst ends.
 
@@ -245,6 +251,7 @@ def _dccl_split(q: Inputs) -> dict[str, Value]:
     return _split_at(q, a - rate, d - rate)
 
 
+@recent(_SPLIT_INPUTS)
 def _hrcl_split(q: Inputs) -> dict[str, Value]:
     """The split of Theorem 6.1 that (nearly) maximises lambda_v.
 
@@ -639,11 +646,17 @@ def _velocity_matrix(q: Inputs, which: str):
     return matrix
 
 
+@recent(("F_v", "K_L", "dt"))
+def _velocity_min(q: Inputs, which: str) -> Value:
+    """lambda_min of :func:`_velocity_matrix`, exactly."""
+    return eigen_value(_velocity_matrix(q, which), "min")
+
+
 def _at_split(q: Inputs, which: str) -> Value:
     """lambda_min(matrix - F_v2) at the HRCL split: lambda_min(matrix) - scale, exactly."""
     if not q.F_v2_scale.is_exact:
         return UNDEFINED
-    return eigen_value(_velocity_matrix(q, which), "min") - q.F_v2_scale
+    return _velocity_min(q, which) - q.F_v2_scale
 
 
 def _over_splits(q: Inputs, which: str) -> Value:
@@ -656,7 +669,7 @@ def _over_splits(q: Inputs, which: str) -> Value:
     """
     split = _at_split(q, which)
     best = (
-        eigen_value(_velocity_matrix(q, which), "min")
+        _velocity_min(q, which)
         - (_velocity_term(q) + q.Q12**2 / (q.lambda_p - q.c_split)) * q.beta2
     )
     if not best.hi < math.inf:

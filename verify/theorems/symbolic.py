@@ -36,6 +36,7 @@ from __future__ import annotations
 import fnmatch
 import functools
 import struct
+from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterable, Mapping
 from typing import Any
 
@@ -60,6 +61,7 @@ __all__ = [
     "numbers",
     "proportional_gap",
     "reads_key",
+    "recent",
     "scalar",
 ]
 
@@ -187,10 +189,11 @@ class Inputs(NamedAccess, Mapping):
     def __len__(self) -> int:
         return sum(1 for _ in self)
 
-    def key(self) -> tuple:
-        """:func:`reads_key` of the declared inputs: equal keys, equal results of a function
-        that reads only these."""
-        return reads_key(self._env, self._inputs)
+    @property
+    def matrices(self) -> dict[str, Any]:
+        """The declared matrix gains (as ``Quantities.matrices``, for :func:`reads_key`)."""
+        inner = getattr(self._env, "matrices", {})
+        return {k: v for k, v in inner.items() if self.allowed(k)}
 
 
 # -- exact keys (memos of evaluations) ----------------------------------------------------
@@ -230,9 +233,8 @@ def _split_patterns(names: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str,
     return tuple(n for n in names if n not in patterns), patterns
 
 
-def _entry_key(env: Any, name: str) -> Hashable:
+def _entry_key(env: Any, matrices: Mapping[str, Any], name: str) -> Hashable:
     """The name with the exact keys of its value and of its matrix (either may be missing)."""
-    matrices = getattr(env, "matrices", {})
     return (name, exact_key(env.get(name, _MISSING)), exact_key(matrices.get(name, _MISSING)))
 
 
@@ -244,9 +246,9 @@ def reads_key(env: Any, names: tuple[str, ...]) -> tuple:
     it reads computes the same operations on the same numbers.
     """
     plain, patterns = _split_patterns(tuple(names))
-    key = tuple(_entry_key(env, n) for n in plain)
+    matrices = getattr(env, "matrices", {})
+    key = tuple(_entry_key(env, matrices, n) for n in plain)
     if patterns:
-        matrices = getattr(env, "matrices", {})
         found = sorted(
             {
                 n
@@ -254,8 +256,43 @@ def reads_key(env: Any, names: tuple[str, ...]) -> tuple:
                 if n not in plain and any(fnmatch.fnmatchcase(n, p) for p in patterns)
             }
         )
-        key += (patterns, *(_entry_key(env, n) for n in found))
+        key += (patterns, *(_entry_key(env, matrices, n) for n in found))
     return key
+
+
+def recent(names: tuple[str, ...], size: int = 64) -> Callable[[Callable], Callable]:
+    """Keep the last ``size`` results of ``f(q, *args)`` by the exact key of ``args`` and of
+    the inputs ``names`` of ``q`` (:func:`reads_key`).
+
+    For a numeric function of declared inputs that several quantities call on
+    the same inputs (Sadegh's split: four quantities read one), or that a
+    search calls again with the inputs it does not vary.  ``f`` sees only
+    ``names`` (an :class:`Inputs`), so the key holds everything it reads: a
+    kept result is the one recomputing gives.  An unhashable input is computed
+    every time.
+    """
+
+    def wrap(f: Callable) -> Callable:
+        store: OrderedDict[Hashable, Any] = OrderedDict()
+
+        @functools.wraps(f)
+        def kept(q: Any, *args: Any) -> Any:
+            try:
+                key = (args, reads_key(q, names))
+                found = store.get(key, store)
+            except TypeError:
+                return f(Inputs(q, names), *args)
+            if found is store:
+                found = store[key] = f(Inputs(q, names), *args)
+                if len(store) > size:
+                    store.popitem(last=False)
+            else:
+                store.move_to_end(key)
+            return found
+
+        return kept
+
+    return wrap
 
 
 # -- evaluation -------------------------------------------------------------------------
