@@ -167,10 +167,12 @@ class Inputs(NamedAccess, Mapping):
     def __init__(self, env: Mapping[str, Any], inputs: Iterable[str]) -> None:
         self._env = env
         self._inputs = tuple(inputs)
+        plain, self._patterns = _split_patterns(self._inputs)
+        self._plain = frozenset(plain)
 
     def allowed(self, name: str) -> bool:
-        """Whether ``name`` is declared."""
-        return any(fnmatch.fnmatchcase(name, p) for p in self._inputs)
+        """Whether ``name`` is declared (a plain name matches only itself)."""
+        return name in self._plain or any(fnmatch.fnmatchcase(name, p) for p in self._patterns)
 
     def __getitem__(self, name: str) -> Any:
         if not self.allowed(name):
