@@ -24,6 +24,20 @@ with the same ``Value`` objects: :func:`verify.check.base_values` hands
 in the bounds stage, because the theorems import the bounds and not the
 reverse.  A certified constant's value carries no exact number (the bounds
 are floats), which is what lets the cache's JSON round-trip it exactly.
+
+Finite ends in float arithmetic
+-------------------------------
+The primitives of :mod:`verify.bounds.interval` work on numpy arrays; on
+one interval their call overhead is most of the cost (the advice's threshold
+searches make some 30 000 such operations per case).  Where every end is
+finite, ``+ - * /``, squares and square roots of Values are computed in
+Python float arithmetic instead: the same IEEE 754 double operations in the
+same order as the primitives (``down``/``up``, the four endpoint products
+and quotients, ``mig``/``mag`` for a square), so the ends are the same
+floats bit for bit.  The primitives' special cases (NaN, infinite ends, a
+denominator containing 0) stay with them: the float path declines them.
+The only difference, Python's ``min``/``max`` against numpy's on a signed
+zero, is erased by the outward rounding (``down(-0.0) == down(0.0)``).
 """
 
 from __future__ import annotations
@@ -132,6 +146,36 @@ def exact_number(x: Any) -> sp.Expr | None:
     return sp.Rational(n, d)
 
 
+def _down1(x: float) -> float:
+    """:func:`verify.bounds.interval.down` of one float, in float arithmetic."""
+    return _MAX if x == math.inf else x - (abs(x) * ia._REL + ia._ABS)
+
+
+def _up1(x: float) -> float:
+    """:func:`verify.bounds.interval.up` of one float, in float arithmetic."""
+    return -_MAX if x == -math.inf else x + (abs(x) * ia._REL + ia._ABS)
+
+
+def _add1(a: float, b: float, c: float, d: float) -> tuple[float, float]:
+    return _down1(a + c), _up1(b + d)
+
+
+def _sub1(a: float, b: float, c: float, d: float) -> tuple[float, float]:
+    return _down1(a - d), _up1(b - c)
+
+
+def _mul1(a: float, b: float, c: float, d: float) -> tuple[float, float]:
+    p1, p2, p3, p4 = a * c, a * d, b * c, b * d
+    return _down1(min(min(p1, p2), min(p3, p4))), _up1(max(max(p1, p2), max(p3, p4)))
+
+
+def _div1(a: float, b: float, c: float, d: float) -> tuple[float, float] | None:
+    if not (c > 0.0 or d < 0.0):  # a denominator that may contain 0: the primitive's case
+        return None
+    q1, q2, q3, q4 = a / c, a / d, b / c, b / d
+    return _down1(min(min(q1, q2), min(q3, q4))), _up1(max(max(q1, q2), max(q3, q4)))
+
+
 def _pair(lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
@@ -197,23 +241,31 @@ class Value:
         with np.errstate(all="ignore"):
             return operation(_pair(self.lo, self.hi), *(_pair(o.lo, o.hi) for o in others))
 
-    def _exact_or(self, other: Value, op: Callable, interval: Callable, est: float) -> Value:
-        """``op`` on the exact numbers when both are known (and finite), else ``interval``."""
+    def _exact_or(
+        self, other: Value, op: Callable, interval: Callable, est: float, floats: Callable
+    ) -> Value:
+        """``op`` on the exact numbers when both are known (and finite), else ``interval``
+        (``floats``, the same in float arithmetic, where every end is finite)."""
         if self.known is not None and other.known is not None:
             result = op(self.known, other.known)
             if result.is_number and result.is_finite:
                 return Value.of_exact(result)
+        ends = (self.lo, self.hi, other.lo, other.hi)
+        if all(map(math.isfinite, ends)):
+            found = floats(*ends)
+            if found is not None:
+                return Value(float(found[0]), float(found[1]), est)
         return self._wrap(self._interval(interval, other), est)
 
     def __add__(self, other: Any) -> Value:
         o = Value.of(other)
-        return self._exact_or(o, lambda a, b: a + b, ia.add, self.est + o.est)
+        return self._exact_or(o, lambda a, b: a + b, ia.add, self.est + o.est, _add1)
 
     __radd__ = __add__
 
     def __sub__(self, other: Any) -> Value:
         o = Value.of(other)
-        return self._exact_or(o, lambda a, b: a - b, ia.sub, self.est - o.est)
+        return self._exact_or(o, lambda a, b: a - b, ia.sub, self.est - o.est, _sub1)
 
     def __rsub__(self, other: Any) -> Value:
         return Value.of(other) - self
@@ -225,7 +277,7 @@ class Value:
 
     def __mul__(self, other: Any) -> Value:
         o = Value.of(other)
-        return self._exact_or(o, lambda a, b: a * b, ia.mul, self.est * o.est)
+        return self._exact_or(o, lambda a, b: a * b, ia.mul, self.est * o.est, _mul1)
 
     __rmul__ = __mul__
 
@@ -234,7 +286,7 @@ class Value:
         est = self.est / o.est if o.est != 0 else math.copysign(math.inf, self.est)
         if o.known is not None and o.known == 0:
             return Value(-math.inf, math.inf, est)
-        return self._exact_or(o, lambda a, b: a / b, ia.div, est)
+        return self._exact_or(o, lambda a, b: a / b, ia.div, est, _div1)
 
     def __rtruediv__(self, other: Any) -> Value:
         return Value.of(other) / self
@@ -250,15 +302,23 @@ class Value:
             est = self.est**k
         except (OverflowError, ZeroDivisionError):
             est = math.inf
+        if k == 2 and math.isfinite(self.lo) and math.isfinite(self.hi):
+            # ia.sqr: mignitude and magnitude squared
+            low, high = max(max(self.lo, -self.hi), 0.0), max(-self.lo, self.hi)
+            return Value(float(max(_down1(low * low), 0.0)), float(_up1(high * high)), est)
         return self._wrap(self._interval(lambda a: ia.pow_int(a, k)), est)
 
     def sqrt(self) -> Value:
         """Square root (of the nonnegative part)."""
         if self.known is not None and exact_sign(self.known) in (0, 1):
             return Value.of_exact(sp.sqrt(self.known))
+        low, est = max(self.lo, 0.0), math.sqrt(max(self.est, 0))
+        if math.isfinite(low) and math.isfinite(self.hi) and self.hi >= 0.0:
+            # ia.sqrt on a nonnegative interval
+            return Value(max(_down1(math.sqrt(low)), 0.0), _up1(math.sqrt(self.hi)), est)
         with np.errstate(all="ignore"):
-            root = ia.sqrt(_pair(max(self.lo, 0.0), self.hi))
-        return self._wrap(root, math.sqrt(max(self.est, 0)))
+            root = ia.sqrt(_pair(low, self.hi))
+        return self._wrap(root, est)
 
     def _pick(self, other: Any, larger: bool) -> Value:
         o = Value.of(other)
