@@ -19,7 +19,8 @@ far the dynamics would have to move.  Every evaluation is a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+import struct
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from typing import Literal
 
@@ -29,11 +30,13 @@ from verify.check import CheckReport, ConditionResult, TheoremResult
 from verify.check import base_values as check_base_values
 from verify.theorems import Quantities, TheoremInstance, Value
 from verify.theorems.instance import Memo
+from verify.theorems.symbolic import reads_key
 
 __all__ = ["Advice", "Remedy", "TheoremModel", "advise", "base_values"]
 
 _STEPS = 40  # doublings tried in each direction: a factor of 2^40 covers any sensible gain
 _RESOLUTION = 1e-6  # relative width at which the bisection stops
+_FLOAT = struct.Struct("<d")
 
 
 def base_values(check: CheckReport) -> dict[str, Value]:
@@ -80,6 +83,54 @@ class TheoremModel:
         self.gains = self.instance.read_gains()
         self._unaffected: dict[tuple[str, ...], dict[str, Value]] = {}
         self.current = self.instance.environment(base=self.gains, read=())
+        self.memo = memo
+        self._tokens: dict[str, Hashable] = {}
+
+    def _signature(self, condition_id: str) -> Hashable:
+        """Everything a search step on a condition depends on but the value tried.
+
+        The condition, the definitions of the quantities it needs (in the order
+        derived), the specifications of the gains it needs, their values as the
+        case writes them (floats, from which a step's gain is written) and the
+        exact values of the gains and constants (:func:`reads_key`).  The
+        quantities a step takes as given are the case's values of these
+        definitions on these inputs, so they are determined too.
+        """
+        needs = set(self.theorem.needs(condition_id))
+        quantities = tuple(q for q in self.theorem.order if q.id in needs)
+        inputs = tuple(sorted(needs - self.derived))
+        written = tuple(
+            (n, repr(self.scalars[n]))
+            if n in self.scalars
+            else (n, self.matrices[n].shape, self.matrices[n].dtype.str, self.matrices[n].tobytes())
+            for n in inputs
+            if n in self.scalars or n in self.matrices
+        )
+        specs = tuple(spec for spec in self.theorem.gains if spec.name in needs)
+        condition = self.theorem.condition(condition_id)
+        return condition, quantities, specs, written, reads_key(self.gains, inputs)
+
+    def step(
+        self, condition_id: str, kind: str, name: str, x: float, build: Callable
+    ) -> tuple[str, Value]:
+        """Verdict and margin of a condition at one value ``x`` of a variable (``build``
+        derives the quantities it reads); kept in the memo, under the signature of the
+        condition (:meth:`_signature`) with ``x`` by its bits, so that another theorem's
+        search on the same condition and quantities finds it."""
+
+        def compute() -> tuple[str, Value]:
+            # only what the condition reads is derived: the other quantities (Sadegh's split
+            # search among them) do not enter its margin
+            return self.evaluate(build(x, self.reads(condition_id)), condition_id)
+
+        if self.memo is None:
+            return compute()
+        if condition_id not in self._tokens:
+            # equal signatures share one token (the first model's), a cheap key to hash
+            signature = self._signature(condition_id)
+            self._tokens[condition_id] = self.memo.keep(lambda: ("signature", signature), object)
+        token = self._tokens[condition_id]
+        return self.memo.keep(lambda: (token, kind, name, type(x), _FLOAT.pack(x)), compute)
 
     def reads(self, condition_id: str) -> tuple[str, ...]:
         """What a condition reads (a search step derives only the quantities behind it)."""
@@ -265,7 +316,6 @@ def _further(holds: Callable[[float], bool], x0: float, x: float, up: bool, mult
 def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
     others = [c for c in model.result.conditions if c.id != result.id and c.verdict == "holds"]
     remedies = []
-    reads = model.reads(result.id)
     for name in result.needs:
         if name in model.scalars:
             kind, x0, mult = "gain", model.scalars[name], True
@@ -289,10 +339,8 @@ def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
         else:
             continue
 
-        def evaluate(x: float, build=build) -> tuple[str, Value]:
-            # only what the condition reads is derived: the other quantities (Sadegh's split
-            # search among them) do not enter its margin
-            return model.evaluate(build(x, reads), result.id)
+        def evaluate(x: float, build=build, kind=kind, name=name) -> tuple[str, Value]:
+            return model.step(result.id, kind, name, x, build)
 
         def holds(x: float, build=build) -> bool:
             return evaluate(x)[0] == "holds"

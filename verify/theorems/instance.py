@@ -86,20 +86,26 @@ class Memo:
     def __len__(self) -> int:
         return len(self._store)
 
-    def _get(
-        self, item: Hashable, reads: tuple[str, ...], env: Quantities, compute: Callable[[], _T]
-    ) -> _T:
+    def keep(self, key: Callable[[], Hashable], compute: Callable[[], _T]) -> _T:
+        """``compute()``, kept under ``key()``, which must hold everything it depends on
+        (exact keys, :func:`verify.theorems.symbolic.exact_key`); computed every time
+        where the key cannot be hashed."""
         try:
-            key = (item, reads_key(env, reads))
-            found = self._store.get(key, self)
-        except TypeError:  # an unhashable input: computed every time
+            k = key()
+            found = self._store.get(k, self)
+        except TypeError:  # an unhashable input
             return compute()
         if found is self:
             self.misses += 1
-            found = self._store[key] = compute()
+            found = self._store[k] = compute()
         else:
             self.hits += 1
         return found
+
+    def _get(
+        self, item: Hashable, reads: tuple[str, ...], env: Quantities, compute: Callable[[], _T]
+    ) -> _T:
+        return self.keep(lambda: (item, reads_key(env, reads)), compute)
 
     def quantity(self, quantity: Quantity, env: Quantities) -> Value:
         """``quantity.evaluate(env)``, kept by the exact key of what it reads."""
