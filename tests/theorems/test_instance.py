@@ -126,3 +126,13 @@ def test_sadegh_split_kept_is_the_split_recomputed(parts, which):
     assert split(Quantities(env)) is kept
     term = sadegh._velocity_term(env)
     assert bits(term) == bits(sadegh._velocity_term.__wrapped__(env))
+
+
+def test_kept_numbers_are_the_numbers_evaluated_afresh():
+    env = Quantities()
+    for number in (sp.Integer(2), sp.Rational(1, 3), sp.Rational(1, 10), sp.Float(0.1)):
+        kept = sy.evaluate(number, env)
+        fresh = Value.exact(float(number)) if number.is_Float else Value.of_exact(number)
+        assert bits(kept) == bits(fresh) and sy.evaluate(number, env) is kept
+    # the Float 0.1 is its binary value, not the Rational 1/10 kept before it
+    assert sy.evaluate(sp.Float(0.1), env).known != sp.Rational(1, 10)

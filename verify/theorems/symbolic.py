@@ -380,6 +380,16 @@ def _power(base: Value, exponent: sp.Rational) -> Value:
     raise ValueError(f"unsupported power {exponent}")
 
 
+@functools.lru_cache(maxsize=4096)
+def _number(kind: type, expr: sp.Expr) -> Value:
+    """The Value of a number in an expression (kept: a theorem's few numbers, 2 and 1/4, are
+    evaluated in every step; keyed with the number's type, as a sympy Float equals a
+    Rational of the same value)."""
+    if issubclass(kind, sp.Float):
+        return Value.exact(float(expr))
+    return Value.of_exact(expr)
+
+
 def evaluate(expr: sp.Basic, env: Any) -> Value:
     """The Value of an expression on ``env`` (names -> Value, ``env.m(name)`` -> matrix).
 
@@ -395,9 +405,7 @@ def evaluate(expr: sp.Basic, env: Any) -> Value:
     if isinstance(expr, sp.Symbol):
         return env[expr.name]
     if expr.is_Number:
-        if isinstance(expr, sp.Float):
-            return Value.exact(float(expr))
-        return Value.of_exact(expr)
+        return _number(type(expr), expr)
     if isinstance(expr, sp.Add):
         total = evaluate(expr.args[0], env)
         for a in expr.args[1:]:
