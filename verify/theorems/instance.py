@@ -162,12 +162,19 @@ class TheoremInstance:
             self._count = self.theorem.parameter_count(self.case)
         return self._count
 
-    def _case(self, gains: Mapping[str, Any] | Any | None) -> Any:
+    def _case(
+        self, gains: Mapping[str, Any] | Any | None, names: Collection[str] | None = None
+    ) -> Any:
+        """The case whose gains are read: the instance's with ``gains`` replaced (only the
+        gains ``names`` when given, the only ones then read: a search step reads one)."""
         if gains is None:
             return self.case
         if isinstance(gains, Mapping):
             floats = {k: np.asarray(v, dtype=float) for k, v in gains.items()}
-            return self.case.with_gains({**self.case.gains, **floats})
+            merged = {**self.case.gains, **floats}
+            if names is not None:
+                merged = {k: v for k, v in merged.items() if k in names}
+            return self.case.with_gains(merged)
         return gains
 
     def read_gains(
@@ -194,7 +201,7 @@ class TheoremInstance:
         InputError
             For a gain missing or of the wrong size.
         """
-        case = self._case(gains)
+        case = self._case(gains, names)
         q = Quantities(self.values) if into is None else into
         for spec in self.theorem.gains:
             if names is not None and spec.name not in names:
