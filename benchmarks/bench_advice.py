@@ -106,7 +106,8 @@ def main() -> None:
         if baseline:
             this = statistics.median(x["cpu"] for x in runs["this"])
             base = statistics.median(x["cpu"] for x in runs["baseline"])
-            line.append(f"ratio cpu this/baseline {this / base:.2f}" if base > 0 else "")
+            # below a millisecond (a case with nothing to advise) a ratio says nothing
+            line.append(f"ratio cpu this/baseline {this / base:.2f}" if base > 1e-3 else "")
         print(" | ".join(part for part in line if part), flush=True)
 
 
