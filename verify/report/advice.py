@@ -14,6 +14,14 @@ one gain often enters several); a derived quantity such as psi is varied
 with the gains kept (the quantities derived from it follow), which says how
 far the dynamics would have to move.  Every evaluation is a
 :class:`verify.theorems.TheoremInstance`'s, the checker's own.
+
+The searches of one check share a :class:`verify.theorems.instance.Memo`:
+a search step is kept under the signature of its condition (the condition,
+the definitions of the quantities it needs, the gains' written and exact
+values, the constants' exact values) and the value tried by its bits, and
+each derived quantity under the exact key of what it reads.  Sadegh's four
+laws state Theorem 3.2's conditions alike, so their searches are computed
+once; a kept result is the one recomputing gives, bit for bit.
 """
 
 from __future__ import annotations
