@@ -14,12 +14,21 @@ one gain often enters several); a derived quantity such as psi is varied
 with the gains kept (the quantities derived from it follow), which says how
 far the dynamics would have to move.  Every evaluation is a
 :class:`verify.theorems.TheoremInstance`'s, the checker's own.
+
+The searches of one check share a :class:`verify.theorems.instance.Memo`:
+a search step is kept under the signature of its condition (the condition,
+the definitions of the quantities it needs, the gains' written and exact
+values, the constants' exact values) and the value tried by its bits, and
+each derived quantity under the exact key of what it reads.  Sadegh's four
+laws state Theorem 3.2's conditions alike, so their searches are computed
+once; a kept result is the one recomputing gives, bit for bit.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+import struct
+from collections.abc import Callable, Hashable, Iterator
 from dataclasses import dataclass
 from typing import Literal
 
@@ -28,11 +37,14 @@ import numpy as np
 from verify.check import CheckReport, ConditionResult, TheoremResult
 from verify.check import base_values as check_base_values
 from verify.theorems import Quantities, TheoremInstance, Value
+from verify.theorems.instance import Memo
+from verify.theorems.symbolic import reads_key
 
 __all__ = ["Advice", "Remedy", "TheoremModel", "advise", "base_values"]
 
 _STEPS = 40  # doublings tried in each direction: a factor of 2^40 covers any sensible gain
 _RESOLUTION = 1e-6  # relative width at which the bisection stops
+_FLOAT = struct.Struct("<d")
 
 
 def base_values(check: CheckReport) -> dict[str, Value]:
@@ -52,13 +64,17 @@ class TheoremModel:
     check : CheckReport
     result : TheoremResult
         One theorem of ``check``.
+    memo : Memo, optional
+        Kept evaluations, shared by the models of one check (the searches of
+        theorems stating the same condition on the same quantities then
+        evaluate it once per value tried).
     """
 
-    def __init__(self, check: CheckReport, result: TheoremResult) -> None:
+    def __init__(self, check: CheckReport, result: TheoremResult, memo: Memo | None = None) -> None:
         self.theorem = result.theorem
         self.result = result
         self.case = check.case
-        self.instance = TheoremInstance(self.theorem, self.case, base_values(check))
+        self.instance = TheoremInstance(self.theorem, self.case, base_values(check), memo=memo)
         self.scalars: dict[str, float] = {}
         self.matrices: dict[str, np.ndarray] = {}
         self.written_as_scalar: set[str] = set()
@@ -75,6 +91,54 @@ class TheoremModel:
         self.gains = self.instance.read_gains()
         self._unaffected: dict[tuple[str, ...], dict[str, Value]] = {}
         self.current = self.instance.environment(base=self.gains, read=())
+        self.memo = memo
+        self._tokens: dict[str, Hashable] = {}
+
+    def _signature(self, condition_id: str) -> Hashable:
+        """Everything a search step on a condition depends on but the value tried.
+
+        The condition, the definitions of the quantities it needs (in the order
+        derived), the specifications of the gains it needs, their values as the
+        case writes them (floats, from which a step's gain is written) and the
+        exact values of the gains and constants (:func:`reads_key`).  The
+        quantities a step takes as given are the case's values of these
+        definitions on these inputs, so they are determined too.
+        """
+        needs = set(self.theorem.needs(condition_id))
+        quantities = tuple(q for q in self.theorem.order if q.id in needs)
+        inputs = tuple(sorted(needs - self.derived))
+        written = tuple(
+            (n, repr(self.scalars[n]))
+            if n in self.scalars
+            else (n, self.matrices[n].shape, self.matrices[n].dtype.str, self.matrices[n].tobytes())
+            for n in inputs
+            if n in self.scalars or n in self.matrices
+        )
+        specs = tuple(spec for spec in self.theorem.gains if spec.name in needs)
+        condition = self.theorem.condition(condition_id)
+        return condition, quantities, specs, written, reads_key(self.gains, inputs)
+
+    def step(
+        self, condition_id: str, kind: str, name: str, x: float, build: Callable
+    ) -> tuple[str, Value]:
+        """Verdict and margin of a condition at one value ``x`` of a variable (``build``
+        derives the quantities it reads); kept in the memo, under the signature of the
+        condition (:meth:`_signature`) with ``x`` by its bits, so that another theorem's
+        search on the same condition and quantities finds it."""
+
+        def compute() -> tuple[str, Value]:
+            # only what the condition reads is derived: the other quantities (Sadegh's split
+            # search among them) do not enter its margin
+            return self.evaluate(build(x, self.reads(condition_id)), condition_id)
+
+        if self.memo is None:
+            return compute()
+        if condition_id not in self._tokens:
+            # equal signatures share one token (the first model's), a cheap key to hash
+            signature = self._signature(condition_id)
+            self._tokens[condition_id] = self.memo.keep(lambda: ("signature", signature), object)
+        token = self._tokens[condition_id]
+        return self.memo.keep(lambda: (token, kind, name, type(x), _FLOAT.pack(x)), compute)
 
     def reads(self, condition_id: str) -> tuple[str, ...]:
         """What a condition reads (a search step derives only the quantities behind it)."""
@@ -260,7 +324,6 @@ def _further(holds: Callable[[float], bool], x0: float, x: float, up: bool, mult
 def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
     others = [c for c in model.result.conditions if c.id != result.id and c.verdict == "holds"]
     remedies = []
-    reads = model.reads(result.id)
     for name in result.needs:
         if name in model.scalars:
             kind, x0, mult = "gain", model.scalars[name], True
@@ -284,10 +347,8 @@ def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
         else:
             continue
 
-        def evaluate(x: float, build=build) -> tuple[str, Value]:
-            # only what the condition reads is derived: the other quantities (Sadegh's split
-            # search among them) do not enter its margin
-            return model.evaluate(build(x, reads), result.id)
+        def evaluate(x: float, build=build, kind=kind, name=name) -> tuple[str, Value]:
+            return model.step(result.id, kind, name, x, build)
 
         def holds(x: float, build=build) -> bool:
             return evaluate(x)[0] == "holds"
@@ -364,11 +425,12 @@ def advise(check: CheckReport) -> list[Advice]:
         other than those that decided the verdict).
     """
     advice = []
+    memo = Memo()
     for result in check.theorems:
         failing = [c for c in result.conditions if c.verdict != "holds"]
         if not failing:
             continue
-        model = TheoremModel(check, result)
+        model = TheoremModel(check, result, memo)
         searchable = model.consistent
         for c in failing:
             remedies = tuple(_remedies(model, c)) if searchable and c.verdict == "fails" else ()

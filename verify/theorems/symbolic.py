@@ -34,7 +34,10 @@ declared dependencies are the ones it uses.
 from __future__ import annotations
 
 import fnmatch
-from collections.abc import Callable, Iterable, Mapping
+import functools
+import struct
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from typing import Any
 
 import sympy as sp
@@ -47,6 +50,7 @@ __all__ = [
     "Inputs",
     "definiteness",
     "evaluate",
+    "exact_key",
     "integer_ratio",
     "lambda_max",
     "lambda_min",
@@ -56,6 +60,8 @@ __all__ = [
     "names",
     "numbers",
     "proportional_gap",
+    "reads_key",
+    "recent",
     "scalar",
 ]
 
@@ -161,10 +167,12 @@ class Inputs(NamedAccess, Mapping):
     def __init__(self, env: Mapping[str, Any], inputs: Iterable[str]) -> None:
         self._env = env
         self._inputs = tuple(inputs)
+        plain, self._patterns = _split_patterns(self._inputs)
+        self._plain = frozenset(plain)
 
     def allowed(self, name: str) -> bool:
-        """Whether ``name`` is declared."""
-        return any(fnmatch.fnmatchcase(name, p) for p in self._inputs)
+        """Whether ``name`` is declared (a plain name matches only itself)."""
+        return name in self._plain or any(fnmatch.fnmatchcase(name, p) for p in self._patterns)
 
     def __getitem__(self, name: str) -> Any:
         if not self.allowed(name):
@@ -182,6 +190,111 @@ class Inputs(NamedAccess, Mapping):
 
     def __len__(self) -> int:
         return sum(1 for _ in self)
+
+    @property
+    def matrices(self) -> dict[str, Any]:
+        """The declared matrix gains (as ``Quantities.matrices``, for :func:`reads_key`)."""
+        inner = getattr(self._env, "matrices", {})
+        return {k: v for k, v in inner.items() if self.allowed(k)}
+
+
+# -- exact keys (memos of evaluations) ----------------------------------------------------
+
+_FLOATS = struct.Struct("<ddd")
+_MISSING = ("missing",)
+
+
+def exact_key(x: Any) -> Hashable:
+    """A key that two inputs share only when every evaluation gives the same result on them.
+
+    A :class:`Value` is keyed by the bits of its three floats (``Value``'s own
+    ``==`` takes -0.0 for 0.0 and ignores the exact number), their types, and
+    its exact number with that number's type; a matrix (an exact sympy matrix
+    of gains) by its type and entries.  No two floats that differ in any bit
+    share a key, so a memo keyed on it returns what recomputing would.
+    Hashing the key raises TypeError for an unhashable input (a numpy array):
+    such an input is not memoized.
+    """
+    if isinstance(x, Value):
+        return (
+            _FLOATS.pack(x.lo, x.hi, x.est),
+            type(x.lo),
+            type(x.hi),
+            type(x.est),
+            type(x.known),
+            x.known,
+        )
+    return (type(x), x)
+
+
+@functools.cache
+def _split_patterns(names: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(plain names, fnmatch patterns) of a declared tuple (the patterns' names are found by
+    scanning the environment, the plain ones looked up)."""
+    patterns = tuple(n for n in names if any(ch in n for ch in "*?["))
+    return tuple(n for n in names if n not in patterns), patterns
+
+
+def _entry_key(env: Any, matrices: Mapping[str, Any], name: str) -> Hashable:
+    """The name with the exact keys of its value and of its matrix (either may be missing)."""
+    return (name, exact_key(env.get(name, _MISSING)), exact_key(matrices.get(name, _MISSING)))
+
+
+def reads_key(env: Any, names: tuple[str, ...]) -> tuple:
+    """The exact keys (:func:`exact_key`) of everything ``names`` (names or ``fnmatch``
+    patterns) reads from ``env``: its values and its matrices (``env.matrices``).
+
+    A quantity or condition evaluated on two environments with equal keys of what
+    it reads computes the same operations on the same numbers.
+    """
+    plain, patterns = _split_patterns(tuple(names))
+    matrices = getattr(env, "matrices", {})
+    key = tuple(_entry_key(env, matrices, n) for n in plain)
+    if patterns:
+        found = sorted(
+            {
+                n
+                for n in (*env.keys(), *matrices)
+                if n not in plain and any(fnmatch.fnmatchcase(n, p) for p in patterns)
+            }
+        )
+        key += (patterns, *(_entry_key(env, matrices, n) for n in found))
+    return key
+
+
+def recent(names: tuple[str, ...], size: int = 64) -> Callable[[Callable], Callable]:
+    """Keep the last ``size`` results of ``f(q, *args)`` by the exact key of ``args`` and of
+    the inputs ``names`` of ``q`` (:func:`reads_key`).
+
+    For a numeric function of declared inputs that several quantities call on
+    the same inputs (Sadegh's split: four quantities read one), or that a
+    search calls again with the inputs it does not vary.  ``f`` sees only
+    ``names`` (an :class:`Inputs`), so the key holds everything it reads: a
+    kept result is the one recomputing gives.  An unhashable input is computed
+    every time.
+    """
+
+    def wrap(f: Callable) -> Callable:
+        store: OrderedDict[Hashable, Any] = OrderedDict()
+
+        @functools.wraps(f)
+        def kept(q: Any, *args: Any) -> Any:
+            try:
+                key = (args, reads_key(q, names))
+                found = store.get(key, store)
+            except TypeError:
+                return f(Inputs(q, names), *args)
+            if found is store:
+                found = store[key] = f(Inputs(q, names), *args)
+                if len(store) > size:
+                    store.popitem(last=False)
+            else:
+                store.move_to_end(key)
+            return found
+
+        return kept
+
+    return wrap
 
 
 # -- evaluation -------------------------------------------------------------------------
@@ -267,6 +380,16 @@ def _power(base: Value, exponent: sp.Rational) -> Value:
     raise ValueError(f"unsupported power {exponent}")
 
 
+@functools.lru_cache(maxsize=4096)
+def _number(kind: type, expr: sp.Expr) -> Value:
+    """The Value of a number in an expression (kept: a theorem's few numbers, 2 and 1/4, are
+    evaluated in every step; keyed with the number's type, as a sympy Float equals a
+    Rational of the same value)."""
+    if issubclass(kind, sp.Float):
+        return Value.exact(float(expr))
+    return Value.of_exact(expr)
+
+
 def evaluate(expr: sp.Basic, env: Any) -> Value:
     """The Value of an expression on ``env`` (names -> Value, ``env.m(name)`` -> matrix).
 
@@ -282,9 +405,7 @@ def evaluate(expr: sp.Basic, env: Any) -> Value:
     if isinstance(expr, sp.Symbol):
         return env[expr.name]
     if expr.is_Number:
-        if isinstance(expr, sp.Float):
-            return Value.exact(float(expr))
-        return Value.of_exact(expr)
+        return _number(type(expr), expr)
     if isinstance(expr, sp.Add):
         total = evaluate(expr.args[0], env)
         for a in expr.args[1:]:
