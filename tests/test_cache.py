@@ -111,3 +111,18 @@ def test_tampered_library_is_rebuilt_and_its_constructor_never_runs(home):
         check=True,
     )
     assert marker.exists()
+
+
+def test_one_switch_turns_every_cache_of_results_off(monkeypatch):
+    from verify.bounds import cached
+
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    assert cache.enabled() and cached.disk_enabled()
+    cached.disable()  # what --no-cache calls
+    try:
+        assert not cache.enabled() and not cached.disk_enabled()
+    finally:
+        cache.disable(False)
+    assert cache.enabled()
+    monkeypatch.setenv("VERIFY_NO_CACHE", "1")
+    assert not cache.enabled() and not cached.disk_enabled()

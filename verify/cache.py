@@ -15,6 +15,9 @@ another user could plant a file under a predictable name.
   when the entry is made; :func:`read_verified` compares it before the entry
   is used.  The private folder keeps other users out; the digest catches
   corruption, partial writes and a file copied over the entry.
+* One switch turns every cache of results off: :func:`disable` (``--no-cache``)
+  or ``VERIFY_NO_CACHE=1`` (:func:`enabled`).  Compiled simulation libraries
+  are not results and are kept regardless.
 """
 
 from __future__ import annotations
@@ -28,9 +31,30 @@ from pathlib import Path
 from verify.atomic import PRIVATE, atomic_write
 from verify.errors import InputError
 
-__all__ = ["cache_dir", "digest_path", "read_verified", "record_digest", "source_digest"]
+__all__ = [
+    "cache_dir",
+    "digest_path",
+    "disable",
+    "enabled",
+    "read_verified",
+    "record_digest",
+    "source_digest",
+]
 
 FIELD = "cache directory"
+
+_disabled = False
+
+
+def disable(off: bool = True) -> None:
+    """Turn the caches of results off (``--no-cache``) or back on for this process."""
+    global _disabled
+    _disabled = off
+
+
+def enabled() -> bool:
+    """Whether results are read from and written to the user's cache folder."""
+    return not _disabled and os.environ.get("VERIFY_NO_CACHE", "") in ("", "0")
 
 
 def _root() -> Path:

@@ -52,7 +52,6 @@ import dataclasses
 import functools
 import hashlib
 import json
-import os
 import weakref
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from fractions import Fraction
@@ -87,20 +86,22 @@ FOLDER = "constants"
 Payload = tuple[dict[str, Bound], list[str]]
 """What one step yields: its bounds by name and the statements it makes."""
 
-_disabled = False
 _memory: dict[str, Payload] | None = None
 _fingerprints: weakref.WeakKeyDictionary[Any, str | None] = weakref.WeakKeyDictionary()
 
 
 def disable(off: bool = True) -> None:
     """Turn the disk cache off (``--no-cache``) or back on for this process."""
-    global _disabled
-    _disabled = off
+    from verify import cache
+
+    cache.disable(off)  # the one switch of every cache of results (verify.cache.enabled)
 
 
 def disk_enabled() -> bool:
     """Whether entries are read from and written to the user's cache folder."""
-    return not _disabled and os.environ.get("VERIFY_NO_CACHE", "") in ("", "0")
+    from verify import cache
+
+    return cache.enabled()
 
 
 @contextlib.contextmanager

@@ -50,7 +50,13 @@ from verify.check import CheckReport, check_case
 from verify.errors import ArgumentError, InputError
 from verify.model.files import file_sha256
 from verify.progress import Progress
-from verify.properties import PropertyReport, PropertyResult, ResidualEntry, check_properties
+from verify.properties import (
+    PropertyReport,
+    PropertyResult,
+    ResidualEntry,
+    check_properties,
+)
+from verify.properties import fingerprint as properties_fingerprint
 from verify.report.advice import Advice, advise
 from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
@@ -249,27 +255,13 @@ PROPERTY_FOLDER = "properties"
 """Subfolder of the user's cache keeping the property checks of model files."""
 
 
-@functools.cache
-def _properties_fingerprint() -> str:
-    """What the property checks depend on besides the model file: their code, the model
-    readers' and the versions of sympy, numpy and Python."""
-    import sympy
-
-    from verify import model as model_package
-    from verify import properties as checks
-    from verify.cache import source_digest
-
-    sources = [Path(checks.__file__), *sorted(Path(model_package.__file__).parent.glob("*.py"))]
-    return source_digest(sources, sympy.__version__, np.__version__, platform.python_version())
-
-
 def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
     """:func:`verify.properties.check_properties` of a model file, kept in the user's cache.
 
     sympy takes seconds to decide a model's identities (the regressor alone
     is 3 s for the planar arm), and they depend on the model file alone: an
     entry is named by the file's SHA-256, its name, the sampling and
-    :func:`_properties_fingerprint` (:func:`_cached`).  A model built in code
+    :func:`verify.properties.fingerprint` (:func:`_cached`).  A model built in code
     (no file) or from a URDF graph is checked every time.
 
     Returns
@@ -292,7 +284,7 @@ def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
         "file": file_sha256(Path(model.path)),
         "samples": samples,
         "seed": seed,
-        "code": _properties_fingerprint(),
+        "code": properties_fingerprint(),
     }
     stored = _cached(PROPERTY_FOLDER, parts, check)
     results = {}
