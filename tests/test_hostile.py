@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import pytest
@@ -422,9 +422,12 @@ def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
         text=True,
         cwd=tmp_path,
     )
-    time.sleep(4.0)  # imports take well under a second; the run takes hours
+    # interrupted once it says it is under way (its first progress line), however loaded the
+    # machine is; the run itself takes hours
+    ready, _, _ = select.select([process.stderr], [], [], 600)
+    first = process.stderr.readline() if ready else ""
     process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
+    _, rest = process.communicate(timeout=120)
     assert process.returncode == 130
     # stderr is no terminal: the stage under way (the trials) is one progress line before it
-    assert err == "verify: simulate ailc-1\nverify: interrupted\n"
+    assert first + rest == "verify: simulate ailc-1\nverify: interrupted\n"
