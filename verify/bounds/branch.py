@@ -90,7 +90,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from scipy.optimize import minimize
 
 from verify.bounds.executor import Executor, SerialExecutor
 from verify.bounds.objective import BoxBounds
@@ -229,6 +228,10 @@ def _local_search(
             return math.inf, np.zeros(d)
         spacing = np.where(forward > backward, forward - backward, 1.0)
         return -float(v[0]), -(v[1 : d + 1] - v[d + 1 :]) / spacing
+
+    # imported here: scipy.optimize is a third of every command's start-up, and a command whose
+    # constants are all read from the cache never gets here
+    from scipy.optimize import minimize
 
     found = [starts]
     for x0 in starts:
