@@ -40,6 +40,18 @@ def _cut(text: str, limit: int) -> str:
 class VerifyError(Exception):
     """Base class of every exception raised on purpose by verify."""
 
+    def __reduce__(self):
+        # rebuilt from its attributes, not by calling __init__ with its one message, so that a
+        # worker process can hand it to the parent (pickle), e.g. `verify report --all`'s pool
+        return (_restore, (type(self), self.args, self.__dict__))
+
+
+def _restore(kind: type[VerifyError], args: tuple, fields: dict) -> VerifyError:
+    error = kind.__new__(kind)
+    error.args = args
+    error.__dict__.update(fields)
+    return error
+
 
 class InputError(VerifyError):
     """A user-supplied file or value is malformed or inconsistent.

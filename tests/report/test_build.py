@@ -14,7 +14,6 @@ import verify.report.write as write_module
 from verify.atomic import atomic_write
 from verify.errors import InputError
 from verify.report import DEFAULT_FOLDER, build_report, report_paths, write_html
-from verify.report.write import write_bundled_reports
 
 
 def _section(html: str, section_id: str) -> str:
@@ -163,33 +162,6 @@ def test_a_failed_write_keeps_the_previous_report(reports, tmp_path, monkeypatch
         write_html(reports["bouakrif-puma560"], target)
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["r.html"]
-
-
-def test_write_bundled_reports_writes_each_case(checked, report_of, monkeypatch, tmp_path):
-    names = ["bouakrif-puma560", "tayebi-thm2", "tayebi-thm3"]
-    monkeypatch.setattr(write_module, "bundled_cases", lambda: dict.fromkeys(names))
-    monkeypatch.setattr(write_module, "load_case", lambda name: checked(name)[0])
-    models = []
-
-    def properties_of(model):
-        models.append(model.name)
-        return next(p for c, _, p in map(checked, names) if c.model.name == model.name), False
-
-    monkeypatch.setattr(write_module, "cached_properties", properties_of)
-    shared = []
-
-    def build(case, *, properties, properties_cached, progress, **options):
-        shared.append(properties)
-        assert properties_cached is False
-        return report_of(case.name, **options)
-
-    monkeypatch.setattr(write_module, "build_report", build)
-    written = write_bundled_reports(tmp_path, simulate=False, command="regenerate", pdf=False)
-    assert written == [tmp_path / f"{n}.html" for n in names]
-    assert all("regenerate" in p.read_text(encoding="utf-8") for p in written)
-    # the two Tayebi cases share planar2: its properties are checked once, for both
-    assert models == ["puma560-3", "planar2"]
-    assert shared[1] is shared[2]
 
 
 def test_a_second_report_reads_every_constant_from_the_cache(tmp_path, monkeypatch, capsys):

@@ -5,7 +5,9 @@ optionally a simulation) and renders one self-contained HTML document from
 the Jinja2 template shipped in ``verify/report/templates``: inline CSS,
 equations and figures as inline SVG drawn by matplotlib, no script and no
 external resource.  ``write_html`` writes that document, ``write_pdf``
-prints the same document with WeasyPrint; both write atomically.  In
+prints the same document with WeasyPrint; both write atomically.
+``write_bundled_reports`` regenerates every bundled case's report on a pool
+of worker processes (:mod:`verify.report.batch`).  In
 reading order the report holds
 
 1. a summary box: each theorem's verdict, its tightest condition, and what
@@ -20,15 +22,10 @@ reading order the report holds
 8. the simulation, when run: figures, the Lyapunov-like sequence, the integrator.
 """
 
+from verify.report.batch import write_bundled_reports
 from verify.report.build import Report, build_report
 from verify.report.equations import MathError, expression_latex, to_mathtext
-from verify.report.write import (
-    DEFAULT_FOLDER,
-    report_paths,
-    write_bundled_reports,
-    write_html,
-    write_pdf,
-)
+from verify.report.write import DEFAULT_FOLDER, report_paths, write_html, write_pdf
 
 __all__ = [
     "DEFAULT_FOLDER",

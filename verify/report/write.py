@@ -31,17 +31,12 @@ import re
 from pathlib import Path
 
 from verify.atomic import SHARED, atomic_write
-from verify.case import bundled_cases, load_case
-from verify.model.files import file_sha256
-from verify.progress import Progress
-from verify.properties import PropertyReport
-from verify.report.build import Report, build_report, cached_properties
+from verify.report.build import Report
 
 __all__ = [
     "DEFAULT_FOLDER",
     "printable_html",
     "report_paths",
-    "write_bundled_reports",
     "write_html",
     "write_pdf",
 ]
@@ -302,63 +297,3 @@ def report_paths(
         Path(html) if html is not None else None,
         Path(pdf) if pdf is not None else None,
     )
-
-
-def write_bundled_reports(
-    folder: str | os.PathLike[str] = DEFAULT_FOLDER,
-    *,
-    simulate: bool | None = None,
-    command: str | None = None,
-    pdf: bool = True,
-    progress: Progress | None = None,
-) -> list[Path]:
-    """Regenerate the reports of every bundled case.
-
-    The cases of one model (the four Tayebi cases share ``planar2``) share
-    its property checks, which depend on the model alone: they are run once
-    per model file.
-
-    Parameters
-    ----------
-    folder : path
-        Default ``reports/`` of the current directory.
-    simulate : bool, optional
-        As for :func:`build_report` (default: the cases with a ``[simulation]`` table).
-    command : str, optional
-        The command line recorded in each report.
-    pdf : bool
-        Write the PDF beside the HTML (default True).
-    progress : verify.progress.Progress, optional
-        Where each case's stages are shown.
-
-    Returns
-    -------
-    list of pathlib.Path
-        The files written, HTML then PDF for each case in name order.
-    """
-    progress = Progress(quiet=True) if progress is None else progress
-    folder = Path(folder)
-    written = []
-    checked: dict[tuple[str, str | None], tuple[PropertyReport, bool]] = {}
-    for name in bundled_cases():
-        case = load_case(name)
-        model = case.model
-        # the model file's bytes and name: a case cannot change what its model's properties are
-        key = (model.name, file_sha256(Path(model.path)) if model.path is not None else None)
-        if key not in checked:
-            progress.stage(f"{name}: property checks of {model.name}")
-            checked[key] = cached_properties(model)
-        properties, properties_cached = checked[key]
-        report = build_report(
-            case,
-            simulate=simulate,
-            command=command,
-            properties=properties,
-            properties_cached=properties_cached,
-            progress=progress,
-        )
-        written.append(write_html(report, folder / f"{name}.html"))
-        if pdf:
-            progress.stage(f"{name}: print the PDF")
-            written.append(write_pdf(report, folder / f"{name}.pdf"))
-    return written

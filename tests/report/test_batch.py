@@ -1,0 +1,102 @@
+"""The reports of several cases on a pool of processes: the same as one by one, errors in order."""
+
+from __future__ import annotations
+
+import io
+import re
+
+import pytest
+
+from verify.errors import InputError
+from verify.progress import Progress
+from verify.report import batch, build_report
+
+# two models; the two Tayebi cases share planar2, so they are one group
+NAMES = ["bouakrif-puma560", "tayebi-thm2", "tayebi-thm3"]
+
+
+@pytest.fixture
+def patched(checked, monkeypatch):
+    """Each case built on its check computed once for the session (in this process, before any
+    pool forks, so the workers start with them); returns the models whose properties were
+    asked for in this process."""
+    for name in NAMES:
+        checked(name)
+    monkeypatch.setattr(batch, "load_case", lambda name: checked(name)[0])
+    models = []
+
+    def properties_of(model):
+        models.append(model.name)
+        return next(p for c, _, p in map(checked, NAMES) if c.model.name == model.name), False
+
+    monkeypatch.setattr(batch, "cached_properties", properties_of)
+
+    def build(case, **options):
+        return build_report(case, check=checked(case.name)[1], **options)
+
+    monkeypatch.setattr(batch, "build_report", build)
+    return models
+
+
+def run(folder, processes):
+    stream = io.StringIO()
+    with Progress(stream) as progress:
+        written = batch.write_bundled_reports(
+            folder,
+            simulate=False,
+            command="regenerate",
+            pdf=False,
+            progress=progress,
+            cases=NAMES,
+            processes=processes,
+        )
+    return written, stream.getvalue().splitlines()
+
+
+def without_clock(html: str) -> str:
+    """A report's text without what it says about when it ran and how long things took."""
+    html = re.sub(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC", "DATE", html)
+    return re.sub(r"\d+\.\d+ s\b", "SECONDS s", html)
+
+
+def test_a_pool_writes_the_reports_one_process_writes(patched, tmp_path):
+    serial, serial_lines = run(tmp_path / "serial", 1)
+    # the two Tayebi cases share planar2: its properties are checked once, for both
+    assert patched == ["planar2", "puma560-3"]
+    pooled, pooled_lines = run(tmp_path / "pooled", 2)
+    assert [p.name for p in serial] == [p.name for p in pooled] == [f"{n}.html" for n in NAMES]
+    for one, other in zip(serial, pooled, strict=True):
+        text = one.read_text(encoding="utf-8")
+        assert "regenerate" in text
+        assert without_clock(text) == without_clock(other.read_text(encoding="utf-8"))
+        assert other.stat().st_mode & 0o777 == 0o644
+    # the same stage lines, those of different cases interleaved
+    assert sorted(serial_lines) == sorted(pooled_lines)
+    assert serial_lines.count("verify: tayebi-thm2: property checks of planar2") == 1
+    assert not any(p.name.startswith(".") for p in (tmp_path / "pooled").iterdir())
+
+
+@pytest.mark.parametrize("processes", [1, 2])
+@pytest.mark.parametrize("failing", ["tayebi-thm2", "bouakrif-puma560"])
+def test_the_first_failed_case_is_raised_and_no_later_one_written(
+    patched, tmp_path, monkeypatch, processes, failing
+):
+    built = batch.build_report
+
+    def build(case, **options):
+        if case.name == failing:
+            raise InputError(str(case.path), "gains.k", "refused for the test")
+        return built(case, **options)
+
+    monkeypatch.setattr(batch, "build_report", build)
+    folder = tmp_path / "reports"
+    with pytest.raises(InputError) as raised:
+        run(folder, processes)
+    error = raised.value
+    assert (error.field, error.reason) == ("gains.k", "refused for the test")
+    assert error.file.endswith(f"{failing}.toml")
+    if failing == "tayebi-thm2":
+        # the case before it in name order is written, none from it on, nothing staged is left
+        assert sorted(p.name for p in folder.iterdir()) == ["bouakrif-puma560.html"]
+    else:
+        assert not folder.exists()  # nothing written: the folder the call made is gone

@@ -1,0 +1,327 @@
+"""The reports of every bundled case (``verify report --all``), on a pool of worker processes.
+
+The cases are independent, so they are built side by side, one worker process
+per core.  What the reports say must not depend on how many workers there
+are, nor what reaches the disk, so the plan is:
+
+1. The cases are grouped by model file (model name and file bytes).  A group
+   is built in one process, its cases in name order, exactly as the serial
+   loop builds them: the property checks are run once per model and the
+   constants computed for one case are reused by the next inside the
+   command's session (:func:`verify.bounds.cached.session`); constants of
+   different models never share an entry, so nothing crosses groups.
+2. The groups go to a pool of :func:`workers` processes, the largest groups
+   first.  The pool forks this process after the report stage is imported,
+   so the workers share its imports (sympy, CasADi, matplotlib, Jinja2, and
+   the simulator and WeasyPrint when they are needed, imported before);
+   the regressors and checked properties they need are in the user's cache
+   (:func:`verify.properties.stored_regressor`).  With one worker (or one
+   group) the groups are built here, in this process, by the same function.
+3. Each worker writes its reports with :func:`write_html` and
+   :func:`write_pdf` (atomically) into a private staging folder inside the
+   destination folder.  This process then moves them into place
+   (``os.replace``, atomic on one file system) in case name order, HTML then
+   PDF, and stops at the first case, in name order, that failed: its error is
+   raised, and the files of every case before it are in place, the later
+   ones are not, as when the cases are built one after another.  The staging
+   folder is removed in every case (also on an interrupt).
+4. A worker's stages and bars go to this process through a queue and are
+   shown by the command's :class:`~verify.progress.Progress`, so their lines
+   are those of the serial loop (each names its case), interleaved.
+
+Exceptions cross the process boundary by pickling
+(:meth:`verify.errors.VerifyError.__reduce__`).  Workers ignore SIGINT: an
+interrupt is this process's to handle, and the pool is terminated on the
+way out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import shutil
+import signal
+import tempfile
+import threading
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from verify.case import bundled_cases, load_case
+from verify.errors import InputError
+from verify.model.files import file_sha256, read_toml, resolve_path
+from verify.progress import REDRAW, Progress
+from verify.report.build import build_report, cached_properties
+from verify.report.write import DEFAULT_FOLDER, write_html, write_pdf
+
+__all__ = ["workers", "write_bundled_reports"]
+
+
+def workers() -> int:
+    """The cores this process may run on (``os.sched_getaffinity``, else ``os.cpu_count``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on every platform
+        return max(1, os.cpu_count() or 1)
+
+
+class _Relay(Progress):
+    """A worker's progress: each stage, and the bar at most every REDRAW seconds, sent to the
+    parent process, which shows them."""
+
+    def __init__(self, queue: Any) -> None:
+        super().__init__(quiet=True)
+        self.queue = queue
+        self._sent = -float("inf")
+
+    def stage(self, name: str) -> None:
+        if name != self.current:
+            self.current = name
+            self.queue.put(("stage", name))
+
+    def update(self, fraction: float, detail: str = "") -> None:
+        now = time.monotonic()
+        if fraction >= 1.0 or now - self._sent >= REDRAW:
+            self._sent = now
+            self.queue.put(("update", float(fraction), detail))
+
+
+_QUEUE: Any = None
+"""The progress queue of a worker process (set by :func:`_start_worker`)."""
+
+
+def _start_worker(queue: Any) -> None:
+    global _QUEUE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _QUEUE = queue
+
+
+def _group_reports(
+    names: Sequence[str],
+    staging: str,
+    simulate: bool | None,
+    command: str | None,
+    pdf: bool,
+    progress: Progress | None = None,
+) -> list[tuple[str, list[str] | BaseException]]:
+    """Build and write the reports of one group's cases (one model) in ``staging``.
+
+    Returns ``(case, files)`` per case built, or ``(case, error)`` for the
+    case that failed, after which the group stops, as the serial loop does.
+    """
+    if progress is None:
+        progress = _Relay(_QUEUE) if _QUEUE is not None else Progress(quiet=True)
+    folder = Path(staging)
+    done: list[tuple[str, list[str] | BaseException]] = []
+    checked: dict[tuple[str, str | None], Any] = {}
+    for name in names:
+        try:
+            case = load_case(name)
+            model = case.model
+            # the model file's bytes and name: a case cannot change what its model's properties are
+            key = (model.name, file_sha256(Path(model.path)) if model.path is not None else None)
+            if key not in checked:
+                progress.stage(f"{name}: property checks of {model.name}")
+                checked[key] = cached_properties(model)
+            properties, properties_cached = checked[key]
+            report = build_report(
+                case,
+                simulate=simulate,
+                command=command,
+                properties=properties,
+                properties_cached=properties_cached,
+                progress=progress,
+            )
+            files = [str(write_html(report, folder / f"{name}.html"))]
+            if pdf:
+                progress.stage(f"{name}: print the PDF")
+                files.append(str(write_pdf(report, folder / f"{name}.pdf")))
+        except Exception as exc:  # handed to the parent, which raises it in name order
+            done.append((name, exc))
+            return done
+        done.append((name, files))
+    return done
+
+
+def _model_file(path: Path) -> str:
+    """The model file a case file names (resolved as the case reader resolves it)."""
+    try:
+        value = read_toml(path)["case"]["model"]
+        if value.endswith(".toml") or "/" in value:
+            return str((path.parent / value).resolve())
+        return str(resolve_path(value).resolve())
+    except (InputError, KeyError, TypeError, AttributeError):
+        return str(path)  # a group of its own: building it reports what is wrong
+
+
+def _groups(names: Sequence[str]) -> list[list[str]]:
+    """The cases grouped by the model file they name (read from the case files, no model is
+    built), largest group first, then by first case name."""
+    cases = bundled_cases()
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(_model_file(cases[name]), []).append(name)
+    return sorted(groups.values(), key=lambda g: (-len(g), g[0]))
+
+
+class _Shower(threading.Thread):
+    """Shows the workers' progress messages in this process until told to stop.
+
+    This process never writes to the queue (a worker ended by an interrupt may hold its
+    write lock); it polls it, and on :meth:`finish` reads what is left before it stops.
+    """
+
+    def __init__(self, queue: Any, progress: Progress) -> None:
+        super().__init__(daemon=True)
+        self.queue = queue
+        self.progress = progress
+        self.done = threading.Event()
+        self.drain = True
+
+    def run(self) -> None:
+        while not (self.done.is_set() and not self.drain):
+            if not self.queue.empty():
+                message = self.queue.get()
+                if message[0] == "stage":
+                    self.progress.stage(message[1])
+                else:
+                    self.progress.update(message[1], message[2])
+            elif self.done.is_set():
+                return
+            else:
+                self.done.wait(REDRAW / 2)
+
+    def finish(self, drain: bool) -> None:
+        """Stop, after showing the messages left when ``drain`` (the workers all returned)."""
+        self.drain = drain
+        self.done.set()
+        self.join()
+
+
+def _pooled(
+    groups: list[list[str]], count: int, staging: str, options: tuple, progress: Progress
+) -> list[tuple[str, list[str] | BaseException]]:
+    methods = multiprocessing.get_all_start_methods()
+    # fork: the workers start with this process's imports; elsewhere the default method
+    context = multiprocessing.get_context("fork" if "fork" in methods else None)
+    simulate, _, pdf = options
+    if context.get_start_method() == "fork":
+        # imported once here rather than once per worker (a second each on a quiet machine)
+        if simulate is not False:
+            import verify.simulate  # noqa: F401
+        if pdf:
+            import weasyprint  # noqa: F401
+    queue = context.SimpleQueue()
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(
+        count, mp_context=context, initializer=_start_worker, initargs=(queue,)
+    )
+    shower = _Shower(queue, progress)
+    results: list[tuple[str, list[str] | BaseException]] = []
+    try:
+        jobs = [pool.submit(_group_reports, g, staging, *options) for g in groups]
+        # with fork every worker is started at the first submission, before the thread that
+        # shows their progress (a process is forked with its threads' locks as they are)
+        shower.start()
+        for job in jobs:
+            results.extend(job.result())
+    except BaseException:
+        # an interrupt or a worker that died: the others are ended now, not waited for
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in set(multiprocessing.active_children()) - before:
+            process.terminate()
+        if shower.is_alive():
+            shower.finish(drain=False)
+        raise
+    pool.shutdown()
+    shower.finish(drain=True)
+    return results
+
+
+def write_bundled_reports(
+    folder: str | os.PathLike[str] = DEFAULT_FOLDER,
+    *,
+    simulate: bool | None = None,
+    command: str | None = None,
+    pdf: bool = True,
+    progress: Progress | None = None,
+    cases: Sequence[str] | None = None,
+    processes: int | None = None,
+) -> list[Path]:
+    """Regenerate the reports of every bundled case, on a pool of worker processes.
+
+    The cases of one model (the four Tayebi cases share ``planar2``) share
+    its property checks, which depend on the model alone: they are run once
+    per model file.  See the module docstring for how the work is shared
+    out; the reports are the same for any number of processes.
+
+    Parameters
+    ----------
+    folder : path
+        Default ``reports/`` of the current directory.
+    simulate : bool, optional
+        As for :func:`build_report` (default: the cases with a ``[simulation]`` table).
+    command : str, optional
+        The command line recorded in each report.
+    pdf : bool
+        Write the PDF beside the HTML (default True).
+    progress : verify.progress.Progress, optional
+        Where each case's stages are shown.
+    cases : sequence of str, optional
+        Bundled case names (default: all of :func:`verify.case.bundled_cases`).
+    processes : int, optional
+        Worker processes (default :func:`workers`, the cores this process may
+        use; never more than there are groups of cases).  1 builds every case
+        in this process.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, HTML then PDF for each case in name order.
+
+    Raises
+    ------
+    InputError
+        The error of the first case, in name order, that failed (the files of
+        the cases before it are written, none after it); also when the folder
+        cannot be written.
+    """
+    progress = Progress(quiet=True) if progress is None else progress
+    folder = Path(folder)
+    names = sorted(bundled_cases() if cases is None else cases)
+    groups = _groups(names)
+    count = min(len(groups), workers() if processes is None else max(1, int(processes)))
+    made = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        staging = tempfile.mkdtemp(prefix=".verify-all-", dir=folder)
+    except OSError as exc:
+        raise InputError(str(folder), "--all", f"cannot write: {exc.strerror or exc}") from None
+    options = (simulate, command, pdf)
+    written: list[Path] = []
+    try:
+        if count <= 1:
+            results = [r for g in groups for r in _group_reports(g, staging, *options, progress)]
+        else:
+            results = _pooled(groups, count, staging, options, progress)
+        by_case = dict(results)
+        for name in names:
+            # a case missing here comes after its group's failed case, which is raised first
+            outcome = by_case[name]
+            if isinstance(outcome, BaseException):
+                raise outcome
+            for staged in outcome:
+                target = folder / Path(staged).name
+                os.replace(staged, target)
+                written.append(target)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        if made and not written:
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # nothing written: the folder this call made goes too
+        raise
+    shutil.rmtree(staging, ignore_errors=True)
+    return written
