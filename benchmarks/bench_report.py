@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_report.py [--repeat N] [--all] [--baseline DIR] [CASE ...]
+    python benchmarks/bench_report.py [--repeat N] [--all | --all-only] [--baseline DIR] [CASE ...]
 
 For each case (default: every bundled case) it runs the command line in a
 subprocess, as a user does, with ``XDG_CACHE_HOME`` set to a fresh
@@ -20,7 +20,10 @@ no-cache
     again with ``--no-cache``: constants certified and equations drawn,
     compiled loops still loaded.
 
-With ``--all`` it times ``verify report --all`` the same two ways.  It
+With ``--all`` it also times ``verify report --all`` the same two ways
+(``--all-only``: that alone); ``verify report --all`` builds the cases on a
+pool of one worker process per core, so its CPU seconds exceed its wall
+clock.  It
 prints wall-clock seconds and the CPU seconds of the subprocess (user +
 system, steadier than the wall clock on a shared machine), the medians over
 ``--repeat`` runs of warm and no-cache, the ratios warm/cold and
@@ -133,6 +136,8 @@ def _line(label: str, figures: dict[str, tuple], goal: float, base: dict | None)
             f"  vs baseline warm {base['warm'][0]:.1f} s: {warm[0] / base['warm'][0]:.2f} "
             f"(cpu {warm[1] / base['warm'][1]:.2f})"
         )
+    # the machine may be shared: the 1-minute load average says how much it was
+    text += f"  (load {os.getloadavg()[0]:.1f})"
     return text + ("" if warm[0] <= goal else f"  (over the {goal:g} s goal)")
 
 
@@ -141,6 +146,7 @@ def main() -> None:
     parser.add_argument("cases", nargs="*", help="bundled cases (default: all)")
     parser.add_argument("--repeat", type=int, default=1, help="warm and no-cache runs each")
     parser.add_argument("--all", action="store_true", help="also time `verify report --all`")
+    parser.add_argument("--all-only", action="store_true", help="time `verify report --all` only")
     parser.add_argument("--baseline", metavar="DIR", help="source tree of an earlier version")
     parser.add_argument(
         "--skip-no-cache", action="store_true", help="leave out the --no-cache runs"
@@ -154,12 +160,12 @@ def main() -> None:
     args = parser.parse_args()
     options = {"no_cache": not args.skip_no_cache, "constants": args.user_constants}
     baseline = str(Path(args.baseline).resolve()) if args.baseline else None
-    for case in args.cases or _bundled():
+    for case in [] if args.all_only else args.cases or _bundled():
         argv = ["report", case, "--simulate", "--html", "r.html", "--pdf", "r.pdf"]
         base = _measure(argv, args.repeat, baseline, **options) if baseline else None
         figures = _measure(argv, args.repeat, None, **options)
         print(_line(f"report {case}", figures, GOAL, base), flush=True)
-    if args.all:
+    if args.all or args.all_only:
         argv = ["report", "--all"]
         base = _measure(argv, args.repeat, baseline, **options) if baseline else None
         print(_line("report --all", _measure(argv, args.repeat, None, **options), GOAL_ALL, base))
