@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import multiprocessing
 import re
 
 import pytest
@@ -100,3 +101,27 @@ def test_the_first_failed_case_is_raised_and_no_later_one_written(
         assert sorted(p.name for p in folder.iterdir()) == ["bouakrif-puma560.html"]
     else:
         assert not folder.exists()  # nothing written: the folder the call made is gone
+
+
+def test_each_workers_stage_is_a_line_even_under_the_same_name():
+    queue = multiprocessing.get_context().SimpleQueue()
+    stream = io.StringIO()
+    progress = Progress(stream)
+    shower = batch._Shower(queue, progress)
+    for message in [
+        ("stage", 1, "tayebi-thm2: check"),
+        ("stage", 1, "bound beta1"),
+        ("stage", 2, "bound beta1"),  # another case's constant of the same name
+        ("update", 1, 0.5, "gap 1e-3"),
+        ("stage", 2, "bound beta2"),
+    ]:
+        queue.put(message)
+    shower.start()
+    shower.finish(drain=True)
+    progress.close()
+    assert stream.getvalue().splitlines() == [
+        "verify: tayebi-thm2: check",
+        "verify: bound beta1",
+        "verify: bound beta1",
+        "verify: bound beta2",
+    ]

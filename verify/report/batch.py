@@ -80,13 +80,13 @@ class _Relay(Progress):
     def stage(self, name: str) -> None:
         if name != self.current:
             self.current = name
-            self.queue.put(("stage", name))
+            self.queue.put(("stage", os.getpid(), name))
 
     def update(self, fraction: float, detail: str = "") -> None:
         now = time.monotonic()
         if fraction >= 1.0 or now - self._sent >= REDRAW:
             self._sent = now
-            self.queue.put(("update", float(fraction), detail))
+            self.queue.put(("update", os.getpid(), float(fraction), detail))
 
 
 _QUEUE: Any = None
@@ -182,13 +182,19 @@ class _Shower(threading.Thread):
         self.drain = True
 
     def run(self) -> None:
+        owner = None  # the worker whose stage is the one shown
         while not (self.done.is_set() and not self.drain):
             if not self.queue.empty():
-                message = self.queue.get()
-                if message[0] == "stage":
-                    self.progress.stage(message[1])
-                else:
-                    self.progress.update(message[1], message[2])
+                kind, worker, *what = self.queue.get()
+                if kind == "stage":
+                    if worker != owner:
+                        # one line per stage of each worker, as one by one, even when two
+                        # workers' stages have the same name ("bound beta1")
+                        self.progress.current = None
+                        owner = worker
+                    self.progress.stage(*what)
+                elif worker == owner:
+                    self.progress.update(*what)  # another worker's bar waits for its next stage
             elif self.done.is_set():
                 return
             else:
