@@ -125,3 +125,17 @@ def test_each_workers_stage_is_a_line_even_under_the_same_name():
         "verify: bound beta1",
         "verify: bound beta2",
     ]
+
+
+class _Unpicklable(Exception):
+    def __init__(self, first, second):
+        super().__init__(f"{first} and {second}")
+
+
+def test_an_error_that_cannot_cross_to_the_parent_is_named(patched, tmp_path, monkeypatch):
+    def build(case, **options):
+        raise _Unpicklable("one", "two")
+
+    monkeypatch.setattr(batch, "build_report", build)
+    with pytest.raises(RuntimeError, match=r"^_Unpicklable: one and two$"):
+        run(tmp_path / "reports", 2)

@@ -10,10 +10,11 @@ are, nor what reaches the disk, so the plan is:
    constants computed for one case are reused by the next inside the
    command's session (:func:`verify.bounds.cached.session`); constants of
    different models never share an entry, so nothing crosses groups.
-2. The groups go to a pool of :func:`workers` processes, the largest groups
-   first.  The pool forks this process after the report stage is imported,
-   so the workers share its imports (sympy, CasADi, matplotlib, Jinja2, and
-   the simulator and WeasyPrint when they are needed, imported before);
+2. The groups go to a pool of :func:`workers` processes, the URDF models and
+   the largest groups first (:func:`_groups`).  The pool forks this process
+   after the report stage is imported, so the workers share its imports
+   (sympy, CasADi, matplotlib, Jinja2, and the simulator and WeasyPrint when
+   they are needed, imported before);
    the regressors and checked properties they need are in the user's cache
    (:func:`verify.properties.stored_regressor`).  With one worker (or one
    group) the groups are built here, in this process, by the same function.
@@ -40,6 +41,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import pickle
 import shutil
 import signal
 import tempfile
@@ -99,6 +101,15 @@ def _start_worker(queue: Any) -> None:
     _QUEUE = queue
 
 
+def _portable(exc: Exception) -> Exception:
+    """``exc``, or when it cannot be pickled to the parent, a RuntimeError saying what it was."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+    return exc
+
+
 def _group_reports(
     names: Sequence[str],
     staging: str,
@@ -140,7 +151,7 @@ def _group_reports(
                 progress.stage(f"{name}: print the PDF")
                 files.append(str(write_pdf(report, folder / f"{name}.pdf")))
         except Exception as exc:  # handed to the parent, which raises it in name order
-            done.append((name, exc))
+            done.append((name, exc if _QUEUE is None else _portable(exc)))
             return done
         done.append((name, files))
     return done
@@ -157,14 +168,30 @@ def _model_file(path: Path) -> str:
         return str(path)  # a group of its own: building it reports what is wrong
 
 
+def _graph_model(model_file: str) -> bool:
+    """Whether a model file is a URDF or an overlay of one (its dynamics a CasADi graph)."""
+    path = Path(model_file)
+    if path.suffix.lower() == ".urdf":
+        return True
+    try:
+        model = read_toml(path).get("model")
+    except InputError:
+        return False
+    return isinstance(model, dict) and model.get("form") == "urdf"
+
+
 def _groups(names: Sequence[str]) -> list[list[str]]:
     """The cases grouped by the model file they name (read from the case files, no model is
-    built), largest group first, then by first case name."""
+    built), in the order they are handed out: the URDF models first (their first report
+    compiles their closed loops and certifies constants on a CasADi graph, minutes, and the
+    longest piece of work started last would leave the other workers idle), then the largest
+    groups, then by first case name."""
     cases = bundled_cases()
     groups: dict[str, list[str]] = {}
     for name in names:
         groups.setdefault(_model_file(cases[name]), []).append(name)
-    return sorted(groups.values(), key=lambda g: (-len(g), g[0]))
+    order = sorted(groups, key=lambda f: (not _graph_model(f), -len(groups[f]), groups[f][0]))
+    return [groups[f] for f in order]
 
 
 class _Shower(threading.Thread):
