@@ -431,3 +431,29 @@ def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
     assert process.returncode == 130
     # stderr is no terminal: the stage under way (the trials) is one progress line before it
     assert first + rest == "verify: simulate ailc-1\nverify: interrupted\n"
+
+
+def test_an_interrupt_of_report_all_ends_its_workers_and_leaves_nothing(tmp_path):
+    process = subprocess.Popen(
+        [sys.executable, "-m", "verify.cli", "report", "--all"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+    )
+    # interrupted once the pool's first worker says it is under way
+    ready, _, _ = select.select([process.stderr], [], [], 600)
+    first = process.stderr.readline() if ready else ""
+    workers = [
+        int(line.split()[0])
+        for line in Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text().split()
+    ]
+    process.send_signal(signal.SIGINT)
+    out, rest = process.communicate(timeout=120)
+    assert process.returncode == 130
+    assert first.startswith("verify: ")
+    assert rest.endswith("verify: interrupted\n")
+    assert "Traceback" not in rest and out == ""
+    assert workers or len(os.sched_getaffinity(0)) == 1
+    assert not any(Path(f"/proc/{pid}").exists() for pid in workers)
+    assert not (tmp_path / "reports").exists()  # nothing written, the folder it made gone

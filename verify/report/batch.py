@@ -264,8 +264,11 @@ def _pooled(
     except BaseException:
         # an interrupt or a worker that died: the others are ended now, not waited for
         pool.shutdown(wait=False, cancel_futures=True)
-        for process in set(multiprocessing.active_children()) - before:
+        ended = set(multiprocessing.active_children()) - before
+        for process in ended:
             process.terminate()
+        for process in ended:
+            process.join(5)  # reaped here, not left to the exit of this process
         if shower.is_alive():
             shower.finish(drain=False)
         raise
