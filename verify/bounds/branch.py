@@ -234,10 +234,6 @@ def _local_search(
         spacing = np.where(forward > backward, forward - backward, 1.0)
         return -float(v[0]), -(v[1 : d + 1] - v[d + 1 :]) / spacing
 
-    # imported here: scipy.optimize is a third of every command's start-up, and a command whose
-    # constants are all read from the cache never gets here
-    from scipy.optimize import minimize
-
     found = [starts]
     for x0 in starts:
         found.append(_descend(negative_with_gradient, x0, lo, hi)[None, :])
