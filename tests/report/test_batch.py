@@ -139,3 +139,19 @@ def test_an_error_that_cannot_cross_to_the_parent_is_named(patched, tmp_path, mo
     monkeypatch.setattr(batch, "build_report", build)
     with pytest.raises(RuntimeError, match=r"^_Unpicklable: one and two$"):
         run(tmp_path / "reports", 2)
+
+
+def test_each_worker_plans_within_its_share_of_the_memory_limit(patched, tmp_path, monkeypatch):
+    """Side by side, k workers may plan no more than one run: each gets a k-th of --max-memory."""
+    from verify import resources
+
+    monkeypatch.setattr(resources, "_limit", 10 << 30)
+
+    def build(case, **options):
+        raise InputError(case.name, "memory", str(resources.memory_limit()))
+
+    monkeypatch.setattr(batch, "build_report", build)
+    with pytest.raises(InputError) as raised:
+        run(tmp_path / "reports", 2)
+    assert raised.value.reason == str(5 << 30)
+    assert resources.memory_limit() == 10 << 30  # this process's own limit is left as it was

@@ -26,7 +26,10 @@ are, nor what reaches the disk, so the plan is:
    raised, and the files of every case before it are in place, the later
    ones are not, as when the cases are built one after another.  The staging
    folder is removed in every case (also on an interrupt).
-4. A worker's stages and bars go to this process through a queue and are
+4. The memory a run may plan to allocate (``--max-memory``,
+   :mod:`verify.resources`) is shared: each of ``k`` workers gets a ``k``-th
+   of the limit, so that side by side they plan no more than one run may.
+5. A worker's stages and bars go to this process through a queue and are
    shown by the command's :class:`~verify.progress.Progress`, so their lines
    are those of the serial loop (each names its case), interleaved.
 
@@ -58,6 +61,7 @@ from verify.model.files import file_sha256, read_toml, resolve_path
 from verify.progress import REDRAW, Progress
 from verify.report.build import build_report, cached_properties
 from verify.report.write import DEFAULT_FOLDER, write_html, write_pdf
+from verify.resources import memory_limit, set_memory_limit
 
 __all__ = ["workers", "write_bundled_reports"]
 
@@ -95,10 +99,11 @@ _QUEUE: Any = None
 """The progress queue of a worker process (set by :func:`_start_worker`)."""
 
 
-def _start_worker(queue: Any) -> None:
+def _start_worker(queue: Any, memory: int) -> None:
     global _QUEUE
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _QUEUE = queue
+    set_memory_limit(memory)
 
 
 def _portable(exc: Exception) -> Exception:
@@ -250,7 +255,11 @@ def _pooled(
     queue = context.SimpleQueue()
     before = set(multiprocessing.active_children())
     pool = ProcessPoolExecutor(
-        count, mp_context=context, initializer=_start_worker, initargs=(queue,)
+        count,
+        mp_context=context,
+        initializer=_start_worker,
+        # the workers plan their allocations side by side: each gets its share of the limit
+        initargs=(queue, memory_limit() // count),
     )
     shower = _Shower(queue, progress)
     results: list[tuple[str, list[str] | BaseException]] = []
