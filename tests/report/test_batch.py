@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import multiprocessing
 import re
+import threading
 
 import pytest
 
@@ -128,8 +129,12 @@ def test_each_workers_stage_is_a_line_even_under_the_same_name():
 
 
 class _Unpicklable(Exception):
+    """Cannot be pickled whatever the process imported: it holds a lock (a class that merely
+    cannot be rebuilt from its args is pickled by the tblib support Dask installs)."""
+
     def __init__(self, first, second):
         super().__init__(f"{first} and {second}")
+        self.lock = threading.Lock()
 
 
 def test_an_error_that_cannot_cross_to_the_parent_is_named(patched, tmp_path, monkeypatch):
