@@ -172,3 +172,14 @@ def test_the_loader_refuses_the_narrow_asymmetry(tmp_path):
     path.write_text(text[:start] + entries + text[end:])
     with pytest.raises(InputError, match="conflicting duplicate entries"):
         load_model(path)
+
+
+def test_a_model_without_parameters_has_the_one_column_regressor(bundled):
+    """puma560-3 declares no parameters: Y is M a + C v + G itself and theta = (1,) (sympy's
+    Poly in no generators took the joints for generators and the regressor raised)."""
+    model = bundled("puma560-3")
+    assert not model.parameter_symbols
+    reg = regressor(model)
+    assert reg is not None and reg.Y.shape == (3, 1) and reg.theta == (sp.Integer(1),)
+    tau = model.M * sp.Matrix(reg.a) + model.C * sp.Matrix(reg.v) + model.G
+    assert (reg.Y * sp.Matrix(reg.theta) - tau).is_zero_matrix

@@ -446,8 +446,9 @@ def regressor(model: RobotModel) -> Regressor | None:
     Every entry of M a + C v + G is expanded as a polynomial in the parameter
     symbols; each monomial is a component of theta and its coefficient a
     column of Y.  Columns that are constant multiples of one another are
-    merged, so theta has no redundant components of that kind.  Returns None
-    when the dynamics are not polynomial in the parameters.
+    merged, so theta has no redundant components of that kind.  A model
+    without parameters has the one column M a + C v + G and theta = (1,).
+    Returns None when the dynamics are not polynomial in the parameters.
 
     Found once per model object (a model is immutable): the check, the region
     maps, the advice, the simulation of DCAL and the property checks of one
@@ -580,6 +581,8 @@ def _regressor(model: RobotModel) -> Regressor | None:
     params = model.parameter_symbols
     v, a = _regressor_symbols(model)
     tau = model.M * sp.Matrix(a) + model.C * sp.Matrix(v) + model.G
+    if not params:  # nothing unknown: tau itself is the one column, theta = (1,)
+        return Regressor(sp.ImmutableMatrix(tau), (sp.Integer(1),), v, a)
     columns: dict[sp.Expr, list[sp.Expr]] = {}
     for i, entry in enumerate(tau):
         try:
