@@ -414,18 +414,23 @@ def test_a_long_reason_is_cut_to_one_readable_line(capsys, tmp_path):
     assert len(err) < 700
 
 
-def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
+def _started(folder, *argv: str) -> tuple[subprocess.Popen, str]:
+    """A command line under way in ``folder``, and its first progress line: a test interrupts
+    it once it says so, however loaded the machine is."""
     process = subprocess.Popen(
-        [sys.executable, "-m", "verify.cli", "simulate", "tayebi-thm1", "--iterations", "100000"],
-        stdout=subprocess.DEVNULL,
+        [sys.executable, "-m", "verify.cli", *argv],
+        stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        cwd=tmp_path,
+        cwd=folder,
     )
-    # interrupted once it says it is under way (its first progress line), however loaded the
-    # machine is; the run itself takes hours
     ready, _, _ = select.select([process.stderr], [], [], 600)
-    first = process.stderr.readline() if ready else ""
+    return process, process.stderr.readline() if ready else ""
+
+
+def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
+    # the run itself takes hours
+    process, first = _started(tmp_path, "simulate", "tayebi-thm1", "--iterations", "100000")
     process.send_signal(signal.SIGINT)
     _, rest = process.communicate(timeout=120)
     assert process.returncode == 130
@@ -434,16 +439,8 @@ def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
 
 
 def test_an_interrupt_of_report_all_ends_its_workers_and_leaves_nothing(tmp_path):
-    process = subprocess.Popen(
-        [sys.executable, "-m", "verify.cli", "report", "--all"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=tmp_path,
-    )
     # interrupted once the pool's first worker says it is under way
-    ready, _, _ = select.select([process.stderr], [], [], 600)
-    first = process.stderr.readline() if ready else ""
+    process, first = _started(tmp_path, "report", "--all")
     workers = [
         int(line.split()[0])
         for line in Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text().split()
