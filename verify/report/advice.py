@@ -350,7 +350,7 @@ def _remedies(model: TheoremModel, result: ConditionResult) -> list[Remedy]:
         def evaluate(x: float, build=build, kind=kind, name=name) -> tuple[str, Value]:
             return model.step(result.id, kind, name, x, build)
 
-        def holds(x: float, build=build) -> bool:
+        def holds(x: float) -> bool:
             return evaluate(x)[0] == "holds"
 
         for up in (True, False):

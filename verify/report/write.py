@@ -228,8 +228,10 @@ def lean_figure(body: str) -> str | None:
       is replaced by its children (it sets nothing they could inherit);
     * a ``<use>`` of a path (the tick marks, markers) that sets only ``x``,
       ``y`` and inherited presentation properties becomes that path, moved by
-      ``x, y`` (to 0.01 of the picture's unit, as :func:`flat_equation`), with
-      the use's properties under the path's own, as SVG inherits them;
+      ``x, y`` (to six decimals, as matplotlib writes its coordinates: at two,
+      as :func:`flat_equation` rounds, 1-4 pixels of 5 SCARA pages differed at
+      60 dpi),
+      with the use's properties under the path's own, as SVG inherits them;
     * definitions nothing refers to any more are dropped, and the identity
       rotation ``rotate(-0 x y)`` matplotlib puts on every label;
     * whitespace between elements, outside text, is dropped.
