@@ -438,9 +438,20 @@ def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
     assert first + rest == "verify: simulate ailc-1\nverify: interrupted\n"
 
 
-def test_an_interrupt_of_report_all_ends_its_workers_and_leaves_nothing(tmp_path):
-    # interrupted once the pool's first worker says it is under way
-    process, first = _started(tmp_path, "report", "--all")
+def _endless_report_case(folder: Path) -> str:
+    """tayebi-thm1 with trials enough for hours: its report's simulation is still under way."""
+    text = (Path(__file__).parents[1] / "models" / "tayebi-thm1.toml").read_text()
+    path = folder / "endless.toml"
+    path.write_text(text.replace("iterations = 20", "iterations = 100000"))
+    return str(path)
+
+
+@pytest.mark.parametrize("what", ["--all", "one case"])
+def test_an_interrupt_of_a_report_ends_its_workers_and_leaves_nothing(tmp_path, what):
+    # --all: interrupted once the pool's first worker says it is under way; one case: once the
+    # check has begun, the simulation running in a second process beside it
+    argv = ["--all"] if what == "--all" else [_endless_report_case(tmp_path)]
+    process, first = _started(tmp_path, "report", *argv)
     workers = [
         int(line.split()[0])
         for line in Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text().split()

@@ -13,6 +13,8 @@ Everything else that can go wrong in a computation is a
 
 from __future__ import annotations
 
+import pickle
+
 __all__ = [
     "ARGUMENTS",
     "COMMAND_LINE",
@@ -21,6 +23,7 @@ __all__ = [
     "ComputationError",
     "InputError",
     "VerifyError",
+    "portable",
 ]
 
 MAX_REASON = 500
@@ -51,6 +54,16 @@ def _restore(kind: type[VerifyError], args: tuple, fields: dict) -> VerifyError:
     error.args = args
     error.__dict__.update(fields)
     return error
+
+
+def portable(exc: BaseException) -> BaseException:
+    """``exc``, or when it cannot be pickled to another process, a RuntimeError saying what it
+    was (a worker's error is raised by the process that started it)."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+    return exc
 
 
 class InputError(VerifyError):

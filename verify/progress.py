@@ -25,11 +25,12 @@ Only what is shown depends on the clock, never what is computed.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
-from typing import TextIO
+from typing import Any, TextIO
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "Relay"]
 
 BAR = 30
 """Characters of the bar."""
@@ -133,3 +134,31 @@ class Progress:
         self.stream.write(f"\r{text}{padding}")
         self.stream.flush()
         self._width = len(text)
+
+
+class Relay(Progress):
+    """The progress of work in another process: each stage, and the bar at most every REDRAW
+    seconds, put on a queue as ``("stage", pid, name)`` and ``("update", pid, fraction,
+    detail)`` for the process that shows them.
+
+    Parameters
+    ----------
+    queue : multiprocessing queue
+        Any object with ``put``.
+    """
+
+    def __init__(self, queue: Any) -> None:
+        super().__init__(quiet=True)
+        self.queue = queue
+        self._sent = -float("inf")
+
+    def stage(self, name: str) -> None:
+        if name != self.current:
+            self.current = name
+            self.queue.put(("stage", os.getpid(), name))
+
+    def update(self, fraction: float, detail: str = "") -> None:
+        now = time.monotonic()
+        if fraction >= 1.0 or now - self._sent >= REDRAW:
+            self._sent = now
+            self.queue.put(("update", os.getpid(), float(fraction), detail))

@@ -150,3 +150,23 @@ def test_the_collector_runs_again_after_printing(pdf_tools, tmp_path):
         assert not gc.isenabled()  # left as it was found
     finally:
         gc.enable()
+
+
+def test_printed_pictures_are_made_once_then_read_from_the_cache(report_of, tmp_path, monkeypatch):
+    from verify.report import write
+
+    html = report_of("tayebi-thm1").html
+    expected = write.printable_html(html)  # the cache is off in the tests
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    made = []
+    for name in ("flat_equation", "lean_figure"):
+        original = getattr(write, name)
+        monkeypatch.setattr(write, name, lambda body, f=original: made.append(body) or f(body))
+    assert write.printable_html(html) == expected
+    # each distinct picture made once (one that appears twice is read back the second time)
+    pictures = len(made)
+    assert 0 < pictures <= html.count('<svg class="math"') + html.count('<svg class="figure"')
+    entries = list((tmp_path / "xdg" / "verify" / write.PRINTABLE_FOLDER).glob("*.json"))
+    assert len(entries) == pictures
+    assert write.printable_html(html) == expected and len(made) == pictures

@@ -44,55 +44,25 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
-import pickle
 import shutil
 import signal
 import tempfile
 import threading
-import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 from verify.case import bundled_cases, load_case
-from verify.errors import InputError
+from verify.errors import InputError, portable
 from verify.model.files import file_sha256, read_toml, resolve_path
-from verify.progress import REDRAW, Progress
+from verify.progress import REDRAW, Progress, Relay
+from verify.report.aside import workers
 from verify.report.build import build_report, cached_properties
 from verify.report.write import DEFAULT_FOLDER, write_html, write_pdf
 from verify.resources import memory_limit, set_memory_limit
 
 __all__ = ["workers", "write_bundled_reports"]
-
-
-def workers() -> int:
-    """The cores this process may run on (``os.sched_getaffinity``, else ``os.cpu_count``)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on every platform
-        return max(1, os.cpu_count() or 1)
-
-
-class _Relay(Progress):
-    """A worker's progress: each stage, and the bar at most every REDRAW seconds, sent to the
-    parent process, which shows them."""
-
-    def __init__(self, queue: Any) -> None:
-        super().__init__(quiet=True)
-        self.queue = queue
-        self._sent = -float("inf")
-
-    def stage(self, name: str) -> None:
-        if name != self.current:
-            self.current = name
-            self.queue.put(("stage", os.getpid(), name))
-
-    def update(self, fraction: float, detail: str = "") -> None:
-        now = time.monotonic()
-        if fraction >= 1.0 or now - self._sent >= REDRAW:
-            self._sent = now
-            self.queue.put(("update", os.getpid(), float(fraction), detail))
 
 
 _QUEUE: Any = None
@@ -104,15 +74,6 @@ def _start_worker(queue: Any, memory: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _QUEUE = queue
     set_memory_limit(memory)
-
-
-def _portable(exc: Exception) -> Exception:
-    """``exc``, or when it cannot be pickled to the parent, a RuntimeError saying what it was."""
-    try:
-        pickle.loads(pickle.dumps(exc))
-    except Exception:
-        return RuntimeError(f"{type(exc).__name__}: {exc}")
-    return exc
 
 
 def _group_reports(
@@ -129,7 +90,7 @@ def _group_reports(
     case that failed, after which the group stops, as the serial loop does.
     """
     if progress is None:
-        progress = _Relay(_QUEUE) if _QUEUE is not None else Progress(quiet=True)
+        progress = Relay(_QUEUE) if _QUEUE is not None else Progress(quiet=True)
     folder = Path(staging)
     done: list[tuple[str, list[str] | BaseException]] = []
     checked: dict[tuple[str, str | None], Any] = {}
@@ -156,7 +117,7 @@ def _group_reports(
                 progress.stage(f"{name}: print the PDF")
                 files.append(str(write_pdf(report, folder / f"{name}.pdf")))
         except Exception as exc:  # handed to the parent, which raises it in name order
-            done.append((name, exc if _QUEUE is None else _portable(exc)))
+            done.append((name, exc if _QUEUE is None else portable(exc)))
             return done
         done.append((name, files))
     return done

@@ -58,6 +58,7 @@ from verify.properties import (
 )
 from verify.properties import fingerprint as properties_fingerprint
 from verify.report.advice import Advice, advise
+from verify.report.aside import aside
 from verify.report.equations import MATH_SIZE, MathRenderer, expression_latex, render_svg
 from verify.report.svg import inline_svg
 from verify.tables import number
@@ -127,7 +128,7 @@ def _renderer_fingerprint() -> str:
     return source_digest([Path(equations.__file__)], matplotlib.__version__)
 
 
-def _cached(folder: str, parts: dict[str, Any], draw: Callable[[], Any]) -> Any:
+def cached_value(folder: str, parts: dict[str, Any], draw: Callable[[], Any]) -> Any:
     """``draw()``'s JSON-typed result, kept in the user's cache under the hash of ``parts``.
 
     Each entry is named by the SHA-256 of ``parts`` (everything the drawing
@@ -168,7 +169,7 @@ def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     mathtext parses each formula with pyparsing, a tenth of a second for a
     PUMA inertia entry, and a report draws the same formulas every time.
     Each drawing is an entry named by the SHA-256 of the LaTeX, the size and
-    :func:`_renderer_fingerprint` (:func:`_cached`).
+    :func:`_renderer_fingerprint` (:func:`cached_value`).
 
     Parameters
     ----------
@@ -181,7 +182,7 @@ def cached_equation(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
         As :func:`render_svg`.
     """
     parts = {"latex": latex, "size": float(size), "renderer": _renderer_fingerprint()}
-    svg, depth = _cached(EQUATION_FOLDER, parts, lambda: list(render_svg(latex, size)))
+    svg, depth = cached_value(EQUATION_FOLDER, parts, lambda: list(render_svg(latex, size)))
     return svg, float(depth)
 
 
@@ -219,7 +220,7 @@ def _result_digest(result: SimulationResult) -> str:
 
 def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
     """The simulation's figures as SVG documents, ``(name, svg)`` in plot's order, kept in the
-    user's cache between runs (:func:`_cached`, keyed by :func:`_result_digest`).
+    user's cache between runs (:func:`cached_value`, keyed by :func:`_result_digest`).
 
     matplotlib takes seconds to draw and write a report's figures, and a
     simulation gives the same numbers every time its inputs are the same.
@@ -230,7 +231,7 @@ def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
         return [[n, svg_document(f).decode()] for n, f in drawn(result).items()]
 
     parts = {"result": _result_digest(result), "renderer": _plots_fingerprint()}
-    return [(name, svg) for name, svg in _cached(FIGURE_FOLDER, parts, draw)]
+    return [(name, svg) for name, svg in cached_value(FIGURE_FOLDER, parts, draw)]
 
 
 def svg_document(figure) -> bytes:
@@ -263,7 +264,7 @@ def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
     sympy takes seconds to decide a model's identities (the regressor alone
     is 3 s for the planar arm), and they depend on the model file alone: an
     entry is named by the file's SHA-256, its name, the sampling and
-    :func:`verify.properties.fingerprint` (:func:`_cached`).  A model built in code
+    :func:`verify.properties.fingerprint` (:func:`cached_value`).  A model built in code
     (no file) or from a URDF graph is checked every time.
 
     Returns
@@ -288,7 +289,7 @@ def cached_properties(model: RobotModel) -> tuple[PropertyReport, bool]:
         "seed": seed,
         "code": properties_fingerprint(),
     }
-    stored = _cached(PROPERTY_FOLDER, parts, check)
+    stored = cached_value(PROPERTY_FOLDER, parts, check)
     results = {}
     for pid, fields in stored.items():
         largest = tuple(
@@ -744,8 +745,11 @@ def _theorem_views(
 # -- simulation -------------------------------------------------------------------
 
 
-def _simulate(case: Case, progress: Progress) -> tuple[list[SimulationResult], list[str]]:
-    """Simulate every theorem of the case; the reasons for those the simulator cannot run."""
+def _simulations(
+    case: Case, progress: Progress
+) -> tuple[list[SimulationResult], list[str], list[dict[str, Any]]]:
+    """Simulate every theorem of the case: the results, the reasons for those the simulator
+    cannot run, and the results' views in the report (figures drawn)."""
     # imported here: the simulation stage (CasADi, a C compiler) is only needed with --simulate
     from verify.simulate import simulate
 
@@ -756,7 +760,7 @@ def _simulate(case: Case, progress: Progress) -> tuple[list[SimulationResult], l
             results.append(simulate(case, scheme=theorem, progress=progress.trials))
         except InputError as exc:
             skipped.append(f"{theorem}: {exc.reason}")
-    return results, skipped
+    return results, skipped, [_simulation_view(r, i) for i, r in enumerate(results)]
 
 
 def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
@@ -920,6 +924,7 @@ def build_report(
     tol: float = 1e-3,
     progress: Progress | None = None,
     properties_cached: bool = False,
+    parallel: bool | None = None,
 ) -> Report:
     """Check a case and build its report.
 
@@ -948,6 +953,11 @@ def build_report(
     properties_cached : bool
         Whether the given ``properties`` were read from the cache
         (:func:`cached_properties`), as the report then says.
+    parallel : bool, optional
+        Simulate in a forked process beside the check and the drawing (True),
+        or here, one after the other (False); default: when this process may
+        use two cores and is not a pool's worker (:func:`verify.report.aside.aside`).
+        The report is the same either way.
 
     Returns
     -------
@@ -965,93 +975,102 @@ def build_report(
     progress = Progress(quiet=True) if progress is None else progress
     if not isinstance(case, Case):
         case = load_case(case)
-    if check is None:
-        progress.stage(f"{case.name}: check")
-        check = check_case(case, tol=tol, progress=progress)
-    elif check.case is not case:
-        raise ArgumentError("check", "was computed for another case")
-    if properties is None:
-        progress.stage(f"{case.name}: property checks of {case.model.name}")
-        properties, properties_cached = cached_properties(case.model)
-    elif properties.model != case.model.name:
-        raise ArgumentError("properties", "were computed for another model")
     run = bool(case.simulation) if simulate is None else simulate
-    if not run:
-        simulated = (
-            "not run (the case has no [simulation] table)"
-            if simulate is None
-            else "not run (switched off: --no-simulate)"
+    # the simulations need the case alone: started first, beside the rest where they may be
+    simulating = aside(functools.partial(_simulations, case), parallel) if run else None
+    try:
+        if check is None:
+            progress.stage(f"{case.name}: check")
+            check = check_case(case, tol=tol, progress=progress)
+        elif check.case is not case:
+            raise ArgumentError("check", "was computed for another case")
+        if properties is None:
+            progress.stage(f"{case.name}: property checks of {case.model.name}")
+            properties, properties_cached = cached_properties(case.model)
+        elif properties.model != case.model.name:
+            raise ArgumentError("properties", "were computed for another model")
+        if tune:
+            progress.stage(f"{case.name}: tune {tune}")
+        tuning = _tuning_view(case, tune, check) if tune else None
+        progress.stage(f"{case.name}: draw the equations and figures")
+        math_renderer = MathRenderer(render=cached_equation)
+        advice = advise(check)
+        model_view = _model_view(case, math_renderer)
+        properties_view = _properties_view(properties, math_renderer)
+        theorem_views = _theorem_views(check, math_renderer, tuning)
+        if simulating is None:
+            simulated = (
+                "not run (the case has no [simulation] table)"
+                if simulate is None
+                else "not run (switched off: --no-simulate)"
+            )
+            simulations, skipped, simulation_views = [], [], None
+        else:
+            simulations, skipped, simulation_views = simulating.result(progress)
+            simulated = f"run for {', '.join(r.scheme for r in simulations) or 'no scheme'}"
+        summary = _summary(check, advice)
+        provenance = _provenance(case, command, simulated)
+        context = {
+            "title": case.title,
+            "case_name": case.name,
+            "stylesheet": _stylesheet(),
+            "summary": summary,
+            "provenance": provenance,
+            "dependencies": ", ".join(
+                f"{v['name']} {v['version']}" for v in provenance["versions"][1:]
+            ),
+            "check": {
+                "tol": _num(check.tol),
+                "seconds": f"{check.seconds:.2f}",
+                "assumptions_made": list(check.assumptions_made),
+            },
+            "model": model_view,
+            "properties": properties_view,
+            "property_sampling": f"{properties.samples} samples, seed {properties.seed}"
+            + (
+                " (read from the cache: checked by an earlier run of the same code on the same "
+                "model file)"
+                if properties_cached
+                else ""
+            ),
+            "constants": _constants_view(check),
+            "constants_source": _source_note(check),
+            "audit": [
+                {
+                    "name": a.name,
+                    "reported": _num(a.reported),
+                    "kind": a.kind,
+                    "verdict": a.verdict,
+                    "detail": a.detail,
+                }
+                for a in check.audit
+            ],
+            "theorems": theorem_views,
+            "simulations": simulation_views,
+            "simulation_skipped": skipped,
+            "tuning": tuning,
+        }
+        html = _ENV.get_template("report.html.j2").render(context)
+        data = {
+            "case": case.name,
+            "disturbance": case.disturbance.to_json(),
+            "summary": summary,
+            "provenance": provenance,
+            "check": check.to_json(),
+            "properties": properties.to_json(),
+            "simulation": [r.to_json() for r in simulations] if simulating is not None else None,
+            "simulation_skipped": skipped,
+            "tuning": tuning["json"] if tuning else None,
+        }
+        return Report(
+            case=case,
+            html=html,
+            data=data,
+            check=check,
+            properties=properties,
+            simulations=tuple(simulations),
+            seconds=time.perf_counter() - start,
         )
-        simulations, skipped = [], []
-    else:
-        simulations, skipped = _simulate(case, progress)
-        simulated = f"run for {', '.join(r.scheme for r in simulations) or 'no scheme'}"
-    if tune:
-        progress.stage(f"{case.name}: tune {tune}")
-    tuning = _tuning_view(case, tune, check) if tune else None
-    progress.stage(f"{case.name}: draw the equations and figures")
-    math_renderer = MathRenderer(render=cached_equation)
-    advice = advise(check)
-    summary = _summary(check, advice)
-    provenance = _provenance(case, command, simulated)
-    context = {
-        "title": case.title,
-        "case_name": case.name,
-        "stylesheet": _stylesheet(),
-        "summary": summary,
-        "provenance": provenance,
-        "dependencies": ", ".join(
-            f"{v['name']} {v['version']}" for v in provenance["versions"][1:]
-        ),
-        "check": {
-            "tol": _num(check.tol),
-            "seconds": f"{check.seconds:.2f}",
-            "assumptions_made": list(check.assumptions_made),
-        },
-        "model": _model_view(case, math_renderer),
-        "properties": _properties_view(properties, math_renderer),
-        "property_sampling": f"{properties.samples} samples, seed {properties.seed}"
-        + (
-            " (read from the cache: checked by an earlier run of the same code on the same "
-            "model file)"
-            if properties_cached
-            else ""
-        ),
-        "constants": _constants_view(check),
-        "constants_source": _source_note(check),
-        "audit": [
-            {
-                "name": a.name,
-                "reported": _num(a.reported),
-                "kind": a.kind,
-                "verdict": a.verdict,
-                "detail": a.detail,
-            }
-            for a in check.audit
-        ],
-        "theorems": _theorem_views(check, math_renderer, tuning),
-        "simulations": [_simulation_view(r, i) for i, r in enumerate(simulations)] if run else None,
-        "simulation_skipped": skipped,
-        "tuning": tuning,
-    }
-    html = _ENV.get_template("report.html.j2").render(context)
-    data = {
-        "case": case.name,
-        "disturbance": case.disturbance.to_json(),
-        "summary": summary,
-        "provenance": provenance,
-        "check": check.to_json(),
-        "properties": properties.to_json(),
-        "simulation": [r.to_json() for r in simulations] if run else None,
-        "simulation_skipped": skipped,
-        "tuning": tuning["json"] if tuning else None,
-    }
-    return Report(
-        case=case,
-        html=html,
-        data=data,
-        check=check,
-        properties=properties,
-        simulations=tuple(simulations),
-        seconds=time.perf_counter() - start,
-    )
+    finally:
+        if simulating is not None:
+            simulating.close()

@@ -31,13 +31,15 @@ columns the automatic layout would, without measuring every value.
 from __future__ import annotations
 
 import base64
+import functools
 import gc
+import hashlib
 import os
 import re
 from pathlib import Path
 
 from verify.atomic import SHARED, atomic_write
-from verify.report.build import Report
+from verify.report.build import Report, cached_value
 
 __all__ = [
     "DEFAULT_FOLDER",
@@ -315,10 +317,33 @@ def _meet(p: tuple[float, ...], q: tuple[float, ...]) -> bool:
     return p[0] <= q[2] and q[0] <= p[2] and p[1] <= q[3] and q[1] <= p[3]
 
 
+PRINTABLE_FOLDER = "printable"
+"""Subfolder of the user's cache keeping the pictures as they are printed (flat or lean)."""
+
+
+@functools.cache
+def _printer_fingerprint() -> str:
+    from verify.cache import source_digest
+
+    return source_digest([Path(__file__)])
+
+
+def _printable(kind: str, body: str) -> str:
+    """A picture's content as it is printed (:func:`flat_equation`, :func:`lean_figure`), kept
+    in the user's cache by the hash of the content and of this module (half a second of a
+    SCARA report's 237 pictures; :func:`verify.report.build.cached_value`)."""
+    lean = flat_equation if kind == "math" else lean_figure
+    parts = {
+        "kind": kind,
+        "body": hashlib.sha256(body.encode()).hexdigest(),
+        "code": _printer_fingerprint(),
+    }
+    return cached_value(PRINTABLE_FOLDER, parts, lambda: lean(body)) or body
+
+
 def _as_image(match: re.Match[str]) -> str:
     kind, head, body = match.groups()
-    lean = flat_equation if kind == "math" else lean_figure
-    body = lean(body) or body
+    body = _printable(kind, body)
     attributes = dict(_ATTRIBUTE.findall(head))
     width, height = attributes.pop("width"), attributes.pop("height")
     style = attributes.pop("style", "")

@@ -1,0 +1,165 @@
+"""Work done beside a report's main line, in a second process.
+
+A report's simulations (CasADi closed loops, compiled C) depend on the case
+alone, not on its check, its advice or the drawing of its theorems, and they
+take as long as the rest of the report together.  On a machine where this
+process may use two cores they run in a forked child while this process
+checks the case and draws the rest; their results come back pickled.
+
+The plan:
+
+* :func:`aside` forks (the ``fork`` start method: the child starts with this
+  process's imports and the loaded case; nothing is pickled on the way in)
+  when it may: at least two cores for this process (:func:`workers`), the
+  ``fork`` method available, and this process not a daemonic worker of a
+  pool (``verify report --all``'s workers are, and the other cores are
+  theirs).  Otherwise nothing starts, and the work is done here when its
+  result is asked for: the same function, so the same result.
+* The child's progress goes through a queue (:class:`verify.progress.Relay`);
+  this process shows it when it asks for the result (:meth:`Aside.result`):
+  the stages the child has been through, then the live bar.
+* The child's error is raised here (errors pickle:
+  :meth:`verify.errors.VerifyError.__reduce__`; one that does not becomes a
+  RuntimeError naming it, :func:`verify.errors.portable`).
+* Interrupts: the child ignores SIGINT (an interrupt is this process's to
+  handle) and turns SIGTERM into SystemExit, so that its atomic writes (the
+  caches of compiled loops and figures) remove their temporary files; this
+  process terminates it whenever it leaves :meth:`Aside.result` without the
+  result, and on :meth:`Aside.close`.
+* Memory: the child plans the allocations it plans alone
+  (:func:`verify.resources.require`), against the same limit; this
+  process's part of a report (check, properties, advice, drawing) plans
+  none: ``require`` is called by the simulator and by the bounds
+  executor's worker processes, which a report does not start.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import queue as queues
+import signal
+from collections.abc import Callable
+from typing import Any, Generic, TypeVar
+
+from verify.errors import portable
+from verify.progress import Progress, Relay
+
+__all__ = ["Aside", "aside", "workers"]
+
+T = TypeVar("T")
+
+POLL = 0.05
+"""Seconds between two looks at the child while waiting for its result."""
+
+
+def workers() -> int:
+    """The cores this process may run on (``os.sched_getaffinity``, else ``os.cpu_count``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on every platform
+        return max(1, os.cpu_count() or 1)
+
+
+def _may_fork() -> bool:
+    return (
+        workers() >= 2
+        and "fork" in multiprocessing.get_all_start_methods()
+        and not multiprocessing.current_process().daemon
+    )
+
+
+def _end(signum: int, frame: Any) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _child(work: Callable[[Progress], Any], channel: Any) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _end)
+    try:
+        channel.put(("done", os.getpid(), work(Relay(channel))))
+    except Exception as exc:  # raised by the parent
+        channel.put(("error", os.getpid(), portable(exc)))
+
+
+class Aside(Generic[T]):
+    """Work started by :func:`aside`: in a child process, or to be done on demand."""
+
+    def __init__(self, work: Callable[[Progress], T], parallel: bool) -> None:
+        self._work = work
+        self._process: Any = None
+        self._channel: Any = None
+        if parallel:
+            context = multiprocessing.get_context("fork")
+            self._channel = context.Queue()
+            self._process = context.Process(target=_child, args=(work, self._channel), daemon=True)
+            self._process.start()
+
+    @property
+    def parallel(self) -> bool:
+        """Whether the work runs in a child process."""
+        return self._process is not None
+
+    def result(self, progress: Progress) -> T:
+        """The work's result, its progress shown on ``progress``; its error raised here.
+
+        Raises
+        ------
+        RuntimeError
+            When the child process ended without a result (killed, or a crash).
+        """
+        if self._process is None:
+            return self._work(progress)
+        try:
+            while True:
+                try:
+                    kind, _, *what = self._channel.get(timeout=POLL)
+                except queues.Empty:
+                    if not self._process.is_alive():
+                        code = self._process.exitcode
+                        raise RuntimeError(f"the simulation process ended ({code})") from None
+                    continue
+                if kind == "stage":
+                    progress.stage(what[0])
+                elif kind == "update":
+                    progress.update(*what)
+                elif kind == "error":
+                    raise what[0]
+                else:
+                    return what[0]
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """End the child process, if any, without its result."""
+        process, self._process = self._process, None
+        if process is None:
+            return
+        if process.is_alive():
+            process.terminate()
+        process.join()
+        self._channel.close()
+
+
+def aside(work: Callable[[Progress], T], parallel: bool | None = None) -> Aside[T]:
+    """Start ``work(progress)`` in a child process when it may run beside this one.
+
+    Parameters
+    ----------
+    work : callable
+        Called with the :class:`~verify.progress.Progress` to report on; its
+        result and its errors must pickle.
+    parallel : bool, optional
+        Fork (True, where the ``fork`` method exists), or do the work on
+        demand (False); default: when this process may use two cores and is
+        not a pool's daemonic worker.
+
+    Returns
+    -------
+    Aside
+        Ask it for the result with :meth:`Aside.result`.
+    """
+    if parallel is None:
+        parallel = _may_fork()
+    parallel = parallel and "fork" in multiprocessing.get_all_start_methods()
+    return Aside(work, parallel)
