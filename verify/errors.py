@@ -14,6 +14,8 @@ Everything else that can go wrong in a computation is a
 from __future__ import annotations
 
 import pickle
+import traceback
+from typing import Any
 
 __all__ = [
     "ARGUMENTS",
@@ -22,6 +24,7 @@ __all__ = [
     "ArgumentError",
     "ComputationError",
     "InputError",
+    "RemoteTraceback",
     "VerifyError",
     "portable",
 ]
@@ -56,14 +59,39 @@ def _restore(kind: type[VerifyError], args: tuple, fields: dict) -> VerifyError:
     return error
 
 
-def portable(exc: BaseException) -> BaseException:
-    """``exc``, or when it cannot be pickled to another process, a RuntimeError saying what it
-    was (a worker's error is raised by the process that started it)."""
+class RemoteTraceback(Exception):
+    """The traceback of an error raised in another process: the cause of that error once it
+    is raised here, so that ``--debug`` shows where it happened (as concurrent.futures does)."""
+
+    def __str__(self) -> str:
+        return f'\n"""\n{self.args[0]}"""'
+
+
+class _Carried:
+    """An exception on its way to another process, with its traceback as text."""
+
+    def __init__(self, exc: BaseException, text: str) -> None:
+        self.exc, self.text = exc, text
+
+    def __reduce__(self):
+        return (_arrived, (self.exc, self.text))
+
+
+def _arrived(exc: BaseException, text: str) -> BaseException:
+    exc.__cause__ = RemoteTraceback(text)
+    return exc
+
+
+def portable(exc: BaseException) -> Any:
+    """What to pickle to hand ``exc`` to another process: once unpickled there, ``exc`` (or,
+    when it cannot be pickled, a RuntimeError saying what it was) with its traceback in this
+    process as its cause (:class:`RemoteTraceback`)."""
+    text = "".join(traceback.format_exception(exc))
     try:
         pickle.loads(pickle.dumps(exc))
     except Exception:
-        return RuntimeError(f"{type(exc).__name__}: {exc}")
-    return exc
+        exc = RuntimeError(f"{type(exc).__name__}: {exc}")
+    return _Carried(exc, text)
 
 
 class InputError(VerifyError):

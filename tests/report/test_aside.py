@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from verify.errors import InputError
+from verify.errors import InputError, RemoteTraceback
 from verify.progress import Progress
 from verify.report.aside import aside
 
@@ -55,6 +55,10 @@ def test_an_error_of_the_work_is_raised_by_the_caller(parallel):
     with pytest.raises(InputError) as raised:
         aside(_refuse, parallel).result(Progress(quiet=True))
     assert (raised.value.file, raised.value.field) == ("case.toml", "simulation.dt")
+    # from a child, with the child's traceback as its cause (shown by --debug)
+    cause = raised.value.__cause__
+    assert isinstance(cause, RemoteTraceback) is parallel
+    assert not parallel or "in _refuse\n" in str(cause)
 
 
 def test_an_error_that_cannot_cross_is_named_in_a_runtime_error():

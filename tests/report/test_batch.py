@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from verify.errors import InputError
+from verify.errors import InputError, RemoteTraceback
 from verify.progress import Progress
 from verify.report import batch, build_report
 
@@ -97,6 +97,10 @@ def test_the_first_failed_case_is_raised_and_no_later_one_written(
     error = raised.value
     assert (error.field, error.reason) == ("gains.k", "refused for the test")
     assert error.file.endswith(f"{failing}.toml")
+    if processes > 1:
+        # raised with the worker's traceback as its cause, which --debug shows
+        assert isinstance(error.__cause__, RemoteTraceback)
+        assert "in build\n" in str(error.__cause__)
     if failing == "tayebi-thm2":
         # the case before it in name order is written, none from it on, nothing staged is left
         assert sorted(p.name for p in folder.iterdir()) == ["bouakrif-puma560.html"]
