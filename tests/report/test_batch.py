@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import io
 import multiprocessing
+import os
 import re
+import subprocess
+import sys
 import threading
 
 import pytest
@@ -164,3 +167,19 @@ def test_each_worker_plans_within_its_share_of_the_memory_limit(patched, tmp_pat
         run(tmp_path / "reports", 2)
     assert raised.value.reason == str(5 << 30)
     assert resources.memory_limit() == 10 << 30  # this process's own limit is left as it was
+
+
+def test_a_staging_folder_left_by_a_killed_run_is_removed_by_the_next(patched, tmp_path):
+    folder = tmp_path / "reports"
+    folder.mkdir()
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # a process id that no longer exists (not reused this soon)
+    prefix = batch._staging_prefix()
+    stale = folder / f"{prefix}{gone.pid}-abc"
+    alive = folder / f"{prefix}{os.getpid()}-def"  # a run under way: left alone
+    other = folder / ".verify-all-elsewhere-1-ghi"  # another machine's: left alone
+    for path in (stale, alive, other):
+        path.mkdir()
+        (path / "tayebi-thm2.html").write_text("half")
+    run(folder, 1)
+    assert not stale.exists() and alive.exists() and other.exists()

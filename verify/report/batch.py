@@ -25,7 +25,8 @@ are, nor what reaches the disk, so the plan is:
    PDF, and stops at the first case, in name order, that failed: its error is
    raised, and the files of every case before it are in place, the later
    ones are not, as when the cases are built one after another.  The staging
-   folder is removed in every case (also on an interrupt).
+   folder is removed in every case (also on an interrupt), and one that a
+   killed run left (SIGKILL) is removed by the next run on the same machine.
 4. The memory a run may plan to allocate (``--max-memory``,
    :mod:`verify.resources`) is shared: each of ``k`` workers gets a ``k``-th
    of the limit, so that side by side they plan no more than one run may.
@@ -42,10 +43,13 @@ way out.
 from __future__ import annotations
 
 import contextlib
+import glob
 import multiprocessing
 import os
+import re
 import shutil
 import signal
+import socket
 import tempfile
 import threading
 from collections.abc import Sequence
@@ -247,6 +251,28 @@ def _pooled(
     return results
 
 
+def _staging_prefix() -> str:
+    # the host too: on a shared file system another machine's process ids are not ours
+    host = re.sub(r"[^A-Za-z0-9.-]", "_", socket.gethostname())
+    return f".verify-all-{host}-"
+
+
+def _sweep(folder: Path) -> None:
+    """Remove the staging folders this machine's ``--all`` runs left in ``folder`` when they
+    were killed (SIGKILL, a power cut): those whose process no longer exists."""
+    prefix = _staging_prefix()
+    for stale in folder.glob(f"{glob.escape(prefix)}*"):
+        pid = stale.name[len(prefix) :].split("-", 1)[0]
+        if not pid.isdigit() or not stale.is_dir():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(stale, ignore_errors=True)
+        except OSError:
+            pass  # alive, someone else's
+
+
 def write_bundled_reports(
     folder: str | os.PathLike[str] = DEFAULT_FOLDER,
     *,
@@ -303,7 +329,8 @@ def write_bundled_reports(
     made = not folder.exists()
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        staging = tempfile.mkdtemp(prefix=".verify-all-", dir=folder)
+        _sweep(folder)
+        staging = tempfile.mkdtemp(prefix=f"{_staging_prefix()}{os.getpid()}-", dir=folder)
     except OSError as exc:
         raise InputError(str(folder), "--all", f"cannot write: {exc.strerror or exc}") from None
     options = (simulate, command, pdf)
