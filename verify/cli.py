@@ -509,11 +509,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
             raise InputError("<command line>", "--all", "takes no CASE, --html, --pdf or --tune")
         with _progress(args) as progress:
             written = write_bundled_reports(
-                simulate=args.simulate, command=command, progress=progress
+                simulate=args.simulate,
+                command=command,
+                progress=progress,
+                processes=args.processes,
             )
         for path in written:
             print(f"wrote {path}")
         return 0
+    if args.processes is not None:
+        raise InputError("<command line>", "--processes", "is for --all")
     if not args.case:
         raise InputError("<command line>", "CASE", "name a case, or give --all")
     from verify.atomic import check_writable
@@ -925,6 +930,12 @@ def _parser() -> argparse.ArgumentParser:
         "--all",
         action="store_true",
         help="regenerate the reports of every bundled case under reports/",
+    )
+    p.add_argument(
+        "--processes",
+        type=_positive_int,
+        metavar="N",
+        help="with --all: worker processes (default: one per core this process may use)",
     )
     _cache_option(p)
     p.set_defaults(func=_cmd_report)

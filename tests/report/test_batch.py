@@ -183,3 +183,22 @@ def test_a_staging_folder_left_by_a_killed_run_is_removed_by_the_next(patched, t
         (path / "tayebi-thm2.html").write_text("half")
     run(folder, 1)
     assert not stale.exists() and alive.exists() and other.exists()
+
+
+def test_the_command_line_hands_the_process_count_to_the_pool(monkeypatch, capsys):
+    import verify.report
+    from verify.cli import main
+
+    asked = []
+    monkeypatch.setattr(
+        verify.report, "write_bundled_reports", lambda **options: asked.append(options) or []
+    )
+    assert main(["report", "--all", "--processes", "3", "--quiet"]) == 0
+    assert asked[0]["processes"] == 3
+    assert main(["report", "--all", "--quiet"]) == 0
+    assert asked[1]["processes"] is None
+    assert main(["report", "tayebi-thm1", "--processes", "2"]) == 2
+    assert capsys.readouterr().err == "verify: error: <command line>: --processes: is for --all\n"
+    with pytest.raises(SystemExit) as exited:
+        main(["report", "--all", "--processes", "0"])
+    assert exited.value.code == 2
