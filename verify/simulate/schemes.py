@@ -209,7 +209,7 @@ class DoIlc(Scheme):
 
     id = "doilc"
     equations = "Bouakrif et al. (13)-(14), V_k(T) of (22)"
-    lyapunov_unit = "rad^2/s^2"
+    lyapunov_unit = "rad²/s²"
     n_quad = 1
     plot_signals = ("q", "qd", "q_d", "qd_d")
 
