@@ -33,3 +33,24 @@ def test_the_figure_counts_are_the_maps(reports, checked):
     assert np.array_equal(
         region.conditions["kv_sigma_eta"] == 1, region.conditions["kv_sigma_eta"] != -1
     )
+
+
+def test_a_region_figure_is_drawn_once_then_read_from_the_cache(checked, tmp_path, monkeypatch):
+    import dataclasses
+
+    import verify.region as regions
+    from verify.report import build
+
+    case, check, _ = checked("tayebi-thm1")
+    region = region_map(case, "ailc-1", check.constants, size=20)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    drawn = []
+    original = regions.plot_region
+    monkeypatch.setattr(regions, "plot_region", lambda r: drawn.append(r) or original(r))
+    first = build.cached_region_figure(region)
+    again = build.cached_region_figure(dataclasses.replace(region, seconds=region.seconds + 1))
+    assert len(drawn) == 1 and first == again and first.startswith("<?xml")
+    # a map that draws differently is drawn
+    other = dataclasses.replace(region, marks={"case": (1.0, 1.0)})
+    assert build.cached_region_figure(other) != first and len(drawn) == 2

@@ -65,6 +65,7 @@ from verify.tables import number
 
 if TYPE_CHECKING:
     from verify.model.symbolic import RobotModel
+    from verify.region import RegionMap
     from verify.simulate import SimulationResult
 
 __all__ = ["Report", "build_report"]
@@ -191,15 +192,17 @@ FIGURE_FOLDER = "figures"
 
 
 @functools.cache
-def _plots_fingerprint() -> str:
-    """What a simulation figure depends on besides the result: the plotting code, the SVG
-    writer and matplotlib's version."""
+def _drawing_fingerprint(module: str) -> str:
+    """What a figure depends on besides what it draws: the drawing code (the module named),
+    the SVG writer and matplotlib's version."""
+    import importlib
+
     import matplotlib
 
     from verify.cache import source_digest
-    from verify.simulate import plots
 
-    return source_digest([Path(plots.__file__), Path(__file__)], matplotlib.__version__)
+    drawing = Path(importlib.import_module(module).__file__)
+    return source_digest([drawing, Path(__file__)], matplotlib.__version__)
 
 
 def _result_digest(result: SimulationResult) -> str:
@@ -225,13 +228,30 @@ def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
     matplotlib takes seconds to draw and write a report's figures, and a
     simulation gives the same numbers every time its inputs are the same.
     """
+    from verify.simulate import plots
     from verify.simulate.plots import figures as drawn
 
     def draw() -> list[list[str]]:
         return [[n, svg_document(f).decode()] for n, f in drawn(result).items()]
 
-    parts = {"result": _result_digest(result), "renderer": _plots_fingerprint()}
+    parts = {"result": _result_digest(result), "renderer": _drawing_fingerprint(plots.__name__)}
     return [(name, svg) for name, svg in cached_value(FIGURE_FOLDER, parts, draw)]
+
+
+def cached_region_figure(region: RegionMap) -> str:
+    """:func:`verify.region.plot_region` as an SVG document (:func:`svg_document`), kept in the
+    user's cache by the hash of the map's JSON (what it draws; not its seconds) and of the
+    drawing code: a report draws its theorems' maps again each time, half a second for
+    sadegh-scara's four."""
+    from verify import region as regions
+
+    data = region.to_json()
+    data.pop("seconds")
+    drawn = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+    parts = {"region": drawn, "renderer": _drawing_fingerprint(regions.__name__)}
+    return cached_value(
+        FIGURE_FOLDER, parts, lambda: svg_document(regions.plot_region(region)).decode()
+    )
 
 
 def svg_document(figure) -> bytes:
@@ -627,7 +647,7 @@ def _region_view(
     is recomputed: the assumptions do not depend on the gains); a map the region
     stage refuses is named with the reason instead.
     """
-    from verify.region import plot_region, region_map
+    from verify.region import region_map
 
     decided = {r.id: r.verdict for t in check.theorems if t.id == theorem for r in t.assumptions}
     try:
@@ -642,7 +662,7 @@ def _region_view(
     except InputError as exc:
         return {"svg": None, "reason": exc.reason}
     label = f"certified region of {theorem} over {region.x.gain} and {region.y.gain}"
-    svg = inline_svg(svg_document(plot_region(region)), f"r{index}-", label=label)
+    svg = inline_svg(cached_region_figure(region), f"r{index}-", label=label)
     counts = {
         w: int((region.verdict == c).sum())
         for w, c in (("holds", 1), ("undecided", 0), ("fails", -1))
