@@ -29,6 +29,35 @@ from verify.report import build_report
 CASES = ("bouakrif-puma560", "tayebi-thm2")
 
 
+class UserCache:
+    """The user's cache switched on, in a temporary folder (:attr:`root`), and a counter of
+    the calls of functions that compute what it keeps (:meth:`count`)."""
+
+    def __init__(self, root: Path, monkeypatch) -> None:
+        self.root = root
+        self._monkeypatch = monkeypatch
+
+    def count(self, owner, name: str) -> list:
+        """Record the first argument of every call of ``owner.name`` (patched for the test)."""
+        calls = []
+        original = getattr(owner, name)
+
+        def counting(first, *rest, **options):
+            calls.append(first)
+            return original(first, *rest, **options)
+
+        self._monkeypatch.setattr(owner, name, counting)
+        return calls
+
+
+@pytest.fixture
+def user_cache(tmp_path, monkeypatch) -> UserCache:
+    """The constants, drawing and property caches on, in ``tmp_path/xdg/verify``."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    return UserCache(tmp_path / "xdg" / "verify", monkeypatch)
+
+
 def _missing(message: str) -> None:
     if os.environ.get("CI") == "true":
         pytest.fail(f"{message}, and CI must run this test")

@@ -35,7 +35,7 @@ def test_the_figure_counts_are_the_maps(reports, checked):
     )
 
 
-def test_a_region_figure_is_drawn_once_then_read_from_the_cache(checked, tmp_path, monkeypatch):
+def test_a_region_figure_is_drawn_once_then_read_from_the_cache(checked, user_cache):
     import dataclasses
 
     import verify.region as regions
@@ -43,11 +43,7 @@ def test_a_region_figure_is_drawn_once_then_read_from_the_cache(checked, tmp_pat
 
     case, check, _ = checked("tayebi-thm1")
     region = region_map(case, "ailc-1", check.constants, size=20)
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    monkeypatch.delenv("VERIFY_NO_CACHE")
-    drawn = []
-    original = regions.plot_region
-    monkeypatch.setattr(regions, "plot_region", lambda r: drawn.append(r) or original(r))
+    drawn = user_cache.count(regions, "plot_region")
     first = build.cached_region_figure(region)
     again = build.cached_region_figure(dataclasses.replace(region, seconds=region.seconds + 1))
     assert len(drawn) == 1 and first == again and first.startswith("<?xml")

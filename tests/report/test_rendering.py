@@ -14,19 +14,9 @@ from verify.report.write import flat_equation, printable_html
 
 
 @pytest.fixture
-def drawings(tmp_path, monkeypatch):
+def drawings(user_cache):
     """The equation cache on, in a temporary folder; returns the list of formulas drawn."""
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    monkeypatch.delenv("VERIFY_NO_CACHE")
-    drawn = []
-    original = build.render_svg
-
-    def counting(latex, size):
-        drawn.append(latex)
-        return original(latex, size)
-
-    monkeypatch.setattr(build, "render_svg", counting)
-    return drawn
+    return user_cache.count(build, "render_svg")
 
 
 def test_an_equation_is_drawn_once_then_read_from_the_cache(drawings, tmp_path):

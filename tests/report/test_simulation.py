@@ -27,18 +27,16 @@ def test_simulation_section(report_of):
     assert not re.search(r"[A-Za-z][A-Za-z0-9+.-]*://", html)
 
 
-def test_figures_are_drawn_once_then_read_from_the_cache(report_of, tmp_path, monkeypatch):
+def test_figures_are_drawn_once_then_read_from_the_cache(report_of, request):
     import dataclasses
 
     import verify.simulate.plots as plots
     from verify.report import build
 
     (result,) = report_of("tayebi-thm2", simulate=None).simulations
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    monkeypatch.delenv("VERIFY_NO_CACHE")
-    drawn = []
+    user_cache = request.getfixturevalue("user_cache")  # on from here: the figures not kept yet
     original = plots.figures
-    monkeypatch.setattr(plots, "figures", lambda r: drawn.append(r) or original(r))
+    drawn = user_cache.count(plots, "figures")
     first = build.cached_figures(result)
     second = build.cached_figures(result)
     assert len(drawn) == 1 and first == second

@@ -152,21 +152,18 @@ def test_the_collector_runs_again_after_printing(pdf_tools, tmp_path):
         gc.enable()
 
 
-def test_printed_pictures_are_made_once_then_read_from_the_cache(report_of, tmp_path, monkeypatch):
+def test_printed_pictures_are_made_once_then_read_from_the_cache(report_of, request):
     from verify.report import write
 
     html = report_of("tayebi-thm1").html
-    expected = write.printable_html(html)  # the cache is off in the tests
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    monkeypatch.delenv("VERIFY_NO_CACHE")
-    made = []
-    for name in ("flat_equation", "lean_figure"):
-        original = getattr(write, name)
-        monkeypatch.setattr(write, name, lambda body, f=original: made.append(body) or f(body))
+    expected = write.printable_html(html)  # the cache off
+    user_cache = request.getfixturevalue("user_cache")
+    equations = user_cache.count(write, "flat_equation")
+    figures = user_cache.count(write, "lean_figure")
+    made = lambda: equations + figures  # noqa: E731
     assert write.printable_html(html) == expected
     # each distinct picture made once (one that appears twice is read back the second time)
-    pictures = len(made)
+    pictures = len(made())
     assert 0 < pictures <= html.count('<svg class="math"') + html.count('<svg class="figure"')
-    entries = list((tmp_path / "xdg" / "verify" / write.PRINTABLE_FOLDER).glob("*.json"))
-    assert len(entries) == pictures
-    assert write.printable_html(html) == expected and len(made) == pictures
+    assert len(list((user_cache.root / write.PRINTABLE_FOLDER).glob("*.json"))) == pictures
+    assert write.printable_html(html) == expected and len(made()) == pictures
