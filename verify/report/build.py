@@ -229,10 +229,9 @@ def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
     simulation gives the same numbers every time its inputs are the same.
     """
     from verify.simulate import plots
-    from verify.simulate.plots import figures as drawn
 
     def draw() -> list[list[str]]:
-        return [[n, svg_document(f).decode()] for n, f in drawn(result).items()]
+        return [[n, svg_document(f).decode()] for n, f in plots.figures(result).items()]
 
     parts = {"result": _result_digest(result), "renderer": _drawing_fingerprint(plots.__name__)}
     return [(name, svg) for name, svg in cached_value(FIGURE_FOLDER, parts, draw)]
