@@ -7,13 +7,23 @@ first time to its last, with the learning input ``u`` given on the grid
 point.
 
 :class:`FastPath`
-    Classical RK4 with m equal steps per grid interval, the steps
-    accumulated with ``Function.mapaccum`` and compiled to C
-    (:mod:`verify.simulate.compiled`); the time signals are tabulated once
-    at the stage times.  m is the smallest power of two that keeps the
-    step inside RK4's stability region where the loop is stiff (usually
-    1); the half-step run uses 2m, and its difference from the main run
-    measures the integration error.
+    A fixed number of equal steps per grid interval of one of two
+    one-step methods, the steps accumulated with ``Function.mapaccum`` and
+    compiled to C (:mod:`verify.simulate.compiled`); the time signals are
+    tabulated once at the stage times.
+
+    * Classical RK4 with m steps per interval, m the smallest power of two
+      that keeps the step inside RK4's stability region where the loop is
+      stiff (usually 1);
+    * RODAS3 (:mod:`verify.simulate.rosenbrock`), L-stable, one step per
+      interval, for a loop so stiff that RK4 would need more than
+      :data:`RK4_LIMIT` steps per interval and those would cost more than
+      one RODAS3 step (or would exceed :data:`MAX_SUBSTEPS`).  Its library is
+      built the first time a trial needs it, so loops that never do compile
+      and run exactly what they did before it existed.
+
+    The half-step run uses the same method with twice the steps; its
+    difference from the main run measures that method's integration error.
 :class:`CvodesPath`
     CasADi's ``cvodes`` integrator (BDF, Newton) with absolute and relative
     tolerances 1e-10 by default, the input given interval by interval and
@@ -22,10 +32,14 @@ point.
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
 from verify.resources import require
+from verify.simulate import rosenbrock
 from verify.simulate.compiled import compile_functions
 from verify.simulate.loop import ClosedLoop
 
@@ -33,11 +47,15 @@ __all__ = [
     "CVODES_TOLERANCE",
     "MAX_CVODES_STEPS",
     "MAX_SUBSTEPS",
+    "RK4",
+    "RK4_LIMIT",
     "SAMPLES",
     "STABILITY",
+    "STIFF",
     "CvodesPath",
     "FastPath",
     "Functions",
+    "Stepping",
     "sample_indices",
 ]
 
@@ -48,6 +66,13 @@ MAX_CVODES_STEPS = 20_000
 """CVODES steps allowed per grid interval: a smooth 1 ms interval takes tens; a
 discontinuous right-hand side (Remark 2's dead zone) can take unboundedly many,
 and then the reference fails and says so instead of grinding on."""
+
+
+RK4 = "RK4"
+"""Name of classical RK4 in the integrator record."""
+
+STIFF = rosenbrock.NAME
+"""Name of the stiff method (RODAS3) in the integrator record."""
 
 
 def _rk4_step(loop: ClosedLoop) -> ca.Function:
@@ -68,13 +93,27 @@ def _rk4_step(loop: ClosedLoop) -> ca.Function:
     return ca.Function("rk4", [x, u_left, u_right, stat, p], [x_next])
 
 
+@dataclass(frozen=True)
+class Stepping:
+    """How a trial was integrated: the method (RK4 or RODAS3) and its steps per grid interval."""
+
+    method: str
+    substeps: int
+
+    def halved(self) -> Stepping:
+        """The same method at half the step (the half-step run's)."""
+        return Stepping(self.method, 2 * self.substeps)
+
+
 class Functions:
     """The compiled (or, without a C compiler, interpreted) functions of a closed loop.
 
     ``accumulate(x0, uL, uR, stat, p)`` runs ``steps`` RK4 steps;
     ``record(t, x, u, p, s)`` evaluates the outputs at ``steps + 1`` points;
-    ``stiffness(t, x, u, p, s)`` the Jacobian bound at ``samples`` points.
-    All arrays are in the (columns, rows) layout of
+    ``stiffness(t, x, u, p, s)`` the Jacobian bound at ``samples`` points;
+    ``stiff_accumulate(x0, uL, uR, stat, p)`` runs ``steps`` RODAS3 steps,
+    from a second library built on its first call (a loop that never needs
+    it costs nothing more).  All arrays are in the (columns, rows) layout of
     :class:`verify.simulate.compiled.CompiledFunction`.
 
     Parameters
@@ -93,29 +132,27 @@ class Functions:
     def __init__(
         self, loop: ClosedLoop, steps: int, samples: int, stem: str, compiled: bool = True
     ) -> None:
-        accumulate = _rk4_step(loop).mapaccum("accumulate", steps)
+        self._loop, self._steps, self._stem, self._compiled = loop, steps, stem, compiled
+        self._rk4 = _rk4_step(loop)
+        accumulate = self._rk4.mapaccum("accumulate", steps)
         record = loop.outputs.map("record", "serial", steps + 1, [], [])
         stiffness = loop.stiffness.map("stiffness", "serial", samples, [], [])
         self._casadi = (accumulate, record, stiffness)
         native, how = compile_functions(self._casadi, stem) if compiled else (None, "not requested")
         self._native = native
-        if native is not None:
-            self.method = f"RK4, compiled C ({how})"
-        else:
-            self.method = f"RK4, CasADi virtual machine (no compiled C: {how})"
+        self.method = _described(RK4, native is not None, how)
+        self._stiff_step: ca.Function | None = None
+        self._stiff: tuple[ca.Function, list | None] | None = None
+        self.stiff_method: str | None = None
+        self.stiff_seconds = 0.0
 
     def _call(self, index: int, *inputs: np.ndarray) -> list[np.ndarray]:
         if self._native is not None:
             return self._native[index](*inputs)
-        function = self._casadi[index]
-        args = [
-            np.reshape(np.asarray(v, dtype=float), (function.size2_in(i), function.size1_in(i))).T
-            for i, v in enumerate(inputs)
-        ]
-        return [np.asarray(r).T.copy() for r in function.call(args)]
+        return _interpreted(self._casadi[index], inputs)
 
     def accumulate(self, *inputs: np.ndarray) -> np.ndarray:
-        """States after each step, shape (steps, nx)."""
+        """States after each RK4 step, shape (steps, nx)."""
         return self._call(0, *inputs)[0]
 
     def record(self, *inputs: np.ndarray) -> np.ndarray:
@@ -126,6 +163,55 @@ class Functions:
         """Jacobian bound at each sample point, shape (samples,)."""
         return self._call(2, *inputs)[0].ravel()
 
+    def cost(self, method: str) -> int:
+        """Operations of one step of ``method`` (CasADi's instruction count: deterministic)."""
+        if method == RK4:
+            return self._rk4.n_instructions()
+        if self._stiff_step is None:
+            self._stiff_step = rosenbrock.step(self._loop)
+        return self._stiff_step.n_instructions()
+
+    def stiff_accumulate(self, *inputs: np.ndarray) -> np.ndarray:
+        """States after each RODAS3 step, shape (steps, nx); builds the library on first use."""
+        if self._stiff is None:
+            clock = time.perf_counter()
+            self.cost(rosenbrock.NAME)
+            function = self._stiff_step.mapaccum("accumulate_rodas3", self._steps)
+            native, how = (
+                compile_functions([function], f"{self._stem}-rodas3")
+                if self._compiled
+                else (None, "not requested")
+            )
+            self._stiff = (function, native)
+            self.stiff_method = _described(rosenbrock.NAME, native is not None, how)
+            self.stiff_seconds = time.perf_counter() - clock
+        function, native = self._stiff
+        if native is not None:
+            return native[0](*inputs)[0]
+        return _interpreted(function, inputs)[0]
+
+
+def _interpreted(function: ca.Function, inputs) -> list[np.ndarray]:
+    """``function`` in CasADi's virtual machine, in the (columns, rows) layout."""
+    args = [
+        np.reshape(np.asarray(v, dtype=float), (function.size2_in(i), function.size1_in(i))).T
+        for i, v in enumerate(inputs)
+    ]
+    return [np.asarray(r).T.copy() for r in function.call(args)]
+
+
+_METHODS = {
+    RK4: RK4,
+    STIFF: f"{rosenbrock.NAME} (Sandu et al. 1997: L-stable Rosenbrock, order 3)",
+}
+
+
+def _described(method: str, native: bool, how: str) -> str:
+    name = _METHODS[method]
+    if native:
+        return f"{name}, compiled C ({how})"
+    return f"{name}, CasADi virtual machine (no compiled C: {how})"
+
 
 STABILITY = 2.5
 """Largest ``h ||J||_inf`` accepted: inside RK4's stability region, which reaches
@@ -133,6 +219,19 @@ STABILITY = 2.5
 
 MAX_SUBSTEPS = 64
 """Most RK4 steps per grid interval the stiffness control will take."""
+
+RK4_LIMIT = 32
+"""Most RK4 steps per grid interval the stiffness control takes before it weighs RODAS3.
+
+Up to here RK4 runs as it always did: it resolves every mode of the loop
+(``h |lambda| <= STABILITY``), which RODAS3 at the grid step would damp if
+the mode oscillates, and its fourth-order error at the finer step is the
+smaller one.  The bundled cases that are not stiff take at most 32
+(tayebi-thm4; tayebi-thm3 16, tayebi-thm1 and tayebi-thm2 8), so all of them
+run exactly as before.  Beyond it a trial runs RODAS3 when RK4's steps
+would cost more than one RODAS3 step (CasADi's instruction counts: a RODAS3
+step of the UR5's loop costs 2.95 RK4 steps) or when even MAX_SUBSTEPS would
+leave RK4 outside its stability region."""
 
 SAMPLES = 50
 """Points per trial at which the stiffness is sampled (evenly over the grid)."""
@@ -144,15 +243,19 @@ def sample_indices(steps: int) -> np.ndarray:
 
 
 class FastPath:
-    """Fixed-step RK4 over a trial, with a whole number of steps per grid interval.
+    """Fixed steps over a trial, a whole number of them per grid interval: RK4, or RODAS3.
 
-    :meth:`run` integrates with a given number of substeps;
-    :meth:`stable_run` chooses it: the smallest power of two with
-    ``(dt / m) ||J||_inf <= STABILITY`` at the sampled points of the trial
-    actually computed (and no divergence), starting from a hint, so the
+    :meth:`run` integrates with a given method and number of steps;
+    :meth:`stable_run` chooses them.  RK4 takes the smallest power of two m
+    with ``(dt / m) ||J||_inf <= STABILITY`` at the sampled points of the
+    trial actually computed (and no divergence), starting from a hint, so the
     explicit method never runs outside its stability region where the
     closed loop is stiff (Tayebi's current-trial feedback
-    ``phi Gamma phi^T qtildedot`` and the saturated sign terms are).
+    ``phi Gamma phi^T qtildedot`` and the saturated sign terms are).  Where m
+    would exceed :data:`RK4_LIMIT` and RK4 would cost more than RODAS3 (or
+    would exceed :data:`MAX_SUBSTEPS`), the trial runs RODAS3 with one step
+    per interval, and so do the trials after it (the choice only climbs,
+    trial after trial, as m does).
 
     Parameters
     ----------
@@ -179,37 +282,49 @@ class FastPath:
         self.functions = functions
         self.steps = len(times) - 1
         self.dt = (times[-1] - times[0]) / self.steps
-        self._tables: dict[int, tuple] = {}
+        self._tables: dict[tuple[str, int], np.ndarray] = {}
+        self._weights: dict[int, tuple] = {}
         self.samples = sample_indices(self.steps)
         self._grid_signals = self._signals(times)
         self._p = np.empty(self.steps)
+        t = ca.SX.sym("t")
+        self._rates = ca.Function("rates", [t], [ca.jacobian(loop.signals(t), t)])
 
     def _signals(self, t: np.ndarray) -> np.ndarray:
         return np.asarray(self.loop.signals.map(len(t))(t[None, :])).T
 
-    def _table(self, m: int) -> tuple:
-        """Time signals and interpolation weights for m steps per grid interval."""
-        if m not in self._tables:
-            steps = self.steps
+    def _table(self, m: int, method: str = RK4) -> np.ndarray:
+        """The per-step ``stat`` rows of ``method`` for m steps per grid interval.
+
+        RK4's are the signals at the step's start, middle and end, the
+        start time and the step; RODAS3's the signals at the start and the
+        end, their time derivative at the start, the start time and the step.
+        """
+        key = (method, m)
+        if key not in self._tables:
+            steps, ns = self.steps, self.loop.ns
             # what the finer step costs: the signals at three stage times, the inputs, the states
-            width = 4 * self.loop.ns + 5 + 2 * self.loop.nu + 2 * self.loop.nx
-            require(
-                8.0 * (m * steps + 1) * width,
-                *self.where,
-                f"RK4 with {m} substeps per grid step (the stiffness control's choice)",
-            )
+            width = 4 * ns + 5 + 2 * self.loop.nu + 2 * self.loop.nx
+            what = f"{method} with {m} substeps per grid step (the stiffness control's choice)"
+            require(8.0 * (m * steps + 1) * width, *self.where, what)
             h = self.dt / m
             fine = self.times[0] + h * np.arange(m * steps + 1)
             nodes = self._signals(fine)
-            mids = self._signals(fine[:-1] + h / 2)
-            stat = np.hstack(
-                [nodes[:-1], mids, nodes[1:], fine[:-1, None], np.full((m * steps, 1), h)]
-            )
-            # Fine step j lies in grid interval j // m, a fraction (j % m) / m of the way in.
-            offset = np.arange(m * steps) % m
-            index = np.arange(m * steps) // m
-            self._tables[m] = (stat, index, (offset / m)[:, None], ((offset + 1) / m)[:, None])
-        return self._tables[m]
+            if method == RK4:
+                columns = [nodes[:-1], self._signals(fine[:-1] + h / 2), nodes[1:]]
+            else:
+                rates = np.asarray(self._rates.map(m * steps)(fine[None, :-1])).T
+                columns = [nodes[:-1], nodes[1:], rates]
+            self._tables[key] = np.hstack([*columns, fine[:-1, None], np.full((m * steps, 1), h)])
+        return self._tables[key]
+
+    def _fractions(self, m: int) -> tuple:
+        """For fine step j: its grid interval j // m and how far into it it starts and ends."""
+        if m not in self._weights:
+            offset = np.arange(m * self.steps) % m
+            index = np.arange(m * self.steps) // m
+            self._weights[m] = (index, (offset / m)[:, None], ((offset + 1) / m)[:, None])
+        return self._weights[m]
 
     def _inputs(self, U: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
         """Input at the left and right end of every step."""
@@ -217,27 +332,34 @@ class FastPath:
         if m == 1:
             # Views, no copy: rows 0..N-1 and 1..N of a C-contiguous array are contiguous.
             return U[:-1], (U[:-1] if self.loop.hold else U[1:])
-        _, index, w_left, w_right = self._table(m)
+        index, w_left, w_right = self._fractions(m)
         left = U[index]
         if self.loop.hold:
             return left, left
         slope = U[index + 1] - left
         return left + w_left * slope, left + w_right * slope
 
-    def run(self, x0: np.ndarray, U: np.ndarray, draw: float, substeps: int = 1) -> np.ndarray:
-        """States on the grid, shape (N + 1, nx), from ``x0`` under the input ``U`` (N + 1, nu)."""
+    def run(
+        self, x0: np.ndarray, U: np.ndarray, draw: float, substeps: int = 1, method: str = RK4
+    ) -> np.ndarray:
+        """States on the grid, shape (N + 1, nx), from ``x0`` under the input ``U`` (N + 1, nu).
+
+        ``method`` is :data:`RK4` or :data:`STIFF`, with ``substeps`` steps
+        per grid interval.
+        """
         steps, m = self.steps, substeps
-        stat = self._table(m)[0]
+        stat = self._table(m, method)
         u_left, u_right = self._inputs(U, m)
+        accumulate = self.functions.accumulate if method == RK4 else self.functions.stiff_accumulate
         p = self._p[:steps]
         p.fill(draw)
         x = np.asarray(x0, dtype=float)
         if m == 1:
-            return np.vstack([x[None, :], self.functions.accumulate(x, u_left, u_right, stat, p)])
+            return np.vstack([x[None, :], accumulate(x, u_left, u_right, stat, p)])
         chunks = []
         for chunk in range(m):
             rows = slice(chunk * steps, (chunk + 1) * steps)
-            chunks.append(self.functions.accumulate(x, u_left[rows], u_right[rows], stat[rows], p))
+            chunks.append(accumulate(x, u_left[rows], u_right[rows], stat[rows], p))
             x = chunks[-1][-1]
         # Fine state (i + 1) m - 1 is grid point i + 1.
         return np.vstack([np.asarray(x0, dtype=float)[None, :], np.vstack(chunks)[m - 1 :: m]])
@@ -260,34 +382,88 @@ class FastPath:
             m *= 2
         return m
 
+    def prefers_stiff(self, m: int, rho: float, limit: int = RK4_LIMIT) -> bool:
+        """Whether RODAS3 replaces RK4 that needs m steps per interval where ``||J||_inf = rho``.
+
+        Only above ``limit`` RK4 steps; then when those cost more than one
+        RODAS3 step, or when RK4 would be unstable even at MAX_SUBSTEPS (an
+        infinite or NaN rho, from a diverged run, counts as such).
+        """
+        if m <= limit:
+            return False
+        beyond_cap = not self.dt / MAX_SUBSTEPS * rho <= STABILITY
+        return beyond_cap or m * self.functions.cost(RK4) > self.functions.cost(STIFF)
+
     def stable_run(
-        self, x0: np.ndarray, U: np.ndarray, draw: float, hint: int, bad
-    ) -> tuple[np.ndarray, int, float]:
-        """Integrate with the fewest substeps (at least ``hint``) that keep RK4 stable.
+        self, x0: np.ndarray, U: np.ndarray, draw: float, hint: Stepping, bad, floor: int = 1
+    ) -> tuple[np.ndarray, Stepping, float]:
+        """Integrate with the method and the fewest steps that keep it stable.
+
+        RK4 climbs from ``max(hint.substeps, floor)`` as the class says; when
+        it would climb past ``max(RK4_LIMIT, floor)`` to steps that
+        :meth:`prefers_stiff`, the trial runs RODAS3 instead.  When the
+        stiffness at the trial's first state alone already asks for that,
+        RODAS3 runs straight away: every sampled stiffness of the trial is
+        at least that one (the first grid point is a sample), so RK4 would
+        get there anyway, and skipping the runs that must be rejected
+        changes no result.
 
         Parameters
         ----------
         x0, U, draw
             As for :meth:`run`.
-        hint : int
-            Substeps to start from (those of the previous trial).
+        hint : Stepping
+            What the previous trial took.
         bad : callable
             ``bad(X) -> bool``: whether the states diverged.
+        floor : int
+            Fewest RK4 steps per interval (the caller's ``substeps``).
 
         Returns
         -------
-        (numpy.ndarray, int, float)
-            The grid states, the substeps used and the sampled stiffness.
+        (numpy.ndarray, Stepping, float)
+            The grid states, the method and steps used and the sampled stiffness.
         """
-        m = hint
+        limit = max(RK4_LIMIT, floor)
+        m = max(hint.substeps, floor)
+        if hint.method == STIFF or self._stiff_from_start(x0, U, draw, m, limit):
+            return self._stiff_run(x0, U, draw, bad)
         while True:
             X = self.run(x0, U, draw, m)
             diverged = bad(X)
             rho = self.stiffness(X, U, draw) if not diverged else np.inf
             if m >= MAX_SUBSTEPS or (not diverged and self.needed(rho) <= m):
-                return X, m, rho
+                return X, Stepping(RK4, m), rho
             # A diverged run says nothing about the stiffness of the true motion: halve the step.
             m = 2 * m if diverged else max(self.needed(rho), 2 * m)
+            if self.prefers_stiff(m, rho, limit):
+                return self._stiff_run(x0, U, draw, bad)
+
+    def _stiff_from_start(self, x0, U, draw, m: int, limit: int) -> bool:
+        """Whether the stiffness at the first grid point alone makes the trial a RODAS3 one."""
+        count = len(self.samples)
+
+        def first(row: np.ndarray) -> np.ndarray:
+            return np.repeat(np.asarray(row, dtype=float)[None, :], count, axis=0)
+
+        values = self.functions.stiffness(
+            np.full(count, self.times[0]),
+            first(x0),
+            first(U[0]),
+            np.full(count, draw),
+            first(self._grid_signals[0]),
+        )
+        rho = float(values[0])
+        if np.isnan(rho):
+            # the runs' nanmax would pass over it: no shortcut
+            return False
+        needed = self.needed(rho)
+        return needed > m and self.prefers_stiff(needed, rho, limit)
+
+    def _stiff_run(self, x0, U, draw, bad) -> tuple[np.ndarray, Stepping, float]:
+        X = self.run(x0, U, draw, 1, STIFF)
+        rho = self.stiffness(X, U, draw) if not bad(X) else np.inf
+        return X, Stepping(STIFF, 1), rho
 
     def record(self, X: np.ndarray, U: np.ndarray, draw: float) -> np.ndarray:
         """The loop's outputs at the grid points, shape (N + 1, ny)."""

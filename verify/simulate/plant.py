@@ -35,9 +35,11 @@ def saturate(x: ca.SX, eps: float) -> ca.SX:
     componentwise sign).  It equals ``x / ||x||`` where ``||x|| >= eps`` and
     ``x / eps`` inside the ball, so it is continuous and Lipschitz with
     constant 1/eps; the error converges to a neighbourhood shrinking with
-    eps (Remark 7).
+    eps (Remark 7).  The norm is ``sqrt(max(|x|^2, 1e-300))``: the same value
+    wherever it can exceed eps, and a finite derivative at x = 0 (``norm_2``'s
+    is 0 / 0 there, which made the Jacobian of RODAS3 NaN at every trial's start).
     """
-    return x / ca.fmax(eps, ca.norm_2(x))
+    return x / ca.fmax(eps, ca.sqrt(ca.fmax(ca.sumsqr(x), 1e-300)))
 
 
 def smooth_sign(x: ca.SX, eps: float) -> ca.SX:

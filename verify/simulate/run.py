@@ -10,11 +10,16 @@ before anything grid-sized is built and refused past the memory limit
 ``trajectory.T`` or the number of trials.  Each trial takes
 the fewest RK4 steps per grid interval (a power of two, usually one) that
 keep ``h ||J||_inf`` inside RK4's stability region along the computed
-motion (:meth:`verify.simulate.integrate.FastPath.stable_run`).  Then it
-measures how far the numbers can be trusted:
+motion, or, where the loop is so stiff that RK4 would need more than
+:data:`~verify.simulate.integrate.RK4_LIMIT` of them and they would cost
+more, one step of the L-stable RODAS3
+(:meth:`verify.simulate.integrate.FastPath.stable_run`); the record says
+which method ran each trial.  Then it measures how far the numbers can be
+trusted:
 
-* the **half-step run** repeats every trial with twice the RK4 steps the
-  main run took (same learning grid, same draws), in step with the main run.  For a method of order
+* the **half-step run** repeats every trial with the same method and twice
+  the steps the main run took (same learning grid, same draws), in step with
+  the main run.  For a method of order
   p >= 1, ``|V(h) - V(h/2)| = (1 - 2^-p) |error of V(h)|`` to leading
   order, so ``2 |V(h) - V(h/2)|`` bounds the integration error of each
   Lyapunov-like value;
@@ -53,10 +58,14 @@ from verify.simulate.constants import model_constants
 from verify.simulate.integrate import (
     CVODES_TOLERANCE,
     MAX_SUBSTEPS,
+    RK4,
+    RK4_LIMIT,
     STABILITY,
+    STIFF,
     CvodesPath,
     FastPath,
     Functions,
+    Stepping,
     sample_indices,
 )
 from verify.simulate.loop import ClosedLoop, closed_loop
@@ -109,12 +118,17 @@ trial keep theirs (the figures over all trials then show those two)."""
 MAX_LISTED = 10_000
 """Most rises of the Lyapunov-like sequence listed one by one (every significant one first)."""
 
-_PER_TRIAL = 8 * 10
-"""Bytes kept per trial besides its sup-norm errors: V, half-step gap, substeps, stiffness,
-draw, and the tolerances (floor, combined, and the copy in the result)."""
+_PER_TRIAL = 8 * 11
+"""Bytes kept per trial besides its sup-norm errors: V, half-step gap, substeps, method,
+stiffness, draw, and the tolerances (floor, combined, and the copy in the result)."""
+
+_START = Stepping(RK4, 1)
+"""What the first trial tries: one RK4 step per grid interval."""
 
 Progress = Callable[[int, int], None]
-Integrate = Callable[[int, np.ndarray, np.ndarray, float, int], tuple[np.ndarray, int, float]]
+Integrate = Callable[
+    [int, np.ndarray, np.ndarray, float, Stepping], tuple[np.ndarray, Stepping, float]
+]
 
 
 @dataclass
@@ -129,7 +143,7 @@ class _Trial:
     Y: dict[str, np.ndarray]
     U_next: np.ndarray
     V: float
-    substeps: int = 1
+    stepping: Stepping = _START
     stiffness: float = float("nan")
 
 
@@ -215,8 +229,9 @@ class _Runner:
     ) -> Iterator[_Trial]:
         """Run the trials one by one, each integrated by ``integrate(k, x0, U, draw, m)``.
 
-        ``integrate`` returns the grid states, the RK4 substeps it used and
-        the sampled stiffness; ``m`` is the previous trial's substeps.  Only
+        ``integrate`` returns the grid states, the method and steps it used
+        (a :class:`~verify.simulate.integrate.Stepping`) and the sampled
+        stiffness; ``m`` is the previous trial's.  Only
         the trial being run is held here; ``outcome["diverged"]`` is set
         when the run stops early.
         """
@@ -225,7 +240,7 @@ class _Runner:
         plant_state = self.start.copy()
         extra = scheme.initial_extra()
         U = scheme.initial_input()
-        m = 1
+        m = _START
         if outcome is not None:
             outcome["diverged"] = None
         for k in range(1, count + 1):
@@ -238,7 +253,7 @@ class _Runner:
                     outcome["diverged"] = diverged
                 return
             trial = self.finish(k, x0, U, draw, X)
-            trial.substeps, trial.stiffness = m, rho
+            trial.stepping, trial.stiffness = m, rho
             end = X[-1]
             extra = end[2 * n : 2 * n + scheme.n_extra]
             if scheme.policy != "resetting":
@@ -269,6 +284,7 @@ class _Collector:
         self.velocity_sup = np.empty((self.count, self.n))
         self.half_gap = np.zeros(self.count)
         self.substeps = array.array("q")
+        self.methods: list[str] = []
         self.stiffness = array.array("d")
 
     def add(self, trial: _Trial) -> None:
@@ -276,7 +292,8 @@ class _Collector:
         self.values[i] = trial.V
         self.error_sup[i] = _sup(trial.Y["q_d"] - trial.Y["q"])
         self.velocity_sup[i] = _sup(trial.Y["qd_d"] - trial.Y["qd"])
-        self.substeps.append(trial.substeps)
+        self.substeps.append(trial.stepping.substeps)
+        self.methods.append(trial.stepping.method)
         self.stiffness.append(trial.stiffness)
         if self.last is not None and not self.keep_signals and self.last.k != 1:
             self.signals.pop(self.last.k, None)
@@ -559,7 +576,8 @@ def simulate(
         Trials to check with CVODES (default the first and the last).
     substeps : int
         Fewest RK4 steps per grid interval (default 1); the stiffness
-        control takes more where the loop is stiff.
+        control takes more where the loop is stiff, or RODAS3 where it is
+        very stiff (:meth:`~verify.simulate.integrate.FastPath.stable_run`).
     compiled : bool
         Compile the fast path to C (default True; False uses CasADi's
         virtual machine, which is slower and gives the same numbers).
@@ -572,8 +590,10 @@ def simulate(
     Returns
     -------
     SimulationResult
-        ``integrator`` holds ``method``, ``step`` (s), ``substeps`` (per
-        trial), ``eps`` (None when no sign was smoothed),
+        ``integrator`` holds ``method`` (a description naming the method of
+        each trial and how it was compiled), ``methods`` (per trial: "RK4"
+        or "RODAS3"), ``step`` (s), ``substeps`` (per trial: steps of that
+        method per grid interval), ``eps`` (None when no sign was smoothed),
         ``cvodes_deviation`` (largest |state| deviation of the checked
         trials, positions and velocities), ``cvodes_position_deviation``
         (rad), ``cvodes_lyapunov_deviation``, ``half_step_deviation``,
@@ -611,15 +631,15 @@ def simulate(
         def bad(X):
             return runner.divergence(k, X) is not None
 
-        return fast.stable_run(x0, U, draw, max(m, substeps), bad)
+        return fast.stable_run(x0, U, draw, m, bad, substeps)
 
     chosen = {1, setup.trials} if cvodes_trials is None else set(cvodes_trials)
     done = _collector(setup, chosen, all_signals)
-    current = {"substeps": 1}
+    current = {"stepping": _START}
 
     def halved(k, x0, U, draw, m):
-        twice = 2 * current["substeps"]
-        return fast.run(x0, U, draw, twice), twice, float("nan")
+        twice = current["stepping"].halved()
+        return fast.run(x0, U, draw, twice.substeps, twice.method), twice, float("nan")
 
     # The half-step run goes in step with the main run (same learning grid, its own states),
     # so that neither keeps more than the trial being run.
@@ -633,7 +653,7 @@ def simulate(
         done.add(trial)
         if finer is None:
             continue
-        current["substeps"] = trial.substeps
+        current["stepping"] = trial.stepping
         fine = next(finer, None)
         if fine is None:
             finer = None
@@ -641,17 +661,21 @@ def simulate(
         deviation = max(deviation, float(np.max(np.abs(trial.X[:, : 2 * n] - fine.X[:, : 2 * n]))))
         done.half_gap[trial.k - 1] = 2.0 * abs(trial.V - fine.V)
     diverged = outcome.get("diverged")
-    timings["fast"] = time.perf_counter() - mark
+    # RODAS3's library is built when the first trial needs it: compiling, not integrating
+    timings["fast"] = time.perf_counter() - mark - functions.stiff_seconds
+    timings["compile"] += functions.stiff_seconds
 
     values = done.values[: done.done]
     tolerances = np.finfo(float).eps * steps * np.abs(values)
     integrator: dict[str, Any] = {
-        "method": functions.method,
+        "method": _method(functions, done.methods),
+        "methods": done.methods,
         "step": setup.dt,
         "substeps": done.substeps,
         "stiffness": done.stiffness,
         "stability_limit": STABILITY,
         "max_substeps": MAX_SUBSTEPS,
+        "rk4_limit": RK4_LIMIT,
         "eps": setup.eps if setup.plant.smoothed else None,
         "smoothed": list(setup.plant.smoothed),
         "cvodes_tolerance": CVODES_TOLERANCE,
@@ -706,7 +730,7 @@ def simulate_reference(
     timings = {"build": time.perf_counter() - clock}
 
     def integrate(k, x0, U, draw, m):
-        return reference.run(x0, U, draw), 0, float("nan")
+        return reference.run(x0, U, draw), Stepping("CVODES", 0), float("nan")
 
     mark = time.perf_counter()
     done = _collector(setup, set())
@@ -720,6 +744,24 @@ def simulate_reference(
     tolerances = np.finfo(float).eps * steps * np.abs(values)
     diverged = outcome.get("diverged")
     return _result(case, setup, done, diverged, tolerances, integrator, clock, timings)
+
+
+def _method(functions: Functions, methods: Sequence[str]) -> str:
+    """The ``method`` of the record: the method's description, or each one's with its trials."""
+    described = {RK4: functions.method, STIFF: functions.stiff_method}
+    runs: list[list] = []
+    for k, name in enumerate(methods, start=1):
+        if runs and runs[-1][0] == name:
+            runs[-1][2] = k
+        else:
+            runs.append([name, k, k])
+    if len(runs) <= 1:
+        return described[runs[0][0] if runs else RK4]
+    return "; ".join(
+        f"{described[name]} on trial{'s' if last > first else ''} "
+        f"{first}{f' to {last}' if last > first else ''}"
+        for name, first, last in runs
+    )
 
 
 def _cvodes(runner, setup, done: _Collector, chosen, tolerances, integrator):
