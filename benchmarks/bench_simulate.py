@@ -13,11 +13,26 @@
    of every bundled case and scheme.
 
 Run with ``python benchmarks/bench_simulate.py`` (about a minute).
+
+``python benchmarks/bench_simulate.py --stiff [--baseline DIR]`` measures
+instead the stiff cases (``bouakrif-ur5``, ``tayebi-thm2-panda``): wall and
+CPU seconds of the whole run with its checks (compiled code warmed up
+first), the method and steps per interval, and the half-step and CVODES
+deviations, each in a fresh process; with ``--baseline`` the same in an
+earlier source tree (e.g. ``git archive 64a3476 verify models``) in the same
+run, and the ratio of this tree's CPU seconds to the baseline's.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -106,7 +121,73 @@ class NumpyDoIlc:
         return states
 
 
+STIFF_CASES = ("bouakrif-ur5", "tayebi-thm2-panda")
+
+_STIFF_RUN = r"""
+import json, sys, time
+from verify.case import load_case
+from verify.simulate import simulate
+
+case = load_case(sys.argv[1])
+simulate(case, iterations=1, check=False)  # warm-up: build (or load) the compiled code
+cpu, wall = time.process_time(), time.perf_counter()
+result = simulate(case)
+cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+i = result.integrator
+keys = ("half_step_deviation", "cvodes_deviation", "cvodes_position_deviation",
+        "cvodes_lyapunov_deviation")
+print(json.dumps({"cpu": cpu, "wall": wall, "methods": sorted(set(i.get("methods", ["RK4"]))),
+                  "substeps": sorted(set(i["substeps"])), "trials": len(result.trials),
+                  "nonincreasing": bool(result.lyapunov_nonincreasing),
+                  **{k: i[k] for k in keys}}))
+"""
+
+
+def _stiff_run(name: str, tree: str | None) -> dict:
+    """One whole run of a case in a fresh process, on ``tree``'s sources (None: this one)."""
+    env = dict(os.environ)
+    if tree:
+        env["PYTHONPATH"] = tree
+    done = subprocess.run(
+        [sys.executable, "-c", _STIFF_RUN, name],
+        env=env,
+        # not the source tree: ``-c`` puts the working directory first on sys.path
+        cwd=tempfile.gettempdir(),
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def stiff(baseline: str | None) -> None:
+    """The stiff cases on this tree (and on ``baseline``), with the CPU ratio of the two."""
+    print(f"load before: {os.getloadavg()[0]:.2f}")
+    trees = {"this": None} | ({"baseline": baseline} if baseline else {})
+    for name in STIFF_CASES:
+        runs = {label: _stiff_run(name, tree) for label, tree in trees.items()}
+        for label, r in runs.items():
+            print(
+                f"{name:<18} {label:<8} {r['wall']:6.1f} s wall {r['cpu']:6.1f} s CPU  "
+                f"{'/'.join(r['methods'])} steps {r['substeps']}  "
+                f"half-step {r['half_step_deviation']:.3g}  CVODES state "
+                f"{r['cvodes_deviation']:.3g}, positions {r['cvodes_position_deviation']:.3g} "
+                f"rad, V {r['cvodes_lyapunov_deviation']:.3g}"
+            )
+        if baseline:
+            ratio = runs["this"]["cpu"] / runs["baseline"]["cpu"]
+            print(f"{name:<18} CPU ratio this / baseline: {ratio:.3f}")
+    print(f"load after: {os.getloadavg()[0]:.2f}")
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stiff", action="store_true", help="measure the stiff cases only")
+    parser.add_argument("--baseline", metavar="DIR", help="source tree of an earlier version")
+    args = parser.parse_args()
+    if args.stiff:
+        stiff(str(Path(args.baseline).resolve()) if args.baseline else None)
+        return
     case = load_case("bouakrif-puma560")
     print(f"case {case.name}: {TRIALS} DO-ILC trials of {case.trajectory.T:g} s on a 1 ms grid")
 

@@ -8,6 +8,7 @@ import json
 import numpy as np
 
 from verify.simulate import POSITION_BOUND, SimulationDiverged, simulate
+from verify.simulate.integrate import STIFF_SUBSTEPS
 
 
 def _with_gain(case, name: str, value: float):
@@ -42,13 +43,13 @@ def test_huge_gain_runs_on_the_stiff_method(case, sampled_constants):
     """Without the floor, the same loop (||J||_inf about 2e7 1/s) runs RODAS3 and finishes.
 
     RK4 would need 2e7 * 1e-3 / 2.5 = 8700 steps per interval; L-stable
-    RODAS3 decays where the loop does at one step per interval.
+    RODAS3 decays where the loop does, at STIFF_SUBSTEPS steps per interval.
     """
     thm3 = _with_gain(case("tayebi-thm3"), "K_D", 1e6)
     result = simulate(thm3, 3, constants=sampled_constants("tayebi-thm3"))
     assert result.finished
     assert list(result.integrator["methods"]) == ["RODAS3"] * 3
-    assert list(result.integrator["substeps"]) == [1] * 3
+    assert list(result.integrator["substeps"]) == [STIFF_SUBSTEPS] * 3
     assert min(result.integrator["stiffness"]) * 1e-3 / 64 > 2.5
     assert result.integrator["method"].startswith("RODAS3")
     assert np.isfinite(result.lyapunov).all()

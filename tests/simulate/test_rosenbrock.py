@@ -17,6 +17,7 @@ from verify.simulate.integrate import (
     RK4,
     RK4_LIMIT,
     STIFF,
+    STIFF_SUBSTEPS,
     FastPath,
     Functions,
     Stepping,
@@ -148,7 +149,7 @@ def test_rodas3_decays_where_rk4_blows_up():
 
 @pytest.mark.parametrize(
     ("lam", "expected"),
-    [(-1e3, Stepping(RK4, 1)), (-2e4, Stepping(RK4, 8)), (-1e5, Stepping(STIFF, 1))],
+    [(-1e3, Stepping(RK4, 1)), (-2e4, Stepping(RK4, 8)), (-1e5, Stepping(STIFF, STIFF_SUBSTEPS))],
 )
 def test_the_stiffness_control_chooses_rk4_or_rodas3(lam, expected):
     """The choice from ||J||_inf = |lam| (both modes lam: J = lam I) at dt = 1 ms.
@@ -156,7 +157,7 @@ def test_the_stiffness_control_chooses_rk4_or_rodas3(lam, expected):
     * -1e3: h ||J|| = 1 <= 2.5, one RK4 step;
     * -2e4: 20 / 8 = 2.5, eight RK4 steps, within RK4_LIMIT = 32;
     * -1e5: 100 / 64 <= 2.5 < 100 / 32, 64 steps, above the limit and costlier
-      than one RODAS3 step: RODAS3.
+      than STIFF_SUBSTEPS RODAS3 steps: RODAS3.
     """
     path = _path(_loop(lam, lam), 100, 0.1)
     rho = path.stiffness(np.tile(P @ Z0, (101, 1)), np.zeros((101, 1)), 0.0)
@@ -166,7 +167,7 @@ def test_the_stiffness_control_chooses_rk4_or_rodas3(lam, expected):
         P @ Z0, SLOPE * path.times[:, None], 0.0, Stepping(RK4, 1), lambda X: False
     )
     assert chosen == expected
-    assert chosen.substeps == (needed if chosen.method == RK4 else 1)
+    assert chosen.substeps == (needed if chosen.method == RK4 else STIFF_SUBSTEPS)
     assert np.isfinite(X).all() and measured == pytest.approx(rho)
 
 
@@ -175,7 +176,7 @@ def test_a_stiff_trial_keeps_the_stiff_method_and_the_floor_keeps_rk4():
     path = _path(_loop(-1e3, -1e3), 100, 0.1)
     U = SLOPE * path.times[:, None]
     _, chosen, _ = path.stable_run(P @ Z0, U, 0.0, Stepping(STIFF, 1), lambda X: False)
-    assert chosen == Stepping(STIFF, 1)
+    assert chosen == Stepping(STIFF, STIFF_SUBSTEPS)
     stiff = _path(_loop(-1e5, -1e5), 100, 0.1)
     _, chosen, _ = stiff.stable_run(P @ Z0, U, 0.0, Stepping(RK4, 1), lambda X: False, floor=64)
     assert chosen == Stepping(RK4, 64)

@@ -4,9 +4,10 @@
 disturbance as CasADi expressions straight from the sympy model, closes the
 loop with the case's scheme (Bouakrif et al.'s DO-ILC, Tayebi's adaptive
 ILC laws, Sadegh et al.'s DCCL, DCAL, RCL and HRCL), runs the trials on a
-compiled fixed-step RK4 path, checks it against a half-step run and
-CVODES, and judges the theorem's Lyapunov-like sequence; ``plot(result,
-folder)`` draws the papers' figures.
+compiled fixed-step path (RK4, or the L-stable RODAS3 where the loop is too
+stiff for it), checks it against a half-step run and CVODES, and judges the
+theorem's Lyapunov-like sequence; ``plot(result, folder)`` draws the
+papers' figures.
 """
 
 from verify.simulate.constants import CONSTANTS, model_constants

@@ -15,10 +15,10 @@ point.
     * Classical RK4 with m steps per interval, m the smallest power of two
       that keeps the step inside RK4's stability region where the loop is
       stiff (usually 1);
-    * RODAS3 (:mod:`verify.simulate.rosenbrock`), L-stable, one step per
-      interval, for a loop so stiff that RK4 would need more than
-      :data:`RK4_LIMIT` steps per interval and those would cost more than
-      one RODAS3 step (or would exceed :data:`MAX_SUBSTEPS`).  Its library is
+    * RODAS3 (:mod:`verify.simulate.rosenbrock`), L-stable, with
+      :data:`STIFF_SUBSTEPS` steps per interval, for a loop so stiff that RK4
+      would need more than :data:`RK4_LIMIT` steps per interval and those
+      would cost more (or would exceed :data:`MAX_SUBSTEPS`).  Its library is
       built the first time a trial needs it, so loops that never do compile
       and run exactly what they did before it existed.
 
@@ -52,6 +52,7 @@ __all__ = [
     "SAMPLES",
     "STABILITY",
     "STIFF",
+    "STIFF_SUBSTEPS",
     "CvodesPath",
     "FastPath",
     "Functions",
@@ -229,9 +230,22 @@ the mode oscillates, and its fourth-order error at the finer step is the
 smaller one.  The bundled cases that are not stiff take at most 32
 (tayebi-thm4; tayebi-thm3 16, tayebi-thm1 and tayebi-thm2 8), so all of them
 run exactly as before.  Beyond it a trial runs RODAS3 when RK4's steps
-would cost more than one RODAS3 step (CasADi's instruction counts: a RODAS3
-step of the UR5's loop costs 2.95 RK4 steps) or when even MAX_SUBSTEPS would
-leave RK4 outside its stability region."""
+would cost more than STIFF_SUBSTEPS RODAS3 steps (CasADi's instruction
+counts: a RODAS3 step of the UR5's loop costs 2.95 RK4 steps) or when even
+MAX_SUBSTEPS would leave RK4 outside its stability region."""
+
+STIFF_SUBSTEPS = 4
+"""RODAS3 steps per grid interval.
+
+RODAS3 is linearly implicit: each stage takes one Newton-like step on the
+linearization at the step's start.  It is stable at any step on a linear
+stiff loop, but the bundled stiff loops are stiff through steep saturations
+(Tayebi's sgn terms at eps = 0.05 under a growing deltahat, the stiction of
+Bouakrif's friction on the UR5's light wrist), whose Jacobian changes within
+a 1 ms step: there a step overshoots the saturation and the next one swings
+back.  Measured on tayebi-thm2-panda (20 periods, RODAS3 from period 5): one
+step per interval diverges in period 15, two leave a half-step deviation of
+0.94, four 2.2e-4 with the positions within 1.3e-6 rad of CVODES."""
 
 SAMPLES = 50
 """Points per trial at which the stiffness is sampled (evenly over the grid)."""
@@ -253,9 +267,9 @@ class FastPath:
     closed loop is stiff (Tayebi's current-trial feedback
     ``phi Gamma phi^T qtildedot`` and the saturated sign terms are).  Where m
     would exceed :data:`RK4_LIMIT` and RK4 would cost more than RODAS3 (or
-    would exceed :data:`MAX_SUBSTEPS`), the trial runs RODAS3 with one step
-    per interval, and so do the trials after it (the choice only climbs,
-    trial after trial, as m does).
+    would exceed :data:`MAX_SUBSTEPS`), the trial runs RODAS3 with
+    :data:`STIFF_SUBSTEPS` steps per interval, and so do the trials after it
+    (the choice only climbs, trial after trial, as m does).
 
     Parameters
     ----------
@@ -385,14 +399,16 @@ class FastPath:
     def prefers_stiff(self, m: int, rho: float, limit: int = RK4_LIMIT) -> bool:
         """Whether RODAS3 replaces RK4 that needs m steps per interval where ``||J||_inf = rho``.
 
-        Only above ``limit`` RK4 steps; then when those cost more than one
-        RODAS3 step, or when RK4 would be unstable even at MAX_SUBSTEPS (an
-        infinite or NaN rho, from a diverged run, counts as such).
+        Only above ``limit`` RK4 steps; then when those cost more than
+        STIFF_SUBSTEPS RODAS3 steps, or when RK4 would be unstable even at
+        MAX_SUBSTEPS (an infinite or NaN rho, from a diverged run, counts as
+        such).
         """
         if m <= limit:
             return False
         beyond_cap = not self.dt / MAX_SUBSTEPS * rho <= STABILITY
-        return beyond_cap or m * self.functions.cost(RK4) > self.functions.cost(STIFF)
+        rk4 = m * self.functions.cost(RK4)
+        return beyond_cap or rk4 > STIFF_SUBSTEPS * self.functions.cost(STIFF)
 
     def stable_run(
         self, x0: np.ndarray, U: np.ndarray, draw: float, hint: Stepping, bad, floor: int = 1
@@ -406,7 +422,10 @@ class FastPath:
         RODAS3 runs straight away: every sampled stiffness of the trial is
         at least that one (the first grid point is a sample), so RK4 would
         get there anyway, and skipping the runs that must be rejected
-        changes no result.
+        changes no result.  Should RODAS3 diverge, RK4 runs at
+        MAX_SUBSTEPS, as it did before RODAS3 existed (and the next trials
+        with it): the stiff method never turns a finished run into a
+        diverged one.
 
         Parameters
         ----------
@@ -426,9 +445,14 @@ class FastPath:
         """
         limit = max(RK4_LIMIT, floor)
         m = max(hint.substeps, floor)
-        if hint.method == STIFF or self._stiff_from_start(x0, U, draw, m, limit):
-            return self._stiff_run(x0, U, draw, bad)
+        stiff = hint.method == STIFF or self._stiff_from_start(x0, U, draw, m, limit)
         while True:
+            if stiff:
+                X = self.run(x0, U, draw, STIFF_SUBSTEPS, STIFF)
+                if not bad(X):
+                    return X, Stepping(STIFF, STIFF_SUBSTEPS), self.stiffness(X, U, draw)
+                # RODAS3 diverged: RK4 at its cap, as before RODAS3 existed, has the last word
+                stiff, m = False, max(m, MAX_SUBSTEPS)
             X = self.run(x0, U, draw, m)
             diverged = bad(X)
             rho = self.stiffness(X, U, draw) if not diverged else np.inf
@@ -436,8 +460,7 @@ class FastPath:
                 return X, Stepping(RK4, m), rho
             # A diverged run says nothing about the stiffness of the true motion: halve the step.
             m = 2 * m if diverged else max(self.needed(rho), 2 * m)
-            if self.prefers_stiff(m, rho, limit):
-                return self._stiff_run(x0, U, draw, bad)
+            stiff = self.prefers_stiff(m, rho, limit)
 
     def _stiff_from_start(self, x0, U, draw, m: int, limit: int) -> bool:
         """Whether the stiffness at the first grid point alone makes the trial a RODAS3 one."""
@@ -459,11 +482,6 @@ class FastPath:
             return False
         needed = self.needed(rho)
         return needed > m and self.prefers_stiff(needed, rho, limit)
-
-    def _stiff_run(self, x0, U, draw, bad) -> tuple[np.ndarray, Stepping, float]:
-        X = self.run(x0, U, draw, 1, STIFF)
-        rho = self.stiffness(X, U, draw) if not bad(X) else np.inf
-        return X, Stepping(STIFF, 1), rho
 
     def record(self, X: np.ndarray, U: np.ndarray, draw: float) -> np.ndarray:
         """The loop's outputs at the grid points, shape (N + 1, ny)."""

@@ -12,7 +12,7 @@ the fewest RK4 steps per grid interval (a power of two, usually one) that
 keep ``h ||J||_inf`` inside RK4's stability region along the computed
 motion, or, where the loop is so stiff that RK4 would need more than
 :data:`~verify.simulate.integrate.RK4_LIMIT` of them and they would cost
-more, one step of the L-stable RODAS3
+more, the L-stable RODAS3 with a few steps per interval
 (:meth:`verify.simulate.integrate.FastPath.stable_run`); the record says
 which method ran each trial.  Then it measures how far the numbers can be
 trusted:
