@@ -8,6 +8,8 @@ CasADi's virtual machine (no compiler needed; the numbers are the same).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -24,6 +26,7 @@ from verify.simulate.integrate import (
     sample_indices,
 )
 from verify.simulate.loop import ClosedLoop
+from verify.simulate.run import _method
 
 SLOPE = 0.5
 """du/dt of the test input u(t) = SLOPE t: linear, so the grid interpolation is exact."""
@@ -180,3 +183,13 @@ def test_a_stiff_trial_keeps_the_stiff_method_and_the_floor_keeps_rk4():
     stiff = _path(_loop(-1e5, -1e5), 100, 0.1)
     _, chosen, _ = stiff.stable_run(P @ Z0, U, 0.0, Stepping(RK4, 1), lambda X: False, floor=64)
     assert chosen == Stepping(RK4, 64)
+
+
+def test_the_record_names_the_method_of_each_trial():
+    """One method: its description; a switch: each description with its trials."""
+    functions = SimpleNamespace(method="RK4, compiled C (a)", stiff_method="RODAS3, compiled C (b)")
+    assert _method(functions, ["RK4", "RK4"]) == "RK4, compiled C (a)"
+    assert _method(functions, ["RODAS3"] * 3) == "RODAS3, compiled C (b)"
+    assert _method(functions, ["RK4", "RK4", "RODAS3"]) == (
+        "RK4, compiled C (a) on trials 1 to 2; RODAS3, compiled C (b) on trial 3"
+    )
