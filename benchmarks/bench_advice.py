@@ -22,13 +22,10 @@ ratio of this version's CPU time to the baseline's.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import statistics
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
+
+from _tree import run_json
 
 _MEASURE = r"""
 import json, sys, time
@@ -66,19 +63,7 @@ def _toml_cases() -> list[str]:
 
 
 def _run(case: str, pythonpath: str | None) -> dict:
-    env = dict(os.environ)
-    if pythonpath:
-        env["PYTHONPATH"] = pythonpath
-    done = subprocess.run(
-        [sys.executable, "-c", _MEASURE, case],
-        env=env,
-        # not the source tree: ``-c`` puts the working directory first on sys.path
-        cwd=tempfile.gettempdir(),
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return run_json(_MEASURE, case, tree=pythonpath)
 
 
 def main() -> None:

@@ -22,13 +22,11 @@ seconds to the baseline's.  Each version prints the document its own
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
+
+from _tree import run_json
 
 CASES = ("sadegh-scara", "bouakrif-puma560")
 
@@ -56,22 +54,7 @@ print(json.dumps({"rows": rows, "pages": pages, "bytes": size}))
 
 
 def _measure(case: str, repeat: int, tree: Path | None) -> dict:
-    env = dict(os.environ)
-    if tree is not None:
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tree), env.get("PYTHONPATH")]))
-    # from a folder of its own: ``python -c`` puts the current folder before PYTHONPATH
-    with tempfile.TemporaryDirectory() as folder:
-        run = subprocess.run(
-            [sys.executable, "-c", PROGRAM, case, str(repeat)],
-            env=env,
-            cwd=folder,
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-    if run.returncode != 0:
-        raise SystemExit(f"{case} ({tree or 'this tree'}) failed: {run.stderr.strip()}")
-    return json.loads(run.stdout.strip().splitlines()[-1])
+    return run_json(PROGRAM, case, str(repeat), tree=tree)
 
 
 def _line(label: str, result: dict) -> str:

@@ -26,16 +26,13 @@ run, and the ratio of this tree's CPU seconds to the baseline's.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import sympy as sp
+from _tree import run_json
 from scipy.integrate import solve_ivp
 
 from verify.case import bundled_cases, load_case
@@ -145,19 +142,7 @@ print(json.dumps({"cpu": cpu, "wall": wall, "methods": sorted(set(i.get("methods
 
 def _stiff_run(name: str, tree: str | None) -> dict:
     """One whole run of a case in a fresh process, on ``tree``'s sources (None: this one)."""
-    env = dict(os.environ)
-    if tree:
-        env["PYTHONPATH"] = tree
-    done = subprocess.run(
-        [sys.executable, "-c", _STIFF_RUN, name],
-        env=env,
-        # not the source tree: ``-c`` puts the working directory first on sys.path
-        cwd=tempfile.gettempdir(),
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    return run_json(_STIFF_RUN, name, tree=tree)
 
 
 def stiff(baseline: str | None) -> None:
