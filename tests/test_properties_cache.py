@@ -53,7 +53,7 @@ def entries(folder: Path) -> list[Path]:
 def rewrite(entry: Path, change) -> None:
     """Change an entry's JSON and record the digest of the new bytes (a consistent forgery)."""
     stored = json.loads(entry.read_bytes())
-    change(stored["regressor"])
+    change(stored["value"])
     data = json.dumps(stored).encode()
     entry.write_bytes(data)
     entry.with_name(entry.name + ".sha256").write_text(hashlib.sha256(data).hexdigest() + "\n")
@@ -93,8 +93,8 @@ def test_a_changed_model_file_or_code_is_a_miss(store, monkeypatch):
         lambda value: value["srepr"]["theta"].__setitem__(0, "Integer(1)"),
         # code, not an expression: the whitelisting parser refuses it
         lambda value: value["text"]["Y"].__setitem__(0, "__import__('os').system('touch hacked')"),
-        # the wrong shape for the model
-        lambda value: value.__setitem__("shape", [3, 1]),
+        # the wrong shape for the model: one entry of Y fewer (its text and its tree)
+        lambda value: (value["text"]["Y"].pop(), value["srepr"]["Y"].pop()),
         lambda value: value["text"].pop("theta"),
     ],
     ids=["other-expression", "other-tree", "code", "shape", "missing"],

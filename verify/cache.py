@@ -1,9 +1,10 @@
 """The user's private cache directory and digest-checked entries in it.
 
-Anything verify keeps between runs (compiled simulation libraries today,
-certified constants later) lives under ``$XDG_CACHE_HOME/verify`` (falling
-back to ``~/.cache/verify``), never in the shared temporary folder, where
-another user could plant a file under a predictable name.
+Anything verify keeps between runs (compiled simulation libraries, certified
+constants, derived expressions: :mod:`verify.model.stored`) lives under
+``$XDG_CACHE_HOME/verify`` (falling back to ``~/.cache/verify``), never in the
+shared temporary folder, where another user could plant a file under a
+predictable name.
 
 * Every folder is created with mode 0700, and an existing one is refused
   unless it is a real directory (not a symbolic link) owned by the user

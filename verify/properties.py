@@ -39,9 +39,6 @@ function :func:`regressor_span`.
 from __future__ import annotations
 
 import functools
-import hashlib
-import json
-import platform
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -51,11 +48,13 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from verify import cache
 from verify.errors import ArgumentError
 from verify.linalg import eigh
 from verify.model.algebra import is_zero, trig_coefficients, trig_normal_form
 from verify.model.chain import by_construction
 from verify.model.files import file_sha256
+from verify.model.stored import code_fingerprint, stored_expressions
 from verify.model.symbolic import RobotModel, christoffel_matrix, inertia_derivative
 from verify.model.workspace import ModelData, lambdify_matrix, sample_states
 
@@ -467,12 +466,9 @@ REGRESSOR_FOLDER = "regressors"
 @functools.cache
 def fingerprint() -> str:
     """What the checks here depend on besides the model file: this module's code, the model
-    readers' and the versions of sympy, numpy and Python (:func:`verify.cache.source_digest`)."""
-    from verify import model as model_package
-    from verify.cache import source_digest
-
-    sources = [Path(__file__), *sorted(Path(model_package.__file__).parent.glob("*.py"))]
-    return source_digest(sources, sp.__version__, np.__version__, platform.python_version())
+    readers' and the versions of sympy, numpy and Python
+    (:func:`verify.model.stored.code_fingerprint`)."""
+    return code_fingerprint(Path(__file__))
 
 
 def stored_regressor(model: RobotModel) -> Regressor | None:
@@ -481,100 +477,43 @@ def stored_regressor(model: RobotModel) -> Regressor | None:
     The start of every command on a case with a Sadegh theorem needs the
     number of regressor columns, and sympy's simplifications take over a
     second to find them.  An entry is named by the SHA-256 of the model's
-    name, its file's bytes and :func:`fingerprint`, and its digest is
-    compared before it is read (:func:`verify.cache.read_verified`).
-
-    What is stored is the text of every entry of Y and theta (``str``),
-    read back by the whitelisting parser of model files
-    (:func:`verify.model.expr.parse_expression`, over the model's symbols
-    and those of v and a): an entry is data, never code, and nothing is
-    unpickled or evaluated.  Beside each text is its ``sympy.srepr``, only
-    compared, never evaluated: the entry is used when every parsed expression
-    is the very tree that was found, so what follows computes the same as
-    with a regressor found in this process.  A missing, tampered or
-    mismatching entry is found again and rewritten; a regressor whose text
-    does not read back to the same trees is not stored.  A model built in
-    code or from a URDF graph, or with the cache off (``--no-cache``,
-    ``VERIFY_NO_CACHE=1``), is not stored.
+    name, its file's bytes and :func:`fingerprint`, and kept as every stored
+    derivation is (:func:`verify.model.stored.stored_expressions`): its
+    digest compared before it is read, the text of every entry of Y and
+    theta read back by the whitelisting parser (over the model's symbols and
+    those of v and a) and used only when every parsed expression is the very
+    tree that was found, so what follows computes the same as with a
+    regressor found in this process.  A missing, tampered or mismatching
+    entry is found again and rewritten.  A model built in code or from a
+    URDF graph, or with the cache off (``--no-cache``, ``VERIFY_NO_CACHE=1``),
+    is not stored.
     """
-    from verify import cache
-
     if model.path is None or model.dynamics is not None or not cache.enabled():
         return _regressor(model)
     parts = {"model": model.name, "file": file_sha256(Path(model.path)), "code": fingerprint()}
-    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
-    entry = cache.cache_dir(REGRESSOR_FOLDER) / f"{name}.json"
-    data = cache.read_verified(entry)
-    if data is not None:
-        found = _read_regressor(model, name, data)
-        if found is not None:
-            return found[0]
-    reg = _regressor(model)
-    text = _stored_text(model, name, reg)
-    if text is not None:
-        from verify.atomic import PRIVATE, atomic_write
+    v, a = _regressor_symbols(model)
 
-        # the digest first: a reader finding new bytes with the old digest rejects them
-        digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-        atomic_write(cache.digest_path(entry), digest, mode=PRIVATE, field=cache.FIELD)
-        atomic_write(entry, text, mode=PRIVATE, field=cache.FIELD)
-    return reg
+    def derive() -> dict[str, tuple[sp.Expr, ...]] | None:
+        reg = _regressor(model)
+        return None if reg is None else {"Y": tuple(reg.Y), "theta": reg.theta}
+
+    def valid(groups: dict[str, tuple[sp.Expr, ...]]) -> bool:
+        if set(groups) != {"Y", "theta"}:
+            return False
+        return len(groups["Y"]) == model.n * len(groups["theta"])
+
+    symbols = (*model.q, *model.qd, *v, *a, *model.parameter_symbols)
+    groups = stored_expressions(REGRESSOR_FOLDER, parts, symbols, derive, valid=valid)
+    if groups is None:
+        return None
+    theta = groups["theta"]
+    return Regressor(sp.ImmutableMatrix(model.n, len(theta), groups["Y"]), theta, v, a)
 
 
 def _regressor_symbols(model: RobotModel) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
     v = tuple(sp.Symbol(f"v{i + 1}", real=True) for i in range(model.n))
     a = tuple(sp.Symbol(f"a{i + 1}", real=True) for i in range(model.n))
     return v, a
-
-
-def _stored_text(model: RobotModel, name: str, reg: Regressor | None) -> bytes | None:
-    """The entry's JSON for ``reg``, or None when its text does not read back to it."""
-    if reg is None:
-        return json.dumps({"key": name, "regressor": None}).encode()
-    texts = {"Y": [str(e) for e in reg.Y], "theta": [str(t) for t in reg.theta]}
-    trees = {"Y": [sp.srepr(e) for e in reg.Y], "theta": [sp.srepr(t) for t in reg.theta]}
-    value = {"shape": list(reg.Y.shape), "text": texts, "srepr": trees}
-    text = json.dumps({"key": name, "regressor": value}).encode()
-    found = _read_regressor(model, name, text)
-    return text if found is not None and found[0] == reg else None
-
-
-def _read_regressor(model: RobotModel, name: str, data: bytes) -> tuple[Regressor | None] | None:
-    """``(regressor,)`` read from an entry's bytes, or None when they are not a valid entry."""
-    from verify.errors import InputError
-    from verify.model.expr import parse_expression
-
-    v, a = _regressor_symbols(model)
-    symbols = [*model.q, *model.qd, *v, *a, *model.parameter_symbols]
-    names = {s.name: s for s in symbols}
-    try:
-        stored = json.loads(data)
-        if stored["key"] != name:
-            return None
-        value = stored["regressor"]
-        if value is None:
-            return (None,)
-        rows, cols = (int(k) for k in value["shape"])
-        parsed = {}
-        for part in ("Y", "theta"):
-            texts, trees = value["text"][part], value["srepr"][part]
-            if len(texts) != len(trees):
-                return None
-            exprs = []
-            for k, (text, tree) in enumerate(zip(texts, trees, strict=True)):
-                expr = parse_expression(
-                    text, names, file=str(model.path), field=f"regressor {part}[{k}]"
-                )
-                if sp.srepr(expr) != tree:
-                    return None
-                exprs.append(expr)
-            parsed[part] = exprs
-        if rows != model.n or len(parsed["Y"]) != rows * cols or len(parsed["theta"]) != cols:
-            return None
-    except (ValueError, KeyError, TypeError, InputError):
-        return None
-    Y = sp.ImmutableMatrix(rows, cols, parsed["Y"])
-    return (Regressor(Y, tuple(parsed["theta"]), v, a),)
 
 
 def _regressor(model: RobotModel) -> Regressor | None:

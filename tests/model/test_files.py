@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import json
 import textwrap
 import tomllib
 
@@ -178,3 +180,79 @@ def test_fuzzed_closed_form_never_raises_anything_but_input_error(tmp_path, key,
     data["closed_form"][key] = value
     with contextlib.suppress(InputError):
         model_from_data(data, tmp_path / "fuzz.toml")
+
+
+@pytest.fixture
+def links_store(tmp_path, monkeypatch):
+    """The cache on in a fresh folder, the two-link model copied beside it, and a count of
+    the calls of link_dynamics (each the real derivation)."""
+    from verify.model import files
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    model = tmp_path / "planar2-links.toml"
+    model.write_bytes((files.models_dir() / "planar2-links.toml").read_bytes())
+    calls = []
+    real = files.link_dynamics
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(files, "link_dynamics", counting)
+    folder = tmp_path / "xdg" / "verify" / files.DYNAMICS_FOLDER
+    return {"model": model, "calls": calls, "folder": folder}
+
+
+def dynamics_srepr(model) -> list[str]:
+    return [sp.srepr(m) for m in (model.M, model.C, model.G)]
+
+
+def test_the_derived_dynamics_of_a_link_model_are_read_back_as_the_same_trees(links_store, bundled):
+    first = load_model(str(links_store["model"]))
+    second = load_model(str(links_store["model"]))
+    assert len(links_store["calls"]) == 1  # the second load read the entry
+    # the same trees as derived with the cache off (the session's bundled model)
+    assert (
+        dynamics_srepr(first) == dynamics_srepr(second) == dynamics_srepr(bundled("planar2-links"))
+    )
+    [entry] = links_store["folder"].glob("*.json")
+    assert entry.stat().st_mode & 0o777 == 0o600
+    assert links_store["folder"].stat().st_mode & 0o777 == 0o700
+
+
+def test_changed_links_get_a_new_entry_and_a_changed_comment_does_not(links_store):
+    path = links_store["model"]
+    first = load_model(str(path))
+    path.write_text(path.read_text() + "\n# a comment: the links are the same\n")
+    load_model(str(path))
+    assert len(links_store["calls"]) == 1
+    path.write_text(path.read_text().replace('inertia = "I2"', 'inertia = "2*I2"'))
+    changed = load_model(str(path))
+    assert len(links_store["calls"]) == 2
+    assert len(list(links_store["folder"].glob("*.json"))) == 2
+    assert changed.M != first.M
+
+
+def test_a_forged_dynamics_entry_is_refused_and_rewritten(links_store, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    expected = dynamics_srepr(load_model(str(links_store["model"])))
+    [entry] = links_store["folder"].glob("*.json")
+    value = json.loads(entry.read_bytes())
+    value["value"]["text"]["M"][0] = "__import__('os').system('touch hacked')"
+    data = json.dumps(value).encode()
+    entry.write_bytes(data)
+    entry.with_name(entry.name + ".sha256").write_text(hashlib.sha256(data).hexdigest() + "\n")
+    assert dynamics_srepr(load_model(str(links_store["model"]))) == expected
+    assert len(links_store["calls"]) == 2
+    assert not (tmp_path / "hacked").exists()
+    assert dynamics_srepr(load_model(str(links_store["model"]))) == expected
+    assert len(links_store["calls"]) == 2  # rewritten: read again
+
+
+def test_no_dynamics_are_stored_with_the_cache_off(links_store, monkeypatch):
+    monkeypatch.setenv("VERIFY_NO_CACHE", "1")
+    load_model(str(links_store["model"]))
+    load_model(str(links_store["model"]))
+    assert len(links_store["calls"]) == 2
+    assert not links_store["folder"].exists()

@@ -69,6 +69,7 @@ path looked for.
 
 from __future__ import annotations
 
+import dataclasses
 import errno
 import hashlib
 import math
@@ -76,7 +77,7 @@ import os
 import stat
 import tomllib
 import unicodedata
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -87,6 +88,7 @@ import sympy as sp
 from verify.errors import InputError
 from verify.model.algebra import is_zero
 from verify.model.expr import CONSTANTS, FUNCTIONS, echo, parse_expression
+from verify.model.stored import code_fingerprint, stored_expressions
 from verify.model.symbolic import (
     Joint,
     Link,
@@ -105,6 +107,7 @@ __all__ = [
     "read_toml",
     "resolve_path",
     "spelled_as_path",
+    "stored_link_dynamics",
 ]
 
 _TOP_KEYS = {"model", "joints", "parameters", "abbreviations", "closed_form", "links"}
@@ -263,6 +266,59 @@ def load_model(name_or_path: str | os.PathLike[str]) -> RobotModel:
     return model_from_data(data, path)
 
 
+DYNAMICS_FOLDER = "dynamics"
+"""Subfolder of the user's cache (:func:`verify.cache.cache_dir`) keeping derived dynamics."""
+
+
+def stored_link_dynamics(
+    links: Sequence[Link],
+    joints: Sequence[Joint],
+    q: Sequence[sp.Symbol],
+    qd: Sequence[sp.Symbol],
+    gravity: Sequence[sp.Expr],
+    parameters: Sequence[sp.Symbol],
+) -> tuple[sp.ImmutableMatrix, sp.ImmutableMatrix, sp.ImmutableMatrix]:
+    """:func:`verify.model.symbolic.link_dynamics`, kept in the user's cache between processes.
+
+    Lagrange's method and the trigsimp of every entry take about a second
+    at the start of every command on a link-parameter model.  The entry is
+    named after exactly what ``link_dynamics`` reads (the ``sympy.srepr`` of
+    the links, gravity and joint symbols, and the joints) and the code's
+    fingerprint (:func:`verify.model.stored.code_fingerprint`), not after
+    the file's bytes: the reader may be given data that is not a file's, and
+    a file edited outside its links derives the same dynamics.  It is read
+    back through the whitelisting parser and used only when every entry of
+    M, C and G is the tree that was derived (:mod:`verify.model.stored`).
+    The stored texts may name only the joint symbols and the ``parameters``.
+    """
+    n = len(joints)
+    parts = {
+        "derived": "link_dynamics",
+        "links": [[sp.srepr(getattr(x, f.name)) for f in dataclasses.fields(x)] for x in links],
+        "joints": [repr(joint) for joint in joints],
+        "q": sp.srepr(tuple(q)),
+        "qd": sp.srepr(tuple(qd)),
+        "gravity": sp.srepr(tuple(gravity)),
+        "code": code_fingerprint(),
+    }
+
+    def derive() -> dict[str, list[sp.Expr]]:
+        M, C, G = link_dynamics(links, joints, q, qd, gravity)
+        return {"M": list(M), "C": list(C), "G": list(G)}
+
+    def valid(groups) -> bool:
+        sizes = {key: len(value) for key, value in groups.items()}
+        return sizes == {"M": n * n, "C": n * n, "G": n}
+
+    symbols = (*q, *qd, *parameters)
+    groups = stored_expressions(DYNAMICS_FOLDER, parts, symbols, derive, valid=valid)
+    return (
+        sp.ImmutableMatrix(n, n, groups["M"]),
+        sp.ImmutableMatrix(n, n, groups["C"]),
+        sp.ImmutableMatrix(n, 1, groups["G"]),
+    )
+
+
 def model_from_data(data: Mapping[str, Any], path: Path) -> RobotModel:
     """Build a RobotModel from already-parsed TOML data (see module docstring)."""
     return _Reader(data, path).read()
@@ -364,7 +420,7 @@ class _Reader(TableReader):
             links = self.read_links(data.get("links"), joints)
             gravity = self.vector(meta.get("gravity"), "model.gravity", 3)
             self.check_links(links, parameters)
-            M, C, G = link_dynamics(links, joints, q, qd, gravity)
+            M, C, G = stored_link_dynamics(links, joints, q, qd, gravity, list(params.values()))
             c_origin = "christoffel"
         prefix = "closed_form." if form == "closed" else "dynamics from the links: "
         self.check_finite(

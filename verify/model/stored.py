@@ -1,0 +1,167 @@
+"""Expressions sympy took long to derive, kept in the user's cache between processes.
+
+The start of every command pays for work whose result depends only on its
+inputs and on the code: the closed forms of a link-parameter model
+(:func:`verify.model.files.load_model`, a trigsimp of every entry) and a
+model's regressor (:func:`verify.properties.stored_regressor`).  Both keep
+their result here, in one way:
+
+* An entry is named by the SHA-256 of what the result was made from
+  (:func:`entry_name`) together with :func:`code_fingerprint`, the code of
+  the model readers (and of the caller's own module) and the versions of
+  sympy, numpy and Python.  It lives in a subfolder of the private cache
+  folder (:func:`verify.cache.cache_dir`, 0700), written atomically with
+  mode 0600, its SHA-256 recorded first (a reader finding new bytes with
+  the old digest rejects them) and compared before it is read
+  (:func:`verify.cache.read_verified`).
+* What is stored is a JSON object of named groups of expressions: the text
+  of each (``str``), read back by the whitelisting parser of model files
+  (:func:`verify.model.expr.parse_expression`, over the symbols the caller
+  names), and beside it its ``sympy.srepr``, only compared, never
+  evaluated.  An entry is data, never code: nothing is unpickled,
+  evaluated or sympified.
+* An entry is used only when every parsed expression is the very tree that
+  was stored, so what follows computes the same numbers, bit for bit, as
+  with expressions derived in this process.  A missing, tampered or
+  mismatching entry is derived again and rewritten; a result whose text
+  does not read back to the same trees is not stored; with the cache off
+  (``--no-cache``, ``VERIFY_NO_CACHE=1``) nothing is read or written.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import platform
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from verify import cache
+from verify.atomic import PRIVATE, atomic_write
+from verify.errors import InputError
+from verify.model.expr import parse_expression
+
+__all__ = ["Groups", "code_fingerprint", "entry_name", "stored_expressions"]
+
+Groups = dict[str, tuple[sp.Expr, ...]]
+"""Named sequences of expressions: what one entry holds (e.g. ``M``, ``C``, ``G``)."""
+
+
+@functools.cache
+def code_fingerprint(*sources: Path) -> str:
+    """SHA-256 of the code a stored result depends on: every module of :mod:`verify.model`,
+    the given further ``sources`` and the versions of sympy, numpy and Python."""
+    model_sources = sorted(Path(__file__).resolve().parent.glob("*.py"))
+    return cache.source_digest(
+        [*model_sources, *sources], sp.__version__, np.__version__, platform.python_version()
+    )
+
+
+def entry_name(parts: Mapping[str, object]) -> str:
+    """SHA-256 naming an entry: of ``parts`` (strings, numbers, lists of them) as sorted JSON."""
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+
+
+def stored_expressions(
+    folder: str,
+    parts: Mapping[str, object],
+    symbols: Iterable[sp.Symbol],
+    derive: Callable[[], Mapping[str, Sequence[sp.Expr]] | None],
+    *,
+    valid: Callable[[Groups], bool] = lambda groups: True,
+) -> Groups | None:
+    """The groups ``derive()`` returns, read from the user's cache when an entry holds them.
+
+    Parameters
+    ----------
+    folder : str
+        Subfolder of the cache (:func:`verify.cache.cache_dir`).
+    parts : mapping
+        Everything the result depends on, the code's fingerprint included
+        (:func:`code_fingerprint`); the entry is named by :func:`entry_name`.
+    symbols : iterable of sympy.Symbol
+        The only names a stored text may use, each standing for its symbol.
+    derive : callable
+        Derives the groups (or None, stored as such) when no entry holds them.
+    valid : callable, optional
+        Whether groups read from an entry have the shape the caller expects;
+        an entry whose groups do not is derived again.
+
+    Returns
+    -------
+    dict of str to tuple of sympy.Expr, or None
+        What ``derive`` returns (as tuples), from the entry or derived now.
+
+    Raises
+    ------
+    InputError
+        If the cache folder is not private to the user or cannot be made.
+    """
+    if not cache.enabled():
+        return _groups(derive())
+    name = entry_name(parts)
+    names = {s.name: s for s in symbols}
+    entry = cache.cache_dir(folder) / f"{name}.json"
+    data = cache.read_verified(entry)
+    if data is not None:
+        found = _decode(data, name, names, str(entry))
+        if found is not None and (found[0] is None or valid(found[0])):
+            return found[0]
+    groups = _groups(derive())
+    text = _encode(name, groups)
+    # stored only when its text reads back to the very trees derived (_decode compares them)
+    if _decode(text, name, names, str(entry)) is not None:
+        # the digest first: a reader finding new bytes with the old digest rejects them
+        digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
+        atomic_write(cache.digest_path(entry), digest, mode=PRIVATE, field=cache.FIELD)
+        atomic_write(entry, text, mode=PRIVATE, field=cache.FIELD)
+    return groups
+
+
+def _groups(value: Mapping[str, Sequence[sp.Expr]] | None) -> Groups | None:
+    return None if value is None else {k: tuple(v) for k, v in value.items()}
+
+
+def _encode(name: str, groups: Groups | None) -> bytes:
+    if groups is None:
+        return json.dumps({"key": name, "value": None}).encode()
+    texts = {k: [str(e) for e in v] for k, v in groups.items()}
+    trees = {k: [sp.srepr(e) for e in v] for k, v in groups.items()}
+    return json.dumps({"key": name, "value": {"text": texts, "srepr": trees}}).encode()
+
+
+def _decode(
+    data: bytes, name: str, names: Mapping[str, sp.Symbol], file: str
+) -> tuple[Groups | None] | None:
+    """``(groups,)`` read from an entry's bytes, or None when they are not a valid entry
+    (malformed, another key, a text the parser refuses, a tree not the stored one)."""
+    try:
+        stored = json.loads(data)
+        if stored["key"] != name:
+            return None
+        value = stored["value"]
+        if value is None:
+            return (None,)
+        texts, trees = value["text"], value["srepr"]
+        if set(texts) != set(trees):
+            return None
+        groups: Groups = {}
+        for part, part_texts in texts.items():
+            if len(part_texts) != len(trees[part]):
+                return None
+            exprs = []
+            for k, (text, tree) in enumerate(zip(part_texts, trees[part], strict=True)):
+                if not isinstance(text, str):
+                    return None
+                expr = parse_expression(text, names, file=file, field=f"{part}[{k}]")
+                if sp.srepr(expr) != tree:
+                    return None
+                exprs.append(expr)
+            groups[part] = tuple(exprs)
+    except (ValueError, KeyError, TypeError, AttributeError, InputError):
+        return None
+    return (groups,)
