@@ -36,6 +36,7 @@ import json
 import platform
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 import sympy as sp
@@ -45,7 +46,9 @@ from verify.atomic import PRIVATE, atomic_write
 from verify.errors import InputError
 from verify.model.expr import parse_expression
 
-__all__ = ["Groups", "code_fingerprint", "entry_name", "stored_expressions"]
+__all__ = ["Groups", "code_fingerprint", "entry_name", "stored_expressions", "stored_value"]
+
+T = TypeVar("T")
 
 Groups = dict[str, tuple[sp.Expr, ...]]
 """Named sequences of expressions: what one entry holds (e.g. ``M``, ``C``, ``G``)."""
@@ -64,6 +67,61 @@ def code_fingerprint(*sources: Path) -> str:
 def entry_name(parts: Mapping[str, object]) -> str:
     """SHA-256 naming an entry: of ``parts`` (strings, numbers, lists of them) as sorted JSON."""
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+
+
+_REFUSED = (ValueError, KeyError, TypeError, AttributeError, InputError)
+"""What a decoder raises for bytes that are not a valid entry (JSON's errors are ValueErrors)."""
+
+
+def stored_value(
+    folder: str,
+    parts: Mapping[str, object],
+    derive: Callable[[], T],
+    encode: Callable[[T], object],
+    decode: Callable[[object], T],
+) -> T:
+    """``derive()``, read from the user's cache when an entry holds it, else derived and stored.
+
+    The one way every result is kept (module docstring).  ``encode`` turns a
+    value into JSON data; ``decode`` turns JSON data back into the value,
+    checking every field, and raises ValueError, KeyError, TypeError,
+    AttributeError or InputError for data that is not a valid value.  A
+    value is stored only when its entry decodes to an equal value.
+
+    Raises
+    ------
+    InputError
+        If the cache folder is not private to the user or cannot be made.
+    """
+    if not cache.enabled():
+        return derive()
+    name = entry_name(parts)
+    entry = cache.cache_dir(folder) / f"{name}.json"
+    data = cache.read_verified(entry)
+    if data is not None:
+        try:
+            return _unwrap(data, name, decode)
+        except _REFUSED:
+            pass  # tampered, from other code, or malformed: derived again and rewritten
+    value = derive()
+    text = json.dumps({"key": name, "value": encode(value)}).encode()
+    try:
+        readable = _unwrap(text, name, decode) == value
+    except _REFUSED:
+        readable = False
+    if readable:
+        # the digest first: a reader finding new bytes with the old digest rejects them
+        digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
+        atomic_write(cache.digest_path(entry), digest, mode=PRIVATE, field=cache.FIELD)
+        atomic_write(entry, text, mode=PRIVATE, field=cache.FIELD)
+    return value
+
+
+def _unwrap(data: bytes, name: str, decode: Callable[[object], T]) -> T:
+    stored = json.loads(data)
+    if stored["key"] != name:
+        raise ValueError("an entry of another name")
+    return decode(stored["value"])
 
 
 def stored_expressions(
@@ -101,67 +159,48 @@ def stored_expressions(
     InputError
         If the cache folder is not private to the user or cannot be made.
     """
-    if not cache.enabled():
-        return _groups(derive())
-    name = entry_name(parts)
     names = {s.name: s for s in symbols}
-    entry = cache.cache_dir(folder) / f"{name}.json"
-    data = cache.read_verified(entry)
-    if data is not None:
-        found = _decode(data, name, names, str(entry))
-        if found is not None and (found[0] is None or valid(found[0])):
-            return found[0]
-    groups = _groups(derive())
-    text = _encode(name, groups)
-    # stored only when its text reads back to the very trees derived (_decode compares them)
-    if _decode(text, name, names, str(entry)) is not None:
-        # the digest first: a reader finding new bytes with the old digest rejects them
-        digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-        atomic_write(cache.digest_path(entry), digest, mode=PRIVATE, field=cache.FIELD)
-        atomic_write(entry, text, mode=PRIVATE, field=cache.FIELD)
-    return groups
+    file = f"entry of the {folder} cache"  # named in the parser's errors, which are caught
+
+    def decode(value: object) -> Groups | None:
+        if value is None:
+            return None
+        groups = _parsed(value, names, file)
+        if not valid(groups):
+            raise ValueError("groups of another shape")
+        return groups
+
+    return stored_value(folder, parts, lambda: _groups(derive()), _encode, decode)
 
 
 def _groups(value: Mapping[str, Sequence[sp.Expr]] | None) -> Groups | None:
     return None if value is None else {k: tuple(v) for k, v in value.items()}
 
 
-def _encode(name: str, groups: Groups | None) -> bytes:
+def _encode(groups: Groups | None) -> object:
     if groups is None:
-        return json.dumps({"key": name, "value": None}).encode()
+        return None
     texts = {k: [str(e) for e in v] for k, v in groups.items()}
     trees = {k: [sp.srepr(e) for e in v] for k, v in groups.items()}
-    return json.dumps({"key": name, "value": {"text": texts, "srepr": trees}}).encode()
+    return {"text": texts, "srepr": trees}
 
 
-def _decode(
-    data: bytes, name: str, names: Mapping[str, sp.Symbol], file: str
-) -> tuple[Groups | None] | None:
-    """``(groups,)`` read from an entry's bytes, or None when they are not a valid entry
-    (malformed, another key, a text the parser refuses, a tree not the stored one)."""
-    try:
-        stored = json.loads(data)
-        if stored["key"] != name:
-            return None
-        value = stored["value"]
-        if value is None:
-            return (None,)
-        texts, trees = value["text"], value["srepr"]
-        if set(texts) != set(trees):
-            return None
-        groups: Groups = {}
-        for part, part_texts in texts.items():
-            if len(part_texts) != len(trees[part]):
-                return None
-            exprs = []
-            for k, (text, tree) in enumerate(zip(part_texts, trees[part], strict=True)):
-                if not isinstance(text, str):
-                    return None
-                expr = parse_expression(text, names, file=file, field=f"{part}[{k}]")
-                if sp.srepr(expr) != tree:
-                    return None
-                exprs.append(expr)
-            groups[part] = tuple(exprs)
-    except (ValueError, KeyError, TypeError, AttributeError, InputError):
-        return None
-    return (groups,)
+def _parsed(value: Any, names: Mapping[str, sp.Symbol], file: str) -> Groups:
+    """The groups of an entry's value, each text parsed and compared with its stored tree."""
+    texts, trees = value["text"], value["srepr"]
+    if set(texts) != set(trees):
+        raise ValueError("texts and trees of other groups")
+    groups: Groups = {}
+    for part, part_texts in texts.items():
+        if len(part_texts) != len(trees[part]):
+            raise ValueError(f"{part}: texts and trees of other lengths")
+        exprs = []
+        for k, (text, tree) in enumerate(zip(part_texts, trees[part], strict=True)):
+            if not isinstance(text, str):
+                raise TypeError(f"{part}[{k}]: not a text")
+            expr = parse_expression(text, names, file=file, field=f"{part}[{k}]")
+            if sp.srepr(expr) != tree:
+                raise ValueError(f"{part}[{k}]: not the stored tree")
+            exprs.append(expr)
+        groups[part] = tuple(exprs)
+    return groups

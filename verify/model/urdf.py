@@ -6,7 +6,8 @@ Reading a URDF file
    with every DOCTYPE forbidden: entity expansion (a "billion laughs") and
    external entities never reach a parser that would honour them.
 2. The screened text is parsed by ``yourdfpy`` (a maintained URDF parser; see
-   the README for the measurements behind the choice) without loading any mesh.
+   the README for the measurements behind the choice) without loading any mesh;
+   what it read is kept in the user's cache (:mod:`verify.model.urdf_tree`).
 3. The tree must be a serial chain: one root, every link with at most one
    child joint.  Joints may be revolute, continuous (range: one full turn,
    ``[-pi, pi]``), prismatic or fixed; a fixed joint's child is lumped into
@@ -73,6 +74,7 @@ from verify.errors import InputError
 from verify.model.chain import Body, ChainDynamics, ChainJoint, ChainModel
 from verify.model.files import TableReader
 from verify.model.symbolic import Joint, Parameter, RobotModel
+from verify.model.urdf_tree import stored_robot
 
 __all__ = ["DEFAULT_MAX_BYTES", "chain_from_urdf", "load_overlay", "load_urdf"]
 
@@ -383,7 +385,7 @@ def chain_from_urdf(
         a missing or non-physical inertial (the message names the link).
     """
     raw = _screen(path)
-    robot = _parse(path, raw)
+    robot = stored_robot(raw, lambda: _parse(path, raw))  # parsed once per file and code
     chain_reader = _Chain(robot, str(path))
     for name in list(extra or {}) + list(scale or {}):
         if name not in chain_reader.links:
