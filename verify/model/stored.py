@@ -1,10 +1,12 @@
-"""Expressions sympy took long to derive, kept in the user's cache between processes.
+"""Results the model stage took long to derive, kept in the user's cache between processes.
 
 The start of every command pays for work whose result depends only on its
 inputs and on the code: the closed forms of a link-parameter model
-(:func:`verify.model.files.load_model`, a trigsimp of every entry) and a
-model's regressor (:func:`verify.properties.stored_regressor`).  Both keep
-their result here, in one way:
+(:func:`verify.model.files.stored_link_dynamics`, a trigsimp of every
+entry), a model's regressor (:func:`verify.properties.stored_regressor`)
+and the tree the URDF parser reads (:mod:`verify.model.urdf_tree`, whose
+import costs more than the parse).  All of them are kept by
+:func:`stored_value`, the expressions through :func:`stored_expressions`:
 
 * An entry is named by the SHA-256 of what the result was made from
   (:func:`entry_name`) together with :func:`code_fingerprint`, the code of
@@ -14,18 +16,20 @@ their result here, in one way:
   mode 0600, its SHA-256 recorded first (a reader finding new bytes with
   the old digest rejects them) and compared before it is read
   (:func:`verify.cache.read_verified`).
-* What is stored is a JSON object of named groups of expressions: the text
-  of each (``str``), read back by the whitelisting parser of model files
+* What is stored is JSON data, decoded and checked field by field.  For
+  named groups of expressions it is the text of each (``str``), read back
+  by the whitelisting parser of model files
   (:func:`verify.model.expr.parse_expression`, over the symbols the caller
   names), and beside it its ``sympy.srepr``, only compared, never
   evaluated.  An entry is data, never code: nothing is unpickled,
   evaluated or sympified.
 * An entry is used only when every parsed expression is the very tree that
-  was stored, so what follows computes the same numbers, bit for bit, as
-  with expressions derived in this process.  A missing, tampered or
-  mismatching entry is derived again and rewritten; a result whose text
-  does not read back to the same trees is not stored; with the cache off
-  (``--no-cache``, ``VERIFY_NO_CACHE=1``) nothing is read or written.
+  was stored (any other value: when its entry decodes to an equal value),
+  so what follows computes the same numbers, bit for bit, as with a result
+  derived in this process.  A missing, tampered or mismatching entry is
+  derived again and rewritten; a result whose entry does not read back to
+  it is not stored; with the cache off (``--no-cache``,
+  ``VERIFY_NO_CACHE=1``) nothing is read or written.
 """
 
 from __future__ import annotations
@@ -69,8 +73,9 @@ def entry_name(parts: Mapping[str, object]) -> str:
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
 
 
-_REFUSED = (ValueError, KeyError, TypeError, AttributeError, InputError)
-"""What a decoder raises for bytes that are not a valid entry (JSON's errors are ValueErrors)."""
+_REFUSED = (ValueError, KeyError, TypeError, AttributeError, RecursionError, InputError)
+"""What a decoder raises for bytes that are not a valid entry (JSON's errors are ValueErrors,
+JSON nested too deeply a RecursionError)."""
 
 
 def stored_value(
