@@ -126,3 +126,31 @@ def test_one_switch_turns_every_cache_of_results_off(monkeypatch):
     assert cache.enabled()
     monkeypatch.setenv("VERIFY_NO_CACHE", "1")
     assert not cache.enabled() and not cached.disk_enabled()
+
+
+def test_a_stored_value_is_read_back_and_one_that_does_not_decode_equal_is_not_stored(
+    home, monkeypatch
+):
+    monkeypatch.delenv("VERIFY_NO_CACHE")
+    calls = []
+
+    def derive():
+        calls.append(1)
+        return (1.5, "a")
+
+    def keep(encode, decode):
+        parts = {"decoded as": decode.__name__}
+        return cache.stored_value("values", parts, derive, encode, decode)
+
+    # a tuple: stored as a JSON list, decoded back to the tuple
+    for _ in range(2):
+        assert keep(list, tuple) == (1.5, "a")
+    assert len(calls) == 1
+    [entry] = (home / "xdg" / "verify" / "values").glob("*.json")
+    assert entry.stat().st_mode & 0o777 == 0o600
+    assert cache.read_verified(entry) is not None
+    # decoded as a list, not equal to the tuple derived: never stored, derived each time
+    for _ in range(2):
+        assert keep(list, list) == (1.5, "a")
+    assert len(calls) == 3
+    assert len(list((home / "xdg" / "verify" / "values").glob("*.json"))) == 1

@@ -16,6 +16,9 @@ predictable name.
   when the entry is made; :func:`read_verified` compares it before the entry
   is used.  The private folder keeps other users out; the digest catches
   corruption, partial writes and a file copied over the entry.
+* :func:`stored_value` keeps a derived result as JSON data, used only when
+  it decodes (every field checked) and stored only when its JSON decodes to
+  an equal value.
 * One switch turns every cache of results off: :func:`disable` (``--no-cache``)
   or ``VERIFY_NO_CACHE=1`` (:func:`enabled`).  Compiled simulation libraries
   are not results and are kept regardless.
@@ -24,10 +27,12 @@ predictable name.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import stat
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import TypeVar
 
 from verify.atomic import PRIVATE, atomic_write
 from verify.errors import InputError
@@ -37,10 +42,15 @@ __all__ = [
     "digest_path",
     "disable",
     "enabled",
+    "entry_name",
     "read_verified",
     "record_digest",
     "source_digest",
+    "stored_value",
+    "write_entry",
 ]
+
+T = TypeVar("T")
 
 FIELD = "cache directory"
 
@@ -174,3 +184,75 @@ def source_digest(sources: Sequence[Path], *versions: str) -> str:
     for version in versions:
         digest.update(version.encode() + b"\0")
     return digest.hexdigest()
+
+
+def write_entry(entry: Path, text: bytes) -> None:
+    """Write ``text`` as ``entry`` (0600, atomically), its digest recorded first.
+
+    A reader finding the new bytes with the old digest rejects them
+    (:func:`read_verified`), so no reader uses bytes that were not checked.
+    """
+    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
+    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
+    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
+
+
+def entry_name(parts: Mapping[str, object]) -> str:
+    """SHA-256 naming an entry: of ``parts`` (strings, numbers, lists of them) as sorted JSON."""
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+
+
+_REFUSED = (ValueError, KeyError, TypeError, AttributeError, RecursionError, InputError)
+"""What a decoder raises for bytes that are not a valid entry (JSON's errors are ValueErrors,
+JSON nested too deeply a RecursionError)."""
+
+
+def stored_value(
+    folder: str,
+    parts: Mapping[str, object],
+    derive: Callable[[], T],
+    encode: Callable[[T], object],
+    decode: Callable[[object], T],
+) -> T:
+    """``derive()``, read from the user's cache when an entry holds it, else derived and stored.
+
+    The one way a derived result is kept (the model's closed forms, the
+    regressor, the parsed URDF tree: :mod:`verify.model.stored`): named by
+    :func:`entry_name` of ``parts``, written by :func:`write_entry`, its digest
+    compared before it is read (:func:`read_verified`).  ``encode`` turns a
+    value into JSON data; ``decode`` turns JSON data back into the value,
+    checking every field, and raises ValueError, KeyError, TypeError,
+    AttributeError or InputError for data that is not a valid value.  A
+    value is stored only when its entry decodes to an equal value.
+
+    Raises
+    ------
+    InputError
+        If the cache folder is not private to the user or cannot be made.
+    """
+    if not enabled():
+        return derive()
+    name = entry_name(parts)
+    entry = cache_dir(folder) / f"{name}.json"
+    data = read_verified(entry)
+    if data is not None:
+        try:
+            return _unwrap(data, name, decode)
+        except _REFUSED:
+            pass  # tampered, from other code, or malformed: derived again and rewritten
+    value = derive()
+    text = json.dumps({"key": name, "value": encode(value)}).encode()
+    try:
+        readable = _unwrap(text, name, decode) == value
+    except _REFUSED:
+        readable = False
+    if readable:
+        write_entry(entry, text)
+    return value
+
+
+def _unwrap(data: bytes, name: str, decode: Callable[[object], T]) -> T:
+    stored = json.loads(data)
+    if stored["key"] != name:
+        raise ValueError("an entry of another name")
+    return decode(stored["value"])

@@ -70,7 +70,7 @@ def test_a_second_call_reads_the_entry_as_the_same_trees(store):
     assert store["calls"] == [1]  # read, not derived again
     assert srepr_of(first) == srepr_of(second) == srepr_of(derived())
     entry = only_entry(store["folder"])
-    assert entry.name == stored.entry_name({"code": "test"}) + ".json"
+    assert entry.name == cache.entry_name({"code": "test"}) + ".json"
     assert store["folder"].stat().st_mode & 0o777 == 0o700
     assert entry.stat().st_mode & 0o777 == 0o600
     assert cache.digest_path(entry).stat().st_mode & 0o777 == 0o600

@@ -6,10 +6,11 @@ inputs and on the code: the closed forms of a link-parameter model
 entry), a model's regressor (:func:`verify.properties.stored_regressor`)
 and the tree the URDF parser reads (:mod:`verify.model.urdf_tree`, whose
 import costs more than the parse).  All of them are kept by
-:func:`stored_value`, the expressions through :func:`stored_expressions`:
+:func:`verify.cache.stored_value`, the expressions through
+:func:`stored_expressions`:
 
 * An entry is named by the SHA-256 of what the result was made from
-  (:func:`entry_name`) together with :func:`code_fingerprint`, the code of
+  (:func:`verify.cache.entry_name`) together with :func:`code_fingerprint`, the code of
   the model readers (and of the caller's own module) and the versions of
   sympy, numpy and Python.  It lives in a subfolder of the private cache
   folder (:func:`verify.cache.cache_dir`, 0700), written atomically with
@@ -35,24 +36,18 @@ import costs more than the parse).  All of them are kept by
 from __future__ import annotations
 
 import functools
-import hashlib
-import json
 import platform
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from verify import cache
-from verify.atomic import PRIVATE, atomic_write
-from verify.errors import InputError
 from verify.model.expr import parse_expression
 
-__all__ = ["Groups", "code_fingerprint", "entry_name", "stored_expressions", "stored_value"]
-
-T = TypeVar("T")
+__all__ = ["Groups", "code_fingerprint", "stored_expressions"]
 
 Groups = dict[str, tuple[sp.Expr, ...]]
 """Named sequences of expressions: what one entry holds (e.g. ``M``, ``C``, ``G``)."""
@@ -66,67 +61,6 @@ def code_fingerprint(*sources: Path) -> str:
     return cache.source_digest(
         [*model_sources, *sources], sp.__version__, np.__version__, platform.python_version()
     )
-
-
-def entry_name(parts: Mapping[str, object]) -> str:
-    """SHA-256 naming an entry: of ``parts`` (strings, numbers, lists of them) as sorted JSON."""
-    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
-
-
-_REFUSED = (ValueError, KeyError, TypeError, AttributeError, RecursionError, InputError)
-"""What a decoder raises for bytes that are not a valid entry (JSON's errors are ValueErrors,
-JSON nested too deeply a RecursionError)."""
-
-
-def stored_value(
-    folder: str,
-    parts: Mapping[str, object],
-    derive: Callable[[], T],
-    encode: Callable[[T], object],
-    decode: Callable[[object], T],
-) -> T:
-    """``derive()``, read from the user's cache when an entry holds it, else derived and stored.
-
-    The one way every result is kept (module docstring).  ``encode`` turns a
-    value into JSON data; ``decode`` turns JSON data back into the value,
-    checking every field, and raises ValueError, KeyError, TypeError,
-    AttributeError or InputError for data that is not a valid value.  A
-    value is stored only when its entry decodes to an equal value.
-
-    Raises
-    ------
-    InputError
-        If the cache folder is not private to the user or cannot be made.
-    """
-    if not cache.enabled():
-        return derive()
-    name = entry_name(parts)
-    entry = cache.cache_dir(folder) / f"{name}.json"
-    data = cache.read_verified(entry)
-    if data is not None:
-        try:
-            return _unwrap(data, name, decode)
-        except _REFUSED:
-            pass  # tampered, from other code, or malformed: derived again and rewritten
-    value = derive()
-    text = json.dumps({"key": name, "value": encode(value)}).encode()
-    try:
-        readable = _unwrap(text, name, decode) == value
-    except _REFUSED:
-        readable = False
-    if readable:
-        # the digest first: a reader finding new bytes with the old digest rejects them
-        digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-        atomic_write(cache.digest_path(entry), digest, mode=PRIVATE, field=cache.FIELD)
-        atomic_write(entry, text, mode=PRIVATE, field=cache.FIELD)
-    return value
-
-
-def _unwrap(data: bytes, name: str, decode: Callable[[object], T]) -> T:
-    stored = json.loads(data)
-    if stored["key"] != name:
-        raise ValueError("an entry of another name")
-    return decode(stored["value"])
 
 
 def stored_expressions(
@@ -145,7 +79,7 @@ def stored_expressions(
         Subfolder of the cache (:func:`verify.cache.cache_dir`).
     parts : mapping
         Everything the result depends on, the code's fingerprint included
-        (:func:`code_fingerprint`); the entry is named by :func:`entry_name`.
+        (:func:`code_fingerprint`); the entry is named by :func:`verify.cache.entry_name`.
     symbols : iterable of sympy.Symbol
         The only names a stored text may use, each standing for its symbol.
     derive : callable
@@ -175,7 +109,7 @@ def stored_expressions(
             raise ValueError("groups of another shape")
         return groups
 
-    return stored_value(folder, parts, lambda: _groups(derive()), _encode, decode)
+    return cache.stored_value(folder, parts, lambda: _groups(derive()), _encode, decode)
 
 
 def _groups(value: Mapping[str, Sequence[sp.Expr]] | None) -> Groups | None:

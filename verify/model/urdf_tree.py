@@ -29,7 +29,8 @@ from dataclasses import asdict, dataclass
 from importlib import metadata
 from typing import Any
 
-from verify.model.stored import code_fingerprint, stored_value
+from verify.cache import stored_value
+from verify.model.stored import code_fingerprint
 
 __all__ = ["FOLDER", "Inertial", "Joint", "Limit", "Link", "Robot", "stored_robot"]
 
@@ -152,7 +153,7 @@ def stored_robot(raw: bytes, parse: Callable[[], Any]) -> Robot:
 
     Read from the user's cache when an entry holds it, else ``parse()`` (the
     parser's robot, or an InputError it raises) and stored
-    (:func:`verify.model.stored.stored_value`).
+    (:func:`verify.cache.stored_value`).
     """
     parts = {
         "file": hashlib.sha256(raw).hexdigest(),
