@@ -243,8 +243,7 @@ def _read(name: str) -> Payload | None:
 
 
 def _write(name: str, payload: Payload) -> None:
-    from verify.atomic import PRIVATE, atomic_write
-    from verify.cache import FIELD, cache_dir, digest_path
+    from verify.cache import cache_dir, write_entry
 
     bounds, notes = payload
     entry = {
@@ -253,13 +252,8 @@ def _write(name: str, payload: Payload) -> None:
         "bounds": {n: b.to_json(timings=True) for n, b in bounds.items()},
         "notes": list(notes),
     }
-    target = cache_dir(FOLDER) / f"{name}.json"
-    # The digest goes first: a reader finding new bytes with the old digest rejects them.
     # key order kept: a witness lists its coordinates in the order they were found
-    text = json.dumps(entry).encode()
-    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-    atomic_write(digest_path(target), digest, mode=PRIVATE, field=FIELD)
-    atomic_write(target, text, mode=PRIVATE, field=FIELD)
+    write_entry(cache_dir(FOLDER) / f"{name}.json", json.dumps(entry).encode())
 
 
 def cached_steps(parts: Mapping[str, Any] | None, compute: Callable[[], Payload]) -> Payload:

@@ -134,33 +134,18 @@ def cached_value(folder: str, parts: dict[str, Any], draw: Callable[[], Any]) ->
 
     Each entry is named by the SHA-256 of ``parts`` (everything the drawing
     depends on), with its digest recorded beside it and compared before it is
-    read (:func:`verify.cache.read_verified`); a missing or mismatching entry is
-    drawn again and rewritten.  With the constants cache off (``--no-cache``,
+    read, and is stored only when it reads back equal
+    (:func:`verify.cache.stored_value`); a missing or mismatching entry is
+    drawn again and rewritten.  With the cache off (``--no-cache``,
     ``VERIFY_NO_CACHE=1``) nothing is read or written.
     """
-    from verify.bounds import cached
+    from verify.cache import stored_value
 
-    if not cached.disk_enabled():
-        return draw()
-    from verify.atomic import PRIVATE, atomic_write
-    from verify.cache import FIELD, cache_dir, digest_path, read_verified
+    # as JSON reads it back (tuples become lists), so that a stored value compares equal
+    return stored_value(folder, parts, lambda: json.loads(json.dumps(draw())), _same, _same)
 
-    name = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
-    entry = cache_dir(folder) / f"{name}.json"
-    data = read_verified(entry)
-    if data is not None:
-        try:
-            stored = json.loads(data)
-            if stored["key"] == name:
-                return stored["value"]
-        except (ValueError, KeyError, TypeError):
-            pass  # drawn again and rewritten below
-    value = draw()
-    text = json.dumps({"key": name, "value": value}).encode()
-    # the digest first: a reader finding new bytes with the old digest rejects them
-    digest = hashlib.sha256(text).hexdigest().encode() + b"\n"
-    atomic_write(digest_path(entry), digest, mode=PRIVATE, field=FIELD)
-    atomic_write(entry, text, mode=PRIVATE, field=FIELD)
+
+def _same(value: Any) -> Any:
     return value
 
 
