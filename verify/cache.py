@@ -217,7 +217,8 @@ def stored_value(
     """``derive()``, read from the user's cache when an entry holds it, else derived and stored.
 
     The one way a derived result is kept (the model's closed forms, the
-    regressor, the parsed URDF tree: :mod:`verify.model.stored`): named by
+    regressor, the parsed URDF tree: :mod:`verify.model.stored`; the report's
+    drawings and property checks: :func:`verify.report.build.cached_value`): named by
     :func:`entry_name` of ``parts``, written by :func:`write_entry`, its digest
     compared before it is read (:func:`read_verified`).  ``encode`` turns a
     value into JSON data; ``decode`` turns JSON data back into the value,
