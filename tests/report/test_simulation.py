@@ -73,3 +73,9 @@ def test_figures_keep_every_text_on_the_canvas(report_of):
             float(v) for v in re.search(r'width="([\d.]+)pt" height="([\d.]+)pt"', svg).groups()
         )
         assert width / 72 >= needed.width and height / 72 >= needed.height, name
+
+
+def test_the_substeps_read_as_one_number_or_a_range():
+    from verify.report.build import _span
+
+    assert (_span([4, 4, 4]), _span([1, 2, 8]), _span([])) == ("4", "1 to 8", "-")

@@ -779,6 +779,14 @@ def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
     return figures
 
 
+def _span(values: list[int]) -> str:
+    """``"4"``, ``"1 to 8"``, or ``"-"`` for no values."""
+    if not values:
+        return "-"
+    low, high = min(values), max(values)
+    return str(low) if low == high else f"{low} to {high}"
+
+
 def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
     integ = result.integrator
     tolerances = integ.get("tolerances") or []
@@ -801,7 +809,7 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
     integrator = [
         ("method", str(integ.get("method"))),
         ("step", f"{_num(integ.get('step'))} s"),
-        ("substeps per step", f"{min(substeps)} to {max(substeps)}" if substeps else "-"),
+        ("substeps per step", _span(substeps)),
         (
             "sign smoothed",
             f"saturation of width eps = {_num(integ['eps'])}: {', '.join(integ['smoothed'])}"
