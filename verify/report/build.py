@@ -14,11 +14,14 @@ the constants come from the constants cache (:mod:`verify.bounds.cached`);
 the equations are drawn once per user and kept in the user's cache
 (:func:`cached_equation`), and so are the simulation figures, by the hash of
 the result they draw (:func:`cached_figures`; SVG only, with their text as
-text: :func:`svg_document`) and the property checks of a model file
+text: :func:`svg_document`), the region figures by the hash of the map
+(:func:`cached_region_figure`) and the property checks of a model file
 (:func:`cached_properties`); the property residuals are a short table,
 their full text an appendix shown on screen only.  The check's constants
 are handed to the advice, the tuning and the region maps, none of which
-certifies anything again.
+certifies anything again.  The simulations, which need the case alone, run
+in a forked process beside the check and the drawing where a second core is
+free (:mod:`verify.report.aside`).
 """
 
 from __future__ import annotations
