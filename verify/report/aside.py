@@ -61,12 +61,9 @@ def workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _may_fork() -> bool:
-    return (
-        workers() >= 2
-        and "fork" in multiprocessing.get_all_start_methods()
-        and not multiprocessing.current_process().daemon
-    )
+def _beside() -> bool:
+    """Whether a second process would run beside this one: two cores, not a pool's worker."""
+    return workers() >= 2 and not multiprocessing.current_process().daemon
 
 
 def _end(signum: int, frame: Any) -> None:
@@ -160,6 +157,5 @@ def aside(work: Callable[[Progress], T], parallel: bool | None = None) -> Aside[
         Ask it for the result with :meth:`Aside.result`.
     """
     if parallel is None:
-        parallel = _may_fork()
-    parallel = parallel and "fork" in multiprocessing.get_all_start_methods()
-    return Aside(work, parallel)
+        parallel = _beside()
+    return Aside(work, parallel and "fork" in multiprocessing.get_all_start_methods())

@@ -180,17 +180,14 @@ FIGURE_FOLDER = "figures"
 
 
 @functools.cache
-def _drawing_fingerprint(module: str) -> str:
-    """What a figure depends on besides what it draws: the drawing code (the module named),
-    the SVG writer and matplotlib's version."""
-    import importlib
-
+def _drawing_fingerprint(drawing: str) -> str:
+    """What a figure depends on besides what it draws: the drawing code (the source file
+    ``drawing``), the SVG writer and matplotlib's version."""
     import matplotlib
 
     from verify.cache import source_digest
 
-    drawing = Path(importlib.import_module(module).__file__)
-    return source_digest([drawing, Path(__file__)], matplotlib.__version__)
+    return source_digest([Path(drawing), Path(__file__)], matplotlib.__version__)
 
 
 def _result_digest(result: SimulationResult) -> str:
@@ -221,7 +218,7 @@ def cached_figures(result: SimulationResult) -> list[tuple[str, str]]:
     def draw() -> list[list[str]]:
         return [[n, svg_document(f).decode()] for n, f in plots.figures(result).items()]
 
-    parts = {"result": _result_digest(result), "renderer": _drawing_fingerprint(plots.__name__)}
+    parts = {"result": _result_digest(result), "renderer": _drawing_fingerprint(plots.__file__)}
     return [(name, svg) for name, svg in cached_value(FIGURE_FOLDER, parts, draw)]
 
 
@@ -235,7 +232,7 @@ def cached_region_figure(region: RegionMap) -> str:
     data = region.to_json()
     data.pop("seconds")
     drawn = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
-    parts = {"region": drawn, "renderer": _drawing_fingerprint(regions.__name__)}
+    parts = {"region": drawn, "renderer": _drawing_fingerprint(regions.__file__)}
     return cached_value(
         FIGURE_FOLDER, parts, lambda: svg_document(regions.plot_region(region)).decode()
     )
