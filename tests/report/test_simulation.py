@@ -20,8 +20,15 @@ def test_simulation_section(report_of):
     verdict = "non-increasing" if result.lyapunov_nonincreasing else "increasing"
     assert f'data-lyapunov="{verdict}"' in section
     assert section.count('<tr class="trial') == len(result.trials) == result.requested
-    for label in ("method", "step", "CVODES deviation (state)", "half-step deviation (state)"):
+    for label in (
+        "method",
+        "step",
+        "CVODES method",
+        "CVODES deviation (state)",
+        "half-step deviation (state)",
+    ):
         assert f'<th scope="row">{label}</th>' in section
+    assert "right-hand side and Jacobian compiled C" in result.integrator["cvodes_method"]
     assert f"{result.integrator['cvodes_deviation']:.6g}" in section
     assert "run for ailc-2" in report.data["provenance"]["simulation"]
     assert not re.search(r"[A-Za-z][A-Za-z0-9+.-]*://", html)

@@ -52,3 +52,57 @@ def test_a_failed_write_leaves_no_library_and_no_scratch(folder, monkeypatch):
     with pytest.raises(InputError, match="no space left"):
         compiled.compile_functions([_triple()], "refused")
     assert not list(folder.glob("*.so")) and not [p for p in folder.iterdir() if p.is_dir()]
+
+
+def _curved():
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    y = ca.vertcat(ca.sin(x[0]) * x[1] * p, x[0] ** 2 + ca.exp(-p * x[1]))
+    return ca.Function("curved", [x, p], [y], ["x", "p"], ["y"])
+
+
+@needs_gcc
+def test_an_external_function_brings_its_compiled_jacobian_and_leaves_no_link(folder):
+    f = _curved()
+    external, how = compiled.compile_external(
+        [f, f.jacobian()], "external", compiled.PORTABLE_FLAGS
+    )
+    assert external is not None, how
+    assert "-ffp-contract=off" in how and "-march=native" not in how
+    jacobian = external.jacobian()
+    # CasADi found jac_curved in the library: no finite differences, no virtual machine
+    assert jacobian.name() == "jac_curved" and jacobian.class_name() == "External"
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        x, p = rng.normal(size=2), float(rng.normal())
+        # the same operations in C as in CasADi's virtual machine: a few ulps apart at most
+        np.testing.assert_allclose(external(x, p), f(x, p), rtol=4 * np.finfo(float).eps)
+        for ours, theirs in zip(jacobian(x, p, 0), f.jacobian()(x, p, 0), strict=True):
+            np.testing.assert_allclose(ours, theirs, rtol=4 * np.finfo(float).eps, atol=1e-300)
+    (library,) = folder.glob("external-*.so")
+    expected = {f"{library.stem}.c", library.name, cache.digest_path(library).name}
+    assert {p.name for p in folder.iterdir()} == expected  # the scratch link is gone
+
+
+@needs_gcc
+def test_one_library_called_from_two_threads_gives_each_its_own_answer(folder):
+    import threading
+
+    x = ca.SX.sym("x", 3)
+    step = ca.Function("step_it", [x], [ca.vertcat(x[1], -ca.sin(x[0]), x[0] * x[2])])
+    functions, how = compiled.compile_functions([step.mapaccum("walk", 20_000)], "threads")
+    assert functions is not None, how
+    (walk,) = functions
+    starts = [np.array([0.1 * k, 0.2, 1.0]) for k in range(8)]
+    alone = [walk(s)[0] for s in starts]
+    together: dict[int, np.ndarray] = {}
+
+    def run(k):
+        together[k] = walk(starts[k])[0]
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(len(starts))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    for k, expected in enumerate(alone):
+        np.testing.assert_array_equal(together[k], expected)

@@ -822,6 +822,7 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
             f"trials {', '.join(str(k) for k in integ.get('cvodes_trials') or []) or 'none'}, "
             f"tolerance {_num(integ.get('cvodes_tolerance'))}",
         ),
+        ("CVODES method", str(integ.get("cvodes_method") or "not run")),
         ("CVODES deviation (state)", _num(integ.get("cvodes_deviation"))),
         ("CVODES deviation (positions)", _num(integ.get("cvodes_position_deviation"))),
         ("CVODES deviation (Lyapunov-like value)", _num(integ.get("cvodes_lyapunov_deviation"))),

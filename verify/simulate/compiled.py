@@ -16,15 +16,26 @@ library is loaded from an anonymous in-memory copy of exactly those bytes
 A library that does not match (corrupt, partly written, replaced) is
 rebuilt.
 
-The library is called through :mod:`ctypes` with numpy buffers, not through
-``casadi.external``: CasADi's own call converts every numpy input element
-by element, which for a 3000-step trial costs more than the integration.
-A dense CasADi matrix of shape (r, c) is stored column by column, which is
-the memory layout of a C-contiguous numpy array of shape (c, r): inputs and
-outputs are exchanged in that "one row per column" layout.
+The fast path's library is called through :mod:`ctypes` with numpy buffers,
+not through ``casadi.external``: CasADi's own call converts every numpy
+input element by element, which for a 3000-step trial costs more than the
+integration.  A dense CasADi matrix of shape (r, c) is stored column by
+column, which is the memory layout of a C-contiguous numpy array of shape
+(c, r): inputs and outputs are exchanged in that "one row per column"
+layout.  Each call has its own work arrays, so the main run and the
+half-step run may call one library from two threads (ctypes releases the
+GIL for the call).
 
-When gcc is missing or fails, :func:`compile_functions` returns None and
-the caller evaluates the same Functions in CasADi's virtual machine.
+CVODES calls its right-hand side and Jacobian from inside CasADi, tens of
+thousands of times per trial: :func:`compile_external` builds and checks a
+library the same way and opens its checked in-memory copy with
+``casadi.external``.  CasADi insists on a name ending in ``.so``, which
+``/proc/self/fd/N`` is not, so it opens a symbolic link to that copy made
+for the moment in a private scratch folder of the cache; ``dlopen`` finds
+the copy already mapped (same file) and returns it.
+
+When gcc is missing or fails, both return None and the caller evaluates
+the same Functions in CasADi's virtual machine.
 """
 
 from __future__ import annotations
@@ -45,9 +56,22 @@ import numpy as np
 from verify import cache
 from verify.atomic import PRIVATE, atomic_write
 
-__all__ = ["CompiledFunction", "cache_dir", "compile_functions"]
+__all__ = [
+    "PORTABLE_FLAGS",
+    "CompiledFunction",
+    "cache_dir",
+    "compile_external",
+    "compile_functions",
+]
 
 _FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden")
+
+PORTABLE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared", "-fvisibility=hidden")
+"""Flags for code whose rounding must not depend on the processor: no ``-march=native`` and
+no fused multiply-adds, so every x86-64 machine computes the same doubles.  For CVODES's
+right-hand side, whose step-size control turns a last-bit difference into one of the size
+of its tolerance (tayebi-thm1's position deviation read 5.0e-9 with FMA, 6.5e-9 without).
+``-O1`` runs it as fast as ``-O3`` here and compiles the UR5's in 9 s instead of 12."""
 # Exported entry points keep default visibility; every helper of the generated
 # file becomes hidden, so calls to them are direct (inlinable) instead of via the PLT.
 _DEFINES = ("-DGCC_HASCLASSVISIBILITY",)
@@ -63,17 +87,22 @@ def cache_dir() -> Path:
     return cache.cache_dir("simulate")
 
 
-_LOADED: dict[str, ctypes.CDLL] = {}
-"""Libraries loaded in this process, by the digest of their bytes."""
+_LOADED: dict[str, tuple[ctypes.CDLL, str]] = {}
+"""Libraries loaded in this process, and the path they were loaded from, by the digest of
+their bytes."""
 
 
-def _load(data: bytes, library: Path) -> ctypes.CDLL:
-    """Load the library from the checked bytes ``data`` (not from the path, which may change)."""
+def _load(data: bytes, library: Path) -> tuple[ctypes.CDLL, str]:
+    """Load the library from the checked bytes ``data`` (not from the path, which may change).
+
+    Returns the loaded library and the path it was opened by: a later ``dlopen`` of that
+    path (``casadi.external``) gets the same mapping.
+    """
     digest = hashlib.sha256(data).hexdigest()
     if digest in _LOADED:
         return _LOADED[digest]
     if not hasattr(os, "memfd_create"):
-        loaded = ctypes.CDLL(str(library))
+        path = str(library)
     else:
         # The descriptor stays open: dlopen identifies a library by its path first, and a
         # closed descriptor's number (hence its /proc path) would be reused by the next one.
@@ -81,9 +110,9 @@ def _load(data: bytes, library: Path) -> ctypes.CDLL:
         view = memoryview(data)
         while view:
             view = view[os.write(fd, view) :]
-        loaded = ctypes.CDLL(f"/proc/self/fd/{fd}")
-    _LOADED[digest] = loaded
-    return loaded
+        path = f"/proc/self/fd/{fd}"
+    _LOADED[digest] = (ctypes.CDLL(path), path)
+    return _LOADED[digest]
 
 
 def _build(compiler: str, flags: Sequence[str], source: str, library: Path) -> str | None:
@@ -133,11 +162,7 @@ class CompiledFunction:
         sizes = [ctypes.c_longlong() for _ in range(4)]
         work = getattr(library, f"{name}_work")
         work(*[ctypes.byref(s) for s in sizes])
-        n_arg, n_res, n_iw, n_w = (s.value for s in sizes)
-        self._arg = (_c_double_p * max(n_arg, 1))()
-        self._res = (_c_double_p * max(n_res, 1))()
-        self._iw = (ctypes.c_longlong * max(n_iw, 1))()
-        self._w = np.zeros(max(n_w, 1))
+        self._sizes = tuple(max(s.value, 1) for s in sizes)
         self.in_shapes = [
             (function.size2_in(i), function.size1_in(i)) for i in range(function.n_in())
         ]
@@ -146,18 +171,26 @@ class CompiledFunction:
         ]
 
     def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
-        """Evaluate; inputs and outputs in the (columns, rows) layout described above."""
+        """Evaluate; inputs and outputs in the (columns, rows) layout described above.
+
+        The work arrays are this call's own (a few hundred kB at most, against
+        milliseconds of computing), so calls from several threads do not share them.
+        """
+        n_arg, n_res, n_iw, n_w = self._sizes
+        arguments = (_c_double_p * n_arg)()
+        results = (_c_double_p * n_res)()
         keep = []
         for i, (value, shape) in enumerate(zip(inputs, self.in_shapes, strict=True)):
             array = np.ascontiguousarray(value, dtype=float)
             if array.size != shape[0] * shape[1]:
                 raise ValueError(f"{self.name}: input {i} has {array.size} values, needs {shape}")
             keep.append(array)
-            self._arg[i] = array.ctypes.data_as(_c_double_p)
+            arguments[i] = array.ctypes.data_as(_c_double_p)
         outputs = [np.empty(shape) for shape in self.out_shapes]
         for i, array in enumerate(outputs):
-            self._res[i] = array.ctypes.data_as(_c_double_p)
-        status = self._entry(self._arg, self._res, self._iw, self._w.ctypes.data, 0)
+            results[i] = array.ctypes.data_as(_c_double_p)
+        work = np.zeros(n_w)
+        status = self._entry(arguments, results, (ctypes.c_longlong * n_iw)(), work.ctypes.data, 0)
         if status != 0:
             raise RuntimeError(f"{self.name}: evaluation failed with status {status}")
         return outputs
@@ -186,6 +219,41 @@ def compile_functions(
         The loaded functions and a description of the compilation, or None
         and the reason when no C compiler could be used.
     """
+    loaded, how = _library(functions, stem)
+    if loaded is None:
+        return None, how
+    return [CompiledFunction(loaded[0], f) for f in functions], how
+
+
+def compile_external(
+    functions: Sequence[ca.Function], stem: str, flags: Sequence[str] = _FLAGS
+) -> tuple[ca.Function | None, str]:
+    """Compile ``functions`` as :func:`compile_functions` does; the first as a CasADi function.
+
+    CasADi evaluates the returned ``casadi.external`` itself (inside an
+    integrator, say).  A function ``jac_<name>`` compiled beside
+    ``<name>`` (``Function.jacobian()``) is the Jacobian CasADi then uses.
+
+    Returns
+    -------
+    (casadi.Function, str) or (None, str)
+        The external function and a description of the compilation, or
+        None and the reason when no C compiler could be used.
+    """
+    loaded, how = _library(functions, stem, flags)
+    if loaded is None:
+        return None, how
+    name = functions[0].name()
+    with tempfile.TemporaryDirectory(prefix=f".{name}.", dir=cache_dir()) as scratch:
+        link = Path(scratch) / f"{name}.so"
+        link.symlink_to(loaded[1])
+        return ca.external(name, str(link)), how
+
+
+def _library(
+    functions: Sequence[ca.Function], stem: str, flags: Sequence[str] = _FLAGS
+) -> tuple[tuple[ctypes.CDLL, str] | None, str]:
+    """The loaded library of ``functions`` and its path, or None; with the description."""
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         return None, "no C compiler found"
@@ -196,12 +264,13 @@ def compile_functions(
     for function in functions:
         generator.add(function)
     source = generator.dump()
-    flags = (*_FLAGS, *_DEFINES)
+    how = f"{Path(compiler).name} {' '.join(flags)}"
+    flags = (*flags, *_DEFINES)
     key = hashlib.sha256(
         "\n".join([source, " ".join(flags), _compiler_version(compiler)]).encode()
     ).hexdigest()[:24]
     library = cache_dir() / f"{stem}-{key}.so"
-    how = f"{Path(compiler).name} {' '.join(_FLAGS)}, cached {library}"
+    how += f", cached {library}"
     data = cache.read_verified(library)
     if data is None:
         if library.exists() or os.path.lexists(library):
@@ -212,5 +281,4 @@ def compile_functions(
         data = cache.read_verified(library)
         if data is None:
             return None, f"the library just built in {library.parent} does not match its digest"
-    loaded = _load(data, library)
-    return [CompiledFunction(loaded, f) for f in functions], how
+    return _load(data, library), how

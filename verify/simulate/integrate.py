@@ -27,7 +27,12 @@ point.
 :class:`CvodesPath`
     CasADi's ``cvodes`` integrator (BDF, Newton) with absolute and relative
     tolerances 1e-10 by default, the input given interval by interval and
-    the integration restarted where a held input jumps.
+    the integration restarted where a held input jumps.  Its right-hand
+    side and that function's Jacobian are compiled to C like the fast path
+    (:func:`verify.simulate.compiled.compile_external`) and handed to CasADi
+    as an external function: CVODES spends nearly all its time in them (a
+    UR5 trial: 159,463 right-hand sides and 32,421 Jacobians, 4.3 of its
+    4.6 s in CasADi's virtual machine).
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ import numpy as np
 
 from verify.resources import require
 from verify.simulate import rosenbrock
-from verify.simulate.compiled import compile_functions
+from verify.simulate.compiled import PORTABLE_FLAGS, compile_external, compile_functions
 from verify.simulate.loop import ClosedLoop
 
 __all__ = [
@@ -511,6 +516,11 @@ class CvodesPath:
         CVODES ``abstol`` and ``reltol``.
     segment : int, optional
         Grid intervals per CVODES integration; must divide N (default N).
+    stem : str
+        Name prefix of the generated C file.
+    compiled : bool
+        Compile the right-hand side and its Jacobian to C (default); False
+        (or no working C compiler) evaluates them in CasADi's virtual machine.
     """
 
     def __init__(
@@ -519,6 +529,8 @@ class CvodesPath:
         times: np.ndarray,
         tolerance: float = CVODES_TOLERANCE,
         segment: int | None = None,
+        stem: str = "cvodes",
+        compiled: bool = True,
     ) -> None:
         self.loop = loop
         self.times = times
@@ -539,17 +551,18 @@ class CvodesPath:
         t = start + local
         u = u_left + (t - t_left) / dt * (u_right - u_left)
         ode = loop.f(t, x, u, draw, loop.signals(t))
+        dae, how = _cvodes_dae({"t": local, "x": x, "p": p, "u": control}, ode, stem, compiled)
         piece = ca.integrator(
             "piece",
             "cvodes",
-            {"x": x, "p": p, "u": control, "t": local, "ode": ode},
+            dae,
             0.0,
             [dt * (i + 1) for i in range(segment)],
             {"abstol": tolerance, "reltol": tolerance, "max_num_steps": MAX_CVODES_STEPS},
         )
         self._trial = piece.mapaccum("reference", steps // segment)
         restarts = "" if segment == steps else f", restarted every {segment} grid intervals"
-        self.method = f"CVODES (abstol = reltol = {tolerance:g}){restarts}"
+        self.method = f"CVODES (abstol = reltol = {tolerance:g}){restarts}, {how}"
 
     def run(self, x0: np.ndarray, U: np.ndarray, draw: float) -> np.ndarray:
         """States on the grid, shape (N + 1, nx).
@@ -566,3 +579,28 @@ class CvodesPath:
         p = np.vstack([np.full(len(starts), draw), starts])
         states = np.asarray(self._trial(x0=x0, p=p, u=control)["xf"]).T
         return np.vstack([np.asarray(x0, dtype=float)[None, :], states.reshape(steps, -1)])
+
+
+def _cvodes_dae(
+    inputs: dict[str, ca.SX], ode: ca.SX, stem: str, compiled: bool
+) -> tuple[dict, str]:
+    """The DAE dictionary CVODES integrates, and how its right-hand side is evaluated.
+
+    ``inputs`` are the SX symbols t, x, p and u of the right-hand side
+    ``ode``.  Compiled, that function and its Jacobian (all input blocks, as
+    ``Function.jacobian`` defines it: CasADi takes the x block for CVODES's
+    Newton matrix) become one external library, called from an MX
+    expression of the same inputs; otherwise CVODES gets the SX expression.
+    """
+    rhs = ca.Function("cvodes_rhs", list(inputs.values()), [ode], list(inputs), ["ode"])
+    external, how = (
+        compile_external([rhs, rhs.jacobian()], f"{stem}-cvodes", PORTABLE_FLAGS)
+        if compiled
+        else (None, "not requested")
+    )
+    if external is None:
+        how = f"right-hand side in CasADi's virtual machine (no compiled C: {how})"
+        return {**inputs, "ode": ode}, how
+    symbols = {name: ca.MX.sym(name, value.sparsity()) for name, value in inputs.items()}
+    dae = {**symbols, "ode": external(*symbols.values())}
+    return dae, f"right-hand side and Jacobian compiled C ({how})"

@@ -596,7 +596,8 @@ def simulate(
         method per grid interval), ``eps`` (None when no sign was smoothed),
         ``cvodes_deviation`` (largest |state| deviation of the checked
         trials, positions and velocities), ``cvodes_position_deviation``
-        (rad), ``cvodes_lyapunov_deviation``, ``half_step_deviation``,
+        (rad), ``cvodes_lyapunov_deviation``, ``cvodes_method`` (how CVODES
+        evaluated the right-hand side), ``half_step_deviation``,
         ``tolerance`` (largest per-trial tolerance), ``tolerances`` and
         ``diverged``.
 
@@ -620,9 +621,8 @@ def simulate(
     timings = {"build": time.perf_counter() - clock}
     mark = time.perf_counter()
     steps = len(setup.times) - 1
-    functions = Functions(
-        setup.loop, steps, len(sample_indices(steps)), f"{case.name}-{setup.scheme_id}", compiled
-    )
+    stem = f"{case.name}-{setup.scheme_id}"
+    functions = Functions(setup.loop, steps, len(sample_indices(steps)), stem, compiled)
     fast = FastPath(setup.loop, setup.times, functions, (str(case.path), _grid_field(case)))
     timings["compile"] = time.perf_counter() - mark
     runner = _runner(setup, case, fast)
@@ -679,6 +679,7 @@ def simulate(
         "eps": setup.eps if setup.plant.smoothed else None,
         "smoothed": list(setup.plant.smoothed),
         "cvodes_tolerance": CVODES_TOLERANCE,
+        "cvodes_method": None,
         "cvodes_trials": [],
         "cvodes_deviation": None,
         "cvodes_position_deviation": None,
@@ -695,7 +696,9 @@ def simulate(
         mark = time.perf_counter()
         if cvodes_trials is None:
             chosen = {1, done.done}
-        tolerances = _cvodes(runner, setup, done, sorted(chosen), tolerances, integrator)
+        tolerances = _cvodes(
+            runner, setup, done, sorted(chosen), tolerances, integrator, stem, compiled
+        )
         timings["cvodes"] = time.perf_counter() - mark
     return _result(case, setup, done, diverged, tolerances, integrator, clock, timings)
 
@@ -726,7 +729,9 @@ def simulate_reference(
         setup.loop, steps, len(sample_indices(steps)), f"{case.name}-{setup.scheme_id}"
     )
     runner = _runner(setup, case, FastPath(setup.loop, setup.times, functions))
-    reference = CvodesPath(setup.loop, setup.times, tolerance, setup.law.restart)
+    reference = CvodesPath(
+        setup.loop, setup.times, tolerance, setup.law.restart, f"{case.name}-{setup.scheme_id}"
+    )
     timings = {"build": time.perf_counter() - clock}
 
     def integrate(k, x0, U, draw, m):
@@ -764,8 +769,11 @@ def _method(functions: Functions, methods: Sequence[str]) -> str:
     )
 
 
-def _cvodes(runner, setup, done: _Collector, chosen, tolerances, integrator):
-    reference = CvodesPath(setup.loop, setup.times, segment=setup.law.restart)
+def _cvodes(runner, setup, done: _Collector, chosen, tolerances, integrator, stem, compiled):
+    reference = CvodesPath(
+        setup.loop, setup.times, segment=setup.law.restart, stem=stem, compiled=compiled
+    )
+    integrator["cvodes_method"] = reference.method
     n = runner.n
     state = position = lyap = 0.0
     checked = []
