@@ -1,4 +1,4 @@
-"""Memory estimates made before allocating, against a limit the user can raise.
+"""Memory estimates made before allocating, against a limit the user can raise; the cores.
 
 Every allocation whose size grows with an input (grid points x states x
 trials of a simulation, corners of a joint box) is estimated first and
@@ -8,6 +8,10 @@ estimate and the limit.  The limit is :func:`memory_limit`: the value set
 with :func:`set_memory_limit` (``--max-memory`` on the command line), else
 :data:`DEFAULT_FRACTION` of the machine's physical memory, and never more
 than the process's own address-space limit (``ulimit -v``).
+
+:func:`workers` counts the cores this process may run on, for the parts
+that run side by side (a report's simulations, a simulation's checks, the
+pool of ``verify report --all``): never the numbers, only how fast they come.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ __all__ = [
     "parse_bytes",
     "require",
     "set_memory_limit",
+    "workers",
 ]
 
 DEFAULT_FRACTION = 0.5
@@ -109,3 +114,11 @@ def require(nbytes: float, file: str, field: str, what: str) -> None:
             f"{what} would need about {format_bytes(nbytes)}, above the memory limit of "
             f"{format_bytes(limit)} (raise it with --max-memory)",
         )
+
+
+def workers() -> int:
+    """The cores this process may run on (``os.sched_getaffinity``, else ``os.cpu_count``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on every platform
+        return max(1, os.cpu_count() or 1)

@@ -44,6 +44,7 @@ from typing import Any, Generic, TypeVar
 
 from verify.errors import portable
 from verify.progress import Progress, Relay
+from verify.resources import workers
 
 __all__ = ["Aside", "aside", "workers"]
 
@@ -51,14 +52,6 @@ T = TypeVar("T")
 
 POLL = 0.05
 """Seconds between two looks at the child while waiting for its result."""
-
-
-def workers() -> int:
-    """The cores this process may run on (``os.sched_getaffinity``, else ``os.cpu_count``)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on every platform
-        return max(1, os.cpu_count() or 1)
 
 
 def _beside() -> bool:

@@ -24,6 +24,14 @@ point.
 
     The half-step run uses the same method with twice the steps; its
     difference from the main run measures that method's integration error.
+    It runs on a FastPath of its own, in a thread beside the main run's
+    (:func:`verify.simulate.run.simulate`): both call the same compiled
+    library, whose calls release the GIL and keep no state between them.
+    CasADi's own objects are not made to be shared between threads, so
+    everything that builds or evaluates one (a stage table, the RODAS3
+    library, a CVODES run) holds :data:`CASADI`, and the half-step run's
+    tables are built by the main run before it hands a trial over
+    (:meth:`FastPath.prepare`).
 :class:`CvodesPath`
     CasADi's ``cvodes`` integrator (BDF, Newton) with absolute and relative
     tolerances 1e-10 by default, the input given interval by interval and
@@ -37,6 +45,7 @@ point.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -49,6 +58,7 @@ from verify.simulate.compiled import PORTABLE_FLAGS, compile_external, compile_f
 from verify.simulate.loop import ClosedLoop
 
 __all__ = [
+    "CASADI",
     "CVODES_TOLERANCE",
     "MAX_CVODES_STEPS",
     "MAX_SUBSTEPS",
@@ -64,6 +74,9 @@ __all__ = [
     "Stepping",
     "sample_indices",
 ]
+
+CASADI = threading.RLock()
+"""Held while building or evaluating CasADi objects, so that only one thread does at a time."""
 
 CVODES_TOLERANCE = 1e-10
 """Absolute and relative tolerance of the CVODES reference."""
@@ -152,6 +165,11 @@ class Functions:
         self.stiff_method: str | None = None
         self.stiff_seconds = 0.0
 
+    @property
+    def native(self) -> bool:
+        """Whether the functions run as compiled C (else in CasADi's virtual machine)."""
+        return self._native is not None
+
     def _call(self, index: int, *inputs: np.ndarray) -> list[np.ndarray]:
         if self._native is not None:
             return self._native[index](*inputs)
@@ -179,7 +197,17 @@ class Functions:
 
     def stiff_accumulate(self, *inputs: np.ndarray) -> np.ndarray:
         """States after each RODAS3 step, shape (steps, nx); builds the library on first use."""
-        if self._stiff is None:
+        self.prepare_stiff()
+        function, native = self._stiff
+        if native is not None:
+            return native[0](*inputs)[0]
+        return _interpreted(function, inputs)[0]
+
+    def prepare_stiff(self) -> None:
+        """Build (or load) the RODAS3 library, if not done yet."""
+        with CASADI:
+            if self._stiff is not None:
+                return
             clock = time.perf_counter()
             self.cost(rosenbrock.NAME)
             function = self._stiff_step.mapaccum("accumulate_rodas3", self._steps)
@@ -191,10 +219,6 @@ class Functions:
             self._stiff = (function, native)
             self.stiff_method = _described(rosenbrock.NAME, native is not None, how)
             self.stiff_seconds = time.perf_counter() - clock
-        function, native = self._stiff
-        if native is not None:
-            return native[0](*inputs)[0]
-        return _interpreted(function, inputs)[0]
 
 
 def _interpreted(function: ca.Function, inputs) -> list[np.ndarray]:
@@ -320,7 +344,9 @@ class FastPath:
         end, their time derivative at the start, the start time and the step.
         """
         key = (method, m)
-        if key not in self._tables:
+        if key in self._tables:
+            return self._tables[key]
+        with CASADI:
             steps, ns = self.steps, self.loop.ns
             # what the finer step costs: the signals at three stage times, the inputs, the states
             width = 4 * ns + 5 + 2 * self.loop.nu + 2 * self.loop.nx
@@ -336,6 +362,12 @@ class FastPath:
                 columns = [nodes[:-1], nodes[1:], rates]
             self._tables[key] = np.hstack([*columns, fine[:-1, None], np.full((m * steps, 1), h)])
         return self._tables[key]
+
+    def prepare(self, stepping: Stepping) -> None:
+        """Build what :meth:`run` with ``stepping`` needs that CasADi computes (its stage table)."""
+        self._table(stepping.substeps, stepping.method)
+        if stepping.method == STIFF:
+            self.functions.prepare_stiff()
 
     def _fractions(self, m: int) -> tuple:
         """For fine step j: its grid interval j // m and how far into it it starts and ends."""
@@ -577,7 +609,8 @@ class CvodesPath:
         control = np.hstack([U[:-1], right, self.times[:-1, None]]).T
         starts = self.times[: -1 : self.segment]
         p = np.vstack([np.full(len(starts), draw), starts])
-        states = np.asarray(self._trial(x0=x0, p=p, u=control)["xf"]).T
+        with CASADI:
+            states = np.asarray(self._trial(x0=x0, p=p, u=control)["xf"]).T
         return np.vstack([np.asarray(x0, dtype=float)[None, :], states.reshape(steps, -1)])
 
 

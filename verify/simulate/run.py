@@ -18,8 +18,9 @@ which method ran each trial.  Then it measures how far the numbers can be
 trusted:
 
 * the **half-step run** repeats every trial with the same method and twice
-  the steps the main run took (same learning grid, same draws), in step with
-  the main run.  For a method of order
+  the steps the main run took (same learning grid, same draws, its own
+  states feeding its own learning), a trial or two behind the main run.  For
+  a method of order
   p >= 1, ``|V(h) - V(h/2)| = (1 - 2^-p) |error of V(h)|`` to leading
   order, so ``2 |V(h) - V(h/2)|`` bounds the integration error of each
   Lyapunov-like value;
@@ -29,6 +30,15 @@ trusted:
   of the fast path's positions, velocities and Lyapunov-like value;
 * the floating-point floor ``N eps |V|`` (N steps, eps the machine
   epsilon) covers the rounding of the accumulated integrals.
+
+Side by side: where the process may use two cores and the fast path is
+compiled, the half-step run follows the main run in a thread of its own
+(:class:`_HalfStep`; it costs twice the main run, so it sets the pace) and
+each CVODES check starts in another as soon as its trial is done
+(:class:`_Checks`).  Trial k of the half-step run depends only on its own
+trial k - 1 and on the method and steps the main run chose for trial k, and
+a check only on its trial, so the numbers are the same as one after the
+other (``parallel=False``), which the tests compare.
 
 The tolerance of trial k is the largest of these; a rise
 ``V_{k+1} - V_k`` counts against "non-increasing" only when it exceeds
@@ -44,8 +54,11 @@ run and is recorded as a :class:`~verify.simulate.result.SimulationDiverged`
 from __future__ import annotations
 
 import array
+import queue
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -53,7 +66,7 @@ import numpy as np
 
 from verify.case import Case
 from verify.errors import ARGUMENTS, ArgumentError, InputError
-from verify.resources import memory_limit, require
+from verify.resources import memory_limit, require, workers
 from verify.simulate.constants import model_constants
 from verify.simulate.integrate import (
     CVODES_TOLERANCE,
@@ -74,6 +87,7 @@ from verify.simulate.result import SimulationDiverged, SimulationResult, TrialSe
 from verify.simulate.schemes import Scheme, make_scheme, periodic, required_constants
 
 __all__ = [
+    "AHEAD",
     "DEFAULT_EPS",
     "DEFAULT_ITERATIONS",
     "DEFAULT_STEP",
@@ -107,9 +121,14 @@ POSITION_BOUND = 100.0
 VELOCITY_BOUND = 1.0e4
 """A velocity error above this (rad/s) counts as divergence."""
 
-GRID_COPIES = 8
+AHEAD = 2
+"""Finished trials of the main run that may wait for the half-step run beside it."""
+
+GRID_COPIES = 10 + AHEAD
 """Grid-sized arrays (states, outputs, inputs) alive at once: the trial being run, its
-half-step twin, the kept first and last trials and the learning input of the next."""
+half-step twin and the main run's trial it is compared with, the kept first and last
+trials, the learning inputs of the next trials of both runs, the states of a CVODES check
+under way, and the AHEAD trials waiting for the half-step run."""
 
 SIGNAL_BUDGET = 256 << 20
 """Bytes of recorded signals kept for the figures; beyond it only the first and the last
@@ -314,6 +333,191 @@ class _Collector:
         return TrialSequence(
             self.error_sup[:m], self.velocity_sup[:m], self.values[:m], self.signals
         )
+
+
+class _Ended(Exception):
+    """The main run handed over no further trial: the half-step run ends there."""
+
+
+class _HalfStep:
+    """The half-step run: each trial of the main run again at half its step.
+
+    The main run hands each finished trial to :meth:`add`.  Beside it (a
+    thread), trial k runs as soon as the main run's trial k is handed over
+    and the half-step run's own trial k - 1 is done; the main run waits
+    once :data:`AHEAD` of its trials are waiting.  In step (no thread), it
+    runs trial k within :meth:`add`.  It ends early when it diverges
+    (``outcome["diverged"]``) or the main run stops handing over trials.
+
+    Parameters
+    ----------
+    runner : _Runner
+        On ``fast``: a runner of its own (a runner remembers its last check).
+    fast : FastPath
+        Its own, sharing the main run's compiled functions.
+    count : int
+        Trials.
+    beside : bool
+        Run in a thread beside the main run.
+    """
+
+    def __init__(self, runner: _Runner, fast: FastPath, count: int, beside: bool) -> None:
+        self.gaps = np.zeros(count)
+        self.deviation = 0.0
+        self.outcome: dict[str, SimulationDiverged | None] = {}
+        self._n = runner.n
+        self._fast = fast
+        self._main: _Trial | None = None
+        self._handed: queue.SimpleQueue[_Trial | None] = queue.SimpleQueue()
+        self._trials = runner.trials(self._integrate, count, None, self.outcome)
+        self._ended = False
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        if beside:
+            self._slots = threading.Semaphore(AHEAD)
+            self._stop = threading.Event()
+            self._thread = threading.Thread(target=self._follow, name="half-step run", daemon=True)
+            self._thread.start()
+
+    def _integrate(self, k, x0, U, draw, m):
+        main = self._handed.get()
+        if main is None or (self._thread is not None and self._stop.is_set()):
+            raise _Ended
+        self._main = main
+        twice = main.stepping.halved()
+        return self._fast.run(x0, U, draw, twice.substeps, twice.method), twice, float("nan")
+
+    def _compare(self, fine: _Trial) -> None:
+        main, n = self._main, self._n
+        self.deviation = max(
+            self.deviation, float(np.max(np.abs(main.X[:, : 2 * n] - fine.X[:, : 2 * n])))
+        )
+        self.gaps[fine.k - 1] = 2.0 * abs(main.V - fine.V)
+        self._main = None
+
+    def _follow(self) -> None:
+        try:
+            for fine in self._trials:
+                self._compare(fine)
+                self._slots.release()
+        except _Ended:
+            pass
+        except BaseException as exc:  # raised in the main thread by finish()
+            self._error = exc
+        finally:
+            self._ended = True
+            # the main run never waits for a run that has ended
+            self._slots.release(AHEAD + 1)
+
+    def add(self, trial: _Trial) -> None:
+        """Hand over the main run's finished trial (and run it here when not beside)."""
+        if self._ended:
+            return
+        # built here, in the main thread: the half-step run's thread touches no CasADi object
+        self._fast.prepare(trial.stepping.halved())
+        if self._thread is None:
+            self._handed.put(trial)
+            fine = next(self._trials, None)
+            if fine is None:
+                self._ended = True
+            else:
+                self._compare(fine)
+            return
+        self._slots.acquire()
+        self._handed.put(trial)
+
+    def finish(self) -> None:
+        """Wait for the half-step run to end; raise its error, if any."""
+        if self._thread is not None:
+            self._handed.put(None)
+            self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def close(self) -> None:
+        """Stop the half-step run after its trial under way (the main run has failed)."""
+        if self._thread is not None and self._thread.is_alive():
+            self._stop.set()
+            self._handed.put(None)
+            self._thread.join()
+
+
+@dataclass(frozen=True)
+class _Check:
+    """What the CVODES check of trial k found: its deviations, or why it could not run."""
+
+    k: int
+    state: float = 0.0
+    position: float = 0.0
+    lyapunov: float = 0.0
+    error: str | None = None
+
+
+class _Checks:
+    """The CVODES checks of chosen trials of the main run.
+
+    :meth:`start` is called with each chosen trial once it is done.  Beside
+    the main run, its check starts at once in a thread; otherwise it waits
+    for :meth:`results`, after the main run.  The CVODES integrator is built
+    in the calling thread, on the first :meth:`start`.
+    """
+
+    def __init__(self, setup: _Setup, runner: _Runner, stem: str, compiled: bool, beside: bool):
+        self._setup, self._runner = setup, runner
+        self._stem, self._compiled = stem, compiled
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="cvodes check") if beside else None
+        self._started: dict[int, Future[_Check] | _Trial] = {}
+        self.reference: CvodesPath | None = None
+
+    def start(self, trial: _Trial) -> None:
+        """Check ``trial`` (now beside the main run, or later)."""
+        if trial.k in self._started:
+            return
+        if self.reference is None:
+            setup = self._setup
+            self.reference = CvodesPath(
+                setup.loop,
+                setup.times,
+                segment=setup.law.restart,
+                stem=self._stem,
+                compiled=self._compiled,
+            )
+        self._started[trial.k] = (
+            trial if self._pool is None else self._pool.submit(self._check, trial)
+        )
+
+    def _check(self, trial: _Trial) -> _Check:
+        k, n = trial.k, self._runner.n
+        try:
+            X = self.reference.run(trial.x0, trial.U, trial.draw)
+        except RuntimeError as exc:
+            return _Check(k, error=f"trial {k}: {exc}")
+        if not np.all(np.isfinite(X)):
+            return _Check(k, error=f"trial {k}: CVODES returned non-finite states")
+        ref = self._runner.finish(k, trial.x0, trial.U, trial.draw, X)
+        diff = np.abs(trial.X[:, : 2 * n] - X[:, : 2 * n])
+        return _Check(k, float(diff.max()), float(diff[:, :n].max()), abs(trial.V - ref.V))
+
+    def results(self, chosen: Sequence[int], done: _Collector) -> list[_Check]:
+        """The checks of ``chosen`` (every one started), in that order.
+
+        Raises
+        ------
+        ArgumentError
+            For a chosen trial that did not run.
+        """
+        for k in chosen:
+            if not 1 <= k <= done.done:
+                raise ArgumentError("cvodes_trials", f"no trial {k} (ran {done.done})")
+        return [
+            started.result() if isinstance(started, Future) else self._check(started)
+            for started in (self._started[k] for k in chosen)
+        ]
+
+    def close(self) -> None:
+        """Wait for a check under way; drop those not begun."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _draws(case: Case, trials: int) -> np.ndarray:
@@ -545,6 +749,7 @@ def simulate(
     substeps: int = 1,
     compiled: bool = True,
     all_signals: bool = True,
+    parallel: bool | None = None,
 ) -> SimulationResult:
     """Simulate a case's scheme trial by trial and judge its Lyapunov-like sequence.
 
@@ -586,6 +791,11 @@ def simulate(
         :data:`SIGNAL_BUDGET` (default True); False keeps those of the first
         and the last trial only, so that memory does not grow with the
         trials beyond a few numbers each.
+    parallel : bool, optional
+        Run the half-step run and the CVODES checks in threads beside the
+        main run (default: when the process may use two or more cores).
+        Only a compiled fast path runs beside (CasADi's virtual machine is
+        not shared between threads).  The numbers are the same either way.
 
     Returns
     -------
@@ -635,35 +845,38 @@ def simulate(
 
     chosen = {1, setup.trials} if cvodes_trials is None else set(cvodes_trials)
     done = _collector(setup, chosen, all_signals)
-    current = {"stepping": _START}
-
-    def halved(k, x0, U, draw, m):
-        twice = current["stepping"].halved()
-        return fast.run(x0, U, draw, twice.substeps, twice.method), twice, float("nan")
-
-    # The half-step run goes in step with the main run (same learning grid, its own states),
-    # so that neither keeps more than the trial being run.
+    beside = functions.native and (workers() >= 2 if parallel is None else bool(parallel))
+    half = checks = None
+    if check:
+        twin = FastPath(setup.loop, setup.times, functions, fast.where)
+        half = _HalfStep(_runner(setup, case, twin), twin, setup.trials, beside)
+        checks = _Checks(setup, runner, stem, compiled, beside)
     outcome: dict[str, SimulationDiverged | None] = {}
-    fine_outcome: dict[str, SimulationDiverged | None] = {}
-    finer = runner.trials(halved, setup.trials, None, fine_outcome) if check else None
-    deviation = 0.0
     mark = time.perf_counter()
-    n = runner.n
-    for trial in runner.trials(stable, setup.trials, progress, outcome):
-        done.add(trial)
-        if finer is None:
-            continue
-        current["stepping"] = trial.stepping
-        fine = next(finer, None)
-        if fine is None:
-            finer = None
-            continue
-        deviation = max(deviation, float(np.max(np.abs(trial.X[:, : 2 * n] - fine.X[:, : 2 * n]))))
-        done.half_gap[trial.k - 1] = 2.0 * abs(trial.V - fine.V)
-    diverged = outcome.get("diverged")
-    # RODAS3's library is built when the first trial needs it: compiling, not integrating
-    timings["fast"] = time.perf_counter() - mark - functions.stiff_seconds
-    timings["compile"] += functions.stiff_seconds
+    try:
+        for trial in runner.trials(stable, setup.trials, progress, outcome):
+            done.add(trial)
+            if half is not None:
+                half.add(trial)
+                if trial.k in chosen:
+                    checks.start(trial)
+        if half is not None:
+            half.finish()
+        diverged = outcome.get("diverged")
+        # RODAS3's library is built when the first trial needs it: compiling, not integrating
+        timings["fast"] = time.perf_counter() - mark - functions.stiff_seconds
+        timings["compile"] += functions.stiff_seconds
+        mark = time.perf_counter()
+        if checks is not None and done.done:
+            if cvodes_trials is None:
+                chosen = {1, done.done}
+                checks.start(done.trial(done.done))
+            found = checks.results(sorted(chosen), done)
+    finally:
+        if half is not None:
+            half.close()
+        if checks is not None:
+            checks.close()
 
     values = done.values[: done.done]
     tolerances = np.finfo(float).eps * steps * np.abs(values)
@@ -689,16 +902,13 @@ def simulate(
         "divergence_bounds": {"position_error": POSITION_BOUND, "velocity_error": VELOCITY_BOUND},
     }
     if check and done.done:
-        integrator["half_step_deviation"] = deviation
-        if fine_outcome.get("diverged") is not None:
-            integrator["half_step_diverged"] = fine_outcome["diverged"].to_json()
-        tolerances = np.maximum(tolerances, done.half_gap[: done.done])
-        mark = time.perf_counter()
-        if cvodes_trials is None:
-            chosen = {1, done.done}
-        tolerances = _cvodes(
-            runner, setup, done, sorted(chosen), tolerances, integrator, stem, compiled
-        )
+        integrator["half_step_deviation"] = half.deviation
+        if half.outcome.get("diverged") is not None:
+            integrator["half_step_diverged"] = half.outcome["diverged"].to_json()
+        tolerances = np.maximum(tolerances, half.gaps[: done.done])
+        if checks.reference is not None:
+            integrator["cvodes_method"] = checks.reference.method
+        _cvodes(found, tolerances, integrator)
         timings["cvodes"] = time.perf_counter() - mark
     return _result(case, setup, done, diverged, tolerances, integrator, clock, timings)
 
@@ -769,37 +979,17 @@ def _method(functions: Functions, methods: Sequence[str]) -> str:
     )
 
 
-def _cvodes(runner, setup, done: _Collector, chosen, tolerances, integrator, stem, compiled):
-    reference = CvodesPath(
-        setup.loop, setup.times, segment=setup.law.restart, stem=stem, compiled=compiled
-    )
-    integrator["cvodes_method"] = reference.method
-    n = runner.n
-    state = position = lyap = 0.0
+def _cvodes(found: Sequence[_Check], tolerances: np.ndarray, integrator: dict) -> None:
+    """Record the CVODES checks; a trial's Lyapunov-like gap joins its tolerance."""
     checked = []
-    for k in chosen:
-        if not 1 <= k <= done.done:
-            raise ArgumentError("cvodes_trials", f"no trial {k} (ran {done.done})")
-        trial = done.trial(k)
-        try:
-            X = reference.run(trial.x0, trial.U, trial.draw)
-        except RuntimeError as exc:
-            integrator["cvodes_error"] = f"trial {k}: {exc}"
+    for check in found:
+        if check.error is not None:
+            integrator["cvodes_error"] = check.error
             continue
-        if not np.all(np.isfinite(X)):
-            integrator["cvodes_error"] = f"trial {k}: CVODES returned non-finite states"
-            continue
-        ref = runner.finish(k, trial.x0, trial.U, trial.draw, X)
-        diff = np.abs(trial.X[:, : 2 * n] - X[:, : 2 * n])
-        state = max(state, float(diff.max()))
-        position = max(position, float(diff[:, :n].max()))
-        gap = abs(trial.V - ref.V)
-        lyap = max(lyap, gap)
-        tolerances[k - 1] = max(tolerances[k - 1], gap)
-        checked.append(k)
-    integrator["cvodes_trials"] = checked
+        tolerances[check.k - 1] = max(tolerances[check.k - 1], check.lyapunov)
+        checked.append(check)
+    integrator["cvodes_trials"] = [c.k for c in checked]
     if checked:
-        integrator["cvodes_deviation"] = state
-        integrator["cvodes_position_deviation"] = position
-        integrator["cvodes_lyapunov_deviation"] = lyap
-    return tolerances
+        integrator["cvodes_deviation"] = max(c.state for c in checked)
+        integrator["cvodes_position_deviation"] = max(c.position for c in checked)
+        integrator["cvodes_lyapunov_deviation"] = max(c.lyapunov for c in checked)
