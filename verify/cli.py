@@ -537,7 +537,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
         )
     with _progress(args) as progress:
         report = build_report(
-            case, simulate=args.simulate, tune=args.tune, command=command, progress=progress
+            case,
+            simulate=args.simulate,
+            tune=args.tune,
+            command=command,
+            progress=progress,
+            printing=pdf is not None,
         )
         written = []
         for path, write, what in ((html, write_html, "write"), (pdf, write_pdf, "print")):

@@ -189,3 +189,23 @@ def test_a_second_report_reads_every_constant_from_the_cache(tmp_path, monkeypat
     assert "were computed for this report" in pages[0]
     assert f"All {len(second)} constants were read from the constants cache" in pages[1]
     assert pages[1].count("(cache)</td>") == len(second)
+
+
+@pytest.mark.parametrize("printing", [True, False])
+def test_the_parent_imports_weasyprint_while_the_simulations_run_only_when_printing(printing):
+    """Run in a fresh interpreter: this one may have imported WeasyPrint already."""
+    import subprocess
+    import sys
+
+    program = (
+        "import sys\n"
+        "from verify.report import build_report\n"
+        "report = build_report('tayebi-thm1', simulate=True, parallel=True, "
+        f"printing={printing})\n"
+        "assert report.simulations\n"
+        "print('weasyprint' in sys.modules)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", program], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split() == [str(printing)]

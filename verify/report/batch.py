@@ -115,6 +115,7 @@ def _group_reports(
                 properties=properties,
                 properties_cached=properties_cached,
                 progress=progress,
+                printing=pdf,
             )
             files = [str(write_html(report, folder / f"{name}.html"))]
             if pdf:

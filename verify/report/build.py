@@ -26,6 +26,7 @@ free (:mod:`verify.report.aside`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as dt
 import functools
@@ -767,6 +768,21 @@ def _simulations(
     return results, skipped, [_simulation_view(r, i) for i, r in enumerate(results)]
 
 
+def _prepare(printing: bool) -> None:
+    """Import what follows the simulations, while they finish in their own process.
+
+    The results come back pickled, and unpickling them imports the simulation
+    stage (CasADi, matplotlib: about 0.5 s); the PDF then imports WeasyPrint
+    (Pango: about 0.65 s).  This process has nothing else to do meanwhile.
+    """
+    import verify.simulate  # noqa: F401
+
+    # without Pango the import fails: write_pdf says so, after the HTML is written
+    if printing:
+        with contextlib.suppress(ImportError, OSError):
+            import weasyprint  # noqa: F401
+
+
 def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
     figures = []
     # in plot's order: the trials first, then the sequences over the trials
@@ -938,6 +954,7 @@ def build_report(
     progress: Progress | None = None,
     properties_cached: bool = False,
     parallel: bool | None = None,
+    printing: bool = False,
 ) -> Report:
     """Check a case and build its report.
 
@@ -971,6 +988,9 @@ def build_report(
         or here, one after the other (False); default: when this process may
         use two cores and is not a pool's worker (:func:`verify.report.aside.aside`).
         The report is the same either way.
+    printing : bool
+        The caller will print the report's PDF (:func:`verify.report.write_pdf`):
+        WeasyPrint is imported while the simulations finish, rather than after.
 
     Returns
     -------
@@ -1019,6 +1039,7 @@ def build_report(
             )
             simulations, skipped, simulation_views = [], [], None
         else:
+            _prepare(printing)
             simulations, skipped, simulation_views = simulating.result(progress)
             simulated = f"run for {', '.join(r.scheme for r in simulations) or 'no scheme'}"
         summary = _summary(check, advice)
