@@ -121,8 +121,12 @@ POSITION_BOUND = 100.0
 VELOCITY_BOUND = 1.0e4
 """A velocity error above this (rad/s) counts as divergence."""
 
-AHEAD = 2
-"""Finished trials of the main run that may wait for the half-step run beside it."""
+AHEAD = 4
+"""Finished trials of the main run that may wait for the half-step run beside it.
+
+The half-step run costs twice the main run, so the main run ends this many trials before
+it; the CVODES check of the last trial (as long as about four of the UR5's half-step
+trials) then runs while the half-step run finishes, not after it."""
 
 GRID_COPIES = 10 + AHEAD
 """Grid-sized arrays (states, outputs, inputs) alive at once: the trial being run, its
