@@ -13,6 +13,8 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from verify.simulate import rosenbrock
 from verify.simulate.integrate import (
@@ -193,3 +195,95 @@ def test_the_record_names_the_method_of_each_trial():
     assert _method(functions, ["RK4", "RK4", "RODAS3"]) == (
         "RK4, compiled C (a) on trials 1 to 2; RODAS3, compiled C (b) on trial 3"
     )
+
+
+K, D = 1e4, 1e4 + 1.0
+"""q'' = -K q - D q': modes -1 and -1e4 ((s + 1)(s + 1e4))."""
+
+
+def _kinematic_loop() -> ClosedLoop:
+    """A one-joint robot-like loop: rows (q' = v, v' = -K q - D v), q = a e^{-t} + b e^{-1e4 t}.
+
+    The first row is the state v itself, as in every robot's loop, so the
+    step eliminates it (:func:`verify.simulate.rosenbrock.stage_solver`).
+    The time enters as ``(u - SLOPE t) + (s_0 - sin t)``, zero along the
+    test's input and signals but not in each part, so a wrong f_t (the t,
+    input and signal derivatives) shows.  Nothing forces the stiff mode: a
+    forced one (Prothero and Robinson's problem) reduces RODAS3 to order 1
+    with or without the elimination, as its stage order is 1.
+    """
+    t = ca.SX.sym("t")
+    y = ca.SX.sym("y", 2)
+    u = ca.SX.sym("u", 1)
+    p = ca.SX.sym("p")
+    s = ca.SX.sym("s", 2)
+    acceleration = -K * y[0] - D * y[1] + (u - SLOPE * t) + (s[0] - ca.sin(t))
+    rhs = ca.vertcat(y[1], acceleration)
+    norm = ca.mmax(ca.sum2(ca.fabs(ca.jacobian(rhs, y))))
+    return ClosedLoop(
+        f=ca.Function("f", [t, y, u, p, s], [rhs]),
+        outputs=ca.Function("y", [t, y, u, p, s], [y]),
+        stiffness=ca.Function("stiffness", [t, y, u, p, s], [norm]),
+        signals=ca.Function("s", [t], [ca.vertcat(ca.sin(t), ca.cos(t))]),
+        layout={"y": slice(0, 2)},
+        nx=2,
+        nu=1,
+        ns=2,
+        n_extra=0,
+        n_quad=0,
+        hold=False,
+    )
+
+
+def test_rodas3_keeps_its_order_with_the_kinematic_row_eliminated():
+    """Errors at T after steps h, h/2, h/4 fall by 8 each, as on the coupled system above.
+
+    From q(0) = 0.7, v(0) = 0.3: q = a e^{-t} + b e^{-1e4 t} with a + b = 0.7
+    and -a - 1e4 b = 0.3.  The slow mode's global error is C h^3 (1 + O(h));
+    the stiff one is damped by R(h lam2) as the exact one decays.
+    """
+    loop = _kinematic_loop()
+    x = ca.SX.sym("x", 2)
+    assert rosenbrock._kinematic(loop, x, loop.f(0, x, 0, 0, ca.DM([0, 1]))) == 1
+    path = _path(loop, 50, 1.0)
+    q0, v0 = 0.7, 0.3
+    b = (-v0 - q0) / (1e4 - 1.0)
+    a = q0 - b
+    T = path.times[-1]
+    exact = np.array(
+        [a * np.exp(-T) + b * np.exp(-1e4 * T), -a * np.exp(-T) - 1e4 * b * np.exp(-1e4 * T)]
+    )
+    U = SLOPE * path.times[:, None]
+    errors = [
+        np.abs(path.run(np.array([q0, v0]), U, 0.0, m, STIFF)[-1] - exact).max() for m in (1, 2, 4)
+    ]
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all(np.abs(ratios / 2**rosenbrock.ORDER - 1) < 0.06), ratios
+    assert errors[0] < 1e-5
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 4),
+    extra=st.integers(0, 3),
+    c=st.floats(1.0, 1e5),
+)
+def test_eliminating_the_kinematic_rows_solves_the_whole_system(seed, n, extra, c):
+    """(c I - J) U = r solved by elimination agrees with numpy's LU to the system's condition.
+
+    J has the kinematic rows [0 I 0] and random others (entries up to 1e4,
+    as a stiff robot loop's); the agreement bound is the standard one for a
+    backward-stable solve, nx eps cond(A) ||U||, with a factor 10 to spare.
+    """
+    rng = np.random.default_rng(seed)
+    nx = 2 * n + extra
+    J = rng.normal(size=(nx, nx)) * 10.0 ** rng.uniform(0, 4, size=(nx, nx))
+    J[:n] = 0.0
+    J[:n, n : 2 * n] = np.eye(n)
+    r = rng.normal(size=nx)
+    A = c * np.eye(nx) - J
+    expected = np.linalg.solve(A, r)
+    solved = np.asarray(rosenbrock.stage_solver(ca.DM(J), c, n)(ca.DM(r))).ravel()
+    bound = 10 * nx * np.finfo(float).eps * np.linalg.cond(A) * np.abs(expected).max()
+    assert np.abs(solved - expected).max() <= bound

@@ -29,11 +29,23 @@ its t-dependence enters explicitly, through the learning input ``u(t)``
 when held) and through the time signals ``s(t)``, whose derivative is
 tabulated beside them.  ``f_t`` is the forward directional derivative of
 f along ``(1, du/dt, ds/dt)`` (``casadi.jtimes``), J the exact Jacobian
-(``casadi.jacobian``), and the four systems share one symbolic QR of
-``I / (gamma h) - J`` (``casadi.solve`` on the same matrix, merged by
-``casadi.cse``).  RODAS3's stage times are ``alpha = (0, 0, 1, 1)``, so a step
-needs the signals at its two ends only, and stage 2 reuses stage 1's f
-(``a_21 = 0``): three f evaluations and one Jacobian per step.
+(``casadi.jacobian``), and the four systems share one symbolic QR
+(``casadi.solve`` on the same matrix, merged by ``casadi.cse``).
+
+A robot's loop starts with the kinematic rows ``qdot = v``: the first n rows
+of J are ``[0 I 0]`` exactly, and with ``c = 1 / (gamma h)`` the first n rows
+of ``(c I - J) U = r`` say ``U_q = (r_q + U_v) / c``.  Put into the other
+rows, that leaves the system of the rest, ``r = (v, extra, quadrature)``,
+
+    (c I - J_rr - [J_rq / c, 0]) U_r = r_r + J_rq r_q / c,
+
+whose QR costs (7/13)^3 of the whole one for the UR5 (13 states, 6 joints):
+the step falls from 29,814 operations to 26,092.  The elimination only
+divides by c and adds, so it is as stable as the QR of the whole matrix.
+
+RODAS3's stage times are ``alpha = (0, 0, 1, 1)``, so a step needs the
+signals at its two ends only, and stage 2 reuses stage 1's f (``a_21 = 0``):
+three f evaluations and one Jacobian per step.
 """
 
 from __future__ import annotations
@@ -42,7 +54,18 @@ import casadi as ca
 
 from verify.simulate.loop import ClosedLoop
 
-__all__ = ["ALPHA", "GAMMA", "GAMMA_SUM", "NAME", "ORDER", "STAGE_A", "STAGE_C", "WEIGHTS", "step"]
+__all__ = [
+    "ALPHA",
+    "GAMMA",
+    "GAMMA_SUM",
+    "NAME",
+    "ORDER",
+    "STAGE_A",
+    "STAGE_C",
+    "WEIGHTS",
+    "stage_solver",
+    "step",
+]
 
 NAME = "RODAS3"
 """The method's name as the integrator record gives it."""
@@ -90,7 +113,7 @@ def step(loop: ClosedLoop) -> ca.Function:
     rate = ca.jtimes(
         start, ca.vertcat(t, u_left, s_left), ca.vertcat(1, (u_right - u_left) / h, s_rate)
     )
-    matrix = ca.SX.eye(nx) / (GAMMA * h) - jacobian
+    solve = stage_solver(jacobian, 1 / (GAMMA * h), _kinematic(loop, x, start))
     stages: list[ca.SX] = []
     for i in range(len(WEIGHTS)):
         if ALPHA[i] == 0.0 and not any(STAGE_A[i]):
@@ -103,6 +126,55 @@ def step(loop: ClosedLoop) -> ca.Function:
         rhs = value + sum((c / h * stages[j] for j, c in enumerate(STAGE_C[i]) if c), ca.SX(nx, 1))
         if GAMMA_SUM[i]:
             rhs = rhs + GAMMA_SUM[i] * h * rate
-        stages.append(ca.solve(matrix, rhs))
+        stages.append(solve(rhs))
     x_next = ca.cse(x + sum((w * stages[i] for i, w in enumerate(WEIGHTS) if w), ca.SX(nx, 1)))
     return ca.Function("rodas3", [x, u_left, u_right, stat, p], [x_next])
+
+
+def _kinematic(loop: ClosedLoop, x: ca.SX, f: ca.SX) -> int:
+    """n when the first n entries of ``f`` are the states ``x[n:2n]`` themselves, else 0.
+
+    n is the number of joints, ``(nx - n_extra - n_quad) / 2``.  Every
+    robot's loop (:func:`verify.simulate.loop.closed_loop`) has these rows;
+    the comparison is of CasADi's nodes, so nothing merely equal in value counts.
+    """
+    n, odd = divmod(loop.nx - loop.n_extra - loop.n_quad, 2)
+    if odd or n < 1:
+        return 0
+    return n if all(ca.is_equal(f[i], x[n + i], 0) for i in range(n)) else 0
+
+
+def stage_solver(jacobian, c, n: int):
+    """``r -> (c I - J)^-1 r``, eliminating the n kinematic rows of J when ``n > 0``.
+
+    Parameters
+    ----------
+    jacobian : casadi.SX or casadi.DM
+        J, square; when ``n > 0`` its first n rows must be ``[0 I 0]``
+        (identity on columns n to 2n).
+    c : casadi.SX or float
+        ``1 / (gamma h)``.
+    n : int
+        Kinematic rows (0: solve the whole system).
+
+    Returns
+    -------
+    callable
+        Mapping a right-hand side to the solution, of J's type.
+    """
+    nx = jacobian.shape[0]
+    if n == 0:
+        matrix = c * ca.DM.eye(nx) - jacobian
+        return lambda r: ca.solve(matrix, r)
+    coupling = jacobian[n:, :n]
+    reduced = (
+        c * ca.DM.eye(nx - n)
+        - jacobian[n:, n:]
+        - ca.horzcat(coupling / c, ca.DM.zeros(nx - n, nx - 2 * n))
+    )
+
+    def solve(r):
+        rest = ca.solve(reduced, r[n:] + ca.mtimes(coupling, r[:n]) / c)
+        return ca.vertcat((r[:n] + rest[:n]) / c, rest)
+
+    return solve
