@@ -305,7 +305,6 @@ class _Collector:
         self.values = np.empty(self.count)
         self.error_sup = np.empty((self.count, self.n))
         self.velocity_sup = np.empty((self.count, self.n))
-        self.half_gap = np.zeros(self.count)
         self.substeps = array.array("q")
         self.methods: list[str] = []
         self.stiffness = array.array("d")
