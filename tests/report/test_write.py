@@ -167,3 +167,33 @@ def test_printed_pictures_are_made_once_then_read_from_the_cache(report_of, requ
     assert 0 < pictures <= html.count('<svg class="math"') + html.count('<svg class="figure"')
     assert len(list((user_cache.root / write.PRINTABLE_FOLDER).glob("*.json"))) == pictures
     assert write.printable_html(html) == expected and len(made()) == pictures
+
+
+def test_the_pdf_is_printed_from_the_pictures_themselves(report_of, pdf_tools, tmp_path):
+    import base64
+    import types
+
+    import weasyprint
+
+    from verify.report import write
+
+    figure = inline_svg(svg_document(_figure()), "t0-", label="a test figure")
+    figure = figure.replace("<svg ", '<svg class="figure" ', 1)
+    # the figure twice: identical pictures share one URL
+    html = report_of("tayebi-thm1").html.replace("</body>", f"{figure}{figure}</body>")
+    document, pictures = write.printable_document(html)
+    sources = re.findall(r'<img class="(?:math|figure)" [^>]*src="([^"]*)">', document)
+    assert set(sources) == set(pictures) and len(sources) == len(re.findall(r"<img ", document))
+    assert len(set(pictures.values())) == len(pictures) < len(sources)
+    assert all(url.startswith(f"{write.PICTURE_SCHEME}:") for url in pictures)
+    # the same document as the self-contained one, but for where each picture's bytes are
+    data = {url: base64.b64encode(p).decode("ascii") for url, p in pictures.items()}
+    inlined = re.sub(
+        r'src="(verify-picture:[0-9]+)"',
+        lambda m: f'src="data:image/svg+xml;base64,{data[m.group(1)]}"',
+        document,
+    )
+    assert inlined == write.printable_html(html)
+    # and the same PDF, byte for byte, as WeasyPrint prints from the data: URLs
+    printed = write.write_pdf(types.SimpleNamespace(html=html), tmp_path / "x.pdf")
+    assert printed.read_bytes() == weasyprint.HTML(string=inlined).write_pdf()

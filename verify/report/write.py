@@ -11,7 +11,10 @@ equations and figures, ``<svg class="math">`` and ``<svg class="figure">``)
 handed to WeasyPrint as an image of the same SVG (:func:`printable_html`):
 inline, every element of every picture is part of the page's DOM and goes
 through the CSS cascade, which took half of the layout time of a PUMA
-report; as images they are parsed as SVG only and drawn the same.
+report; as images they are parsed as SVG only and drawn the same.  WeasyPrint
+fetches each image's SVG document from a table (:func:`printable_document`)
+rather than reading it out of a ``data:`` URL in the HTML: the same bytes, the
+same PDF, without its HTML parser reading them base64-encoded first.
 
 An equation is handed over flattened (:func:`flat_equation`): matplotlib
 writes each glyph once as a path and places it with a ``<use>`` and a
@@ -36,6 +39,7 @@ import gc
 import hashlib
 import os
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from verify.atomic import SHARED, atomic_write
@@ -43,6 +47,7 @@ from verify.report.build import Report, cached_value
 
 __all__ = [
     "DEFAULT_FOLDER",
+    "printable_document",
     "printable_html",
     "report_paths",
     "write_html",
@@ -341,7 +346,8 @@ def _printable(kind: str, body: str) -> str:
     return cached_value(PRINTABLE_FOLDER, parts, lambda: lean(body)) or body
 
 
-def _as_image(match: re.Match[str]) -> str:
+def _as_image(match: re.Match[str], source: Callable[[bytes], str]) -> str:
+    """The ``<img>`` that prints a picture; ``source(document)`` is the URL of its SVG bytes."""
     kind, head, body = match.groups()
     body = _printable(kind, body)
     attributes = dict(_ATTRIBUTE.findall(head))
@@ -355,11 +361,14 @@ def _as_image(match: re.Match[str]) -> str:
     document = (
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{box_width}pt" '
         f'height="{box_height}pt"{rest}>{body}</svg>'
-    )
-    source = "data:image/svg+xml;base64," + base64.b64encode(document.encode()).decode("ascii")
+    ).encode()
     if kind == "math":
         style = f"width: {width}; height: {height}; {style}"
-    return f'<img class="{kind}" style="{style}" alt="{label}" src="{source}">'
+    return f'<img class="{kind}" style="{style}" alt="{label}" src="{source(document)}">'
+
+
+def _data_url(document: bytes) -> str:
+    return "data:image/svg+xml;base64," + base64.b64encode(document).decode("ascii")
 
 
 def printable_html(html: str) -> str:
@@ -378,8 +387,59 @@ def printable_html(html: str) -> str:
         ``<svg class="figure">`` an ``<img>`` of a ``data:`` URL holding that
         picture as a standalone SVG document (nothing is fetched), of the
         same size and baseline, its accessible name as the ``alt`` text.
+        :func:`write_pdf` prints the same images, handed over by
+        :func:`printable_document` instead of in ``data:`` URLs.
     """
-    return _PICTURE.sub(_as_image, html)
+    return _PICTURE.sub(lambda match: _as_image(match, _data_url), html)
+
+
+PICTURE_SCHEME = "verify-picture"
+"""The URL scheme of the pictures :func:`printable_document` hands to WeasyPrint."""
+
+
+def printable_document(html: str) -> tuple[str, dict[str, bytes]]:
+    """:func:`printable_html` with each picture's SVG document kept apart, named by a URL.
+
+    A ``data:`` URL puts the picture's bytes, base64-encoded, in the HTML
+    that WeasyPrint's parser reads character by character: 1.3 of the 1.4 MB
+    of a UR5 report, a twentieth of the CPU time of its print.  Here each
+    image's ``src`` is ``verify-picture:N`` instead, and WeasyPrint fetches
+    the document from the returned table (:func:`write_pdf`); the same bytes
+    are drawn, so the PDF is the same, byte for byte.  Identical pictures
+    share one URL, which WeasyPrint loads once.
+
+    Parameters
+    ----------
+    html : str
+        As for :func:`printable_html`.
+
+    Returns
+    -------
+    (str, dict of str to bytes)
+        The document, and the SVG document of each picture URL in it.
+    """
+    pictures: dict[bytes, str] = {}
+
+    def source(document: bytes) -> str:
+        return pictures.setdefault(document, f"{PICTURE_SCHEME}:{len(pictures)}")
+
+    document = _PICTURE.sub(lambda match: _as_image(match, source), html)
+    return document, {url: picture for picture, url in pictures.items()}
+
+
+def _picture_fetcher(pictures: dict[str, bytes]):
+    """A WeasyPrint URL fetcher that serves ``pictures`` and fetches anything else as
+    WeasyPrint's own does (a report refers to nothing else)."""
+    from weasyprint.urls import URLFetcher, URLFetcherResponse
+
+    class Fetcher(URLFetcher):
+        def fetch(self, url, headers=None):
+            picture = pictures.get(url)
+            if picture is None:
+                return super().fetch(url, headers)
+            return URLFetcherResponse(url, picture, {"Content-Type": "image/svg+xml"})
+
+    return Fetcher()
 
 
 def write_html(report: Report, path: str | os.PathLike[str]) -> Path:
@@ -420,7 +480,9 @@ def write_pdf(report: Report, path: str | os.PathLike[str]) -> Path:
     collecting = gc.isenabled()
     gc.disable()
     try:
-        document = weasyprint.HTML(string=printable_html(report.html)).render()
+        html, pictures = printable_document(report.html)
+        fetcher = _picture_fetcher(pictures)
+        document = weasyprint.HTML(string=html, url_fetcher=fetcher).render()
         return atomic_write(
             path,
             lambda stream: document.write_pdf(stream),
