@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_pdf.py [--repeat N] [--baseline DIR] [CASE ...]
+    python benchmarks/bench_pdf.py [--repeat N] [--pictures N] [--baseline DIR] [CASE ...]
 
 For each case (default: sadegh-scara, the longest report, and
 bouakrif-puma560) a subprocess builds the report with its simulation (the
@@ -11,6 +11,13 @@ its PDF ``--repeat`` times into a temporary folder and reports the CPU and
 wall-clock seconds of each print, the number of pages and the size of the
 file.  The CPU seconds are the figure to compare on a shared machine; the
 load average is printed beside them.
+
+``--pictures N`` then prints, for this version, the N pictures of each
+report that cost most to print: each printed alone on a page, the CPU
+seconds of that print less those of an empty page, with what WeasyPrint
+draws in it (path segments, text nodes and their letters, clip paths,
+elements).  WeasyPrint's SVG drawing costs about one unit per path segment
+and per letter of text, which these counts show.
 
 ``--baseline DIR`` runs the same with an earlier version of the package
 first on ``PYTHONPATH`` (a source tree, e.g. ``git archive REV | tar -x -C
@@ -53,8 +60,64 @@ print(json.dumps({"rows": rows, "pages": pages, "bytes": size}))
 """
 
 
+# run in the subprocess: each picture of the printed document alone, timed and counted
+PICTURES = """
+import json, re, sys, time, xml.etree.ElementTree as ET
+import weasyprint
+from verify.case import load_case
+from verify.report import build_report
+from verify.report.write import _picture_fetcher, printable_document
+report = build_report(load_case(sys.argv[1]), simulate=True)
+html, pictures = printable_document(report.html)
+def cpu(body, fetcher):
+    page = weasyprint.HTML(string=f"<body style='margin: 0'>{body}</body>", url_fetcher=fetcher)
+    page.write_pdf()  # once to warm the caches, then timed
+    start = time.process_time()
+    for _ in range(3):
+        page.write_pdf()
+    return (time.process_time() - start) / 3
+fetcher = _picture_fetcher(pictures)
+empty = cpu("", fetcher)
+rows = []
+for kind, label, url in re.findall(r'<img class="([a-z]+)" [^>]*alt="([^"]*)" src="([^"]*)"', html):
+    if any(r["url"] == url for r in rows):
+        continue
+    root = ET.fromstring(pictures[url])
+    tag = lambda e: e.tag.rsplit("}", 1)[-1]
+    texts = [e for e in root.iter() if tag(e) in ("text", "tspan")]
+    data = " ".join(e.get("d", "") for e in root.iter() if tag(e) == "path")
+    rows.append({
+        "url": url, "kind": kind, "label": label[:60],
+        "cpu": cpu(f'<img style="width: 100%" src="{url}">', fetcher) - empty,
+        "segments": len(re.findall(r"[MLQCSTHVAZmlqcsthvaz]", data)),
+        "texts": len(texts), "letters": sum(len(e.text or "") for e in texts),
+        "clips": sum(1 for e in root.iter() if tag(e) == "clipPath"),
+        "elements": sum(1 for _ in root.iter()),
+        "uses": html.count(f'src="{url}"'),
+    })
+print(json.dumps({"empty": empty, "rows": rows}))
+"""
+
+
 def _measure(case: str, repeat: int, tree: Path | None) -> dict:
     return run_json(PROGRAM, case, str(repeat), tree=tree)
+
+
+def _pictures(case: str, count: int) -> None:
+    """Print the ``count`` pictures of ``case`` that cost most to print (this version)."""
+    result = run_json(PICTURES, case)
+    rows = sorted(result["rows"], key=lambda r: -r["cpu"])
+    total = sum(r["cpu"] * r["uses"] for r in rows)
+    print(
+        f"  pictures: {len(rows)} distinct, {sum(r['uses'] for r in rows)} printed, "
+        f"{total:.2f} s CPU alone (each print less an empty page's {result['empty']:.3f} s)"
+    )
+    for r in rows[:count]:
+        print(
+            f"    {r['cpu']:6.3f} s x{r['uses']} {r['kind']:6s} {r['segments']:6d} segments "
+            f"{r['texts']:4d} texts {r['letters']:5d} letters {r['clips']:3d} clips "
+            f"{r['elements']:5d} elements  {r['label']}"
+        )
 
 
 def _line(label: str, result: dict) -> str:
@@ -72,6 +135,9 @@ def main() -> None:
     parser.add_argument("cases", nargs="*", default=list(CASES))
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--baseline", type=Path, help="an earlier source tree to compare with")
+    parser.add_argument(
+        "--pictures", type=int, default=0, metavar="N", help="the N costliest pictures"
+    )
     args = parser.parse_args()
     for case in args.cases:
         load = "/".join(f"{x:.1f}" for x in os.getloadavg())
@@ -85,6 +151,8 @@ def main() -> None:
                 c for c, _ in baseline["rows"]
             )
             print(f"  this / baseline CPU: {ratio:.2f}")
+        if args.pictures:
+            _pictures(case, args.pictures)
 
 
 if __name__ == "__main__":
