@@ -29,6 +29,16 @@ label, and with its tick marks as paths rather than uses (5,548 groups and
 1,157 uses in a SCARA report's 28 figures; the same pixels).  In print, the
 facts tables are laid out fixed (the stylesheet), which gives them the
 columns the automatic layout would, without measuring every value.
+
+What the pictures cost now is WeasyPrint's own drawing, in proportion to what
+they show (``benchmarks/bench_pdf.py --pictures``): about 10 us of CPU per
+path segment, and, as it lays out and places each letter of an SVG text
+alone, about 0.06 ms per letter and 0.3 ms per text element.  There is little
+left to remove without changing the drawing: matplotlib already drops the
+vertices of a line that move it by less than 1/9 of the figure's unit (a
+point), so that dropping those that move it by less than 0.01 would remove 376
+of the 21,144 segments of a UR5 report's figures, and writing their
+coordinates to three decimals instead of six saves 3% of a figure's time.
 """
 
 from __future__ import annotations
