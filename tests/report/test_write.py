@@ -197,3 +197,23 @@ def test_the_pdf_is_printed_from_the_pictures_themselves(report_of, pdf_tools, t
     # and the same PDF, byte for byte, as WeasyPrint prints from the data: URLs
     printed = write.write_pdf(types.SimpleNamespace(html=html), tmp_path / "x.pdf")
     assert printed.read_bytes() == weasyprint.HTML(string=inlined).write_pdf()
+
+
+def test_printing_fetches_nothing_but_the_reports_own_pictures(tmp_path, pdf_tools, monkeypatch):
+    """An image that points elsewhere (a local file here) is left out: WeasyPrint's own fetcher,
+    which would read it, is never called."""
+    import types
+
+    from weasyprint.urls import URLFetcher
+
+    from verify.report import write
+
+    elsewhere = tmp_path / "elsewhere.svg"
+    elsewhere.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="9" height="9"/>')
+    reads = []
+    monkeypatch.setattr(URLFetcher, "fetch", lambda self, url, headers=None: reads.append(url))
+    html = f'<html><body><p>text</p><img src="{elsewhere.as_uri()}"></body></html>'
+    printed = write.write_pdf(types.SimpleNamespace(html=html), tmp_path / "x.pdf")
+    assert printed.read_bytes().startswith(b"%PDF") and reads == []
+    with pytest.raises(ValueError, match="nothing but its own pictures"):
+        write._picture_fetcher({}).fetch(elsewhere.as_uri())

@@ -438,15 +438,19 @@ def printable_document(html: str) -> tuple[str, dict[str, bytes]]:
 
 
 def _picture_fetcher(pictures: dict[str, bytes]):
-    """A WeasyPrint URL fetcher that serves ``pictures`` and fetches anything else as
-    WeasyPrint's own does (a report refers to nothing else)."""
+    """A WeasyPrint URL fetcher that serves ``pictures`` and nothing else.
+
+    A report is self-contained: its pictures are all it refers to.  Any other
+    URL (one a case's text might smuggle in) is refused rather than fetched
+    from the network or the file system; WeasyPrint then leaves it out.
+    """
     from weasyprint.urls import URLFetcher, URLFetcherResponse
 
     class Fetcher(URLFetcher):
         def fetch(self, url, headers=None):
             picture = pictures.get(url)
             if picture is None:
-                return super().fetch(url, headers)
+                raise ValueError(f"a report fetches nothing but its own pictures, not {url[:80]}")
             return URLFetcherResponse(url, picture, {"Content-Type": "image/svg+xml"})
 
     return Fetcher()
