@@ -771,12 +771,10 @@ def _simulations(
 def _prepare(printing: bool) -> None:
     """Import what follows the simulations, while they finish in their own process.
 
-    The results come back pickled, and unpickling them imports the simulation
-    stage (CasADi, matplotlib: about 0.5 s); the PDF then imports WeasyPrint
-    (Pango: about 0.65 s).  This process has nothing else to do meanwhile.
+    The PDF imports WeasyPrint (Pango: about 0.65 s); this process has
+    nothing else to do meanwhile.  (Not before the fork: the child needs
+    none of it.)
     """
-    import verify.simulate  # noqa: F401
-
     # without Pango the import fails: write_pdf says so, after the HTML is written
     if printing:
         with contextlib.suppress(ImportError, OSError):
@@ -1009,6 +1007,11 @@ def build_report(
     if not isinstance(case, Case):
         case = load_case(case)
     run = bool(case.simulation) if simulate is None else simulate
+    if run:
+        # imported here (CasADi, matplotlib: 0.5 s), before the simulations may be forked: the
+        # child has it without importing it again, and this process needs it to unpickle their
+        # results, which would otherwise import it while the child computes
+        import verify.simulate  # noqa: F401
     # the simulations need the case alone: started first, beside the rest where they may be
     simulating = aside(functools.partial(_simulations, case), parallel) if run else None
     try:
