@@ -38,12 +38,8 @@ from collections.abc import Callable, Mapping
 from decimal import Decimal
 from pathlib import Path
 
-import matplotlib
 import sympy as sp
 from markupsafe import Markup
-from matplotlib import font_manager, mathtext
-from matplotlib.font_manager import FontProperties
-from matplotlib.mathtext import MathTextParser
 
 from verify.model.symbolic import RobotModel
 from verify.report.svg import inline_svg
@@ -150,6 +146,9 @@ def own_fonts() -> None:
     the drawings would depend on that file.  Each of the package's font
     files not listed (by file name) is added for this process.
     """
+    import matplotlib
+    from matplotlib import font_manager
+
     manager = font_manager.fontManager
     listed = {Path(font.fname).name for font in manager.ttflist}
     for path in sorted(Path(matplotlib.get_data_path(), "fonts", "ttf").glob("*.ttf")):
@@ -180,6 +179,13 @@ def render_svg(latex: str, size: float = MATH_SIZE) -> tuple[str, float]:
     MathError
         When mathtext cannot parse the converted string.
     """
+    # imported here: a report whose equations are all in the user's cache draws none, and
+    # matplotlib's import (0.3 s) would delay the simulations it forks
+    import matplotlib
+    from matplotlib import mathtext
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.mathtext import MathTextParser
+
     own_fonts()
     text = f"${to_mathtext(latex)}$"
     # STIX, a Times-like math font: mathtext's Computer Modern draws \left( ... \right) around

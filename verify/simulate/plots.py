@@ -26,15 +26,16 @@ from __future__ import annotations
 import os
 import textwrap
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
 
 from verify.atomic import SHARED, atomic_write, check_folder
 from verify.errors import InputError
 from verify.simulate.result import SimulationResult
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["SAVE_OPTIONS", "figures", "plot"]
 
@@ -62,6 +63,11 @@ def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
     height = 2.4 * rows + 0.8 + extra
     axes_height = (height - _TOP - extra - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
     axes_width = (width - _LEFT - _RIGHT - _COLUMN_GAP * (cols - 1)) / cols
+    # imported here: a report whose figures are in the user's cache draws none, and
+    # matplotlib's import (0.3 s) would delay the simulation
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     figure = Figure(figsize=(width, height))
     FigureCanvasAgg(figure)
     grid = {
@@ -75,6 +81,12 @@ def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
     axes = np.asarray(figure.subplots(rows, cols, squeeze=False, gridspec_kw=grid))
     figure.suptitle("\n".join(lines), fontsize="medium")
     return figure, axes
+
+
+def _integer_ticks():
+    from matplotlib.ticker import MaxNLocator
+
+    return MaxNLocator(integer=True)
 
 
 def _save(figure: Figure, folder: Path, stem: str) -> list[Path]:
@@ -133,7 +145,7 @@ def _error_sup(result: SimulationResult):
     for i, name in enumerate(result.joints):
         ax.semilogy(ks, sup[:, i], "o-", label=f"joint {name}")
     ax.set_xlabel("trial k")
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.xaxis.set_major_locator(_integer_ticks())
     ax.set_ylabel("sup_t |q_d - q| [rad]")
     ax.set_title("sup-norm of the tracking error against the trial")
     ax.legend(loc="best", fontsize="small")
@@ -154,7 +166,7 @@ def _lyapunov(result: SimulationResult):
             rises, values[np.array(rises) - 1], "rx", markersize=10, label="rise beyond tolerance"
         )
     ax.set_xlabel("trial k")
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.xaxis.set_major_locator(_integer_ticks())
     ax.set_ylabel(f"Lyapunov-like value [{result.lyapunov_unit}]")
     verdict = "non-increasing" if result.lyapunov_nonincreasing else "increases"
     ax.set_title(f"Lyapunov-like sequence ({verdict})")
