@@ -37,23 +37,13 @@ P = np.array([[1.0, 0.3], [-0.2, 1.0]])
 """A fixed change of variables that couples the two modes (y = P z)."""
 
 
-def _loop(lam1: float, lam2: float) -> ClosedLoop:
-    """y = P z with z1' = lam1 (z1 - sin t) + cos t + (u - SLOPE t), z2' = lam2 z2.
+def _symbols() -> tuple[ca.SX, ...]:
+    """t, the two states y, the input u, the draw p and the signals s (sin t, cos t)."""
+    return (ca.SX.sym("t"), ca.SX.sym("y", 2), ca.SX.sym("u", 1), ca.SX.sym("p"), ca.SX.sym("s", 2))
 
-    Exact: z1 = sin t + e^{lam1 t} z1(0), z2 = e^{lam2 t} z2(0).  The first
-    mode depends on time through the signals (sin t, cos t), explicitly (t)
-    and through the input, so the step's f_t term is exercised; the second
-    is the stiff one.  The coupling by P makes the linear systems of the
-    step full 2 x 2 ones.
-    """
-    t = ca.SX.sym("t")
-    y = ca.SX.sym("y", 2)
-    u = ca.SX.sym("u", 1)
-    p = ca.SX.sym("p")
-    s = ca.SX.sym("s", 2)
-    z = ca.solve(ca.DM(P), y)
-    zdot = ca.vertcat(lam1 * (z[0] - s[0]) + s[1] + (u - SLOPE * t), lam2 * z[1])
-    rhs = ca.mtimes(ca.DM(P), zdot)
+
+def _closed_loop(t, y, u, p, s, rhs) -> ClosedLoop:
+    """The two-state loop ``y' = rhs``, its outputs y and its stiffness ||J||_inf."""
     norm = ca.mmax(ca.sum2(ca.fabs(ca.jacobian(rhs, y))))
     return ClosedLoop(
         f=ca.Function("f", [t, y, u, p, s], [rhs]),
@@ -68,6 +58,22 @@ def _loop(lam1: float, lam2: float) -> ClosedLoop:
         n_quad=0,
         hold=False,
     )
+
+
+def _loop(lam1: float, lam2: float) -> ClosedLoop:
+    """y = P z with z1' = lam1 (z1 - sin t) + cos t + (u - SLOPE t), z2' = lam2 z2.
+
+    Exact: z1 = sin t + e^{lam1 t} z1(0), z2 = e^{lam2 t} z2(0).  The first
+    mode depends on time through the signals (sin t, cos t), explicitly (t)
+    and through the input, so the step's f_t term is exercised; the second
+    is the stiff one.  The coupling by P makes the linear systems of the
+    step full 2 x 2 ones.
+    """
+    t, y, u, p, s = _symbols()
+    z = ca.solve(ca.DM(P), y)
+    zdot = ca.vertcat(lam1 * (z[0] - s[0]) + s[1] + (u - SLOPE * t), lam2 * z[1])
+    rhs = ca.mtimes(ca.DM(P), zdot)
+    return _closed_loop(t, y, u, p, s, rhs)
 
 
 def _path(loop: ClosedLoop, steps: int, T: float) -> FastPath:
@@ -212,27 +218,10 @@ def _kinematic_loop() -> ClosedLoop:
     forced one (Prothero and Robinson's problem) reduces RODAS3 to order 1
     with or without the elimination, as its stage order is 1.
     """
-    t = ca.SX.sym("t")
-    y = ca.SX.sym("y", 2)
-    u = ca.SX.sym("u", 1)
-    p = ca.SX.sym("p")
-    s = ca.SX.sym("s", 2)
+    t, y, u, p, s = _symbols()
     acceleration = -K * y[0] - D * y[1] + (u - SLOPE * t) + (s[0] - ca.sin(t))
     rhs = ca.vertcat(y[1], acceleration)
-    norm = ca.mmax(ca.sum2(ca.fabs(ca.jacobian(rhs, y))))
-    return ClosedLoop(
-        f=ca.Function("f", [t, y, u, p, s], [rhs]),
-        outputs=ca.Function("y", [t, y, u, p, s], [y]),
-        stiffness=ca.Function("stiffness", [t, y, u, p, s], [norm]),
-        signals=ca.Function("s", [t], [ca.vertcat(ca.sin(t), ca.cos(t))]),
-        layout={"y": slice(0, 2)},
-        nx=2,
-        nu=1,
-        ns=2,
-        n_extra=0,
-        n_quad=0,
-        hold=False,
-    )
+    return _closed_loop(t, y, u, p, s, rhs)
 
 
 def test_rodas3_keeps_its_order_with_the_kinematic_row_eliminated():
