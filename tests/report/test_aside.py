@@ -119,3 +119,48 @@ def test_a_report_is_the_same_when_simulated_beside_it_or_after_it(checked):
     section = [r.html[r.html.index('<section id="simulation"') :] for r in reports]
     figures = [s[: s.index("</section>")].split("<svg")[1:] for s in section]
     assert figures[0] == figures[1] and len(figures[0]) == 5
+
+
+def test_a_child_ends_when_its_parent_is_killed(tmp_path):
+    """SIGKILL leaves the parent no time to end its child: the kernel's death signal does."""
+    import signal
+    import subprocess
+    import sys
+
+    program = (
+        "import os, sys, time\n"
+        "from verify.report.aside import aside\n"
+        "def work(progress):\n"
+        "    time.sleep(600)\n"
+        "started = aside(work, True)\n"
+        "print(started._process.pid, flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", program], stdout=subprocess.PIPE, text=True)
+    child = int(parent.stdout.readline())
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    for _ in range(400):  # up to 20 s on a loaded machine
+        if not os.path.exists(f"/proc/{child}") or _zombie(child):
+            break
+        time.sleep(0.05)
+    assert not os.path.exists(f"/proc/{child}") or _zombie(child)
+
+
+def _zombie(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(") ")[1].startswith("Z")
+    except FileNotFoundError:
+        return True
+
+
+def test_no_child_is_forked_from_a_pool_worker():
+    """verify report --all's workers (not daemonic in a ProcessPoolExecutor) keep to one core."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from verify.report import aside as module
+
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        assert pool.submit(module._beside).result() is False

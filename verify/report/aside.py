@@ -11,9 +11,9 @@ The plan:
 * :func:`aside` forks (the ``fork`` start method: the child starts with this
   process's imports and the loaded case; nothing is pickled on the way in)
   when it may: at least two cores for this process (:func:`workers`), the
-  ``fork`` method available, and this process not a daemonic worker of a
-  pool (``verify report --all``'s workers are, and the other cores are
-  theirs).  Otherwise nothing starts, and the work is done here when its
+  ``fork`` method available, and this process not one that
+  :mod:`multiprocessing` started (``verify report --all``'s workers are,
+  and the other cores are theirs).  Otherwise nothing starts, and the work is done here when its
   result is asked for: the same function, so the same result.
 * The child's progress goes through a queue (:class:`verify.progress.Relay`);
   this process shows it when it asks for the result (:meth:`Aside.result`):
@@ -23,7 +23,8 @@ The plan:
   RuntimeError naming it, :func:`verify.errors.portable`).
 * Interrupts: the child ignores SIGINT (an interrupt is this process's to
   handle) and turns SIGTERM into SystemExit, so that its atomic writes (the
-  caches of compiled loops and figures) remove their temporary files; this
+  caches of compiled loops and figures) remove their temporary files, and
+  it gets SIGTERM when this process dies, however it dies; this
   process terminates it whenever it leaves :meth:`Aside.result` without the
   result, and on :meth:`Aside.close`.
 * Memory: the child plans the allocations it plans alone
@@ -35,6 +36,8 @@ The plan:
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import multiprocessing
 import os
 import queue as queues
@@ -55,17 +58,41 @@ POLL = 0.05
 
 
 def _beside() -> bool:
-    """Whether a second process would run beside this one: two cores, not a pool's worker."""
-    return workers() >= 2 and not multiprocessing.current_process().daemon
+    """Whether a second process would run beside this one: two cores, not a pool's worker.
+
+    A worker of ``verify report --all``'s pool (a ``ProcessPoolExecutor``'s,
+    not daemonic) or a child of this module is a process that
+    :mod:`multiprocessing` started: the other cores are its siblings'.
+    """
+    return workers() >= 2 and multiprocessing.parent_process() is None
+
+
+PR_SET_PDEATHSIG = 1
+"""prctl(2)'s option: the signal this process gets when its parent dies."""
 
 
 def _end(signum: int, frame: Any) -> None:
     raise SystemExit(128 + signum)
 
 
-def _child(work: Callable[[Progress], Any], channel: Any) -> None:
+def _end_with(parent: int) -> None:
+    """Have the kernel send this process SIGTERM when its parent dies (Linux's prctl).
+
+    A parent killed outright (SIGKILL, or a pool's worker terminated) cannot
+    end its child; left running, the child would hold the terminal's pipes
+    and finish work nobody reads.
+    """
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != parent:  # died before the request took effect
+        raise SystemExit(128 + signal.SIGTERM)
+
+
+def _child(work: Callable[[Progress], Any], channel: Any, parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _end)
+    _end_with(parent)
     try:
         channel.put(("done", os.getpid(), work(Relay(channel))))
     except Exception as exc:  # raised by the parent
@@ -82,7 +109,9 @@ class Aside(Generic[T]):
         if parallel:
             context = multiprocessing.get_context("fork")
             self._channel = context.Queue()
-            self._process = context.Process(target=_child, args=(work, self._channel), daemon=True)
+            self._process = context.Process(
+                target=_child, args=(work, self._channel, os.getpid()), daemon=True
+            )
             self._process.start()
 
     @property
@@ -142,7 +171,7 @@ def aside(work: Callable[[Progress], T], parallel: bool | None = None) -> Aside[
     parallel : bool, optional
         Fork (True, where the ``fork`` method exists), or do the work on
         demand (False); default: when this process may use two cores and is
-        not a pool's daemonic worker.
+        not a worker multiprocessing started.
 
     Returns
     -------
