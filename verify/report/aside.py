@@ -10,7 +10,7 @@ The plan:
 
 * :func:`aside` forks (the ``fork`` start method: the child starts with this
   process's imports and the loaded case; nothing is pickled on the way in)
-  when it may: at least two cores for this process (:func:`workers`), the
+  when it may: at least two cores for this process (:func:`verify.resources.workers`), the
   ``fork`` method available, and this process not one that
   :mod:`multiprocessing` started (``verify report --all``'s workers are,
   and the other cores are theirs).  Otherwise nothing starts, and the work is done here when its
@@ -49,7 +49,7 @@ from verify.errors import portable
 from verify.progress import Progress, Relay
 from verify.resources import workers
 
-__all__ = ["Aside", "aside", "workers"]
+__all__ = ["Aside", "aside"]
 
 T = TypeVar("T")
 

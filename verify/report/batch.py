@@ -61,10 +61,9 @@ from verify.case import bundled_cases, load_case
 from verify.errors import InputError, portable
 from verify.model.files import file_sha256, read_toml, resolve_path
 from verify.progress import REDRAW, Progress, Relay
-from verify.report.aside import workers
 from verify.report.build import build_report, cached_properties
 from verify.report.write import DEFAULT_FOLDER, write_html, write_pdf
-from verify.resources import memory_limit, set_memory_limit
+from verify.resources import memory_limit, set_memory_limit, workers
 
 __all__ = ["workers", "write_bundled_reports"]
 
