@@ -64,6 +64,27 @@ def test_plots_are_written(rcl, tmp_path):
     assert (tmp_path / "figures" / "sadegh-scara-rcl-positions.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_figures_over_time_label_the_shared_time_axis_once_and_have_one_legend(rcl):
+    from verify.simulate.plots import figures
+
+    result, _ = rcl
+    drawn = figures(result)
+    for name in ("positions", "velocities", "position-errors", "errors-over-time"):
+        axes = drawn[name].axes
+        drawn[name].canvas.draw()
+        grid = axes[0].get_subplotspec().get_gridspec()
+        rows = grid.nrows
+        bottom = [ax for ax in axes if ax.get_subplotspec().is_last_row()]
+        assert len(bottom) == grid.ncols and rows > 1
+        for ax in axes:
+            labelled = [t for t in ax.get_xticklabels() if t.get_visible() and t.get_text()]
+            assert bool(labelled) == (ax in bottom), (name, ax.get_title())
+            assert (ax.get_xlabel() == "time t [s]") == (ax in bottom)
+            assert ax.get_shared_x_axes().joined(ax, axes[0])
+        legends = [ax for ax in axes if ax.get_legend() is not None]
+        assert legends == ([] if name == "errors-over-time" else [axes[0]])
+
+
 def test_scheme_must_be_one_of_the_case(case):
     with pytest.raises(InputError, match="not among the case's theorems"):
         simulate(case("bouakrif-puma560"), 1, scheme="rcl")

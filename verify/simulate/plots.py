@@ -49,6 +49,7 @@ __all__ = ["SAVE_OPTIONS", "figures", "plot"]
 # the axis label off the canvas) is kept by saving the drawing's tight bounding box.
 _LEFT, _RIGHT, _TOP, _BOTTOM = 0.85, 0.2, 0.65, 0.5
 _ROW_GAP, _COLUMN_GAP = 0.8, 0.85
+_SHARED_ROW_GAP = 0.5  # without tick labels and axis label under the rows above the bottom one
 _TITLE_CHARACTERS = 12  # per inch of the figure's width, a 10 pt DejaVu Sans line
 _TITLE_LINE = 0.2  # inches
 
@@ -56,12 +57,13 @@ SAVE_OPTIONS = {"bbox_inches": "tight", "pad_inches": 0.08}
 """Options of every ``savefig`` of these figures (here and in the report)."""
 
 
-def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
+def _figure(rows: int, cols: int, title: str, sharex: bool = False) -> tuple[Figure, np.ndarray]:
     width = 5.0 * cols if cols > 1 else 8.0
     lines = textwrap.wrap(title, width=int(width * _TITLE_CHARACTERS)) or [""]
     extra = _TITLE_LINE * (len(lines) - 1)
     height = 2.4 * rows + 0.8 + extra
-    axes_height = (height - _TOP - extra - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
+    row_gap = _SHARED_ROW_GAP if sharex else _ROW_GAP
+    axes_height = (height - _TOP - extra - _BOTTOM - row_gap * (rows - 1)) / rows
     axes_width = (width - _LEFT - _RIGHT - _COLUMN_GAP * (cols - 1)) / cols
     # imported here: a report whose figures are in the user's cache draws none, and
     # matplotlib's import (0.3 s) would delay the simulation
@@ -75,10 +77,12 @@ def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
         "right": 1 - _RIGHT / width,
         "top": 1 - (_TOP + extra) / height,
         "bottom": _BOTTOM / height,
-        "hspace": _ROW_GAP / axes_height,
+        "hspace": row_gap / axes_height,
         "wspace": _COLUMN_GAP / axes_width,
     }
-    axes = np.asarray(figure.subplots(rows, cols, squeeze=False, gridspec_kw=grid))
+    # a shared time axis is labelled below the bottom row only: the rows above would repeat
+    # the same ticks (60 of the 200 texts of a six-joint figure, which the PDF draws one by one)
+    axes = np.asarray(figure.subplots(rows, cols, squeeze=False, sharex=sharex, gridspec_kw=grid))
     figure.suptitle("\n".join(lines), fontsize="medium")
     return figure, axes
 
@@ -108,32 +112,42 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
     shown = [first] if first is last else [first, last]
     n = len(result.joints)
     plural = {"position": "positions", "velocity": "velocities"}.get(what, what)
-    figure, axes = _figure(n, len(shown), f"{result.title}: {plural}, first and last trial")
+    figure, axes = _figure(
+        n, len(shown), f"{result.title}: {plural}, first and last trial", sharex=True
+    )
     for col, trial in enumerate(shown):
         for i in range(n):
             ax = axes[i, col]
             ax.plot(result.times, trial.signals[desired][:, i], "k--", label="desired")
             ax.plot(result.times, trial.signals[actual][:, i], "C0", label="actual")
             ax.set_title(f"{what} of joint {result.joints[i]}, trial k = {trial.k}")
-            ax.set_xlabel("time t [s]")
             ax.set_ylabel(f"{what} [{unit}]")
-            ax.legend(loc="best", fontsize="small")
+    _label_shared(axes)
     return figure
+
+
+def _label_shared(axes: np.ndarray) -> None:
+    """The time label under the bottom row, and one legend, in the first axes: every axes
+    draws the same lines in the same styles, so a legend in each would say the same."""
+    for ax in axes[-1]:
+        ax.set_xlabel("time t [s]")
+    axes[0, 0].legend(loc="best", fontsize="small")
 
 
 def _errors(result: SimulationResult):
     first, last = result.trials[0], result.trials[-1]
     n = len(result.joints)
-    figure, axes = _figure(n, 1, f"{result.title}: position errors, first and last trial")
+    figure, axes = _figure(
+        n, 1, f"{result.title}: position errors, first and last trial", sharex=True
+    )
     for i in range(n):
         ax = axes[i, 0]
         for trial, style in ((first, "C3"), (last, "C0")):
             error = trial.signals["q_d"][:, i] - trial.signals["q"][:, i]
             ax.plot(result.times, error, style, label=f"k = {trial.k}")
         ax.set_title(f"position error of joint {result.joints[i]}")
-        ax.set_xlabel("time t [s]")
         ax.set_ylabel("q_d - q [rad]")
-        ax.legend(loc="best", fontsize="small")
+    _label_shared(axes)
     return figure
 
 
@@ -182,7 +196,7 @@ def _over_time(result: SimulationResult):
         rows.append(("feedforward error w_r - what_r", "N m", lambda s: -s["w_error"]))
     n = len(result.joints)
     title = f"{result.title}: errors over {len(result.trials)} periods"
-    figure, axes = _figure(len(rows), n, title)
+    figure, axes = _figure(len(rows), n, title, sharex=True)
     for r, (label, unit, signal) in enumerate(rows):
         for i in range(n):
             ax = axes[r, i]
@@ -190,8 +204,9 @@ def _over_time(result: SimulationResult):
                 t = (trial.k - 1) * T + result.times
                 ax.plot(t, signal(trial.signals)[:, i], "C0", linewidth=0.8)
             ax.set_title(f"axis {result.joints[i]}: {label}")
-            ax.set_xlabel("time t [s]")
             ax.set_ylabel(f"[{unit}]")
+    for ax in axes[-1]:
+        ax.set_xlabel("time t [s]")
     return figure
 
 
