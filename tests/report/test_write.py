@@ -92,12 +92,52 @@ def test_a_lean_figure_prints_the_same_pixels(pdf_tools, tmp_path):
     assert count(after, "g") < count(before, "g") / 5
     assert count(before, "use") > 0 and count(after, "use") == 0
     assert count(after, "text") == count(before, "text")
+    # the ten markers of the cosine, one path
+    assert count(after, "path") <= count(before, "path") + count(before, "use") - 9
     pdftoppm = pdf_tools[1]
     original = _printed_pixels(svg, pdftoppm, tmp_path, "original")
     printed = _printed_pixels(f"{head}>{lean}</svg>", pdftoppm, tmp_path, "lean")
     assert original.shape == printed.shape
     assert (original[..., :3] < 0.9).any(axis=-1).mean() > 0.003  # the figure is drawn
     assert np.array_equal(original, printed)
+
+
+def test_copies_of_a_path_that_paint_alike_become_one_path():
+    dot = "M 0 1 C 1 1 1 0 0 0 z"
+    body = (
+        f"<defs><path id='m' d='{dot}'/><path id='t' d='M 0 0 L 0 2'/></defs>"
+        # a line's markers, filled and stroked in one colour: one path of three dots
+        "<g clip-path='url(#c)'>"
+        + "".join(f"<use href='#m' x='{x}' y='0' fill='#1f77b4' stroke='#1f77b4'/>" for x in "123")
+        + "</g>"
+        # tick marks: straight segments, whatever the inherited fill; a text ends the run
+        + "".join(f"<use href='#t' x='{x}' y='5' stroke='#000'/>" for x in "12")
+        + "<text x='0' y='0'>a</text><use href='#t' x='3' y='5' stroke='#000'/>"
+        # outlined in another colour: a dot's stroke under the next one's fill, kept apart
+        + "".join(f"<use href='#m' x='{x}' y='9' fill='red' stroke='#000'/>" for x in "12")
+        # a fill of unknown colour (inherited) under a stroke: kept apart
+        + "".join(f"<use href='#m' x='{x}' y='7' stroke='#000'/>" for x in "12")
+        # a path of the figure's own, not a copy: kept apart even where it paints alike
+        + "<path d='M 0 0 L 1 1' fill='none' stroke='#000'/>"
+        + "<path d='M 0 2 L 1 3' fill='none' stroke='#000'/>"
+    )
+    lean = lean_figure(body)
+    assert lean is not None
+    root = ET.fromstring(f"<g>{lean}</g>")
+    markers = root[0]
+    assert markers.tag == "g" and len(markers) == 1
+    assert markers[0].get("fill") == "#1f77b4" and markers[0].get("d") == " ".join(
+        f"M {x}.000000 1.000000 C {x + 1}.000000 1.000000 {x + 1}.000000 0.000000 "
+        f"{x}.000000 0.000000 z"
+        for x in (1, 2, 3)
+    )
+    ticks, text, tick = root[1], root[2], root[3]
+    assert ticks.get("d") == (
+        "M 1.000000 5.000000 L 1.000000 7.000000 M 2.000000 5.000000 L 2.000000 7.000000"
+    )
+    assert text.tag == "text" and tick.get("d").count("M") == 1
+    apart = [e for e in root[4:] if e.tag == "path"]
+    assert len(apart) == 6 and all(e.get("d").count("M") == 1 for e in apart)
 
 
 @pytest.mark.parametrize("attribute", ["transform", "opacity", "clip-path"])

@@ -51,9 +51,13 @@ import os
 import re
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from verify.atomic import SHARED, atomic_write
 from verify.report.build import Report, cached_value
+
+if TYPE_CHECKING:
+    import xml.etree.ElementTree as ET
 
 __all__ = [
     "DEFAULT_FOLDER",
@@ -230,6 +234,50 @@ _INHERITED = {
 }
 _REFERENCE = re.compile(r'(?:href="#|url\(#)([^")]+)')
 _NO_ROTATION = re.compile(r"rotate\(-?0(?:\.0*)?(?:[ ,][^)]*)?\)")
+_SEGMENT_ONLY = re.compile(r"M [^A-Za-z]+ L [^A-Za-z]+")
+# what a path of several subpaths paints as its subpaths would one after the other, given the
+# same values: properties of the whole path (a transform, a clip) or of each stroke and fill
+_JOINABLE = (_INHERITED - {"fill-opacity", "stroke-opacity", "fill-rule"}) | {
+    "transform",
+    "clip-path",
+}
+
+
+def _paints_alike(a: ET.Element, b: ET.Element) -> bool:
+    """Whether two sibling paths, drawn one after the other, paint what one path of both
+    paints: the same properties, opaque, and no stroke of one that the other's fill could
+    cover (no stroke, no fill, the same colour for both, or two straight segments, which
+    have no inside to fill).  A property a path does not set is inherited, so unknown."""
+    if a.tag != "path" or b.tag != "path" or len(a) or len(b):
+        return False
+    keys = set(a.attrib) - {"d"}
+    if keys != set(b.attrib) - {"d"} or not keys <= _JOINABLE:
+        return False
+    if any(a.get(k) != b.get(k) for k in keys):
+        return False
+    fill, stroke = a.get("fill"), a.get("stroke")
+    return (
+        fill == "none"
+        or stroke == "none"
+        or (fill is not None and fill == stroke)
+        or all(_SEGMENT_ONLY.fullmatch((e.get("d") or "").strip()) for e in (a, b))
+    )
+
+
+def _joined(elements: list[ET.Element], copies: set[int]) -> list[ET.Element]:
+    """Runs of sibling copies of a path (``copies``: the ``id()`` of each inlined ``<use>``)
+    that paint alike (:func:`_paints_alike`), as one path each: WeasyPrint's cost is per
+    element, and a figure's tick marks and markers are hundreds.  Copies only: where the
+    strokes of two lines cross, one path of both paints its anti-aliased edge once, two
+    paths twice (4 SCARA pages differed by up to 81 of 255 in 50 pixels at 150 dpi)."""
+    out: list[ET.Element] = []
+    for element in elements:
+        joins = out and id(out[-1]) in copies and id(element) in copies
+        if joins and _paints_alike(out[-1], element):
+            out[-1].set("d", f"{out[-1].get('d')} {element.get('d')}")
+        else:
+            out.append(element)
+    return out
 
 
 def lean_figure(body: str) -> str | None:
@@ -251,6 +299,9 @@ def lean_figure(body: str) -> str | None:
       with the use's properties under the path's own, as SVG inherits them;
     * definitions nothing refers to any more are dropped, and the identity
       rotation ``rotate(-0 x y)`` matplotlib puts on every label;
+    * sibling copies of a path that paint the same as one path
+      (:func:`_paints_alike`: a line's markers, an axis's tick marks) become
+      one path;
     * whitespace between elements, outside text, is dropped.
 
     Parameters
@@ -271,6 +322,7 @@ def lean_figure(body: str) -> str | None:
     except ET.ParseError:
         return None
     paths = {e.get("id"): e for e in root.iter("path") if e.get("id")}
+    copies: set[int] = set()
 
     def inlined(use: ET.Element) -> ET.Element | None:
         target = paths.get((use.get("href") or "").removeprefix("#"))
@@ -289,7 +341,9 @@ def lean_figure(body: str) -> str | None:
         attributes = {k: use.get(k) for k in own}
         attributes |= {k: v for k, v in target.attrib.items() if k != "id"}
         attributes["d"] = moved[0]
-        return ET.Element("path", attributes)
+        copy = ET.Element("path", attributes)
+        copies.add(id(copy))
+        return copy
 
     def lean(element: ET.Element) -> None:
         children = []
@@ -316,7 +370,8 @@ def lean_figure(body: str) -> str | None:
                 del element.attrib["transform"]
             element.tail = None
             return [element]
-        element[:] = [e for child in element for e in prune(child, element.tag == "defs")]
+        kept = [e for child in element for e in prune(child, element.tag == "defs")]
+        element[:] = _joined(kept, copies)
         element.text = element.tail = None
         if element.tag == "defs" and not len(element):
             return []
@@ -324,7 +379,7 @@ def lean_figure(body: str) -> str | None:
             return list(element)
         return [element]
 
-    return "".join(ET.tostring(e, encoding="unicode") for e in prune(root, False))
+    return "".join(ET.tostring(e, encoding="unicode") for e in _joined(prune(root, False), copies))
 
 
 def _meet(p: tuple[float, ...], q: tuple[float, ...]) -> bool:
