@@ -83,6 +83,19 @@ def test_figures_over_time_label_the_shared_time_axis_once_and_have_one_legend(r
             assert ax.get_shared_x_axes().joined(ax, axes[0])
         legends = [ax for ax in axes if ax.get_legend() is not None]
         assert legends == ([] if name == "errors-over-time" else [axes[0]])
+    assert drawn["positions"].axes[0].get_title() == "position of joint q1, trial k = 1"
+
+
+def test_a_joint_named_joint_is_not_called_joint_twice():
+    from verify.simulate.plots import _joint
+
+    assert [_joint(n) for n in ("q1", "3", "joint4", "elbow_joint", "Joint_A")] == [
+        "joint q1",
+        "joint 3",
+        "joint4",
+        "elbow_joint",
+        "Joint_A",
+    ]
 
 
 def test_scheme_must_be_one_of_the_case(case):

@@ -87,6 +87,12 @@ def _figure(rows: int, cols: int, title: str, sharex: bool = False) -> tuple[Fig
     return figure, axes
 
 
+def _joint(name: str) -> str:
+    """``joint q1`` for a model's coordinate, but a URDF's ``joint1`` or ``elbow_joint`` as
+    it is (not ``joint joint1``)."""
+    return name if "joint" in name.lower() else f"joint {name}"
+
+
 def _integer_ticks():
     from matplotlib.ticker import MaxNLocator
 
@@ -120,7 +126,7 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
             ax = axes[i, col]
             ax.plot(result.times, trial.signals[desired][:, i], "k--", label="desired")
             ax.plot(result.times, trial.signals[actual][:, i], "C0", label="actual")
-            ax.set_title(f"{what} of joint {result.joints[i]}, trial k = {trial.k}")
+            ax.set_title(f"{what} of {_joint(result.joints[i])}, trial k = {trial.k}")
             ax.set_ylabel(f"{what} [{unit}]")
     _label_shared(axes)
     return figure
@@ -145,7 +151,7 @@ def _errors(result: SimulationResult):
         for trial, style in ((first, "C3"), (last, "C0")):
             error = trial.signals["q_d"][:, i] - trial.signals["q"][:, i]
             ax.plot(result.times, error, style, label=f"k = {trial.k}")
-        ax.set_title(f"position error of joint {result.joints[i]}")
+        ax.set_title(f"position error of {_joint(result.joints[i])}")
         ax.set_ylabel("q_d - q [rad]")
     _label_shared(axes)
     return figure
@@ -157,7 +163,7 @@ def _error_sup(result: SimulationResult):
     ks = [t.k for t in result.trials]
     sup = result.error_sup()
     for i, name in enumerate(result.joints):
-        ax.semilogy(ks, sup[:, i], "o-", label=f"joint {name}")
+        ax.semilogy(ks, sup[:, i], "o-", label=_joint(name))
     ax.set_xlabel("trial k")
     ax.xaxis.set_major_locator(_integer_ticks())
     ax.set_ylabel("sup_t |q_d - q| [rad]")
