@@ -86,6 +86,36 @@ def test_figures_over_time_label_the_shared_time_axis_once_and_have_one_legend(r
     assert drawn["positions"].axes[0].get_title() == "position of joint q1, trial k = 1"
 
 
+@pytest.mark.parametrize(
+    ("values", "scale"), [((5.3037551e-18, 5.3037547e-18), "linear"), ((120.0, 3.0), "log")]
+)
+def test_the_lyapunov_axis_is_logarithmic_over_a_decade_and_more_only(rcl, values, scale):
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import figures
+    from verify.simulate.result import TrialSequence
+
+    result, _ = rcl
+    trials = result.trials
+    sequence = TrialSequence(
+        trials.error_sup, trials.velocity_error_sup, np.array(values), trials.signals
+    )
+    figure = figures(dataclasses.replace(result, trials=sequence))["lyapunov"]
+    figure.canvas.draw()
+    (ax,) = figure.axes
+    assert ax.get_yscale() == scale
+    low, high = ax.get_ylim()
+    labels = [
+        t.get_text()
+        for t, y in zip(ax.get_yticklabels(), ax.get_yticks(), strict=True)
+        if low <= y <= high and t.get_text()
+    ]
+    # every label says another number: the values can be told apart
+    assert len(labels) >= 2 and len(set(labels)) == len(labels)
+
+
 def test_a_joint_named_joint_is_not_called_joint_twice():
     from verify.simulate.plots import _joint
 

@@ -52,6 +52,7 @@ _ROW_GAP, _COLUMN_GAP = 0.8, 0.85
 _SHARED_ROW_GAP = 0.5  # without tick labels and axis label under the rows above the bottom one
 _TITLE_CHARACTERS = 12  # per inch of the figure's width, a 10 pt DejaVu Sans line
 _TITLE_LINE = 0.2  # inches
+_DECADE = 10.0  # the least ratio of largest to smallest value drawn on a log axis
 
 SAVE_OPTIONS = {"bbox_inches": "tight", "pad_inches": 0.08}
 """Options of every ``savefig`` of these figures (here and in the report)."""
@@ -177,7 +178,10 @@ def _lyapunov(result: SimulationResult):
     ax = axes[0, 0]
     ks = np.array([t.k for t in result.trials])
     values = result.lyapunov
-    if np.all(values > 0):
+    # a log axis over less than a decade labels its minor ticks, each with the same leading
+    # digits (eight labels "5.30375 x 10^-18" for sadegh-scara): the linear axis shows the
+    # differences, against an offset
+    if np.all(values > 0) and values.max() >= _DECADE * values.min():
         ax.set_yscale("log")
     ax.plot(ks, values, "o-", label=result.equations)
     rises = [item["k"] for item in result.increases if item["significant"]]
