@@ -106,3 +106,36 @@ def test_one_library_called_from_two_threads_gives_each_its_own_answer(folder):
         thread.join()
     for k, expected in enumerate(alone):
         np.testing.assert_array_equal(together[k], expected)
+
+
+@needs_gcc
+def test_a_library_built_for_another_processor_is_not_loaded(folder, monkeypatch):
+    # a home folder shared by machines of different processors: code built with
+    # -march=native on one may use instructions another has not (SIGILL), so each builds its own
+    functions, _ = compiled.compile_functions([_triple()], "target")
+    assert functions is not None
+    (mine,) = folder.glob("target-*.so")
+    monkeypatch.setattr(compiled, "_native_target", lambda compiler: "-march= other")
+    functions, how = compiled.compile_functions([_triple()], "target")
+    assert functions is not None
+    built = set(folder.glob("target-*.so"))
+    assert len(built) == 2 and mine in built and str(mine) not in how
+
+
+def _product_plus():
+    a, b, c = ca.SX.sym("a"), ca.SX.sym("b"), ca.SX.sym("c")
+    return ca.Function("product_plus", [a, b, c], [a * b + c])
+
+
+# (1 + 2^-30)(1 - 2^-30) - 1 is -2^-60 exactly, which a fused multiply-add keeps; rounded
+# after the product it is 0, as every processor and CasADi's virtual machine compute it
+_FUSED_APART = (1 + 2.0**-30, 1 - 2.0**-30, -1.0)
+
+
+@needs_gcc
+def test_compiled_code_rounds_a_product_before_adding_as_every_processor_does(folder):
+    function = _product_plus()
+    assert float(function(*_FUSED_APART)) == 0.0
+    (compiled_function,), _ = compiled.compile_functions([function], "fused")
+    value = compiled_function(*(np.array([v]) for v in _FUSED_APART))[0]
+    assert float(value.ravel()[0]) == 0.0

@@ -4,8 +4,17 @@ CasADi's code generator turns the per-trial integrator (an RK4 step
 accumulated over the grid with ``Function.mapaccum``) into plain C; gcc
 compiles it into a shared library kept in the user's private cache folder
 (:func:`verify.cache.cache_dir`, ``simulate/``), named by the SHA-256 of the
-generated source, the compiler flags and the compiler's version, so the
-same closed loop is compiled once per user and machine.
+generated source, the compiler flags, the compiler's version and the
+processor ``-march=native`` stands for, so the same closed loop is compiled
+once per user and kind of machine (a cache in a home folder shared by
+machines of different processors never loads code built for another).
+
+The code's rounding does not depend on the processor: no flag lets gcc fuse
+a multiplication and an addition (``-ffp-contract=off``) or reorder
+floating-point operations, so SSE2, AVX2 and AVX-512 machines compute the same
+doubles in the same order, as CasADi's virtual machine does.  (The math
+library's exp, sin, ... are glibc's, which picks its own variant per
+processor at run time.)
 
 Loading runs code (a library's constructors run at ``dlopen``), so nothing
 is loaded that this module did not build: the digest of the library's
@@ -41,6 +50,7 @@ the same Functions in CasADi's virtual machine.
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import os
 import re
@@ -64,14 +74,18 @@ __all__ = [
     "compile_functions",
 ]
 
-_FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fvisibility=hidden")
+_FLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fPIC", "-shared", "-fvisibility=hidden")
+"""Flags of the fast path: ``-march=native`` for speed (the UR5's trials: 6.1 s, 7.6 s at
+``-O2`` for any x86-64) but no fused multiply-adds, which would round differently on
+machines with FMA and without (the UR5's last Lyapunov-like value moved by 1e-4 relative
+with them: its stiction chatter amplifies a last bit); they cost 3-5% here."""
 
 PORTABLE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared", "-fvisibility=hidden")
-"""Flags for code whose rounding must not depend on the processor: no ``-march=native`` and
-no fused multiply-adds, so every x86-64 machine computes the same doubles.  For CVODES's
-right-hand side, whose step-size control turns a last-bit difference into one of the size
-of its tolerance (tayebi-thm1's position deviation read 5.0e-9 with FMA, 6.5e-9 without).
-``-O1`` runs it as fast as ``-O3`` here and compiles the UR5's in 9 s instead of 12."""
+"""Flags for CVODES's right-hand side and Jacobian: the same doubles as :data:`_FLAGS` give
+(neither fuses), for code whose speed matters less than its compilation: CVODES's step
+control turns a last-bit difference into one of the size of its tolerance (tayebi-thm1's
+position deviation read 5.0e-9 with FMA, 6.5e-9 without), and ``-O1`` runs it as fast as
+``-O3`` here and compiles the UR5's in 9 s instead of 12."""
 # Exported entry points keep default visibility; every helper of the generated
 # file becomes hidden, so calls to them are direct (inlinable) instead of via the PLT.
 _DEFINES = ("-DGCC_HASCLASSVISIBILITY",)
@@ -201,6 +215,25 @@ def _compiler_version(compiler: str) -> str:
     return done.stdout.splitlines()[0] if done.stdout else ""
 
 
+@functools.cache
+def _native_target(compiler: str) -> str:
+    """What ``-march=native`` means on this machine: the target options gcc resolves it to
+    (every ISA extension on or off), or, from another compiler, the processor's flags."""
+    done = subprocess.run(
+        [compiler, "-march=native", "-Q", "--help=target"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if done.returncode == 0 and done.stdout:
+        return done.stdout
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            return next((line for line in info if line.startswith("flags")), "")
+    except OSError:
+        return ""
+
+
 def compile_functions(
     functions: Sequence[ca.Function], stem: str
 ) -> tuple[list[CompiledFunction], str] | tuple[None, str]:
@@ -266,9 +299,10 @@ def _library(
     source = generator.dump()
     how = f"{Path(compiler).name} {' '.join(flags)}"
     flags = (*flags, *_DEFINES)
-    key = hashlib.sha256(
-        "\n".join([source, " ".join(flags), _compiler_version(compiler)]).encode()
-    ).hexdigest()[:24]
+    parts = [source, " ".join(flags), _compiler_version(compiler)]
+    if "-march=native" in flags:
+        parts.append(_native_target(compiler))
+    key = hashlib.sha256("\n".join(parts).encode()).hexdigest()[:24]
     library = cache_dir() / f"{stem}-{key}.so"
     how += f", cached {library}"
     data = cache.read_verified(library)
