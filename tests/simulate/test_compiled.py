@@ -139,3 +139,14 @@ def test_compiled_code_rounds_a_product_before_adding_as_every_processor_does(fo
     (compiled_function,), _ = compiled.compile_functions([function], "fused")
     value = compiled_function(*(np.array([v]) for v in _FUSED_APART))[0]
     assert float(value.ravel()[0]) == 0.0
+
+
+def test_a_compiler_that_cannot_say_its_target_is_keyed_by_the_processors_flags(monkeypatch):
+    import subprocess
+
+    failed = subprocess.CompletedProcess([], 1, stdout="", stderr="unknown option -Q")
+    monkeypatch.setattr(compiled.subprocess, "run", lambda *a, **k: failed)
+    target = compiled._native_target.__wrapped__("clang")
+    with open("/proc/cpuinfo", encoding="utf-8") as info:
+        flags = next((line for line in info if line.startswith("flags")), "")
+    assert target == flags
