@@ -257,3 +257,37 @@ def test_printing_fetches_nothing_but_the_reports_own_pictures(tmp_path, pdf_too
     assert printed.read_bytes().startswith(b"%PDF") and reads == []
     with pytest.raises(ValueError, match="nothing but its own pictures"):
         write._picture_fetcher({}).fetch(elsewhere.as_uri())
+
+
+def test_a_figure_taller_than_a_page_is_printed_whole_at_its_own_ratio(pdf_tools, tmp_path):
+    # six joints in one column: 8 x 16 in, which at the page's width would run 1.6 pages
+    # down and be cut at the foot of the first (a picture does not break across pages)
+    from importlib.resources import files
+
+    import weasyprint
+
+    from verify.report.write import _picture_fetcher, printable_document
+
+    css = files("verify.report").joinpath("templates/report.css").read_text()
+    svg = (
+        '<svg class="figure" width="576pt" height="1152pt" viewBox="0 0 576 1152">'
+        "<rect x='0' y='0' width='576' height='1152' fill='#ff0000'/></svg>"
+    )
+    page = f"<style>{css}</style><h2>Simulation</h2><figure class='plot'>{svg}</figure>"
+    html, pictures = printable_document(page)
+    assert '<img class="figure"' in html  # printed as the report prints its figures
+    pdf = tmp_path / "tall.pdf"
+    weasyprint.HTML(string=html, url_fetcher=_picture_fetcher(pictures)).write_pdf(pdf)
+    done = subprocess.run(
+        [pdf_tools[1], "-png", "-r", "30", str(pdf), str(tmp_path / "tall")], check=True
+    )
+    assert done.returncode == 0
+    pages = sorted(tmp_path.glob("tall*.png"))
+    red = [(p[..., 0] > 0.8) & (p[..., 1] < 0.2) for p in (image.imread(f) for f in pages)]
+    # the whole figure on one page: on a fresh page if need be, the page before left empty
+    (drawn,) = [r for r in red if r.any()]
+    rows, columns = np.nonzero(drawn)
+    height, width = rows.max() - rows.min() + 1, columns.max() - columns.min() + 1
+    assert abs(height / width - 2.0) < 0.05  # its ratio kept, to a pixel of 30 dpi
+    # inside the page's margins (16 mm above, 18 mm below: 19 and 21 pixels at 30 dpi)
+    assert rows.min() >= 18 and rows.max() < drawn.shape[0] - 20
