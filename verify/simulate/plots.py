@@ -48,8 +48,8 @@ __all__ = ["SAVE_OPTIONS", "figures", "plot"]
 # still sticks out (the tick labels "6 x 10^-11" of a log axis, wider than the margin, put
 # the axis label off the canvas) is kept by saving the drawing's tight bounding box.
 _LEFT, _RIGHT, _TOP, _BOTTOM = 0.85, 0.2, 0.65, 0.5
-_ROW_GAP, _COLUMN_GAP = 0.8, 0.85
-_SHARED_ROW_GAP = 0.5  # without tick labels and axis label under the rows above the bottom one
+# the rows share their time axis, labelled under the bottom one only: no tick labels between rows
+_ROW_GAP, _COLUMN_GAP = 0.5, 0.85
 _TITLE_CHARACTERS = 12  # per inch of the figure's width, a 10 pt DejaVu Sans line
 _TITLE_LINE = 0.2  # inches
 _DECADE = 10.0  # the least ratio of largest to smallest value drawn on a log axis
@@ -58,13 +58,12 @@ SAVE_OPTIONS = {"bbox_inches": "tight", "pad_inches": 0.08}
 """Options of every ``savefig`` of these figures (here and in the report)."""
 
 
-def _figure(rows: int, cols: int, title: str, sharex: bool = False) -> tuple[Figure, np.ndarray]:
+def _figure(rows: int, cols: int, title: str) -> tuple[Figure, np.ndarray]:
     width = 5.0 * cols if cols > 1 else 8.0
     lines = textwrap.wrap(title, width=int(width * _TITLE_CHARACTERS)) or [""]
     extra = _TITLE_LINE * (len(lines) - 1)
     height = 2.4 * rows + 0.8 + extra
-    row_gap = _SHARED_ROW_GAP if sharex else _ROW_GAP
-    axes_height = (height - _TOP - extra - _BOTTOM - row_gap * (rows - 1)) / rows
+    axes_height = (height - _TOP - extra - _BOTTOM - _ROW_GAP * (rows - 1)) / rows
     axes_width = (width - _LEFT - _RIGHT - _COLUMN_GAP * (cols - 1)) / cols
     # imported here: a report whose figures are in the user's cache draws none, and
     # matplotlib's import (0.3 s) would delay the simulation
@@ -78,12 +77,12 @@ def _figure(rows: int, cols: int, title: str, sharex: bool = False) -> tuple[Fig
         "right": 1 - _RIGHT / width,
         "top": 1 - (_TOP + extra) / height,
         "bottom": _BOTTOM / height,
-        "hspace": row_gap / axes_height,
+        "hspace": _ROW_GAP / axes_height,
         "wspace": _COLUMN_GAP / axes_width,
     }
     # a shared time axis is labelled below the bottom row only: the rows above would repeat
     # the same ticks (60 of the 200 texts of a six-joint figure, which the PDF draws one by one)
-    axes = np.asarray(figure.subplots(rows, cols, squeeze=False, sharex=sharex, gridspec_kw=grid))
+    axes = np.asarray(figure.subplots(rows, cols, squeeze=False, sharex=True, gridspec_kw=grid))
     figure.suptitle("\n".join(lines), fontsize="medium")
     return figure, axes
 
@@ -119,9 +118,7 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
     shown = [first] if first is last else [first, last]
     n = len(result.joints)
     plural = {"position": "positions", "velocity": "velocities"}.get(what, what)
-    figure, axes = _figure(
-        n, len(shown), f"{result.title}: {plural}, first and last trial", sharex=True
-    )
+    figure, axes = _figure(n, len(shown), f"{result.title}: {plural}, first and last trial")
     for col, trial in enumerate(shown):
         for i in range(n):
             ax = axes[i, col]
@@ -133,20 +130,19 @@ def _trials_compared(result: SimulationResult, actual: str, desired: str, unit: 
     return figure
 
 
-def _label_shared(axes: np.ndarray) -> None:
+def _label_shared(axes: np.ndarray, legend: bool = True) -> None:
     """The time label under the bottom row, and one legend, in the first axes: every axes
     draws the same lines in the same styles, so a legend in each would say the same."""
     for ax in axes[-1]:
         ax.set_xlabel("time t [s]")
-    axes[0, 0].legend(loc="best", fontsize="small")
+    if legend:
+        axes[0, 0].legend(loc="best", fontsize="small")
 
 
 def _errors(result: SimulationResult):
     first, last = result.trials[0], result.trials[-1]
     n = len(result.joints)
-    figure, axes = _figure(
-        n, 1, f"{result.title}: position errors, first and last trial", sharex=True
-    )
+    figure, axes = _figure(n, 1, f"{result.title}: position errors, first and last trial")
     for i in range(n):
         ax = axes[i, 0]
         for trial, style in ((first, "C3"), (last, "C0")):
@@ -206,7 +202,7 @@ def _over_time(result: SimulationResult):
         rows.append(("feedforward error w_r - what_r", "N m", lambda s: -s["w_error"]))
     n = len(result.joints)
     title = f"{result.title}: errors over {len(result.trials)} periods"
-    figure, axes = _figure(len(rows), n, title, sharex=True)
+    figure, axes = _figure(len(rows), n, title)
     for r, (label, unit, signal) in enumerate(rows):
         for i in range(n):
             ax = axes[r, i]
@@ -215,8 +211,7 @@ def _over_time(result: SimulationResult):
                 ax.plot(t, signal(trial.signals)[:, i], "C0", linewidth=0.8)
             ax.set_title(f"axis {result.joints[i]}: {label}")
             ax.set_ylabel(f"[{unit}]")
-    for ax in axes[-1]:
-        ax.set_xlabel("time t [s]")
+    _label_shared(axes, legend=False)
     return figure
 
 
