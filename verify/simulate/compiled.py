@@ -210,6 +210,7 @@ class CompiledFunction:
         return outputs
 
 
+@functools.cache
 def _compiler_version(compiler: str) -> str:
     done = subprocess.run([compiler, "--version"], capture_output=True, text=True, check=False)
     return done.stdout.splitlines()[0] if done.stdout else ""
