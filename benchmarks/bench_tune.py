@@ -38,8 +38,10 @@ import numpy as np
 from verify.case import bundled_cases, case_from_data, load_case
 from verify.check import base_values
 from verify.theorems import TheoremInstance, get_theorem
-from verify.tune import _CLARABEL, _objective, optimise, tune, tuning_constants
+from verify.tune import optimise, tune, tuning_constants
 from verify.tune.programs import Context, formulate
+from verify.tune.solve import CLARABEL as _CLARABEL
+from verify.tune.solve import program_objective as _objective
 from verify.tune.tomltext import format_value, replace_table
 
 TOL = 1e-3

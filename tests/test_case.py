@@ -15,18 +15,7 @@ from verify.case import bundled_cases, case_from_data, load_case
 from verify.check import validate_case
 from verify.cli import main
 from verify.errors import InputError
-
-BUNDLED = [
-    "bouakrif-puma560",
-    "tayebi-thm1",
-    "tayebi-thm2",
-    "tayebi-thm3",
-    "tayebi-thm4",
-    "sadegh-scara",
-    "bouakrif-puma560-6",
-    "bouakrif-ur5",
-    "tayebi-thm2-panda",
-]
+from verify.model.paths import cases_dir
 
 CASE = """
 [case]
@@ -54,12 +43,16 @@ def write(tmp_path, text):
     return path
 
 
-def test_bundled_cases_load_and_validate():
-    assert set(bundled_cases()) == set(BUNDLED)
-    for name in BUNDLED:
-        case = load_case(name)
-        assert validate_case(case)
-        assert case.sha256 and len(case.sha256) == 64
+def test_every_case_file_of_the_cases_folder_is_bundled():
+    assert set(bundled_cases()) == {path.stem for path in cases_dir().glob("*.toml")}
+    assert bundled_cases(), "no bundled case"
+
+
+@pytest.mark.parametrize("name", sorted(bundled_cases()))
+def test_bundled_cases_load_and_validate(name):
+    case = load_case(name)
+    assert validate_case(case)
+    assert case.sha256 and len(case.sha256) == 64
 
 
 def test_trajectory_derivatives_are_symbolic():

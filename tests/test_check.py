@@ -259,3 +259,37 @@ def test_bundled_verdicts_and_exact_margins(reports, name, tid):
     t = next(t for t in reports[name].theorems if t.id == tid)
     found = {c.id: (c.verdict, c.margin.to_json()["exact"]) for c in t.conditions}
     assert found == _BUNDLED[name, tid]
+
+
+def test_the_audit_judges_a_reported_constant_by_its_declared_kind():
+    from verify.bounds import Bound
+    from verify.bounds.value import Value
+    from verify.check.constants import _judged
+
+    bound = Bound("x", Value(1.0, 2.0, 1.5))
+    assert [_judged(r, bound, "upper")[0] for r in (0.5, 1.0, 2.0, 3.0)] == [
+        "invalid",
+        "undecided",
+        "valid",
+        "valid",
+    ]
+    assert [_judged(r, bound, "lower")[0] for r in (0.5, 1.0, 2.0, 3.0)] == [
+        "valid",
+        "valid",
+        "undecided",
+        "invalid",
+    ]
+    assert _judged(float("nan"), bound, "lower")[0] == "undecided"  # NaN never validates
+    assert _judged(3.0, bound, "lower")[1] == (
+        "3 > certified upper end 2: not a lower bound (the true value is below it)"
+    )
+
+
+def test_a_case_constant_without_the_gain_it_declares_is_an_input_error():
+    from verify.check import case_constants
+    from verify.errors import InputError
+
+    case = load_case("tayebi-thm1")
+    assert "dt" not in case.gains
+    with pytest.raises(InputError, match=r"gains\.dt.*dw_d needs it"):
+        case_constants(case, {"dw_d"})

@@ -157,10 +157,10 @@ UNWRITABLE = {
 
 
 def test_every_subcommand_walked_with_an_unwritable_output(capsys, monkeypatch, tmp_path):
-    from verify.cli import _parser
+    from verify.cli.parser import build_parser
 
     monkeypatch.chdir(tmp_path)
-    subcommands = next(a for a in _parser()._actions if a.dest == "command").choices
+    subcommands = next(a for a in build_parser()._actions if a.dest == "command").choices
     assert set(UNWRITABLE) == set(subcommands)
     for name, argv in UNWRITABLE.items():
         with monkeypatch.context() as patch:
@@ -179,3 +179,31 @@ def test_every_subcommand_walked_with_an_unwritable_output(capsys, monkeypatch, 
             # progress lines of the stages that ran precede it (stderr is no terminal)
             assert not any(line.startswith("verify: error") for line in stages), (name, stages)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_number_list_may_start_with_a_minus_sign(capsys):
+    # argparse takes "-0.5,1.2" for an unknown option; the list is attached to its option
+    code, spaced, _ = run(
+        capsys, "dynamics", "planar2", "--q", "-0.5,1.2", "--qd", "-1,2", "--json"
+    )
+    assert code == 0
+    code, attached, _ = run(capsys, "dynamics", "planar2", "--q=-0.5,1.2", "--qd=-1,2", "--json")
+    assert code == 0 and spaced == attached
+    assert json.loads(spaced)["q"] == [-0.5, 1.2]
+
+
+def test_attach_number_lists_leaves_everything_else_as_written():
+    from verify.cli.entry import attach_number_lists
+
+    argv = ["region", "c", "--range", "-1,2,-3,4", "--margin", "-1", "--q", "0,1", "--json"]
+    assert attach_number_lists(argv) == [
+        "region",
+        "c",
+        "--range=-1,2,-3,4",
+        "--margin",
+        "-1",
+        "--q",
+        "0,1",
+        "--json",
+    ]
+    assert attach_number_lists(["--q"]) == ["--q"]

@@ -132,7 +132,10 @@ def test_its_bad_values_name_file_field_and_reason(constant_torque, tmp_path, ta
 
 
 def test_an_unregistered_kind_is_refused_with_the_registered_ones(tmp_path):
-    with pytest.raises(InputError, match="expected none, friction or tayebi, got 'test-constant'"):
+    *first, last = DISTURBANCES  # the registry's kinds, in their order of registration
+    assert "test-constant" not in DISTURBANCES and len(first) >= 1
+    expected = f"expected {', '.join(first)} or {last}, got 'test-constant'"
+    with pytest.raises(InputError, match=re.escape(expected)):
         load_case(_case_file(tmp_path))
 
 

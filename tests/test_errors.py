@@ -14,7 +14,8 @@ import sympy as sp
 from verify.bounds import compute_constants
 from verify.case import load_case
 from verify.check import check_case
-from verify.cli import PARAMETER_FLAGS, _as_typed, main
+from verify.cli import PARAMETER_FLAGS, main
+from verify.cli.entry import _as_typed
 from verify.errors import ARGUMENTS, ArgumentError, InputError
 from verify.properties import regressor_span
 from verify.resources import parse_bytes, set_memory_limit

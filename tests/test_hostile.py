@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from verify.cli import main
-from verify.model.files import models_dir
+from verify.model.paths import cases_dir, models_dir
 
 PEAK = 1 << 30
 """Peak resident memory (bytes) allowed to a subprocess fed a runaway input."""
@@ -71,7 +71,7 @@ def one_line(err: str, *needles: str) -> None:
 
 
 def case_variant(tmp_path: Path, name: str, old: str, new: str, base: str = "tayebi-thm1") -> Path:
-    text = (models_dir() / f"{base}.toml").read_text(encoding="utf-8")
+    text = (cases_dir() / f"{base}.toml").read_text(encoding="utf-8")
     assert old in text
     path = tmp_path / f"{name}.toml"
     path.write_text(text.replace(old, new, 1), encoding="utf-8")
@@ -338,20 +338,21 @@ def test_a_file_named_like_a_bundled_case_is_named(capsys, tmp_path, monkeypatch
     one_line(err, "./planar2: model: is a directory")
 
 
-def test_verify_models_naming_no_folder(capsys, monkeypatch):
-    monkeypatch.setenv("VERIFY_MODELS", "/nonexistent")
+@pytest.mark.parametrize("variable", ["VERIFY_MODELS", "VERIFY_CASES"])
+def test_verify_models_naming_no_folder(capsys, monkeypatch, variable):
+    monkeypatch.setenv(variable, "/nonexistent")
     code, out, err = run(capsys, "models")
     assert code == 2 and out == ""
-    one_line(err, "/nonexistent: $VERIFY_MODELS: no such folder")
+    one_line(err, f"/nonexistent: ${variable}: no such folder")
 
 
 def test_ctrl_c_exits_130_without_traceback(capsys, monkeypatch):
-    import verify.cli as cli
+    import verify.cli.describe as describe
 
     def interrupted(args):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_cmd_models", interrupted)
+    monkeypatch.setattr(describe, "_cmd_models", interrupted)
     code, _, err = run(capsys, "models")
     assert code == 130
     assert err == "verify: interrupted\n"
@@ -440,7 +441,7 @@ def test_a_real_interrupt_exits_130_with_one_line(tmp_path):
 
 def _endless_report_case(folder: Path) -> str:
     """tayebi-thm1 with trials enough for hours: its report's simulation is still under way."""
-    text = (Path(__file__).parents[1] / "models" / "tayebi-thm1.toml").read_text()
+    text = (cases_dir() / "tayebi-thm1.toml").read_text()
     path = folder / "endless.toml"
     path.write_text(text.replace("iterations = 20", "iterations = 100000"))
     return str(path)

@@ -19,13 +19,17 @@ EXPECTED = {
     "puma560-3": {
         "inertia_symmetric": True,
         "inertia_positive_definite_sampled": True,
+        "inertia_positive_by_structure": None,  # a closed form has no bodies to decide it on
         "skew_symmetric": False,
         "christoffel_consistent": False,
         "gravity_is_gradient": False,
         "coriolis_symmetric": False,
         "linear_parametrization": None,
     },
-    **{name: dict.fromkeys(PROPERTY_IDS, True) for name in ("planar2", "planar2-links", "scara2")},
+    **{
+        name: dict.fromkeys(PROPERTY_IDS, True) | {"inertia_positive_by_structure": None}
+        for name in ("planar2", "planar2-links", "scara2")
+    },
 }
 
 
@@ -183,3 +187,29 @@ def test_a_model_without_parameters_has_the_one_column_regressor(bundled):
     assert reg is not None and reg.Y.shape == (3, 1) and reg.theta == (sp.Integer(1),)
     tau = model.M * sp.Matrix(reg.a) + model.C * sp.Matrix(reg.v) + model.G
     assert (reg.Y * sp.Matrix(reg.theta) - tau).is_zero_matrix
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "puma560-6"])
+def test_urdf_arms_are_positive_definite_by_structure(bundled, name):
+    result = check_properties(bundled(name), ["inertia_positive_by_structure"], samples=10)
+    found = result.properties["inertia_positive_by_structure"]
+    assert found.holds is True and found.exact
+    assert found.detail.startswith("holds by construction")
+
+
+def test_structure_does_not_decide_an_unphysical_body(bundled):
+    import dataclasses
+
+    from verify.model.chain import ChainDynamics
+
+    model = bundled("ur5")
+    chain = model.dynamics.chain
+    joint = chain.joints[2]
+    # inertia about the centre of mass with a negative principal moment
+    body = dataclasses.replace(joint.body, inertia=sp.ImmutableMatrix(-sp.eye(3)))
+    joints = (*chain.joints[:2], dataclasses.replace(joint, body=body), *chain.joints[3:])
+    broken = dataclasses.replace(chain, joints=joints)
+    variant = dataclasses.replace(model, dynamics=ChainDynamics(broken))
+    result = check_properties(variant, ["inertia_positive_by_structure"], samples=10)
+    found = result.properties["inertia_positive_by_structure"]
+    assert found.holds is None and not found.exact

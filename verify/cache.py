@@ -218,7 +218,7 @@ def stored_value(
 
     The one way a derived result is kept (the model's closed forms, the
     regressor, the parsed URDF tree: :mod:`verify.model.stored`; the report's
-    drawings and property checks: :func:`verify.report.build.cached_value`): named by
+    drawings and property checks: :func:`verify.report.cached.cached_value`): named by
     :func:`entry_name` of ``parts``, written by :func:`write_entry`, its digest
     compared before it is read (:func:`read_verified`).  ``encode`` turns a
     value into JSON data; ``decode`` turns JSON data back into the value,

@@ -71,14 +71,15 @@ import sympy as sp
 from verify.disturbance import Disturbance, read_disturbance
 from verify.errors import ArgumentError, InputError
 from verify.model.expr import parse_expression
-from verify.model.files import (
+from verify.model.files import load_model
+from verify.model.paths import (
+    cases_dir,
     existing_file,
     file_sha256,
-    load_model,
-    models_dir,
     read_toml,
     spelled_as_path,
 )
+from verify.model.reader import FileReader
 from verify.model.symbolic import RobotModel
 
 __all__ = [
@@ -312,9 +313,9 @@ def _printed_decimal(x: float) -> sp.Rational:
 
 
 def bundled_cases() -> dict[str, Path]:
-    """Bundled case files by name."""
+    """Bundled case files by name: the case files of :func:`verify.model.paths.cases_dir`."""
     found = {}
-    folder = models_dir()
+    folder = cases_dir()
     if folder.is_dir():
         for path in sorted(folder.glob("*.toml")):
             try:
@@ -327,7 +328,7 @@ def bundled_cases() -> dict[str, Path]:
 
 def resolve_case(name_or_path: str | os.PathLike[str]) -> Path:
     """Path of a bundled case name or of an existing case file (as
-    :func:`verify.model.files.resolve_path`)."""
+    :func:`verify.model.paths.resolve_path`)."""
     text = os.fspath(name_or_path)
     if spelled_as_path(text) or isinstance(name_or_path, os.PathLike):
         return existing_file(text, "case")
@@ -369,15 +370,7 @@ def case_from_data(data: dict[str, Any], path: Path) -> Case:
     return _CaseReader(data, path).read()
 
 
-class _CaseReader:
-    def __init__(self, data: dict[str, Any], path: Path) -> None:
-        self.data = data
-        self.path = path
-        self.file = str(path)
-
-    def fail(self, field_name: str, reason: str) -> InputError:
-        return InputError(self.file, field_name, reason)
-
+class _CaseReader(FileReader):
     def table(self, key: str, allowed: set[str], required: bool = False) -> dict[str, Any]:
         if key not in self.data:
             if required:
@@ -387,11 +380,7 @@ class _CaseReader:
         if not isinstance(value, dict):
             raise self.fail(key, f"expected a table, got {type(value).__name__}")
         if allowed:
-            unknown = sorted(set(value) - allowed)
-            if unknown:
-                raise self.fail(
-                    f"{key}.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(allowed))})"
-                )
+            self.check_keys(value, key, allowed)
         return value
 
     def number(self, value: Any, field_name: str, *, positive: bool = False) -> float:

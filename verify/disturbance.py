@@ -64,18 +64,18 @@ from typing import Any, ClassVar, Protocol, TypeVar
 import casadi as ca
 import numpy as np
 
-from verify.bounds.disturbance import coulomb_viscous, revised_friction, scaled, tayebi
+from verify.bounds.disturbance import coulomb_viscous, random_sine, revised_friction, scaled
 from verify.bounds.result import Bound
 from verify.bounds.value import Value
 from verify.errors import InputError
 
 __all__ = [
     "DISTURBANCES",
+    "CaseFileReader",
     "Disturbance",
     "Friction",
     "NoDisturbance",
     "RandomSine",
-    "TableReader",
     "read_disturbance",
     "register",
 ]
@@ -89,8 +89,9 @@ Sign = Callable[[ca.SX, str], ca.SX]
 """The simulator's stand-in for a per-joint ``sgn(x)``: ``sign(x, what it is used for)``."""
 
 
-class TableReader(Protocol):
-    """What a model needs from the case reader: numbers checked and errors naming the file."""
+class CaseFileReader(Protocol):
+    """What a disturbance model reads its table with: the case file's reader (numbers checked,
+    errors naming the case file)."""
 
     def fail(self, field_name: str, reason: str) -> InputError:
         """The InputError naming the case file, ``field_name`` and ``reason``."""
@@ -132,7 +133,7 @@ class Disturbance(ABC):
     @classmethod
     @abstractmethod
     def from_table(
-        cls, table: Mapping[str, Any], reader: TableReader, n: int, description: str
+        cls, table: Mapping[str, Any], reader: CaseFileReader, n: int, description: str
     ) -> Disturbance:
         """The model of a ``[disturbance]`` table whose keys are among :attr:`keys`.
 
@@ -261,7 +262,7 @@ def register(cls: D) -> D:
     return cls
 
 
-def read_disturbance(table: Mapping[str, Any], reader: TableReader, n: int) -> Disturbance:
+def read_disturbance(table: Mapping[str, Any], reader: CaseFileReader, n: int) -> Disturbance:
     """The model of a ``[disturbance]`` table.
 
     Raises
@@ -444,7 +445,7 @@ class RandomSine(Disturbance):
         # ||d_k(t)|| = |a| r_k |sin t| sqrt(n): the norm scales by the amplitude's magnitude
         a = abs(self.amplitude)
         what = "the amplitude" if self.amplitude >= 0 else "the magnitude of the amplitude"
-        found = scaled(tayebi(n, T, source=source), a, what)
+        found = scaled(random_sine(n, T, source=source), a, what)
         return found, [
             f"the disturbance {self.amplitude:g} rand(k) sin t has rand(k) in [0, 1] on every joint"
         ]

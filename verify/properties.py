@@ -18,6 +18,9 @@ Property ids
     M = M^T identically.
 ``inertia_positive_definite_sampled``
     lambda_min(M(q)) > 0 at seeded samples of the joint box (nominal parameters).
+``inertia_positive_by_structure``
+    M(q) is positive definite for every q, proved from the chain's bodies
+    (:func:`inertia_positive_by_structure`; serial chains of bodies only).
 ``skew_symmetric``
     N = Mdot - 2C is skew-symmetric (Tayebi's P2): N + N^T = 0 identically.
 ``christoffel_consistent``
@@ -54,6 +57,7 @@ from verify.linalg import eigh
 from verify.model.algebra import is_zero, trig_coefficients, trig_normal_form
 from verify.model.chain import by_construction
 from verify.model.files import file_sha256
+from verify.model.positivity import positive_by_structure
 from verify.model.stored import code_fingerprint, stored_expressions
 from verify.model.symbolic import RobotModel, christoffel_matrix, inertia_derivative
 from verify.model.workspace import ModelData, lambdify_matrix, sample_states
@@ -73,6 +77,7 @@ __all__ = [
 PROPERTY_IDS = (
     "inertia_symmetric",
     "inertia_positive_definite_sampled",
+    "inertia_positive_by_structure",
     "skew_symmetric",
     "christoffel_consistent",
     "gravity_is_gradient",
@@ -330,6 +335,22 @@ def inertia_positive_definite_sampled(model: RobotModel, sampler: _Sampler) -> P
         witness=witness,
         data={"min_eigenvalue": float(lowest.min()), "max_eigenvalue": float(eig[:, -1].max())},
     )
+
+
+def inertia_positive_by_structure(model: RobotModel, sampler: _Sampler) -> PropertyResult:
+    """M(q) > 0 for every q, from the bodies of a serial chain, decided exactly.
+
+    The proof is :func:`verify.model.positivity.positive_by_structure`'s; models
+    without a chain of bodies (closed forms) are not decided here: their P1 rests
+    on beta1's certified lower end alone.
+    """
+    pid = "inertia_positive_by_structure"
+    if model.dynamics is None:
+        return PropertyResult(
+            pid, None, True, "applies to serial chains of bodies (URDF models) only"
+        )
+    holds, detail = positive_by_structure(model.dynamics.chain)
+    return PropertyResult(pid, holds, holds is True, detail)
 
 
 def skew_symmetric(model: RobotModel, sampler: _Sampler) -> PropertyResult:
@@ -604,6 +625,7 @@ def linear_parametrization(model: RobotModel, sampler: _Sampler) -> PropertyResu
 _CHECKS = {
     "inertia_symmetric": inertia_symmetric,
     "inertia_positive_definite_sampled": inertia_positive_definite_sampled,
+    "inertia_positive_by_structure": inertia_positive_by_structure,
     "skew_symmetric": skew_symmetric,
     "christoffel_consistent": christoffel_consistent,
     "gravity_is_gradient": gravity_is_gradient,

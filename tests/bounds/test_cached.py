@@ -14,6 +14,7 @@ from verify.bounds.result import Bound
 from verify.bounds.value import Value
 from verify.case import bundled_cases
 from verify.cli import main
+from verify.model.paths import models_dir
 
 CASE = "tayebi-thm2"
 
@@ -142,7 +143,7 @@ def test_changed_model_file_misses(store, capsys, tmp_path):
     # the copy names its own model file (a bare name would be the bundled model)
     copied.write_text(text.replace('model = "planar2"\n', 'model = "planar2.toml"\n'))
     model_file = tmp_path / "planar2.toml"
-    shutil.copyfile(case.parent / "planar2.toml", model_file)
+    shutil.copyfile(models_dir() / "planar2.toml", model_file)
     main(["check", str(copied), "--json"])
     assert {b["source"] for b in json.loads(capsys.readouterr().out)["constants"].values()} == {
         "computed"
@@ -253,7 +254,7 @@ def test_urdf_fingerprint_is_the_same_on_every_load_and_follows_the_dynamics(tmp
     assert first is not None and first == cached.model_fingerprint(load_model("puma560-6"))
     assert first != cached.model_fingerprint(load_model("ur5"))
     # the same overlay on a URDF with one mass changed is another model
-    models = bundled_cases()["bouakrif-puma560-6"].parent
+    models = models_dir()
     urdf = (models / "puma560.urdf").read_text()
     assert '<mass value="4.8"/>' in urdf
     (tmp_path / "puma560.urdf").write_text(

@@ -128,7 +128,7 @@ def test_case_constants_are_honestly_labelled() -> None:
 def test_urdf_default_budget_is_the_graph_engines_and_its_stop_is_flagged() -> None:
     """A URDF arm's constants stop by the per-engine default budget, flagged as such."""
     from verify.bounds import GRAPH_BUDGET, default_budget
-    from verify.cli import _constants_table
+    from verify.cli.text import constants_table as _constants_table
     from verify.model import load_model
 
     puma = load_model("puma560-6")

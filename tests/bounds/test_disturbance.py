@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from verify.bounds import coulomb_viscous, revised_friction, tayebi
+from verify.bounds import coulomb_viscous, random_sine, revised_friction
 from verify.bounds.disturbance import scaled
 from verify.errors import InputError
 
@@ -54,19 +54,19 @@ def test_revised_friction_bracket_contains_samples() -> None:
     assert bound.lower >= math.hypot(K, 4.0 * (1 - math.exp(-100))) * (1 - 16 * 2.0**-49)
 
 
-def test_tayebi() -> None:
-    assert tayebi(3, 10.0).lower <= math.sqrt(3) <= tayebi(3, 10.0).upper
-    short = tayebi(2, 0.5)
+def test_random_sine() -> None:
+    assert random_sine(3, 10.0).lower <= math.sqrt(3) <= random_sine(3, 10.0).upper
+    short = random_sine(2, 0.5)
     assert short.lower <= math.sqrt(2) * math.sin(0.5) <= short.upper
     assert short.gap < 1e-14 and short.witness["t"] == 0.5
-    at_zero = tayebi(1, 0.0)
+    at_zero = random_sine(1, 0.0)
     assert at_zero.lower == 0.0 and at_zero.upper < 1e-14  # sin widened by 2^-49
 
 
 @pytest.mark.parametrize("factor", [1.0, 0.3, 2.5, 0.0])
 def test_a_scaled_bound_contains_the_scaled_value(factor) -> None:
     """Tayebi's amplitude times sqrt(2) sin 0.5: the product of the ends, rounded outward."""
-    unit = tayebi(2, 0.5)
+    unit = random_sine(2, 0.5)
     bound = scaled(unit, factor, "the amplitude")
     exact = factor * math.sqrt(2) * math.sin(0.5)
     assert bound.lower <= exact <= bound.upper
@@ -83,7 +83,7 @@ def test_a_scaled_bound_contains_the_scaled_value(factor) -> None:
 def test_only_a_nonnegative_factor_scales_a_bound() -> None:
     """A bound is of a norm: a negative factor is a caller's error, never a negative l_d."""
     with pytest.raises(ValueError, match="nonnegative"):
-        scaled(tayebi(2, 0.5), -2.5, "the amplitude")
+        scaled(random_sine(2, 0.5), -2.5, "the amplitude")
 
 
 @pytest.mark.parametrize(
@@ -95,9 +95,9 @@ def test_only_a_nonnegative_factor_scales_a_bound() -> None:
         (lambda: coulomb_viscous(C1, C2, [(0.0, 1.0)]), "velocity"),
         (lambda: revised_friction(C1, C2, VELOCITY, -1.0, 0.1), "K"),
         (lambda: revised_friction(C1, C2, VELOCITY, 1.0, 0.0), "l"),
-        (lambda: tayebi(0, 1.0), "n"),
-        (lambda: tayebi(2, -1.0), "T"),
-        (lambda: tayebi(2, math.inf), "T"),
+        (lambda: random_sine(0, 1.0), "n"),
+        (lambda: random_sine(2, -1.0), "T"),
+        (lambda: random_sine(2, math.inf), "T"),
     ],
 )
 def test_bad_arguments_raise_input_error(call, field) -> None:

@@ -138,18 +138,19 @@ def test_armature_floor_certifies_beta1(puma6):
     assert floor == pytest.approx(0.170706291657, rel=1e-12) and floor <= 0.170706291657
     assert armature_floor(load_model("panda.urdf").dynamics.chain) == 0.0  # no rotors given
     bound = compute_constants(puma6, names=["beta1"], budget=300)["beta1"]
-    assert bound.lower == floor and bound.stopped_by == "budget"
-    assert 0.0 < bound.lower <= bound.estimate <= bound.upper
+    # the floor caps the branch and bound; the pivots of M - beta I lift the lower end above it
+    assert floor < bound.lower <= bound.estimate <= bound.upper
+    assert "articulated-body pivots" in bound.method and "min armature" in bound.method
 
 
 def test_graph_repetitive_signal_agrees_with_sympy():
-    from verify.bounds import graph_trajectory, trajectory
+    from verify.bounds import trajectory
     from verify.case import load_case
     from verify.check import envelope_of
 
     case = load_case("bouakrif-puma560")
     envelope, _ = envelope_of(case, 1e-3, 10_000)
-    graph = graph_trajectory.repetitive_signal_bounds(
+    graph = trajectory.graph_repetitive_signal_bounds(
         case.model, case.trajectory, envelope, 1e-3, 10_000
     )
     closed = trajectory.repetitive_signal_bounds(
@@ -199,14 +200,14 @@ def test_converted_expressions_enclose_their_values(expr, x, y):
 
 
 def test_graph_discretisation_error_agrees_with_sympy():
-    from verify.bounds import graph_trajectory, trajectory
+    from verify.bounds import trajectory
     from verify.case import load_case
     from verify.check import envelope_of
 
     case = load_case("bouakrif-puma560")
     envelope, _ = envelope_of(case, 1e-3, 10_000)
     args = (case.model, case.trajectory, envelope, 0.01, 1e-3)
-    graph = graph_trajectory.discretisation_error(*args, budget=10_000)
+    graph = trajectory.graph_discretisation_error(*args, budget=10_000)
     closed = trajectory.discretisation_error(*args, budget=10_000)
     assert graph.certified and closed.certified
     assert 0.0 < graph.lower <= graph.upper and 0.0 < closed.lower <= closed.upper

@@ -66,7 +66,7 @@ def test_billion_laughs_and_external_entity_exit_2(tmp_path, capsys):
     ("second", "reason"),
     [
         ({"mass": -1.0}, "mass -1.0 is not positive"),
-        ({"ixx": -0.1}, "not positive definite"),
+        ({"ixx": -0.1}, "not positive semidefinite"),
         ({"ixx": 0.01, "iyy": 0.01, "izz": 0.1}, "triangle inequality"),
     ],
 )
@@ -85,9 +85,10 @@ def test_tabulated_puma_link3_is_non_physical():
 
 def test_non_serial_tree_refused(tmp_path):
     body = _two_link() + _joint("j3", "a", "c") + _link("c")
-    with pytest.raises(InputError, match="non-serial tree: child joints j2, j3") as info:
+    with pytest.raises(InputError, match="moving side branches beside the chain") as info:
         load_model(_write(tmp_path, body))
     assert info.value.field == "link[a]"
+    assert "lock = { j2 = 0, j3 = 0 }" in str(info.value)
 
 
 def test_missing_inertial_of_moving_link_refused(tmp_path):
@@ -234,13 +235,16 @@ def test_bounds_of_urdf_model_stopped_by_budget_say_so(capsys):
         assert c["lower"] <= c["estimate"] <= c["upper"] < float("inf")
 
 
-def test_tayebi_on_the_panda_is_undecided():
+def test_tayebi_on_the_panda_decides():
     from verify.case import load_case
     from verify.check import check_case
 
-    # no rotor inertias in panda.urdf: beta1 has no certified positive lower end
+    # no rotor inertias in panda.urdf, yet the articulated-body pivots certify a positive
+    # beta1 (verify.bounds.inertia) and M > 0 holds by structure: P1 holds at any budget
     report = check_case(load_case("tayebi-thm2-panda"), budget=1)
-    assert [t.verdict for t in report.theorems] == ["undecided"]
+    assert [t.verdict for t in report.theorems] == ["holds"]
+    (p1,) = [a for a in report.theorems[0].assumptions if a.id == "P1"]
+    assert p1.verdict == "holds" and "by structure" in p1.detail
 
 
 def test_properties_of_urdf_models_hold_by_construction():
@@ -269,3 +273,125 @@ def test_malformed_urdf_one_line_exit_2(tmp_path, capsys, old, new, field):
     assert main(["show", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f": {field}: " in err
+
+
+def test_massless_frames_point_masses_and_rods_are_lumped(tmp_path):
+    """Frames of mass 0 (root, tool), a point mass fixed to a link and a thin rod all load."""
+    rod = _link("b", mass=1.0, ixx=0.1, iyy=0.1, izz=0.0)  # a rod along z: PSD, triangle holds
+    body = (
+        _link("base", mass=0.0, ixx=0.0, iyy=0.0, izz=0.0)
+        + _joint("j1", "base", "a")
+        + _link("a")
+        + _joint("sensor_joint", "a", "sensor", "fixed")
+        + _link("sensor", mass=0.1, ixx=0.0, iyy=0.0, izz=0.0)
+        + _joint("frame_joint", "a", "frame", "fixed")
+        + _link("frame", mass=0.0, ixx=0.0, iyy=0.0, izz=0.0)
+        + _joint("j2", "a", "b")
+        + rod
+        + _joint("tool_joint", "b", "tool", "fixed")
+        + '<link name="tool"/>'
+    )
+    path = _write(tmp_path, body)
+    model = load_model(path)
+    assert "link base is fixed to the base: it does not enter M, C, G" in model.notes
+    assert "link sensor lumped into a (fixed joint)" in model.notes
+    referee = pin.buildModelFromUrdf(str(path))
+    data = referee.createData()
+    q, _qd = sample_states(model, 20, seed=4)
+    for k in range(20):
+        Mp = pin.crba(referee, data, q[k])
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        assert np.linalg.norm(ModelData(model).M(q[k]) - Mp) <= 1e-12 * np.linalg.norm(Mp)
+
+
+def test_massless_moving_link_refused(tmp_path):
+    path = _write(tmp_path, _two_link(mass=0.0, ixx=0.0, iyy=0.0, izz=0.0))
+    with pytest.raises(InputError, match=r"mass 0\.0 of link b is not positive") as info:
+        load_model(path)
+    assert info.value.field == "link[b].inertial.mass"
+
+
+def test_lumped_body_checked_not_its_parts(tmp_path):
+    """A link violating the triangle inequality is fine once lumped with a physical one."""
+    body = _two_link(ixx=0.01, iyy=0.01, izz=0.015) + _joint("f", "b", "c", "fixed")
+    body += _link("c", mass=1.0, ixx=0.1, iyy=0.1, izz=0.1)
+    load_model(_write(tmp_path, body))
+
+
+def test_triangle_violation_names_the_repair_and_the_repair_is_a_changed_input(tmp_path):
+    path = _write(tmp_path, _two_link(ixx=0.01, iyy=0.01, izz=0.1))
+    with pytest.raises(InputError, match='repair_inertia = "nearest"') as info:
+        load_model(path)
+    assert "principal moments 0.01, 0.01, 0.1 kg m^2 (a + b - c = -0.08)" in str(info.value)
+    overlay = tmp_path / "repaired.toml"
+    overlay.write_text(f'repair_inertia = "nearest"\n[model]\nform = "urdf"\nfile = "{path}"\n')
+    model = load_model(overlay)
+    (change,) = [n for n in model.notes if n.startswith("changed input: ")]
+    assert "0.01, 0.01, 0.1 raised to 0.05, 0.05, 0.1" in change
+    overlay.write_text(f'repair_inertia = "scale"\n[model]\nform = "urdf"\nfile = "{path}"\n')
+    with pytest.raises(InputError) as info:
+        load_model(overlay)
+    assert info.value.field == "repair_inertia"
+
+
+def test_mimic_joint_refused_with_the_lock(tmp_path):
+    mimic = '<mimic joint="j1" multiplier="2" offset="0.1"/></joint>'
+    second = _joint("j2", "a", "b").replace("</joint>", mimic)
+    path = _write(tmp_path, _two_link().replace(_joint("j2", "a", "b"), second))
+    with pytest.raises(InputError, match=r"mimics j1 \(q = 2 q_j1 \+ 0.1\)") as info:
+        load_model(path)
+    assert info.value.field == "joint[j2].mimic"
+    assert "lock = { j1 = 0, j2 = 0 }" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("lock", "field", "reason"),
+    [
+        ("lock = { nope = 0 }", "lock.nope", "no such joint"),
+        ("lock = { j2 = 2 }", "lock.j2", "outside the joint's range"),
+        ('lock = { j2 = "x" }', "lock.j2", None),
+    ],
+)
+def test_lock_errors_name_the_key(tmp_path, lock, field, reason):
+    path = _write(tmp_path, _two_link())
+    overlay = tmp_path / "locked.toml"
+    overlay.write_text(f'{lock}\n[model]\nform = "urdf"\nfile = "{path}"\n')
+    with pytest.raises(InputError, match=reason) as info:
+        load_model(overlay)
+    assert info.value.field == field
+
+
+def test_locked_revolute_joint_matches_pinocchio_reduced(tmp_path):
+    """A revolute joint locked at a nonzero angle: its cosine and sine are exact data."""
+    body = _two_link() + _joint("j3", "b", "c") + _link("c", mass=0.5, ixx=0.02)
+    path = _write(tmp_path, body)
+    overlay = tmp_path / "locked.toml"
+    overlay.write_text(f'lock = {{ j2 = 0.7 }}\n[model]\nform = "urdf"\nfile = "{path}"\n')
+    model = load_model(overlay)
+    assert [j.name for j in model.joints] == ["j1", "j3"]
+    full = pin.buildModelFromUrdf(str(path))
+    reference = pin.neutral(full)
+    reference[1] = 0.7
+    referee = pin.buildReducedModel(full, [full.getJointId("j2")], reference)
+    data = referee.createData()
+    q, _qd = sample_states(model, 20, seed=6)
+    for k in range(20):
+        Mp = pin.crba(referee, data, q[k])
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        assert np.linalg.norm(ModelData(model).M(q[k]) - Mp) <= 1e-12 * np.linalg.norm(Mp)
+        Gp = pin.computeGeneralizedGravity(referee, data, q[k])
+        assert np.linalg.norm(ModelData(model).G(q[k]) - Gp) <= 1e-12 * np.linalg.norm(Gp)
+
+
+def test_revolute_range_zero_names_the_overlay_key(tmp_path):
+    path = _write(tmp_path, _two_link().replace('lower="-1" upper="1"', 'lower="0" upper="0"'))
+    with pytest.raises(InputError, match=r"give the range as \[joints.j1\] lower") as info:
+        load_model(path)
+    assert info.value.field == "joint[j1].limit"
+    overlay = tmp_path / "ranged.toml"
+    overlay.write_text(
+        f'[model]\nform = "urdf"\nfile = "{path}"\n'
+        "[joints.j1]\nlower = -2\nupper = 2\n[joints.j2]\nlower = -1.5\nupper = 1.5\n"
+    )
+    model = load_model(overlay)
+    assert [(j.lower, j.upper) for j in model.joints] == [(-2.0, 2.0), (-1.5, 1.5)]

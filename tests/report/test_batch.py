@@ -115,7 +115,7 @@ def test_each_workers_stage_is_a_line_even_under_the_same_name():
     queue = multiprocessing.get_context().SimpleQueue()
     stream = io.StringIO()
     progress = Progress(stream)
-    shower = batch._Shower(queue, progress)
+    shower = batch._WorkerProgress(queue, progress)
     for message in [
         ("stage", 1, "tayebi-thm2: check"),
         ("stage", 1, "bound beta1"),

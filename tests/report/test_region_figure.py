@@ -7,7 +7,7 @@ import re
 import numpy as np
 
 from verify.region import region_map
-from verify.report.build import REGION_SIZE
+from verify.report.sections import REGION_SIZE
 
 
 def test_every_theorem_section_has_its_region_map(reports, case_name):
@@ -38,15 +38,15 @@ def test_the_figure_counts_are_the_maps(reports, checked):
 def test_a_region_figure_is_drawn_once_then_read_from_the_cache(checked, user_cache):
     import dataclasses
 
-    import verify.region as regions
-    from verify.report import build
+    import verify.region.plot as regions
+    from verify.report import cached
 
     case, check, _ = checked("tayebi-thm1")
     region = region_map(case, "ailc-1", check.constants, size=20)
     drawn = user_cache.count(regions, "plot_region")
-    first = build.cached_region_figure(region)
-    again = build.cached_region_figure(dataclasses.replace(region, seconds=region.seconds + 1))
+    first = cached.cached_region_figure(region)
+    again = cached.cached_region_figure(dataclasses.replace(region, seconds=region.seconds + 1))
     assert len(drawn) == 1 and first == again and first.startswith("<?xml")
     # a map that draws differently is drawn
     other = dataclasses.replace(region, marks={"case": (1.0, 1.0)})
-    assert build.cached_region_figure(other) != first and len(drawn) == 2
+    assert cached.cached_region_figure(other) != first and len(drawn) == 2

@@ -9,42 +9,42 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-import verify.report.build as build
+import verify.report.cached as cached
 from verify.report.write import flat_equation, printable_html
 
 
 @pytest.fixture
 def drawings(user_cache):
     """The equation cache on, in a temporary folder; returns the list of formulas drawn."""
-    return user_cache.count(build, "render_svg")
+    return user_cache.count(cached, "render_svg")
 
 
 def test_an_equation_is_drawn_once_then_read_from_the_cache(drawings, tmp_path):
-    first = build.cached_equation(r"\beta_1 \le \frac{1}{2}")
-    second = build.cached_equation(r"\beta_1 \le \frac{1}{2}")
+    first = cached.cached_equation(r"\beta_1 \le \frac{1}{2}")
+    second = cached.cached_equation(r"\beta_1 \le \frac{1}{2}")
     assert drawings == [r"\beta_1 \le \frac{1}{2}"] and first == second
     assert second[0].startswith("<?xml") and second[1] > 0
-    folder = tmp_path / "xdg" / "verify" / build.EQUATION_FOLDER
+    folder = tmp_path / "xdg" / "verify" / cached.EQUATION_FOLDER
     assert stat.S_IMODE(folder.stat().st_mode) == 0o700
     (entry,) = folder.glob("*.json")
     assert stat.S_IMODE(entry.stat().st_mode) == 0o600
-    build.cached_equation(r"\beta_2")  # another formula, another entry
+    cached.cached_equation(r"\beta_2")  # another formula, another entry
     assert len(drawings) == 2
 
 
 def test_a_tampered_entry_is_drawn_again(drawings, tmp_path):
-    good = build.cached_equation("x^2")
-    (entry,) = (tmp_path / "xdg" / "verify" / build.EQUATION_FOLDER).glob("*.json")
+    good = cached.cached_equation("x^2")
+    (entry,) = (tmp_path / "xdg" / "verify" / cached.EQUATION_FOLDER).glob("*.json")
     entry.write_bytes(entry.read_bytes().replace(b"<svg", b"<svg onload='x'"))
-    assert build.cached_equation("x^2") == good
+    assert cached.cached_equation("x^2") == good
     assert drawings == ["x^2", "x^2"]
-    assert build.cached_equation("x^2") == good and len(drawings) == 2  # rewritten
+    assert cached.cached_equation("x^2") == good and len(drawings) == 2  # rewritten
 
 
 def test_no_cache_reads_and_writes_nothing(drawings, tmp_path, monkeypatch):
     monkeypatch.setenv("VERIFY_NO_CACHE", "1")
-    build.cached_equation("y")
-    build.cached_equation("y")
+    cached.cached_equation("y")
+    cached.cached_equation("y")
     assert drawings == ["y", "y"]
     assert not (tmp_path / "xdg").exists()
 
@@ -126,8 +126,8 @@ def test_property_checks_are_read_back_whole_from_the_cache(tmp_path, monkeypatc
     model = load_model("planar2")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     monkeypatch.delenv("VERIFY_NO_CACHE")
-    first, read_first = build.cached_properties(model)
-    second, read_second = build.cached_properties(model)
+    first, read_first = cached.cached_properties(model)
+    second, read_second = cached.cached_properties(model)
     assert (read_first, read_second) == (False, True)
     direct = check_properties(model)
     for report in (first, second):
@@ -135,6 +135,6 @@ def test_property_checks_are_read_back_whole_from_the_cache(tmp_path, monkeypatc
         assert [dataclasses.asdict(r) for r in report.properties.values()] == [
             dataclasses.asdict(r) for r in direct.properties.values()
         ]
-    (entry,) = (tmp_path / "xdg" / "verify" / build.PROPERTY_FOLDER).glob("*.json")
+    (entry,) = (tmp_path / "xdg" / "verify" / cached.PROPERTY_FOLDER).glob("*.json")
     entry.write_bytes(entry.read_bytes().replace(b'"holds": true', b'"holds": false', 1))
-    assert build.cached_properties(model) == (first, False)  # tampered: checked again
+    assert cached.cached_properties(model) == (first, False)  # tampered: checked again

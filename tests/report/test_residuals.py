@@ -6,7 +6,12 @@ import re
 
 import pytest
 
-from verify.report.build import LINES_PER_ENTRY, RESIDUAL_ENTRIES, TERMS_PER_LINE, _residual_lines
+from verify.report.sections import (
+    LINES_PER_ENTRY,
+    RESIDUAL_ENTRIES,
+    TERMS_PER_LINE,
+    _residual_lines,
+)
 from verify.report.write import printable_html
 
 

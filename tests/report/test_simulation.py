@@ -38,20 +38,20 @@ def test_figures_are_drawn_once_then_read_from_the_cache(report_of, request):
     import dataclasses
 
     import verify.simulate.plots as plots
-    from verify.report import build
+    from verify.report import cached
 
     (result,) = report_of("tayebi-thm2", simulate=None).simulations
     user_cache = request.getfixturevalue("user_cache")  # on from here: the figures not kept yet
     original = plots.figures
     drawn = user_cache.count(plots, "figures")
-    first = build.cached_figures(result)
-    second = build.cached_figures(result)
+    first = cached.cached_figures(result)
+    second = cached.cached_figures(result)
     assert len(drawn) == 1 and first == second
     assert [name for name, _ in first] == list(original(result))
     assert all(svg.startswith("<?xml") for _, svg in first)
     # a result that would be drawn differently is another entry
     other = dataclasses.replace(result, title=result.title + " (other)")
-    assert build._result_digest(result) != build._result_digest(other)
+    assert cached._result_digest(result) != cached._result_digest(other)
 
 
 def test_figures_keep_every_text_on_the_canvas(report_of):
@@ -64,7 +64,7 @@ def test_figures_keep_every_text_on_the_canvas(report_of):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     import verify.simulate.plots as plots
-    from verify.report import build
+    from verify.report import cached
 
     (result,) = report_of("tayebi-thm2", simulate=None).simulations
     title = "Desired compensation and repetitive laws on a SCARA arm (Sadegh et al., Sec. 7)"
@@ -75,7 +75,7 @@ def test_figures_keep_every_text_on_the_canvas(report_of):
         extent = figure._suptitle.get_window_extent(renderer)
         assert 0 <= extent.x0 and extent.x1 <= figure.bbox.width, name
         needed = figure.get_tightbbox(renderer)  # inches, every artist
-        svg = build.svg_document(figure).decode()
+        svg = cached.svg_document(figure).decode()
         width, height = (
             float(v) for v in re.search(r'width="([\d.]+)pt" height="([\d.]+)pt"', svg).groups()
         )
@@ -83,6 +83,6 @@ def test_figures_keep_every_text_on_the_canvas(report_of):
 
 
 def test_the_substeps_read_as_one_number_or_a_range():
-    from verify.report.build import _span
+    from verify.report.simulation_section import _span
 
     assert (_span([4, 4, 4]), _span([1, 2, 8]), _span([])) == ("4", "1 to 8", "-")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from matplotlib import image
 
-from verify.report.build import svg_document
+from verify.report.cached import svg_document
 from verify.report.svg import inline_svg
 from verify.report.write import lean_figure
 

@@ -2,8 +2,10 @@
 
 Tayebi's Theorem 4 (``ailc-4``) declares its base law's scheme with
 ``alignment = "Theorem 4"``; a theorem registered by a test runs its
-declared scheme without any other change; a theorem without a scheme is
-refused with the project's error naming the parameter.
+declared scheme without any other change, and so does a scheme registered
+by a test (as a module of :mod:`verify.simulate.schemes` registers its own);
+a theorem without a scheme is refused with the project's error naming the
+parameter.
 """
 
 from __future__ import annotations
@@ -23,7 +25,9 @@ from verify.simulate.schemes import (
     TayebiLaw3,
     make_scheme,
     required_constants,
+    scheme_ids,
 )
+from verify.simulate.schemes import register as register_scheme
 from verify.theorems import catalogue, get_theorem, register
 from verify.theorems.tayebi import AILC2
 
@@ -37,8 +41,10 @@ def _build(case, theorem_id, constants):
 
 
 def test_every_bundled_theorem_declares_an_implemented_scheme():
-    assert set(SCHEMES) == set(SCHEME_CLASSES)
+    assert SCHEMES == scheme_ids() == tuple(SCHEME_CLASSES)
     assert {t.scheme for t in catalogue()} <= set(SCHEMES)
+    # every module of the package registers its schemes: none is left without a theorem
+    assert set(SCHEMES) <= {t.scheme for t in catalogue()}
     # ailc-4 carries no scheme of its own: it declares alignment over its base's
     for base in LAWS:
         variant = get_theorem("ailc-4", base_law=base)
@@ -125,3 +131,43 @@ def test_a_theorem_without_an_implemented_scheme_is_an_argument_error(
         with pytest.raises(ArgumentError, match="has no simulation scheme") as caught:
             call()
         assert caught.value.parameter == "scheme"
+
+
+@pytest.fixture
+def registered_scheme():
+    """A scheme registered by this test (as a scheme's own module registers it), removed after."""
+    ids = []
+
+    def add(cls):
+        register_scheme(cls)
+        ids.append(cls.id)
+        return cls
+
+    yield add
+    for scheme_id in ids:
+        SCHEME_CLASSES.pop(scheme_id)
+
+
+def test_a_scheme_registered_elsewhere_runs_for_the_theorem_naming_it(
+    case, sampled_constants, registered, registered_scheme
+):
+    @registered_scheme
+    class Halved(TayebiLaw2):
+        id = "test-halved"
+        equations = "Tayebi (15)-(16) at half the gain"
+
+    assert "test-halved" in scheme_ids()
+    registered(dataclasses.replace(AILC2, id="test-halved-theorem", scheme="test-halved"))
+    tayebi = dataclasses.replace(case("tayebi-thm2"), theorems=("test-halved-theorem",))
+    law = _build(tayebi, "test-halved-theorem", sampled_constants("tayebi-thm2"))
+    assert type(law) is Halved and law.id == "test-halved-theorem"
+    assert required_constants(tayebi, "test-halved-theorem") == TayebiLaw2.needs
+
+
+def test_a_scheme_id_is_registered_once(registered_scheme):
+    class Again(TayebiLaw2):
+        pass  # the id of ailc-2
+
+    with pytest.raises(ValueError, match="already registered"):
+        register_scheme(Again)
+    assert SCHEME_CLASSES["ailc-2"] is TayebiLaw2

@@ -9,42 +9,68 @@ finds, with the reason where it is not the obvious one.
 from __future__ import annotations
 
 import functools
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from verify.simulate import simulate
+from verify.case import bundled_cases, load_case
+from verify.simulate import required_constants, simulate
+from verify.theorems import catalogue, tayebi
 
-RUNS = {
-    "doilc": ("bouakrif-puma560", 3),
-    "ailc-1": ("tayebi-thm1", 3),
-    "ailc-2": ("tayebi-thm2", 3),
-    "ailc-3": ("tayebi-thm3", 3),
-    "ailc-4": ("tayebi-thm4", 3),
-    "dccl": ("sadegh-scara", 3),
-    "dcal": ("sadegh-scara", 4),
-    "rcl": ("sadegh-scara", 4),
-    "hrcl": ("sadegh-scara", 4),
-}
+LONGER = {"dcal": 4, "rcl": 4, "hrcl": 4}
+"""Periods of the Sadegh laws that learn, whose tests below follow the error over three periods
+after the first; every other theorem runs three trials."""
+
+TAYEBI_LAWS = [t.id for t in catalogue() if t.paper == tayebi.PAPER and t.alignment is None]
+"""Tayebi's Theorems 1-3, one law each (Theorem 4 runs one of them with alignment)."""
+
+
+def trials(theorem: str) -> int:
+    return LONGER.get(theorem, 3)
+
+
+@functools.cache
+def smallest_case(theorem: str) -> str:
+    """The bundled case of the theorem with the fewest joints (the first by name on a tie)."""
+    cases = [load_case(name) for name in sorted(bundled_cases())]
+    return min((c for c in cases if theorem in c.theorems), key=lambda c: c.model.n).name
+
+
+BUNDLED_THEOREMS = sorted({t for name in bundled_cases() for t in load_case(name).theorems})
+"""The theorems the bundled cases name: other tests register theorems of their own at import,
+so ``theorem_ids()`` within a test run depends on which test modules were collected."""
+
+
+def test_every_theorem_has_a_bundled_case():
+    # the package's own catalogue, read in a process no test module has registered into
+    listing = "from verify.theorems import theorem_ids; print(' '.join(theorem_ids()))"
+    done = subprocess.run([sys.executable, "-c", listing], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert set(done.stdout.split()) <= set(BUNDLED_THEOREMS)
+    for theorem in BUNDLED_THEOREMS:
+        assert smallest_case(theorem)
 
 
 @pytest.fixture(scope="module")
 def run(case, sampled_constants):
     @functools.cache
     def result(scheme: str):
-        name, trials = RUNS[scheme]
-        constants = {} if scheme == "doilc" else sampled_constants(name)
-        return simulate(case(name), iterations=trials, scheme=scheme, constants=constants)
+        name = smallest_case(scheme)
+        needed = required_constants(case(name), scheme)
+        constants = sampled_constants(name) if needed else {}
+        return simulate(case(name), iterations=trials(scheme), scheme=scheme, constants=constants)
 
     return result
 
 
-@pytest.mark.parametrize("scheme", sorted(RUNS))
+@pytest.mark.parametrize("scheme", BUNDLED_THEOREMS)
 def test_runs_to_the_end_and_the_sequence_does_not_rise(run, scheme):
     result = run(scheme)
     assert result.finished
     assert result.scheme == scheme
-    assert len(result.trials) == RUNS[scheme][1]
+    assert len(result.trials) == trials(scheme)
     # Every scheme's Lyapunov-like sequence is non-increasing on its case; all
     # but DCCL's (constant at rounding level, below) strictly decrease.
     assert result.lyapunov_nonincreasing
@@ -53,7 +79,7 @@ def test_runs_to_the_end_and_the_sequence_does_not_rise(run, scheme):
         assert result.max_increase == 0.0
 
 
-@pytest.mark.parametrize("scheme", sorted(RUNS))
+@pytest.mark.parametrize("scheme", BUNDLED_THEOREMS)
 def test_fast_path_agrees_with_cvodes(run, scheme):
     """Two estimates of the fast path's error agree: CVODES and the half-step run.
 
@@ -63,7 +89,7 @@ def test_fast_path_agrees_with_cvodes(run, scheme):
     at tolerance 1e-10, on states of order one).
     """
     integrator = run(scheme).integrator
-    assert integrator["cvodes_trials"] == [1, RUNS[scheme][1]]
+    assert integrator["cvodes_trials"] == [1, trials(scheme)]
     assert integrator["cvodes_deviation"] <= 2 * integrator["half_step_deviation"] + 1e-7
     assert integrator["cvodes_position_deviation"] <= integrator["cvodes_deviation"]
 
@@ -76,7 +102,7 @@ def test_doilc_reduces_every_joint_error_every_trial(run):
     assert run("doilc").integrator["eps"] is None  # the revised friction (33) is continuous
 
 
-@pytest.mark.parametrize("scheme", ["ailc-1", "ailc-2", "ailc-3"])
+@pytest.mark.parametrize("scheme", TAYEBI_LAWS)
 def test_tayebi_laws_reduce_the_error(run, scheme):
     result = run(scheme)
     sup = result.error_sup()

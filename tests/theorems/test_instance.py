@@ -115,7 +115,7 @@ def positive_values(draw):
 @settings(max_examples=100, deadline=None)
 @given(st.lists(positive_values(), min_size=7, max_size=7), st.sampled_from([0, 1]))
 def test_sadegh_split_kept_is_the_split_recomputed(parts, which):
-    from verify.theorems import sadegh
+    from verify.theorems import sadegh_split as sadegh
 
     names = ("lambda_p", "b1", "b3", "beta1", "c_split", "d_split", "Q12")
     env = Quantities(dict(zip(names, parts, strict=True)))

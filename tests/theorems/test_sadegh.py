@@ -7,7 +7,11 @@ from decimal import Decimal
 
 import pytest
 
-from verify.theorems.sadegh import _BACK_OFF, _HRCL_THETA
+from verify.theorems import catalogue
+from verify.theorems.sadegh import PAPER
+from verify.theorems.sadegh_split import _BACK_OFF, _HRCL_THETA
+
+SADEGH = [t.id for t in catalogue() if t.paper == PAPER]
 
 
 def test_negative_definite_matrix_has_no_positive_lambda_v(recheck_sadegh):
@@ -25,7 +29,7 @@ def test_bundled_hrcl_lambda_v_is_an_eigenvalue(recheck_sadegh):
     assert r.verdicts["lambda_v_positive"] == "fails"
 
 
-@pytest.mark.parametrize("theorem", ["dccl", "dcal", "rcl", "hrcl"])
+@pytest.mark.parametrize("theorem", SADEGH)
 def test_unmodelled_disturbance_fails_the_unperturbed_hypotheses(recheck_sadegh, theorem):
     r = recheck_sadegh(
         theorem,

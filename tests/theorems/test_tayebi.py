@@ -30,7 +30,7 @@ def test_tiny_positive_definite_gains_hold(recheck_tayebi):
 
 
 def test_cli_exit_code_is_one_for_a_failed_requirement(tmp_path, capsys):
-    with open(_bundled("tayebi-thm2")) as f:
+    with open(resolve_case("tayebi-thm2")) as f:
         text = f.read().replace("K_P = 10", "K_P = -10")
     path = tmp_path / "neg.toml"
     path.write_text(text.replace('model = "planar2"', f'model = "{_bundled("planar2")}"'))

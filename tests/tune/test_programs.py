@@ -40,8 +40,9 @@ from verify.cli import main
 from verify.errors import InputError
 from verify.theorems import Condition, TheoremInstance, Value, get_theorem, register
 from verify.theorems import symbolic as sy
-from verify.tune import _CLARABEL, _objective, tune, tuning_constants
+from verify.tune import tune, tuning_constants
 from verify.tune.programs import Context, formulate
+from verify.tune.solve import CLARABEL, program_objective
 from verify.tune.translate import Translator, Unsupported
 
 MARGIN = 1e-3
@@ -67,15 +68,17 @@ def _generated(name: str, theorem_id: str, constants_of: str, objective: str, s=
     f = formulate(Context(case, theorem, values, env, ERRORS), m)
     if s is not None:
         f.search.set(s)
-    problem = cp.Problem(_objective(f, objective, m), [c for _, c in f.constraints] + [m == MARGIN])
-    problem.solve(solver=cp.CLARABEL, **_CLARABEL)
+    problem = cp.Problem(
+        program_objective(f, objective, m), [c for _, c in f.constraints] + [m == MARGIN]
+    )
+    problem.solve(solver=cp.CLARABEL, **CLARABEL)
     assert problem.status == "optimal"
     return problem.value, {k: float(g.value()) for k, g in f.free.items()}
 
 
 def _solve(objective, constraints) -> float:
     problem = cp.Problem(cp.Minimize(objective), constraints)
-    problem.solve(solver=cp.CLARABEL, **_CLARABEL)
+    problem.solve(solver=cp.CLARABEL, **CLARABEL)
     assert problem.status == "optimal"
     return problem.value
 

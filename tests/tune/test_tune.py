@@ -14,6 +14,7 @@ from verify.case import case_from_data, load_case
 from verify.check import check_case
 from verify.cli import main
 from verify.errors import ArgumentError, InputError
+from verify.model.paths import models_dir
 from verify.theorems import get_theorem
 from verify.tune import optimise, tune, tuning_constants, write_case
 from verify.tune.tomltext import format_value, replace_table
@@ -345,7 +346,7 @@ def test_write_case_keeps_a_relative_model_path_resolvable(tmp_path):
     original = load_case("tayebi-thm1")
     folder = tmp_path / "cases"
     folder.mkdir()
-    model = original.path.parent / "planar2.toml"
+    model = models_dir() / "planar2.toml"
     (folder / "planar2.toml").write_text(model.read_text(encoding="utf-8"), encoding="utf-8")
     meta = tomllib.loads(original.path.read_text(encoding="utf-8"))["case"] | {
         "model": "planar2.toml"

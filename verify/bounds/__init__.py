@@ -6,7 +6,7 @@ returns, for each of ``beta1``, ``beta2``, ``l_m``, ``g_m``, ``g_m_paper``,
 ``l_g`` and ``k_c``, a :class:`Bound` whose ``lower <= true value <=
 upper`` is certified, floating-point rounding included.  The disturbance
 bounds ``l_d`` take plain numbers: :func:`coulomb_viscous`,
-:func:`revised_friction`, :func:`tayebi`.
+:func:`revised_friction`, :func:`random_sine`.
 
 Layers, bottom up:
 
@@ -46,7 +46,7 @@ from verify.bounds.constants import (
     l_g,
     l_m,
 )
-from verify.bounds.disturbance import coulomb_viscous, revised_friction, tayebi
+from verify.bounds.disturbance import coulomb_viscous, random_sine, revised_friction
 from verify.bounds.envelope import DEFAULT_VELOCITY, Envelope
 from verify.bounds.executor import DaskExecutor, Executor, SerialExecutor, open_executor
 from verify.bounds.problem import (
@@ -88,8 +88,8 @@ __all__ = [
     "maximize_expression",
     "min_eigenvalue",
     "open_executor",
+    "random_sine",
     "revised_friction",
     "solve",
-    "tayebi",
     "unit_combination_norm",
 ]

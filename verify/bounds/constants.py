@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import sympy as sp
 
-from verify.bounds import cached
+from verify.bounds import cached, registry
 from verify.bounds import interval as ia
 from verify.bounds.branch import GRAPH_BUDGET
 from verify.bounds.envelope import Envelope
@@ -54,6 +54,7 @@ from verify.bounds.problem import (
     DEFAULT_BUDGET,
     Problem,
     ProgressCallback,
+    Transform,
     eigenvalue_problem,
     expression_problem,
     is_symmetric,
@@ -154,21 +155,37 @@ def _k_c(p: _Prepared) -> Problem:
     return _guarded(problem, sp.Matrix.hstack(*parts), "C", p)
 
 
+def _mapped(
+    name: str,
+    method: str,
+    base: Problem,
+    transform: Transform,
+    *,
+    factor: float = 1.0,
+    witness: Callable[[np.ndarray], dict[str, float]] | None = None,
+) -> Problem:
+    """The constant ``name``: the supremum ``base`` bounds, mapped by ``transform``."""
+    return Problem(
+        name=name,
+        method=method,
+        objective=base.objective,
+        variables=base.variables,
+        lo=base.lo,
+        hi=base.hi,
+        transform=transform,
+        factor=factor,
+        witness=witness,
+    )
+
+
 def _g_m(p: _Prepared) -> Problem:
     jacobian = p.gravity_jacobian()
     if is_zero_matrix(jacobian):
         zero = Problem(name="g_m", method="dG/dq is identically zero", objective=None)
         return _guarded(zero, p.G, "G", p)
     base = eigenvalue_problem(jacobian.T * jacobian, p.box, largest=True, name="g_m")
-    problem = Problem(
-        name="g_m",
-        method=f"sqrt of lambda_max of J^T J, J = dG/dq, by {base.method}",
-        objective=base.objective,
-        variables=base.variables,
-        lo=base.lo,
-        hi=base.hi,
-        transform="sqrt",
-    )
+    method = f"sqrt of lambda_max of J^T J, J = dG/dq, by {base.method}"
+    problem = _mapped("g_m", method, base, "sqrt")
     return _guarded(problem, p.G, "G", p)
 
 
@@ -187,17 +204,8 @@ def _g_m_paper(p: _Prepared) -> Problem:
         found["i"], found["j"] = float(entries[k][0] + 1), float(entries[k][1] + 1)
         return found
 
-    problem = Problem(
-        name="g_m_paper",
-        method=f"n times the largest |dG_i/dq_j| (witness entry i, j), by {base.method}",
-        objective=base.objective,
-        variables=base.variables,
-        lo=base.lo,
-        hi=base.hi,
-        transform="scale",
-        factor=float(n),
-        witness=witness,
-    )
+    method = f"n times the largest |dG_i/dq_j| (witness entry i, j), by {base.method}"
+    problem = _mapped("g_m_paper", method, base, "scale", factor=float(n), witness=witness)
     return _guarded(problem, p.G, "G", p)
 
 
@@ -206,31 +214,13 @@ def _l_g(p: _Prepared) -> Problem:
         return Problem(name="l_g", method="G is identically zero", objective=None)
     square = sum((e**2 for e in p.G), sp.Integer(0))
     base = expression_problem(square, p.box, name="l_g")
-    problem = Problem(
-        name="l_g",
-        method=f"sqrt of sup G^T G, by {base.method}",
-        objective=base.objective,
-        variables=base.variables,
-        lo=base.lo,
-        hi=base.hi,
-        transform="sqrt",
-    )
+    problem = _mapped("l_g", f"sqrt of sup G^T G, by {base.method}", base, "sqrt")
     # sympy simplifies sqrt(q)**2 to q: the square may be defined where G is not
     return _guarded(problem, p.G, "G", p)
 
 
-_BUILDERS = {
-    "beta1": _beta1,
-    "beta2": _beta2,
-    "l_m": _l_m,
-    "g_m": _g_m,
-    "g_m_paper": _g_m_paper,
-    "l_g": _l_g,
-    "k_c": _k_c,
-}
-
-CONSTANT_NAMES = tuple(_BUILDERS)
-"""The constants :func:`compute_constants` knows, in its default order."""
+CONSTANT_NAMES = registry.names("model")
+"""The model constants :mod:`verify.bounds.registry` declares, in their default order."""
 
 
 def constant_problem(name: str, model: RobotModel, envelope: Envelope | None = None) -> Problem:
@@ -239,16 +229,15 @@ def constant_problem(name: str, model: RobotModel, envelope: Envelope | None = N
     Raises
     ------
     ArgumentError
-        For a name outside :data:`CONSTANT_NAMES` (parameter ``name``).
+        For a name the registry does not declare as a model constant (parameter ``name``).
     ComputationError
         If the constant cannot be formulated (C not linear in the velocities,
         an expression the interval arithmetic cannot enclose).
     """
-    if name not in _BUILDERS:
-        raise ArgumentError(
-            "name", f"unknown constant {name!r}; known: {', '.join(CONSTANT_NAMES)}"
-        )
-    return _BUILDERS[name](_Prepared(model, envelope))
+    known = registry.names("model")
+    if name not in known:
+        raise ArgumentError("name", f"unknown constant {name!r}; known: {', '.join(known)}")
+    return registry.formulation(name, "tape")(_Prepared(model, envelope))
 
 
 def _compute(
@@ -374,7 +363,8 @@ def compute_constants(
     envelope : Envelope, optional
         Defaults to ``Envelope.from_model(model)``.
     names : sequence of str, optional
-        Which of :data:`CONSTANT_NAMES` to compute (default all), in order.
+        Which of the declared model constants (:data:`CONSTANT_NAMES`) to
+        compute (default all), in order.
     tol : float
         Relative gap ``(upper - lower) / |upper|`` to reach.
     budget : int, optional
@@ -405,12 +395,11 @@ def compute_constants(
     ComputationError
         If a constant cannot be bounded (e.g. C not linear in the velocities).
     """
-    names = CONSTANT_NAMES if names is None else tuple(names)
-    unknown = [n for n in names if n not in _BUILDERS]
+    known = registry.names("model")
+    names = known if names is None else tuple(names)
+    unknown = [n for n in names if n not in known]
     if unknown:
-        raise ArgumentError(
-            "names", f"unknown constants {unknown}; known: {', '.join(CONSTANT_NAMES)}"
-        )
+        raise ArgumentError("names", f"unknown constants {unknown}; known: {', '.join(known)}")
     if not tol > 0:
         raise ArgumentError("tol", f"must be positive, got {tol!r}")
     budget = default_budget(model) if budget is None else budget

@@ -24,7 +24,7 @@ Revised friction, ``d_r,i = d_i + (T_r,i - d_i) e_i`` with ``e_i = exp(-(qd_i/l)
     velocities (endpoints, 0 and the limits at 0), the estimate the largest
     on a fine grid.
 
-Tayebi's disturbance, ``d_k(t) = rand(k) sin t`` on ``[0, T]`` with ``rand`` in [0, 1]
+Random sine (Tayebi's disturbance), ``d_k(t) = rand(k) sin t`` on ``[0, T]`` with ``rand`` in [0, 1]
     Every component may reach ``sup_t |sin t|``, so ``sup ||d|| =
     sqrt(n) sup_{t in [0, T]} |sin t|``, which is ``sqrt(n)`` once
     ``T >= pi/2`` and ``sqrt(n) sin T`` before; for ``a rand(k) sin t`` it is
@@ -44,7 +44,7 @@ from verify.bounds.result import Bound
 from verify.bounds.value import Value
 from verify.errors import InputError
 
-__all__ = ["coulomb_viscous", "revised_friction", "scaled", "tayebi"]
+__all__ = ["coulomb_viscous", "random_sine", "revised_friction", "scaled"]
 
 _GRID = 4001
 
@@ -237,7 +237,7 @@ def _blend_lower(c1: float, c2: float, v: float, K: float, scale: float) -> floa
     return max(float(h[0]), 0.0)
 
 
-def tayebi(n: int, T: float, *, source: str = "<arguments>") -> Bound:
+def random_sine(n: int, T: float, *, source: str = "<arguments>") -> Bound:
     """``l_d = sqrt(n) sup_{t in [0, T]} |sin t|`` for ``d_k(t) = rand(k) sin t``.
 
     Parameters

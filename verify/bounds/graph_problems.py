@@ -107,8 +107,10 @@ import numpy as np
 import sympy as sp
 
 from verify.bounds import interval as ia
+from verify.bounds import registry
 from verify.bounds.compile import Tape
 from verify.bounds.envelope import Envelope
+from verify.bounds.inertia import ArticulatedChain, PivotObjective
 from verify.bounds.objective import EigenObjective, ScalarObjective
 from verify.bounds.problem import Problem, is_symmetric, is_zero_matrix, unit_vector
 from verify.bounds.problem import shown_zero as sympy_shown_zero
@@ -520,7 +522,22 @@ def _beta1(setup: GraphSetup) -> Problem:
     problem = _eigen(setup, "beta1", _symmetric_part(setup), largest=False)
     chain = setup.model.dynamics
     floor = None if chain is None else armature_floor(chain.chain)
-    if floor is None or not floor > 0.0:
+    if floor is None:
+        return problem
+    articulated = ArticulatedChain.from_chain(chain.chain)
+    joints = list(setup.model.q)
+    if articulated is not None and all(v in joints for v in problem.variables):
+        objective = PivotObjective(
+            articulated, problem.objective, [joints.index(v) for v in problem.variables], floor
+        )
+        problem = dataclasses.replace(
+            problem,
+            method=f"{_METHOD}branch and bound on lambda_min: M - beta I proved positive "
+            "definite by the interval articulated-body pivots (reverse LDL^T, one joint per "
+            "step, verify.bounds.inertia), beta by bisection",
+            objective=objective,
+        )
+    if not floor > 0.0:
         return problem
     return dataclasses.replace(
         problem,
@@ -640,27 +657,20 @@ def _l_g(setup: GraphSetup) -> Problem:
     )
 
 
-_BUILDERS = {
-    "beta1": _beta1,
-    "beta2": _beta2,
-    "l_m": _l_m,
-    "g_m": _g_m,
-    "g_m_paper": _g_m_paper,
-    "l_g": _l_g,
-    "k_c": _k_c,
-}
-
-
 def constant_problem(name: str, setup: GraphSetup) -> Problem:
     """The branch-and-bound problem of one constant on the graph tapes of ``setup``.
+
+    The constant's graph formulation is the one :mod:`verify.bounds.registry`
+    declares (a function of this module taking ``setup``).
 
     Raises
     ------
     ValueError
-        For an unknown constant name.
+        For a name the registry does not declare as a model constant.
     ComputationError
         If the constant cannot be formulated (C not linear in the velocities).
     """
-    if name not in _BUILDERS:
-        raise ValueError(f"unknown constant {name!r}; known: {', '.join(_BUILDERS)}")
-    return _BUILDERS[name](setup)
+    known = registry.names("model")
+    if name not in known:
+        raise ValueError(f"unknown constant {name!r}; known: {', '.join(known)}")
+    return registry.formulation(name, "graph")(setup)

@@ -61,33 +61,37 @@ Checks at load, each refusing the file with the field and the reason:
   decided exactly at the nominal parameters and at each end of their
   intervals.
 
-Paths: what the user spelled as a path (a ``.toml`` suffix or a folder
-separator) is a path; a bare name is a bundled model first.  A directory, a
-symbolic-link loop or a missing file is reported as such, with the absolute
-path looked for.
+Files are found by :mod:`verify.model.paths` (bundled names, paths as the
+user spelled them; its functions are named here too, where callers have
+always found them); what the readers of model files share is
+:class:`verify.model.reader.ModelFileReader`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import errno
-import hashlib
 import math
 import os
-import stat
-import tomllib
 import unicodedata
-from collections.abc import Callable, Mapping, Sequence
-from fractions import Fraction
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
-from verify.errors import InputError
 from verify.model.algebra import is_zero
 from verify.model.expr import CONSTANTS, FUNCTIONS, echo, parse_expression
+from verify.model.paths import (
+    bundled_models,
+    existing_file,
+    file_sha256,
+    models_dir,
+    read_toml,
+    resolve_path,
+    spelled_as_path,
+)
+from verify.model.reader import ModelFileReader
 from verify.model.stored import code_fingerprint, stored_expressions
 from verify.model.symbolic import (
     Joint,
@@ -117,119 +121,6 @@ _PARAM_KEYS = {"value", "interval", "unit", "description"}
 _LINK_KEYS = {"joint", "a", "alpha", "d", "offset", "mass", "com", "inertia"}
 _RESERVED = set(FUNCTIONS) | set(CONSTANTS) | {"t"}
 _SAMPLES = 32  # seeded points per model at which every entry must be a finite real number
-
-
-def models_dir() -> Path:
-    """Folder of the bundled models and cases.
-
-    ``$VERIFY_MODELS`` when set, else the ``models/`` folder beside the
-    package (the project is installed in editable mode).
-
-    Raises
-    ------
-    InputError
-        If ``$VERIFY_MODELS`` names no folder.
-    """
-    env = os.environ.get("VERIFY_MODELS")
-    if env:
-        folder = Path(env)
-        if not folder.is_dir():
-            raise InputError(env, "$VERIFY_MODELS", "no such folder")
-        return folder
-    return Path(__file__).resolve().parents[2] / "models"
-
-
-def bundled_models() -> dict[str, Path]:
-    """Bundled model files by name (case files, which have a ``[case]`` table, excluded)."""
-    found = {}
-    for path in sorted(models_dir().glob("*.toml")):
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
-            continue
-        if "case" not in data:
-            found[path.stem] = path
-    for path in sorted(models_dir().glob("*.urdf")):
-        found.setdefault(path.stem, path)
-    return found
-
-
-def spelled_as_path(text: str) -> bool:
-    """Whether the user wrote ``text`` as a path (a ``.toml`` or ``.urdf`` suffix, a separator)."""
-    return text.endswith((".toml", ".urdf")) or os.sep in text or (os.altsep or os.sep) in text
-
-
-def existing_file(text: str, kind: str) -> Path:
-    """The file ``text`` names, or an InputError saying what is there instead.
-
-    A directory, a symbolic-link loop and an unreadable path are reported as
-    such, not as a missing file.
-    """
-    candidate = Path(text)
-    try:
-        info = candidate.stat()
-    except OSError as exc:
-        if exc.errno == errno.ELOOP:
-            raise InputError(text, kind, "symbolic link loop") from None
-        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
-            raise InputError(
-                text, kind, f"no such file (looked for {candidate.absolute()})"
-            ) from None
-        raise InputError(text, kind, f"cannot open: {exc.strerror}") from None
-    if stat.S_ISDIR(info.st_mode):
-        raise InputError(text, kind, f"is a directory, not a {kind} file")
-    if not stat.S_ISREG(info.st_mode):
-        raise InputError(text, kind, "is not a regular file")
-    return candidate
-
-
-def resolve_path(name_or_path: str | os.PathLike[str], kind: str = "model") -> Path:
-    """Path of a bundled model name or of an existing file.
-
-    What the user spelled as a path (see :func:`spelled_as_path`) is a path;
-    a bare name is a bundled model when there is one of that name (even if a
-    file of that name is in the working directory: the CLI says which was
-    used), else a file of that name.
-    """
-    text = os.fspath(name_or_path)
-    if text.endswith(".urdf") and os.sep not in text and not os.path.lexists(text):
-        text = os.fspath(models_dir() / text)  # a bundled URDF named by its file name
-    if spelled_as_path(text) or isinstance(name_or_path, os.PathLike):
-        return existing_file(text, kind)
-    bundled = bundled_models()
-    if text in bundled:
-        return bundled[text]
-    other = models_dir() / f"{text}.toml"
-    if other.is_file():
-        # a bundled case: the reader says that it is a case file, not a model file
-        return other
-    if os.path.lexists(text):
-        return existing_file(text, kind)
-    names = ", ".join(bundled) or "none"
-    raise InputError(text, kind, f"unknown {kind} (bundled models: {names})")
-
-
-def file_sha256(path: Path) -> str:
-    """SHA-256 of a file's bytes, for provenance."""
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def read_toml(path: Path, *, parse_float: Callable[[str], Any] = float) -> dict[str, Any]:
-    """Parse a TOML file, turning every failure into an InputError.
-
-    ``parse_float`` is tomllib's hook: :class:`decimal.Decimal` keeps a
-    decimal exactly as written (case files, whose gains are exact rationals).
-    """
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(str(path), "file", f"cannot read: {exc.strerror}") from None
-    try:
-        return tomllib.loads(raw.decode("utf-8"), parse_float=parse_float)
-    except UnicodeDecodeError:
-        raise InputError(str(path), "file", "not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(str(path), "file", f"malformed TOML: {exc}") from None
 
 
 def load_model(name_or_path: str | os.PathLike[str]) -> RobotModel:
@@ -324,42 +215,7 @@ def model_from_data(data: Mapping[str, Any], path: Path) -> RobotModel:
     return _Reader(data, path).read()
 
 
-class TableReader:
-    """What every reader of a TOML data file shares: errors naming the file, checked tables."""
-
-    def __init__(self, data: Mapping[str, Any], path: Path) -> None:
-        self.data = data
-        self.path = path
-        self.file = str(path)
-
-    def fail(self, field: str, reason: str) -> InputError:
-        """The InputError naming this file, ``field`` and ``reason``."""
-        return InputError(self.file, field, reason)
-
-    def table(self, value: Any, field: str, keys: set[str] | None = None) -> Mapping[str, Any]:
-        """``value`` as a table whose keys are among ``keys`` (any keys when None)."""
-        if not isinstance(value, Mapping):
-            raise self.fail(field, f"expected a table, got {type(value).__name__}")
-        if keys is not None:
-            unknown = sorted(set(value) - keys)
-            if unknown:
-                raise self.fail(
-                    f"{field}.{unknown[0]}" if field else unknown[0],
-                    f"unknown key (allowed: {', '.join(sorted(keys))})",
-                )
-        return value
-
-    def number(self, value: Any, field: str) -> sp.Rational:
-        """A finite number as the exact rational of the decimal it is written as."""
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(field, f"expected a number, got {type(value).__name__}")
-        if isinstance(value, float) and not math.isfinite(value):
-            raise self.fail(field, f"number {value!r} is not finite")
-        exact = Fraction(repr(value)) if isinstance(value, float) else Fraction(value)
-        return sp.Rational(exact.numerator, exact.denominator)
-
-
-class _Reader(TableReader):
+class _Reader(ModelFileReader):
     def text(self, value: Any, field: str) -> str:
         if not isinstance(value, str):
             raise self.fail(field, f"expected a string, got {type(value).__name__}")

@@ -32,7 +32,7 @@ from typing import Any
 from verify.cache import stored_value
 from verify.model.stored import code_fingerprint
 
-__all__ = ["FOLDER", "Inertial", "Joint", "Limit", "Link", "Robot", "stored_robot"]
+__all__ = ["FOLDER", "Inertial", "Joint", "Limit", "Link", "Mimic", "Robot", "stored_robot"]
 
 FOLDER = "urdf"
 """Subfolder of the user's cache (:func:`verify.cache.cache_dir`) keeping parsed URDF trees."""
@@ -66,8 +66,17 @@ class Limit:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """A joint's ``<mimic>``: the joint it follows, ``q = multiplier q_joint + offset``."""
+
+    joint: str
+    multiplier: float | None
+    offset: float | None
+
+
+@dataclass(frozen=True)
 class Joint:
-    """A joint as parsed: name, type, parent and child links, origin (4 x 4), axis, limit."""
+    """A joint as parsed: name, type, parent and child links, origin (4 x 4), axis, limit, mimic."""
 
     name: str
     type: str
@@ -76,6 +85,7 @@ class Joint:
     origin: Matrix | None
     axis: tuple[float, ...] | None
     limit: Limit | None
+    mimic: Mimic | None
 
 
 @dataclass(frozen=True)
@@ -134,6 +144,13 @@ def plain_tree(robot: Any) -> Robot:
         limit = get(joint, "limit")
         if limit is not None:
             limit = Limit(_numbers(get(limit, "lower"), ()), _numbers(get(limit, "upper"), ()))
+        mimic = get(joint, "mimic")
+        if mimic is not None:
+            mimic = Mimic(
+                _text(get(mimic, "joint")),
+                _numbers(get(mimic, "multiplier"), ()),
+                _numbers(get(mimic, "offset"), ()),
+            )
         joints.append(
             Joint(
                 _text(get(joint, "name")),
@@ -143,6 +160,7 @@ def plain_tree(robot: Any) -> Robot:
                 _numbers(get(joint, "origin"), (4, 4)),
                 _numbers(get(joint, "axis"), (3,)),
                 limit,
+                mimic,
             )
         )
     return Robot(_text(get(robot, "name")), tuple(links), tuple(joints))

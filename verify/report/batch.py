@@ -61,7 +61,8 @@ from verify.case import bundled_cases, load_case
 from verify.errors import InputError, portable
 from verify.model.files import file_sha256, read_toml, resolve_path
 from verify.progress import REDRAW, Progress, Relay
-from verify.report.build import build_report, cached_properties
+from verify.report.build import build_report
+from verify.report.cached import cached_properties
 from verify.report.write import DEFAULT_FOLDER, write_html, write_pdf
 from verify.resources import memory_limit, set_memory_limit, workers
 
@@ -164,7 +165,7 @@ def _groups(names: Sequence[str]) -> list[list[str]]:
     return [groups[f] for f in order]
 
 
-class _Shower(threading.Thread):
+class _WorkerProgress(threading.Thread):
     """Shows the workers' progress messages in this process until told to stop.
 
     This process never writes to the queue (a worker ended by an interrupt may hold its
@@ -226,7 +227,7 @@ def _pooled(
         # the workers plan their allocations side by side: each gets its share of the limit
         initargs=(queue, memory_limit() // count),
     )
-    shower = _Shower(queue, progress)
+    shower = _WorkerProgress(queue, progress)
     results: list[tuple[str, list[str] | BaseException]] = []
     try:
         jobs = [pool.submit(_group_reports, g, staging, *options) for g in groups]

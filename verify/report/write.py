@@ -54,7 +54,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from verify.atomic import SHARED, atomic_write
-from verify.report.build import Report, cached_value
+from verify.report.build import Report
+from verify.report.cached import cached_value
 
 if TYPE_CHECKING:
     import xml.etree.ElementTree as ET
@@ -304,16 +305,9 @@ def lean_figure(body: str) -> str | None:
       one path;
     * whitespace between elements, outside text, is dropped.
 
-    Parameters
-    ----------
-    body : str
-        The children of the ``<svg class="figure">`` element.
-
-    Returns
-    -------
-    str or None
-        The lean content, or None when it does not parse as XML (it is then
-        printed as it is).
+    ``body`` is the children of the ``<svg class="figure">`` element; the
+    result is the lean content, or None when it does not parse as XML (it is
+    then printed as it is).
     """
     import xml.etree.ElementTree as ET
 
@@ -401,7 +395,7 @@ def _printer_fingerprint() -> str:
 def _printable(kind: str, body: str) -> str:
     """A picture's content as it is printed (:func:`flat_equation`, :func:`lean_figure`), kept
     in the user's cache by the hash of the content and of this module (half a second of a
-    SCARA report's 237 pictures; :func:`verify.report.build.cached_value`)."""
+    SCARA report's 237 pictures; :func:`verify.report.cached.cached_value`)."""
     lean = flat_equation if kind == "math" else lean_figure
     parts = {
         "kind": kind,
@@ -528,12 +522,7 @@ def write_html(report: Report, path: str | os.PathLike[str]) -> Path:
 
 
 def write_pdf(report: Report, path: str | os.PathLike[str]) -> Path:
-    """Print the report's HTML document to PDF with WeasyPrint.
-
-    Parameters
-    ----------
-    report : Report
-    path : path
+    """Print the report's HTML document to PDF with WeasyPrint (arguments as :func:`write_html`).
 
     Returns
     -------

@@ -61,6 +61,7 @@ from typing import Any
 
 import numpy as np
 
+from verify.bounds import registry
 from verify.bounds.constants import compute_constants
 from verify.bounds.envelope import Envelope
 from verify.case import Case
@@ -75,15 +76,21 @@ CONSTANTS = ("beta1", "beta2", "k_c", "k_g", "beta")
 HRCL_QUANTITIES = ("F_v2_scale", "lambda_p_tilde", "lambda_v_lo", "lambda_v_hi")
 """Names of the HRCL theorem's quantities :func:`model_constants` can take from the checker."""
 
-_SOURCES = {"beta1": "beta1", "beta2": "beta2", "k_c": "k_c", "k_g": "l_g", "beta": "beta2"}
+# The certified constant each is read from, as the registry names it (k_g is its alias of
+# l_g); beta = beta2 sup |qddot_d| + sup |d_k| is built from beta2, not declared.
+_SOURCES = {name: registry.constant(name).name for name in CONSTANTS if name != "beta"}
+_SOURCES["beta"] = "beta2"
 
 _SAMPLES = 100_001
 """Points of the dense sampling of sup_t ||qddot_d(t)|| and sup_t |sin t| over [0, T]."""
 
 
 def w_r_names(n: int) -> tuple[str, ...]:
-    """Names of the componentwise bounds of w_r of an n-joint case: w_r_min_i, w_r_max_i."""
-    return tuple(f"w_r_{end}_{i}" for i in range(1, n + 1) for end in ("min", "max"))
+    """Names of the componentwise bounds of w_r of an n-joint case: w_r_min_i, w_r_max_i.
+
+    The pieces of the family ``w_r`` as :mod:`verify.bounds.registry` declares them.
+    """
+    return registry.constant("w_r").piece_names(n)
 
 
 def hrcl_split(quantities: Mapping[str, Any], beta2_upper: float) -> dict[str, float]:
@@ -142,12 +149,9 @@ def _theorem_constants(
         bounds, envelope, _ = case_constants(case, wanted)
         values = {}
     for name in sorted(names - set(HRCL_QUANTITIES)):
-        if name == "dw_d":
-            values[name] = float(bounds["dw_d"].upper)
-        elif name.startswith("w_r_min_"):
-            values[name] = float(bounds[name].lower)
-        else:
-            values[name] = float(bounds[name].upper)
+        # the outer end: the lower end of an infimum, the upper end of a supremum
+        bound = bounds[name]
+        values[name] = float(bound.lower if registry.kind_of(name) == "lower" else bound.upper)
     return {k: v for k, v in values.items() if math.isfinite(v)}, bounds, envelope
 
 

@@ -35,7 +35,9 @@ _FUNCTIONS = {
 }
 
 
-class _Converter:
+class _SympyToCasadi:
+    """Converts sympy expressions to CasADi SX over given symbols, node by node."""
+
     def __init__(self, symbols: Mapping[sp.Symbol, ca.SX]) -> None:
         self.symbols = symbols
         # Shared subexpressions of the sympy DAG stay shared in the SX graph.
@@ -126,7 +128,7 @@ def to_casadi(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX]) -> ca.SX:
     ComputationError
         For a free symbol without a value or an unsupported node.
     """
-    return _Converter(symbols).convert(sp.sympify(expr))
+    return _SympyToCasadi(symbols).convert(sp.sympify(expr))
 
 
 def matrix_to_casadi(matrix: sp.MatrixBase, symbols: Mapping[sp.Symbol, ca.SX]) -> ca.SX:
@@ -142,7 +144,7 @@ def matrix_to_casadi(matrix: sp.MatrixBase, symbols: Mapping[sp.Symbol, ca.SX]) 
     casadi.SX
         Of the same shape as ``matrix``.
     """
-    converter = _Converter(symbols)
+    converter = _SympyToCasadi(symbols)
     rows, cols = matrix.shape
     out = ca.SX(rows, cols)
     for i in range(rows):

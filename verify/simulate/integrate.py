@@ -541,9 +541,8 @@ class CvodesPath:
 
     Parameters
     ----------
-    loop : ClosedLoop
-    times : numpy.ndarray
-        The uniform grid, shape (N + 1,).
+    loop, times
+        As for :class:`FastPath`.
     tolerance : float
         CVODES ``abstol`` and ``reltol``.
     segment : int, optional

@@ -151,7 +151,7 @@ class SimulationResult:
     trials : TrialSequence
         The completed trials (a sequence of :class:`TrialRecord`; signals
         are kept for the first and the last trial, and for all when they
-        fit in :data:`verify.simulate.run.SIGNAL_BUDGET`).
+        fit in :data:`verify.simulate.setup.SIGNAL_BUDGET`).
     lyapunov_nonincreasing : bool
         Whether every rise of the Lyapunov-like sequence stays within the
         tolerance of its two trials (see ``increases``).

@@ -43,6 +43,7 @@ from typing import Any, Literal
 
 import sympy as sp
 
+from verify.bounds.registry import family_of
 from verify.bounds.registry import latex_symbols as constant_symbols
 from verify.theorems import symbolic as sy
 from verify.theorems.values import UNDEFINED, Value, Verdict
@@ -444,8 +445,9 @@ class Theorem:
 
         The names the expressions read that are neither gains, quantities nor
         trajectory values, plus those the assumptions and the torque bound read
-        (tuning's torque objective takes beta2 for DO-ILC); a pattern such as
-        ``w_r_max_*`` stands for its constant family (``w_r``).
+        (tuning's torque objective takes beta2 for DO-ILC); a piece's name or
+        pattern such as ``w_r_max_*`` stands for the family that
+        :mod:`verify.bounds.registry` declares it a piece of (``w_r``).
         """
         own = set(self.gain_names) | {q.id for q in self.quantities} | set(_TRAJECTORY)
         found = {c for a in self.assumptions for c in a.constants}
@@ -455,7 +457,7 @@ class Theorem:
             *torque,
         ):
             if name not in own and name not in TORQUE_ENVELOPE:
-                found.add(_family(name))
+                found.add(family_of(name))
         return tuple(sorted(found))
 
     @property
@@ -464,10 +466,3 @@ class Theorem:
         table = constant_symbols() | {g.name: g.latex for g in self.gains if g.latex}
         table |= {q.id: q.symbol for q in self.quantities if q.symbol}
         return table | dict(self.symbols)
-
-
-def _family(name: str) -> str:
-    """The constant a name belongs to: ``w_r_max_*`` and ``w_r_min_*`` to ``w_r``."""
-    if name.startswith(("w_r_max_", "w_r_min_")):
-        return "w_r"
-    return name

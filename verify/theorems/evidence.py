@@ -101,12 +101,22 @@ class Evidence:
                 f"{beta1.hi:.6g} <= 0): {text}",
             )
         if beta1.lo > 0 and math.isfinite(beta2.hi):
-            return AssumptionOutcome("holds", f"M symmetric and positive definite: {text}")
+            how = self.property("inertia_positive_by_structure").holds and " (also by structure)"
+            return AssumptionOutcome(
+                "holds", f"M symmetric and positive definite{how or ''}: {text}"
+            )
         if not math.isfinite(beta2.hi):
             return AssumptionOutcome(
                 "undecided",
                 f"M is not proved bounded on the envelope (beta2 has no finite "
                 f"certified bound): {text}",
+            )
+        if self.property("inertia_positive_by_structure").holds:
+            return AssumptionOutcome(
+                "undecided",
+                "M is positive definite by structure (every articulated-body pivot is at least "
+                "its body's own axial inertia), but beta1's certified lower end is not yet "
+                f"positive, and the conditions use its number: {text}",
             )
         singular = self._singular_at_zero()
         if singular is not None:

@@ -4,9 +4,11 @@ In the manner of a CVXPY problem whose parameters are set and which is then
 solved, a :class:`TheoremInstance` fixes a theorem, a case and the values of
 the certified constants, and leaves the gains free:
 :meth:`TheoremInstance.evaluate` gives the verdict of every condition for
-given gains, :meth:`TheoremInstance.violation` the margins.  It is the one
-place where a condition is evaluated: the check stage, the advice, tune's
-oracle and the region maps all call it.
+given gains, :meth:`TheoremInstance.violation` the margins.  It is the
+checker's evaluation: the check stage, the advice, tune's oracle and the
+region maps all call it (the region maps' vectorised lanes and exact forms
+read the same expressions through the same traversal,
+:mod:`verify.theorems.atoms`, and are compared with it).
 
 For given gains the instance
 

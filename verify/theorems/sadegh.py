@@ -127,37 +127,43 @@ the law must use the true parameters (a case says so with
 interval does not meet it) and every disturbance must be the known d_m the
 law compensates.  The DCAL theorem and Theorem 5.1 (and so 6.1) assume
 d_u = 0.  Both are assumptions that fail, with the reason, otherwise.
+
+This module declares the four theorems; the splits of Theorems 3.2 and 6.1,
+chosen numerically on the certified intervals, and HRCL's quantities of a
+split are computed in :mod:`verify.theorems.sadegh_split`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import sympy as sp
 
 from verify.theorems.common import INERTIA_BOUNDS, SKEW_SYMMETRY, stated
 from verify.theorems.core import (
-    UNDEFINED,
     Assumption,
     AssumptionOutcome,
     Condition,
     GainSpec,
     Quantity,
     Theorem,
-    Value,
+)
+from verify.theorems.sadegh_split import (
+    _dccl_split,
+    _fv2_scale,
+    _hrcl_split,
+    _r_w,
+    _split_quantities,
+    _velocity_quantity,
 )
 from verify.theorems.symbolic import (
-    Inputs,
     integer_ratio,
     lambda_max,
     lambda_min,
     matrix,
-    recent,
     scalar,
 )
-from verify.theorems.values import eigen_value, exact_matrix
 
 __all__ = ["DCAL", "DCCL", "HRCL", "RCL", "lemma_residual"]
 
@@ -165,12 +171,6 @@ PAPER = (
     "N. Sadegh, R. Horowitz, W.-W. Kao, M. Tomizuka, A unified approach to the design of "
     "adaptive and repetitive controllers for robotic manipulators, ASME JDSMC (1990)"
 )
-
-# HRCL split: lambdabar_p = _HRCL_THETA * a (a small share of lambda_p - c keeps lambda_v within
-# that share of its supremum), and Qbar_11 exceeds Q12^2 / Qbar_22 by _BACK_OFF (relative), so
-# that the Schur complement of Qbar is certified positive despite rounding.
-_HRCL_THETA = 1e-3
-_BACK_OFF = 1e-6
 
 (beta1, beta2, k_c, l_c, l_m, g_m, sup_qd, sup_qdd, dw_d, T) = map(
     scalar, ("beta1", "beta2", "k_c", "l_c", "l_m", "g_m", "sup_qd", "sup_qdd", "dw_d", "T")
@@ -192,118 +192,6 @@ with sp.evaluate(False):
     """lambda_p + (4 b1 + b3) / (4 beta1): Qbar_11 = sigmatilde_v minus this."""
     _A = lambda_p - c_split
     """a = lambda_p - c of the split."""
-
-_VELOCITY_INPUTS = ("lambda_p", "b1", "b3", "beta1")
-_SPLIT_INPUTS = (*_VELOCITY_INPUTS, "c_split", "d_split", "Q12")
-
-
-# The split search and its parts are kept by the exact key of their inputs (symbolic.recent):
-# the four split quantities read one split, and a threshold search of the advice calls them
-# again with every input but the varied one unchanged.
-@recent(_VELOCITY_INPUTS)
-def _velocity_term(q: Inputs) -> Value:
-    return q.lambda_p + (4 * q.b1 + q.b3) / (4 * q.beta1)
-
-
-def _worst(q: Inputs) -> tuple[float, float, float] | None:
-    """(a, d, Q12^2) at their unfavourable ends, or None when no split is certified there."""
-    a = (q.lambda_p - q.c_split).lo
-    d = q.d_split.lo
-    q12 = (q.Q12**2).hi
-    if not (math.isfinite(a) and math.isfinite(d) and math.isfinite(q12)):
-        return None
-    if not (a > 0 and d > 0 and a * d > q12):
-        return None
-    return a, d, q12
-
-
-def _split_at(q: Inputs, x: float, y: float) -> dict[str, Value]:
-    """The split with worst-case Qbar_22 = x and Qbar_11 = y, and Qbar evaluated on it.
-
-    lambdatilde_p = sup c + x, sigmatilde_v = sup(velocity term) + y: both
-    exact numbers (a choice), whose Qbar is then evaluated on the intervals.
-    """
-    lam_t = Value.exact(q.c_split.hi + x)
-    sig_t = Value.exact(_velocity_term(q).hi + y)
-    q11 = sig_t - _velocity_term(q)
-    q22 = lam_t - q.c_split
-    schur = q22 - q.Q12**2 / q11 if q11.lo > 0 else UNDEFINED
-    return {"lambda_p_tilde": lam_t, "sigma_v_tilde": sig_t, "qbar_11": q11, "qbar_schur": schur}
-
-
-_SPLIT_NAMES = ("lambda_p_tilde", "sigma_v_tilde", "qbar_11", "qbar_schur")
-
-
-@recent(_SPLIT_INPUTS)
-def _dccl_split(q: Inputs) -> dict[str, Value]:
-    """The reported split of Theorem 3.2: half the largest rate certified at the worst ends.
-
-    With a, d, Q12^2 at their unfavourable ends, the rate gamma = min(a - x,
-    d - y) over Qbar_22 = x, Qbar_11 = y, xy >= Q12^2 is largest at
-    gamma* = ((a + d) - sqrt((a - d)^2 + 4 Q12^2)) / 2; the split backs off to
-    gamma*/2 so that Qbar is definite with room for rounding.
-    """
-    worst = _worst(q)
-    if worst is None:
-        return dict.fromkeys(_SPLIT_NAMES, UNDEFINED)
-    a, d, q12 = worst
-    rate = ((a + d) - math.sqrt((a - d) ** 2 + 4 * q12)) / 4
-    return _split_at(q, a - rate, d - rate)
-
-
-@recent(_SPLIT_INPUTS)
-def _hrcl_split(q: Inputs) -> dict[str, Value]:
-    """The split of Theorem 6.1 that (nearly) maximises lambda_v.
-
-    lambda_v = lambda_min(F_v - dt K_L / 2) - sigmatilde_v beta_2 decreases in
-    sigmatilde_v, whose least admissible value Q12^2 / Qbar_22 + (velocity
-    term) is approached as Qbar_22 -> a (lambdabar_p -> 0); the split takes
-    lambdabar_p = _HRCL_THETA a (worst ends) and Qbar_11 = (1 + _BACK_OFF) Q12^2 / Qbar_22.
-    """
-    worst = _worst(q)
-    if worst is None:
-        return dict.fromkeys(_SPLIT_NAMES, UNDEFINED)
-    a, _, q12 = worst
-    x = a * (1 - _HRCL_THETA)
-    return _split_at(q, x, (1 + _BACK_OFF) * q12 / x if q12 > 0 else _BACK_OFF * a)
-
-
-def _split_quantities(choose, where: str) -> tuple[Quantity, ...]:
-    def part(name: str, latex: str, source: str, symbol: str) -> Quantity:
-        return Quantity(
-            name,
-            latex,
-            source,
-            function=lambda q: choose(q)[name],
-            inputs=_SPLIT_INPUTS,
-            symbol=symbol,
-        )
-
-    with sp.evaluate(False):
-        rate = sp.Min(sigma_v - sigma_v_tilde, lambda_p - lambda_p_tilde)
-    return (
-        part("lambda_p_tilde", r"\tilde\lambda_p", f"(3.22), {where}", r"\tilde\lambda_p"),
-        part("sigma_v_tilde", r"\tilde\sigma_v", f"(3.22), {where}", r"\tilde\sigma_v"),
-        part(
-            "qbar_11",
-            r"\bar Q_{11} = \tilde\sigma_v - \lambda_p - (4 b_1 + b_3)/(4 \beta_1)",
-            f"(3.21) at the {where}",
-            r"\bar Q_{11}",
-        ),
-        part(
-            "qbar_schur",
-            r"\bar Q_{22} - \bar Q_{12}^2 / \bar Q_{11}",
-            f"(3.21) at the {where}",
-            r"\bar S",
-        ),
-        Quantity(
-            "rate",
-            r"\gamma = \min(\bar\sigma_v, \bar\lambda_p)",
-            f"(3.23) at the {where}",
-            rate,
-            symbol=r"\gamma",
-        ),
-    )
 
 
 def _dccl_quantities() -> tuple[Quantity, ...]:
@@ -626,72 +514,6 @@ RCL = dataclasses.replace(
 )
 
 
-def _fv2_scale(q: Inputs) -> Value:
-    """F_v2 = scale I with scale = sigmatilde_v beta2_hi (3.24)-(3.25), an exact number.
-
-    beta2_hi is the certified upper end of beta_2, so (3.25) holds.  Without a
-    split whose Qbar is certified positive semidefinite there is no F_v2.
-    """
-    if not q.qbar_schur.lo >= 0:
-        return UNDEFINED
-    # the exact product, so that F_v2 >= sigmatilde_v beta_2 I holds without a rounding doubt
-    return Value.exact(q.sigma_v_tilde.est) * Value.exact(q.beta2.hi)
-
-
-def _velocity_matrix(q: Inputs, which: str):
-    """F_v (for F_v1) or F_v - dt K_L / 2 (for lambda_v), exactly."""
-    matrix = exact_matrix(q.m("F_v"))
-    if which == "lambda_v":
-        matrix = matrix - q.dt.number() * exact_matrix(q.m("K_L")) / 2
-    return matrix
-
-
-@recent(("F_v", "K_L", "dt"))
-def _velocity_min(q: Inputs, which: str) -> Value:
-    """lambda_min of :func:`_velocity_matrix`, exactly."""
-    return eigen_value(_velocity_matrix(q, which), "min")
-
-
-def _at_split(q: Inputs, which: str) -> Value:
-    """lambda_min(matrix - F_v2) at the HRCL split: lambda_min(matrix) - scale, exactly."""
-    if not q.F_v2_scale.is_exact:
-        return UNDEFINED
-    return _velocity_min(q, which) - q.F_v2_scale
-
-
-def _over_splits(q: Inputs, which: str) -> Value:
-    """The supremum of lambda_min(matrix - F_v2) over every admissible split.
-
-    Enclosed below by its value at the HRCL split (where that split is
-    certified) and above by lambda_min(matrix) - sigmatilde_v* beta_2, with
-    sigmatilde_v* = (velocity term) + Q12^2 / a the infimum of the admissible
-    sigmatilde_v; so the condition on it fails only when no split can work.
-    """
-    split = _at_split(q, which)
-    best = (
-        _velocity_min(q, which)
-        - (_velocity_term(q) + q.Q12**2 / (q.lambda_p - q.c_split)) * q.beta2
-    )
-    if not best.hi < math.inf:
-        return UNDEFINED
-    hi = best.hi if not math.isfinite(split.lo) else max(best.hi, split.lo)
-    return Value(split.lo, hi, split.est if math.isfinite(split.est) else best.est)
-
-
-_AT_SPLIT = ("F_v", "K_L", "dt", "F_v2_scale")
-_OVER_SPLITS = (*_AT_SPLIT, *_VELOCITY_INPUTS, "Q12", "c_split", "beta2")
-
-
-def _r_w(q: Inputs) -> Value:
-    """Euclidean bound of the estimate error: sqrt(sum_i (wbar_ri - wunder_ri + delta)^2)."""
-    total = Value.exact(0)
-    i = 1
-    while f"w_r_max_{i}" in q:
-        total = total + (q[f"w_r_max_{i}"] - q[f"w_r_min_{i}"] + q.delta) ** 2
-        i += 1
-    return total.sqrt()
-
-
 with sp.evaluate(False):
     HRCL = dataclasses.replace(
         RCL,
@@ -722,28 +544,28 @@ with sp.evaluate(False):
                 function=_fv2_scale,
                 inputs=("qbar_schur", "sigma_v_tilde", "beta2"),
             ),
-            Quantity(
+            _velocity_quantity(
                 "F_v1_min",
                 r"\sup_{\text{split}} \lambda_{\min}(F_v - F_{v2})",
                 "(3.24)-(3.25)",
-                function=lambda q: _over_splits(q, "F_v1"),
-                inputs=_OVER_SPLITS,
+                "F_v1",
+                over_splits=True,
                 symbol=r"\sup \lambda_{\min}(F_{v1})",
             ),
-            Quantity(
+            _velocity_quantity(
                 "lambda_v_sup",
                 r"\sup_{\text{split}} \lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L)",
                 "(6.13)",
-                function=lambda q: _over_splits(q, "lambda_v"),
-                inputs=_OVER_SPLITS,
+                "lambda_v",
+                over_splits=True,
                 symbol=r"\sup \lambda_v",
             ),
-            Quantity(
+            _velocity_quantity(
                 "lambda_v",
                 r"\lambda_v = \lambda_{\min}(F_{v1} - \tfrac12 \Delta t K_L)",
                 "(6.13), read as the smallest eigenvalue as (A.12)-(A.15) need",
-                function=lambda q: _at_split(q, "lambda_v"),
-                inputs=_AT_SPLIT,
+                "lambda_v",
+                over_splits=False,
                 symbol=r"\lambda_v",
             ),
             Quantity(

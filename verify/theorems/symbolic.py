@@ -7,9 +7,12 @@ earlier quantities (``psi``).  The functions a paper uses beyond field
 operations are declared sympy functions: :class:`lambda_min`,
 :class:`lambda_max`, :class:`definiteness`, :class:`multiple_gap`,
 :class:`proportional_gap`, :class:`integer_ratio`, and sympy's ``Max`` /
-``Min``.  From that one expression come
+``Min``.  What each of them and each operator means, for every reader (this
+evaluation, the region maps, tune), is written once, in its definition in
+:mod:`verify.theorems.atoms`, and read by one traversal.  From that one
+expression come
 
-* the evaluation (:func:`evaluate`): the tree is walked with :class:`Value`
+* the evaluation (:func:`evaluate`): that traversal in :class:`Value`
   arithmetic, so a sub-expression of exact inputs is an exact sympy number
   (rationals, algebraic numbers, the eigenvalues of rational symmetric
   matrices isolated exactly) and one with a certified interval in it an
@@ -38,15 +41,27 @@ import functools
 import struct
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import sympy as sp
 
-from verify.theorems.values import UNDEFINED, Value, eigen_value, exact_matrix
-from verify.theorems.values import definiteness as _definiteness
+from verify.theorems.atoms import (
+    Arithmetic,
+    Declared,
+    definiteness,
+    integer_ratio,
+    interpret,
+    lambda_max,
+    lambda_min,
+    multiple_gap,
+    proportional_gap,
+)
+from verify.theorems.values import UNDEFINED, Value, exact_matrix
 
 __all__ = [
     "IDENTITY",
+    "Declared",
     "Inputs",
     "definiteness",
     "evaluate",
@@ -79,59 +94,6 @@ def scalar(name: str) -> sp.Symbol:
 def matrix(name: str) -> sp.MatrixSymbol:
     """A square matrix gain."""
     return sp.MatrixSymbol(name, SIZE, SIZE)
-
-
-class Declared(sp.Function):
-    """A function of the catalogue, evaluated by :func:`evaluate` (never by sympy)."""
-
-    is_real = True
-    tex = ""
-
-    def _latex(self, printer: Any) -> str:
-        args = ", ".join(printer._print(a) for a in self.args)
-        return rf"{self.tex}({args})"
-
-
-class lambda_min(Declared):
-    r"""Smallest eigenvalue of a symmetric matrix, exactly (``\lambda_{\min}``)."""
-
-    tex = r"\lambda_{\min}"
-
-
-class lambda_max(Declared):
-    r"""Largest eigenvalue of a symmetric matrix, exactly (``\lambda_{\max}``)."""
-
-    tex = r"\lambda_{\max}"
-
-
-class definiteness(Declared):
-    r"""lambda_min(A) for a symmetric A, -max|A - A^T| otherwise: ``> 0`` iff A = A^T > 0."""
-
-    tex = r"\lambda_{\min}"
-
-
-class multiple_gap(Declared):
-    r"""``-max|A - f B| / max|A|`` for (A, B, f): zero exactly when A = f B."""
-
-    def _latex(self, printer: Any) -> str:
-        a, b, f = (printer._print(x) for x in self.args)
-        return rf"-\max|{a} - {f} {b}| / \max|{a}|"
-
-
-class proportional_gap(Declared):
-    r"""``-max|A - f B| / max|A|`` with f = A_11 / B_11: zero exactly when A is a multiple of B."""
-
-    def _latex(self, printer: Any) -> str:
-        a, b = (printer._print(x) for x in self.args)
-        return rf"-\max|{a} - \mu {b}| / \max|{a}|"
-
-
-class integer_ratio(Declared):
-    """``a / b`` when it is an integer (exactly, as written), else -1."""
-
-    def _latex(self, printer: Any) -> str:
-        a, b = (printer._print(x) for x in self.args)
-        return rf"{a} / {b}"
 
 
 def names(*exprs: sp.Basic) -> tuple[str, ...]:
@@ -300,6 +262,83 @@ def recent(names: tuple[str, ...], size: int = 64) -> Callable[[Callable], Calla
 # -- evaluation -------------------------------------------------------------------------
 
 
+class _Values(Arithmetic):
+    """The checker's interpretation: :class:`Value` arithmetic on an environment."""
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+
+    def symbol(self, node: sp.Symbol) -> Value:
+        return self.env[node.name]
+
+    def number(self, node: sp.Number) -> Value:
+        return _number(type(node), node)
+
+    def one(self) -> Value:
+        return Value.exact(1)
+
+    def add(self, a: Value, b: Value) -> Value:
+        return a + b
+
+    def mul(self, a: Value, b: Value) -> Value:
+        return a * b
+
+    def div(self, a: Value, b: Value) -> Value:
+        return a / b
+
+    def negate(self, a: Value) -> Value:
+        return -a
+
+    def power(self, base: Value, exponent: sp.Rational) -> Value:
+        return _power(base, exponent)
+
+    def maximum(self, a: Value, b: Value) -> Value:
+        return a.maximum(b)
+
+    def minimum(self, a: Value, b: Value) -> Value:
+        return a.minimum(b)
+
+    def matrix(self, node: sp.Basic) -> sp.ImmutableMatrix:
+        m = interpret(node, self)
+        if isinstance(m, _ScaledIdentity):
+            raise ValueError("an identity alone has no size")
+        return m
+
+    def matrix_symbol(self, node: sp.MatrixSymbol) -> sp.ImmutableMatrix:
+        return exact_matrix(self.env.m(node.name))
+
+    def identity(self, node: sp.Identity) -> _ScaledIdentity:
+        return _ScaledIdentity(sp.Integer(1))
+
+    def matrix_add(self, a: Any, b: Any) -> Any:
+        if isinstance(a, _ScaledIdentity) and isinstance(b, _ScaledIdentity):
+            return _ScaledIdentity(a.scale + b.scale)
+        rows = b.rows if isinstance(a, _ScaledIdentity) else a.rows
+        return sp.ImmutableMatrix(_sized(a, rows) + _sized(b, rows))
+
+    def matrix_mul(self, a: Any, b: Any) -> Any:
+        if isinstance(a, _ScaledIdentity) and isinstance(b, _ScaledIdentity):
+            return _ScaledIdentity(a.scale * b.scale)
+        if isinstance(a, _ScaledIdentity):
+            return sp.ImmutableMatrix(a.scale * b)
+        if isinstance(b, _ScaledIdentity):
+            return sp.ImmutableMatrix(a * b.scale)
+        return sp.ImmutableMatrix(a * b)
+
+    def matrix_scaled(self, m: Any, coefficient: sp.Expr) -> Any:
+        if isinstance(m, _ScaledIdentity):
+            return _ScaledIdentity(coefficient * m.scale)
+        return sp.ImmutableMatrix(coefficient * m)
+
+    def scalar_argument(self, node: sp.Basic) -> sp.Expr:
+        return _exact_scalar(node, self.env)
+
+    def unsupported(self, node: sp.Basic) -> Exception:
+        if isinstance(node, sp.Function):
+            return ValueError(f"no evaluation for {node.func}")
+        return ValueError(f"unsupported expression {node}")
+
+
 def _exact_scalar(expr: sp.Expr, env: Any) -> sp.Expr:
     value = evaluate(expr, env)
     if value.known is None:
@@ -307,67 +346,15 @@ def _exact_scalar(expr: sp.Expr, env: Any) -> sp.Expr:
     return value.known
 
 
-def _is_identity_multiple(a: sp.Basic) -> bool:
-    if isinstance(a, sp.Identity):
-        return True
-    return isinstance(a, sp.MatMul) and any(isinstance(f, sp.Identity) for f in a.args)
+@dataclass(frozen=True)
+class _ScaledIdentity:
+    """``scale`` times the identity, whose size the terms it meets give."""
+
+    scale: sp.Expr
 
 
-def _matrix_of(expr: sp.Basic, env: Any, size: int | None = None) -> sp.ImmutableMatrix:
-    """An exact matrix expression (gains are exact rationals) as an exact sympy matrix.
-
-    The identity takes its size from the other terms of its sum.
-    """
-    if isinstance(expr, sp.MatrixSymbol):
-        return exact_matrix(env.m(expr.name))
-    if isinstance(expr, sp.Identity):
-        if size is None:
-            raise ValueError("an identity alone has no size")
-        return sp.ImmutableMatrix(sp.eye(size))
-    if isinstance(expr, sp.MatAdd):
-        sized = [a for a in expr.args if not _is_identity_multiple(a)]
-        rest = [a for a in expr.args if _is_identity_multiple(a)]
-        terms = [_matrix_of(a, env, size) for a in (sized or rest[:1])]
-        total = terms[0]
-        for t in terms[1:]:
-            total = total + t
-        for a in rest if sized else rest[1:]:
-            total = total + _matrix_of(a, env, total.rows)
-        return sp.ImmutableMatrix(total)
-    if isinstance(expr, sp.MatMul):
-        coefficient = sp.Integer(1)
-        product = None
-        for a in expr.args:
-            if not a.is_Matrix:
-                coefficient = coefficient * _exact_scalar(a, env)
-                continue
-            value = _matrix_of(a, env, size if product is None else product.cols)
-            product = value if product is None else product * value
-        return sp.ImmutableMatrix(coefficient * product)
-    raise ValueError(f"unsupported matrix expression {expr}")
-
-
-def _gap(a: sp.MatrixBase, b: sp.MatrixBase, f: sp.Expr) -> Value:
-    gap = max(abs(x) for x in a - f * b)
-    return Value.of_exact(-gap / max(abs(x) for x in a))
-
-
-def _function(expr: sp.Function, env: Any) -> Value:
-    if isinstance(expr, lambda_min | lambda_max):
-        which = "min" if isinstance(expr, lambda_min) else "max"
-        return eigen_value(_matrix_of(expr.args[0], env), which)
-    if isinstance(expr, definiteness):
-        return _definiteness(_matrix_of(expr.args[0], env))
-    if isinstance(expr, multiple_gap):
-        a, b = (_matrix_of(x, env) for x in expr.args[:2])
-        return _gap(a, b, _exact_scalar(expr.args[2], env))
-    if isinstance(expr, proportional_gap):
-        a, b = (_matrix_of(x, env) for x in expr.args)
-        return _gap(a, b, a[0, 0] / b[0, 0])
-    if isinstance(expr, integer_ratio):
-        ratio = _exact_scalar(expr.args[0], env) / _exact_scalar(expr.args[1], env)
-        return Value.of_exact(ratio if ratio.is_integer else sp.Integer(-1))
-    raise ValueError(f"no evaluation for {expr.func}")
+def _sized(m: _ScaledIdentity | sp.MatrixBase, rows: int) -> sp.MatrixBase:
+    return sp.ImmutableMatrix(m.scale * sp.eye(rows)) if isinstance(m, _ScaledIdentity) else m
 
 
 def _power(base: Value, exponent: sp.Rational) -> Value:
@@ -393,7 +380,9 @@ def _number(kind: type, expr: sp.Expr) -> Value:
 def evaluate(expr: sp.Basic, env: Any) -> Value:
     """The Value of an expression on ``env`` (names -> Value, ``env.m(name)`` -> matrix).
 
-    Exact where every input is exact, an outward-rounded interval otherwise.
+    Exact where every input is exact, an outward-rounded interval otherwise: the
+    one traversal (:func:`verify.theorems.atoms.interpret`) in :class:`Value`
+    arithmetic.
 
     Raises
     ------
@@ -402,43 +391,7 @@ def evaluate(expr: sp.Basic, env: Any) -> Value:
     ValueError, ArithmeticError
         Where the expression is undefined (a non-symmetric matrix's eigenvalue).
     """
-    if isinstance(expr, sp.Symbol):
-        return env[expr.name]
-    if expr.is_Number:
-        return _number(type(expr), expr)
-    if isinstance(expr, sp.Add):
-        total = evaluate(expr.args[0], env)
-        for a in expr.args[1:]:
-            total = total + evaluate(a, env)
-        return total
-    if isinstance(expr, sp.Mul):
-        # -x is an exact negation, not a product with an interval's rounding
-        negate = sum(1 for a in expr.args if a == sp.S.NegativeOne) % 2 == 1
-        args = [a for a in expr.args if a != sp.S.NegativeOne]
-        num = [a for a in args if not (a.is_Pow and a.exp.is_negative)]
-        den = [a for a in args if a.is_Pow and a.exp.is_negative]
-        value = evaluate(num[0], env) if num else Value.exact(1)
-        for a in num[1:]:
-            value = value * evaluate(a, env)
-        for d in den:
-            base, k = evaluate(d.base, env), -d.exp
-            if k.is_Integer:
-                for _ in range(int(k)):
-                    value = value / base
-            else:
-                value = value / _power(base, k)
-        return -value if negate else value
-    if isinstance(expr, sp.Pow):
-        return _power(evaluate(expr.base, env), expr.exp)
-    if isinstance(expr, sp.Max | sp.Min):
-        values = [evaluate(a, env) for a in expr.args]
-        best = values[0]
-        for v in values[1:]:
-            best = best.maximum(v) if isinstance(expr, sp.Max) else best.minimum(v)
-        return best
-    if isinstance(expr, sp.Function):
-        return _function(expr, env)
-    raise ValueError(f"unsupported expression {expr}")
+    return interpret(expr, _Values(env))
 
 
 def guarded(compute: Callable[[], Value]) -> Value:

@@ -109,6 +109,7 @@ from verify.case import Case
 from verify.errors import InputError
 from verify.theorems import Quantities, Theorem, TheoremInstance, Value
 from verify.theorems import symbolic as sy
+from verify.theorems.atoms import definition
 from verify.theorems.core import TORQUE_ENVELOPE, GainSpec
 from verify.tune.translate import Matrix, NotFinite, Translator, Unsupported, terms
 
@@ -386,9 +387,8 @@ def _inline(theorem: Theorem, expr: sp.Expr, moving: set[str]) -> sp.Expr | None
 
 def _eigenvalue_of_gain(expr: sp.Basic) -> bool:
     """Whether ``expr`` is the smallest eigenvalue of one matrix gain, as written."""
-    return isinstance(expr, sy.lambda_min | sy.definiteness) and isinstance(
-        expr.args[0], sp.MatrixSymbol
-    )
+    smallest = getattr(definition(expr), "smallest_eigenvalue", False)
+    return smallest and isinstance(expr.args[0], sp.MatrixSymbol)
 
 
 class _Builder:

@@ -4,6 +4,12 @@ The tune stage states no condition of its own; it translates the
 conditions the theorem declares (:mod:`verify.theorems.symbolic`) node by
 node, and cvxpy's own DCP analysis then says whether the result is a convex
 program (:mod:`verify.tune.programs` refuses a theorem where it is not).
+Each node's cvxpy meaning is written in its definition
+(:mod:`verify.theorems.atoms`, the ``convex`` reading) and read by the one
+traversal; this module holds the representation those meanings compose
+(:class:`Bounds`, :class:`Matrix`) and its primitives (:class:`Translator`).
+A node without a ``convex`` meaning (``integer_ratio``, a function declared
+without one) is "not supported".
 
 What each name becomes
 ----------------------
@@ -53,6 +59,7 @@ import numpy as np
 import sympy as sp
 
 from verify.theorems import symbolic as sy
+from verify.theorems.atoms import interpret
 
 __all__ = ["Bounds", "Matrix", "NotFinite", "Translator", "Unsupported", "terms"]
 
@@ -165,18 +172,6 @@ def terms(expr: sp.Expr, sign: int = 1) -> Iterator[tuple[int, sp.Expr]]:
         yield sign, expr
 
 
-def structurally_zero(a: sp.Basic, b: sp.Basic, f: sp.Basic | None) -> bool:
-    """Whether ``a - f b`` is the zero matrix as written (``f`` None: a's own scalar factor)."""
-    if f is None:
-        if not isinstance(a, sp.MatMul):
-            return False
-        factors = [x for x in a.args if not x.is_Matrix]
-        if not factors or not all(x.is_Number for x in factors):
-            return False
-        f = sp.Mul(*factors)
-    return bool(getattr(sp.simplify(a - f * b), "is_ZeroMatrix", False))
-
-
 @dataclass
 class Translator:
     """Translates expressions over one theorem's names (module docstring).
@@ -235,50 +230,59 @@ class Translator:
             return _point(float(value.known))
         return self.constant(expr)
 
+    # -- the interpretation (verify.theorems.atoms: each node's ``convex`` meaning) ----------
+
+    reading = "convex"
+
     def scalar(self, expr: sp.Expr) -> Bounds:
         """Outward ends of a scalar expression."""
-        moving = self.moves(expr)
-        if not moving:
+        return interpret(expr, self)
+
+    def whole(self, expr: sp.Expr) -> Bounds | None:
+        """A gain-free subtree by its certified interval, one of the searched scalar alone by
+        a parameter of its own; else None (the node's own meaning)."""
+        if expr.is_Matrix:
+            return None
+        if not self.moves(expr):
             return self.constant(expr)
         if set(sy.names(expr)) <= set(self.searched):
             return self._derived(expr)
-        if isinstance(expr, sp.Symbol):
-            gain = self.gains[expr.name]
-            if isinstance(gain, Matrix):
-                raise Unsupported(f"matrix gain {expr.name} used as a scalar")
-            return _point(gain)
-        if isinstance(expr, sp.Add):
-            fixed = [a for a in expr.args if not self.moves(a)]
-            parts = [self.scalar(a) for a in expr.args if self.moves(a)]
-            if fixed:
-                parts.append(self.constant(sp.Add(*fixed, evaluate=False)))
-            total = parts[0]
-            for p in parts[1:]:
-                total = total + p
-            return total
-        if isinstance(expr, sp.Mul):
-            return self._product(expr)
-        if isinstance(expr, sp.Pow):
-            return self._power(expr)
-        if isinstance(expr, sp.Max | sp.Min):
-            parts = [self.scalar(a) for a in expr.args]
-            pick = cp.maximum if isinstance(expr, sp.Max) else cp.minimum
-            if all(p.point for p in parts):
-                return _point(pick(*(p.lo for p in parts)))
-            return Bounds(pick(*(p.lo for p in parts)), pick(*(p.hi for p in parts)))
-        if isinstance(expr, sy.lambda_min | sy.definiteness):
-            # definiteness is lambda_min for a symmetric matrix, and every matrix the
-            # translator builds from the gains' variables is symmetric
-            return _point(self.matrix(expr.args[0]).lmin())
-        if isinstance(expr, sy.lambda_max):
-            return _point(self.matrix(expr.args[0]).lmax())
-        if isinstance(expr, sy.multiple_gap | sy.proportional_gap):
-            a, b = expr.args[:2]
-            f = expr.args[2] if isinstance(expr, sy.multiple_gap) else None
-            if structurally_zero(a, b, f):
-                return _point(0.0)
-            raise Unsupported(f"{expr.func.__name__} of gains the law does not tie")
-        raise Unsupported(f"no cvxpy form for {type(expr).__name__} ({expr})")
+        return None
+
+    def gain(self, name: str) -> Bounds:
+        """A scalar decision gain."""
+        gain = self.gains[name]
+        if isinstance(gain, Matrix):
+            raise Unsupported(f"matrix gain {name} used as a scalar")
+        return _point(gain)
+
+    def point(self, e: cp.Expression | float) -> Bounds:
+        """An exact node."""
+        return _point(e)
+
+    def times(self, a: Bounds, b: Bounds) -> Bounds:
+        """Outward ends of a product of two nodes."""
+        return _times(a, b)
+
+    def power(self, x: cp.Expression, k: sp.Number) -> Bounds:
+        """``x**k`` of an exact gain expression."""
+        if k == sp.Rational(1, 2):
+            return _point(cp.sqrt(x))
+        if k == -1:
+            # 1/x on x > 0, the only domain on which a condition could read it as convex
+            return _point(cp.inv_pos(x))
+        return _point(cp.power(x, float(k)))
+
+    def extreme(self, parts: list[Bounds], larger: bool) -> Bounds:
+        """``max``/``min`` of nodes: monotone, so of their ends."""
+        pick = cp.maximum if larger else cp.minimum
+        if all(p.point for p in parts):
+            return _point(pick(*(p.lo for p in parts)))
+        return Bounds(pick(*(p.lo for p in parts)), pick(*(p.hi for p in parts)))
+
+    def unsupported(self, expr: sp.Basic, why: str | None = None) -> Unsupported:
+        """The refusal of a node without a cvxpy meaning."""
+        return Unsupported(why or f"no cvxpy form for {type(expr).__name__} ({expr})")
 
     def _derived(self, expr: sp.Expr) -> Bounds:
         """A subtree of the searched scalar alone: a parameter of its own (DPP)."""
@@ -294,66 +298,30 @@ class Translator:
         self.derived.append((param, lambda s, f=function: float(f(s))))
         return _point(param)
 
-    def _product(self, expr: sp.Mul) -> Bounds:
-        fixed = [a for a in expr.args if not self.moves(a)]
-        parts = [self.scalar(a) for a in expr.args if self.moves(a)]
-        if fixed:
-            parts.insert(0, self.constant(sp.Mul(*fixed, evaluate=False)))
-        total = parts[0]
-        for p in parts[1:]:
-            total = _times(total, p)
-        return total
-
-    def _power(self, expr: sp.Pow) -> Bounds:
-        base, k = expr.args
-        if self.moves(k) or not k.is_Number:
-            raise Unsupported(f"a power with a non-numeric exponent ({expr})")
-        b = self.scalar(base)
-        if not b.point:
-            raise Unsupported(f"a power of an uncertain gain expression ({expr})")
-        x = b.lo
-        if k == sp.Rational(1, 2):
-            return _point(cp.sqrt(x))
-        if k == -1:
-            # 1/x on x > 0, the only domain on which a condition could read it as convex
-            return _point(cp.inv_pos(x))
-        return _point(cp.power(x, float(k)))
-
     # -- matrices -------------------------------------------------------------------------
 
     def matrix(self, expr: sp.Basic) -> Matrix:
         """An exact matrix expression of the gains."""
-        if isinstance(expr, sp.MatrixSymbol):
-            if expr.name in self.gains:
-                gain = self.gains[expr.name]
-                if not isinstance(gain, Matrix):
-                    raise Unsupported(f"scalar gain {expr.name} used as a matrix")
-                return gain
-            # a gain the program keeps, inside a matrix with moving ones: its floats
-            value = np.array(self.env.m(expr.name).tolist(), dtype=float)
-            return Matrix("full", cp.Constant(value), value.shape[0])
-        if isinstance(expr, sp.Identity):
-            return Matrix("scalar", cp.Constant(1.0), None)
-        if isinstance(expr, sp.MatAdd):
-            parts = [self.matrix(a) for a in expr.args]
-            total = parts[0]
-            for p in parts[1:]:
-                total = total + p
-            return total
-        if isinstance(expr, sp.MatMul):
-            scalars = [a for a in expr.args if not a.is_Matrix]
-            matrices = [a for a in expr.args if a.is_Matrix]
-            if len(matrices) != 1:
-                raise Unsupported(f"a product of matrices ({expr})")
-            result = self.matrix(matrices[0])
-            if scalars:
-                factor = sp.Mul(*scalars, evaluate=False)
-                c = self.scalar(factor) if self.moves(factor) else self._exact(factor)
-                if not c.point:
-                    raise Unsupported(f"an uncertain factor of a matrix ({expr})")
-                result = result.scaled(c.lo)
-            return result
-        raise Unsupported(f"no cvxpy form for the matrix {expr}")
+        return interpret(expr, self)
+
+    def matrix_symbol(self, expr: sp.MatrixSymbol) -> Matrix:
+        """A matrix gain: the program's, or one it keeps, by its floats."""
+        if expr.name in self.gains:
+            gain = self.gains[expr.name]
+            if not isinstance(gain, Matrix):
+                raise Unsupported(f"scalar gain {expr.name} used as a matrix")
+            return gain
+        # a gain the program keeps, inside a matrix with moving ones: its floats
+        value = np.array(self.env.m(expr.name).tolist(), dtype=float)
+        return Matrix("full", cp.Constant(value), value.shape[0])
+
+    def identity(self, node: sp.Identity) -> Matrix:
+        """The identity, sized by the terms it is added to."""
+        return Matrix("scalar", cp.Constant(1.0), None)
+
+    def exact_factor(self, factor: sp.Expr) -> Bounds:
+        """A matrix's scalar factor: the program's expression where it moves, else exact."""
+        return self.scalar(factor) if self.moves(factor) else self._exact(factor)
 
 
 def _times(a: Bounds, b: Bounds) -> Bounds:

@@ -1,4 +1,4 @@
-"""Work beside the report's main line: the same result, progress and errors in a child
+"""The report's simulations beside its main line: the same result, progress and errors in a child
 process as done here, and a child ended when it is not waited for."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 
 from verify.errors import InputError, RemoteTraceback
 from verify.progress import Progress
-from verify.report.aside import aside
+from verify.report.simulation_process import start_simulation
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs the fork start method")
 
@@ -26,7 +26,7 @@ def _work(progress: Progress) -> tuple[int, list[float]]:
 
 @pytest.mark.parametrize("parallel", [True, False])
 def test_the_result_and_the_stages_are_the_same_in_a_child_and_here(parallel):
-    started = aside(_work, parallel)
+    started = start_simulation(_work, parallel)
     assert started.parallel is parallel
     stream = io.StringIO()
     with Progress(stream, terminal=False) as progress:
@@ -53,7 +53,7 @@ def _unpicklable(progress: Progress) -> None:
 @pytest.mark.parametrize("parallel", [True, False])
 def test_an_error_of_the_work_is_raised_by_the_caller(parallel):
     with pytest.raises(InputError) as raised:
-        aside(_refuse, parallel).result(Progress(quiet=True))
+        start_simulation(_refuse, parallel).result(Progress(quiet=True))
     assert (raised.value.file, raised.value.field) == ("case.toml", "simulation.dt")
     # from a child, with the child's traceback as its cause (shown by --debug)
     cause = raised.value.__cause__
@@ -63,7 +63,7 @@ def test_an_error_of_the_work_is_raised_by_the_caller(parallel):
 
 def test_an_error_that_cannot_cross_is_named_in_a_runtime_error():
     with pytest.raises(RuntimeError, match="Local: no way across"):
-        aside(_unpicklable, True).result(Progress(quiet=True))
+        start_simulation(_unpicklable, True).result(Progress(quiet=True))
 
 
 def _die(progress: Progress) -> None:
@@ -72,7 +72,7 @@ def _die(progress: Progress) -> None:
 
 def test_a_child_that_dies_without_a_result_is_an_error_not_a_hang():
     with pytest.raises(RuntimeError, match=r"ended \(7\)"):
-        aside(_die, True).result(Progress(quiet=True))
+        start_simulation(_die, True).result(Progress(quiet=True))
 
 
 def _linger(marker: str):
@@ -89,7 +89,7 @@ def _linger(marker: str):
 
 def test_close_ends_a_child_that_is_not_waited_for(tmp_path):
     marker = str(tmp_path / "marker")
-    started = aside(_linger(marker), True)
+    started = start_simulation(_linger(marker), True)
     for _ in range(400):  # the child has started its work (up to 20 s on a loaded machine)
         if os.path.exists(marker):
             break
@@ -129,10 +129,10 @@ def test_a_child_ends_when_its_parent_is_killed(tmp_path):
 
     program = (
         "import os, sys, time\n"
-        "from verify.report.aside import aside\n"
+        "from verify.report.simulation_process import start_simulation\n"
         "def work(progress):\n"
         "    time.sleep(600)\n"
-        "started = aside(work, True)\n"
+        "started = start_simulation(work, True)\n"
         "print(started._process.pid, flush=True)\n"
         "time.sleep(600)\n"
     )
@@ -160,7 +160,7 @@ def test_no_child_is_forked_from_a_pool_worker():
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from verify.report import aside as module
+    from verify.report import simulation_process as module
 
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
-        assert pool.submit(module._beside).result() is False
+        assert pool.submit(module._may_fork).result() is False

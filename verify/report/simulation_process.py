@@ -1,4 +1,4 @@
-"""Work done beside a report's main line, in a second process.
+"""The report's simulations in a child process, beside the report's main line.
 
 A report's simulations (CasADi closed loops, compiled C) depend on the case
 alone, not on its check, its advice or the drawing of its theorems, and they
@@ -8,15 +8,15 @@ checks the case and draws the rest; their results come back pickled.
 
 The plan:
 
-* :func:`aside` forks (the ``fork`` start method: the child starts with this
-  process's imports and the loaded case; nothing is pickled on the way in)
+* :func:`start_simulation` forks (the ``fork`` start method: the child
+  starts with this process's imports and the loaded case; nothing is pickled on the way in)
   when it may: at least two cores for this process (:func:`verify.resources.workers`), the
   ``fork`` method available, and this process not one that
   :mod:`multiprocessing` started (``verify report --all``'s workers are,
   and the other cores are theirs).  Otherwise nothing starts, and the work is done here when its
   result is asked for: the same function, so the same result.
 * The child's progress goes through a queue (:class:`verify.progress.Relay`);
-  this process shows it when it asks for the result (:meth:`Aside.result`):
+  this process shows it when it asks for the result (:meth:`SimulationProcess.result`):
   the stages the child has been through, then the live bar.
 * The child's error is raised here (errors pickle:
   :meth:`verify.errors.VerifyError.__reduce__`; one that does not becomes a
@@ -25,8 +25,8 @@ The plan:
   handle) and turns SIGTERM into SystemExit, so that its atomic writes (the
   caches of compiled loops and figures) remove their temporary files, and
   it gets SIGTERM when this process dies, however it dies; this
-  process terminates it whenever it leaves :meth:`Aside.result` without the
-  result, and on :meth:`Aside.close`.
+  process terminates it whenever it leaves :meth:`SimulationProcess.result` without the
+  result, and on :meth:`SimulationProcess.close`.
 * Memory: the child plans the allocations it plans alone
   (:func:`verify.resources.require`), against the same limit; this
   process's part of a report (check, properties, advice, drawing) plans
@@ -49,7 +49,7 @@ from verify.errors import portable
 from verify.progress import Progress, Relay
 from verify.resources import workers
 
-__all__ = ["Aside", "aside"]
+__all__ = ["SimulationProcess", "start_simulation"]
 
 T = TypeVar("T")
 
@@ -57,7 +57,7 @@ POLL = 0.05
 """Seconds between two looks at the child while waiting for its result."""
 
 
-def _beside() -> bool:
+def _may_fork() -> bool:
     """Whether a second process would run beside this one: two cores, not a pool's worker.
 
     A worker of ``verify report --all``'s pool (a ``ProcessPoolExecutor``'s,
@@ -99,8 +99,8 @@ def _child(work: Callable[[Progress], Any], channel: Any, parent: int) -> None:
         channel.put(("error", os.getpid(), portable(exc)))
 
 
-class Aside(Generic[T]):
-    """Work started by :func:`aside`: in a child process, or to be done on demand."""
+class SimulationProcess(Generic[T]):
+    """Work started by :func:`start_simulation`: in a child process, or to be done on demand."""
 
     def __init__(self, work: Callable[[Progress], T], parallel: bool) -> None:
         self._work = work
@@ -160,7 +160,9 @@ class Aside(Generic[T]):
         self._channel.close()
 
 
-def aside(work: Callable[[Progress], T], parallel: bool | None = None) -> Aside[T]:
+def start_simulation(
+    work: Callable[[Progress], T], parallel: bool | None = None
+) -> SimulationProcess[T]:
     """Start ``work(progress)`` in a child process when it may run beside this one.
 
     Parameters
@@ -175,9 +177,9 @@ def aside(work: Callable[[Progress], T], parallel: bool | None = None) -> Aside[
 
     Returns
     -------
-    Aside
-        Ask it for the result with :meth:`Aside.result`.
+    SimulationProcess
+        Ask it for the result with :meth:`SimulationProcess.result`.
     """
     if parallel is None:
-        parallel = _beside()
-    return Aside(work, parallel and "fork" in multiprocessing.get_all_start_methods())
+        parallel = _may_fork()
+    return SimulationProcess(work, parallel and "fork" in multiprocessing.get_all_start_methods())

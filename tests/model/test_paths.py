@@ -1,0 +1,39 @@
+"""Finding data files: the bundled folders, their variables, and names resolved to paths."""
+
+from __future__ import annotations
+
+import pytest
+
+from verify.case import bundled_cases
+from verify.errors import InputError
+from verify.model.paths import bundled_models, cases_dir, models_dir, resolve_path
+
+
+def test_models_and_cases_have_folders_of_their_own():
+    assert cases_dir() != models_dir()
+    assert set(bundled_models()).isdisjoint(bundled_cases())
+    assert all(path.parent == cases_dir() for path in bundled_cases().values())
+    assert all(path.parent == models_dir() for path in bundled_models().values())
+
+
+def test_each_variable_moves_its_own_folder(tmp_path, monkeypatch):
+    (tmp_path / "planar2.toml").write_bytes((models_dir() / "planar2.toml").read_bytes())
+    monkeypatch.setenv("VERIFY_MODELS", str(tmp_path))
+    assert list(bundled_models()) == ["planar2"]
+    assert bundled_cases(), "the bundled cases stay where they are"
+    monkeypatch.setenv("VERIFY_CASES", str(tmp_path))
+    assert bundled_cases() == {}
+
+
+@pytest.mark.parametrize("variable", ["VERIFY_MODELS", "VERIFY_CASES"])
+def test_a_variable_naming_no_folder_is_refused(monkeypatch, variable):
+    monkeypatch.setenv(variable, "/nonexistent")
+    with pytest.raises(InputError, match=rf"^/nonexistent: \${variable}: no such folder$"):
+        (models_dir if variable == "VERIFY_MODELS" else cases_dir)()
+
+
+def test_a_bundled_case_named_as_a_model_resolves_to_its_case_file():
+    # the model reader then says it is a case file, not a model file
+    assert resolve_path("tayebi-thm1") == cases_dir() / "tayebi-thm1.toml"
+    assert resolve_path("planar2") == models_dir() / "planar2.toml"
+    assert resolve_path("ur5.urdf") == models_dir() / "ur5.urdf"

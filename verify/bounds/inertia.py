@@ -1,0 +1,635 @@
+"""Certified lower bounds of lambda_min(M) by the articulated-body (reverse LDL^T) recursion.
+
+Why this recursion
+------------------
+For a serial chain with armatures ``a_i``, the articulated-body algorithm
+run from the tip is Gaussian elimination of ``M`` from its last row (the
+Schur complements of the trailing joints): with ``I^A_i`` the articulated
+inertia of body ``i`` in its own frame (its own spatial inertia ``I_i`` plus
+what its child passes on), ``s_i`` its joint's unit motion,
+
+    D_i = s_i^T I^A_i s_i + a_i,   U_i = I^A_i s_i,
+    I^A_{i-1} = I_{i-1} + X_i^T (I^A_i - U_i U_i^T / D_i) X_i,
+
+the ``D_i`` are the pivots of the reverse LDL^T factorisation of ``M``
+(Featherstone, Rigid Body Dynamics Algorithms, Sec. 6.2 and 7.3).  With
+armatures ``a_i - beta`` it factorises ``M - beta I``, which is positive
+definite exactly when every pivot is positive.  So ``lambda_min(M(q)) >
+beta`` on a box once an interval evaluation of the recursion over the box
+has positive lower ends of all its pivots (every member's pivots lie in the
+interval pivots), and a box's bound is the largest ``beta`` so proved, by
+bisection (:class:`PivotObjective`).
+
+How it encloses
+---------------
+Each step reads one joint: ``X_i`` is the fixed URDF origin (exact data
+enclosed) times the rotation by ``q_i`` about a coordinate axis.  The
+rotated entries are harmonic in ``q_i`` (``a0 + a1 cos phi + a2 sin phi``,
+``phi = q_i`` or ``2 q_i``), each enclosed by its exact range for the
+midpoint coefficients plus the coefficients' radii (:func:`harmonic`), so a
+point matrix rotated over an interval angle loses nothing but rounding.
+The rank-one update uses forms without repeated operands where it matters
+(``I^A_pp (a - beta) / D``, increasing in both operands).  At points the
+pivots are Pinocchio's to 1e-12 (tests/bounds/test_inertia.py); the wrist
+pivots, which decide lambda_min, stay exact over wide boxes, because the
+small wrist inertias are never differences of large shoulder numbers.
+
+Dropping
+--------
+What bounds the plain recursion is the arm: over a box, the articulated
+inertia of the shoulder and elbow bodies is the sum of large, wrapped
+terms, and their pivots (true range 0.36-0.81 kg m^2 on the UR5 over a box
+of half-width 0.3 rad in every joint) are enclosed as [-0.29, 2.06].  Any
+matrix below ``I^A_i - U U^T / D`` in the Loewner order may be passed on
+instead (the reduced quadratic form only decreases, so its positivity still
+proves the original's).  Writing ``I^A_i = I_i + Delta`` (the body plus what
+its child passes), ``I^A_i - U U^T / D = (I_i - U0 U0^T / D0) + Delta'`` with
+``U0 = I_i s_i``, ``D0 = s_i^T I_i s_i + a_i``: the first part is positive
+semidefinite for a physical body, so the *dropping* recursion passes on
+``Delta' = Delta - g (l0 dU^T + dU l0^T - dD l0 l0^T) - dU dU^T / D`` alone
+(``l0 = U0 / D0`` and ``D0`` constants of the body, ``dU = Delta s_i``, ``dD
+= D - D0``, ``g = D0 / D``): no wrapping from the arm's large terms, at the
+price of the coupling the dropped parts carried.
+
+The identity holds at every joint whatever its child passed, so each joint
+may choose: the recursion of *depth* ``m`` drops at the last ``m`` joints
+(the wrist) and eliminates exactly above them, and a box is proved when any
+depth ``0 .. n - 1`` proves it (depth 0 is the plain recursion, ``n - 1``
+the fully dropping one).  Dropping at the wrist stops the wrist's
+coupling, whose interval enclosure grows with every rotation it is carried
+through, from reaching the shoulder; the shoulder's own bodies, eliminated
+exactly, keep their pivots large.  Measured (ratio of the proved ``beta`` to
+``lambda_min`` at the centre, three random boxes, every joint widened by the
+half-width; depths 0 and ``n - 1`` only / all depths): UR5 0.96-1.0 /
+0.98-1.0 at 0.1 rad, 0.17-0.22 / 0.6-0.9 at 0.3 rad (best depth 2), 0.07 /
+0.26-0.43 at 1 rad (depth 4); Panda 0.005-0.05 / 0.08-0.53 at 0.02 rad
+(depths 2-3), 0.003-0.007 / 0.03-0.14 at 0.05 rad; the PUMA with its motor
+inertias 1.0 at 1 rad at every depth.  The Panda stays hard: its
+lambda_min (0.0035-0.0049) is a third of its wrist bodies' own axial
+inertias, so dropping their coupling leaves little, and the plain recursion
+wraps in the arm.
+
+Tried and not kept: passing on, after each transfer, one point matrix below
+every member (the centre minus the diagonal majorant ``sum_j R_ij w_j /
+w_i`` of the radius, any positive weights): on the UR5 at 0.1 rad the
+transferred forearm matrix has radii as large as its diagonal (0.5 against
+0.11 kg m^2), and the shoulder pivot went to -1 .. -5; and enclosing the
+transfer ``X R(q) A R(q)^T X^T`` as one trigonometric polynomial of ``q``
+(cancellations across entries kept) changed the proved ratios by under
+0.01 at twice the cost: the loss is in the elimination's interval rank-one
+updates, not in a single rotation.
+
+Not built: the preconditioned test (a box's interval M congruent to the
+inverse Cholesky factor of its midpoint, then an interval Cholesky test,
+Sylvester's law of inertia).  It needs the entries of M in base coordinates
+first, where the wrist entries carry the shoulder's wrapping, and the
+issue's Pinocchio measure of its spread (0.84 on the UR5 at half-width 0.1
+rad, against the 4 % the recursion loses there) made it the weaker start.
+
+Scope
+-----
+Revolute joints about a coordinate axis (``+-x``, ``+-y``, ``+-z``, which
+every bundled URDF arm has after the URDF reader) with bodies of fixed
+parameters, proved physical by the caller (the armature floor of
+:mod:`verify.bounds.graph_problems`); any other chain gets ``None`` from
+:meth:`ArticulatedChain.from_chain` and keeps the eigenvalue formulation.
+Joints ``M`` does not depend on (structurally, by the graph) are held at 0:
+the pivots are functions of ``M`` alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from verify.bounds import interval as ia
+from verify.bounds.objective import BoxBounds, centre_radius
+
+__all__ = ["ArticulatedChain", "harmonic", "positive_definite_margin"]
+
+Interval = ia.Interval
+
+_HARMONIC_WIDTH = 3.0
+"""Angle intervals narrower than this (below pi) get the exact harmonic range."""
+
+
+def _point(value: sp.Expr) -> tuple[float, float]:
+    from verify.bounds.graph_problems import enclosure
+
+    return enclosure(sp.sympify(value))
+
+
+def _enclose_matrix(matrix: sp.Matrix) -> Interval:
+    rows, cols = matrix.shape
+    lo, hi = np.zeros((rows, cols)), np.zeros((rows, cols))
+    for i in range(rows):
+        for j in range(cols):
+            lo[i, j], hi[i, j] = _point(matrix[i, j])
+    return lo, hi
+
+
+def _numbers(joint) -> list[sp.Expr]:
+    body = joint.body
+    return [body.mass, *body.first_moment, *body.inertia, joint.armature, *joint.axis]
+
+
+def _skew(v: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _radius(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    m = ia.mid((lo, hi))
+    return m, np.maximum(ia.up(hi - m), ia.up(m - lo))
+
+
+def harmonic(a0: Interval, a1: Interval, a2: Interval, phi: Interval) -> Interval:
+    """Enclosure of ``a0 + a1 cos(phi) + a2 sin(phi)`` over interval coefficients and angle.
+
+    The midpoint coefficients ``m1, m2`` give ``h(phi) = m1 cos phi + m2 sin phi``,
+    a sinusoid of amplitude ``rho = |(m1, m2)|``.  Over an angle interval
+    narrower than pi its derivative has at most one zero, so ``h`` is monotone
+    unless the derivative's enclosures at the two ends allow a sign change,
+    and then the extremum is ``+-rho``; on wider angles ``|h| <= rho``.  The
+    coefficients' radii add ``r1 |cos phi| + r2 |sin phi|``, and the natural
+    enclosure ``a1 cos(phi) + a2 sin(phi)`` is intersected with the result.
+    """
+    lo, hi = phi
+    cos, sin = ia.cos(phi), ia.sin(phi)
+    natural = ia.add(ia.mul(a1, cos), ia.mul(a2, sin))
+    m1, r1 = _radius(*a1)
+    m2, r2 = _radius(*a2)
+    m1i, m2i = (m1, m1), (m2, m2)
+    ends = []
+    for angle in (lo, hi):
+        c, s = ia.cos((angle, angle)), ia.sin((angle, angle))
+        value = ia.add(ia.mul(m1i, c), ia.mul(m2i, s))
+        slope = ia.sub(ia.mul(m2i, c), ia.mul(m1i, s))
+        ends.append((value, slope))
+    (v0, d0), (v1, d1) = ends
+    rho = ia.up(np.sqrt(ia.up(ia.up(m1 * m1) + ia.up(m2 * m2))))
+    low = np.minimum(v0[0], v1[0])
+    high = np.maximum(v0[1], v1[1])
+    high = np.where((d0[1] >= 0.0) & (d1[0] <= 0.0), rho, high)
+    low = np.where((d0[0] <= 0.0) & (d1[1] >= 0.0), -rho, low)
+    spread = ia.up(ia.up(r1 * ia.mag(cos)) + ia.up(r2 * ia.mag(sin)))
+    spread = np.where((r1 == 0.0) & (r2 == 0.0), 0.0, spread)
+    narrow = hi - lo < _HARMONIC_WIDTH
+    low, high = np.where(narrow, low, -rho), np.where(narrow, high, rho)
+    sharp = (ia.down(low - spread), ia.up(high + spread))
+    return ia.add(a0, ia.intersect(natural, sharp))
+
+
+def _half(a: Interval) -> Interval:
+    return 0.5 * a[0], 0.5 * a[1]  # exact (no underflow at these magnitudes)
+
+
+_BLOCKS = ((0, 0), (0, 3), (3, 0), (3, 3))
+
+
+def _rotate(spatial: Interval, k: int, theta: Interval) -> Interval:
+    """``diag(R, R) P diag(R, R)^T`` for the rotation ``R`` by ``theta`` (N,) about axis ``k``.
+
+    With ``(k, i, j)`` cyclic, each 3 x 3 block ``B`` of ``P`` becomes
+    ``B_kk``; ``B_ik cos - B_jk sin`` and its three like entries (harmonic in
+    ``theta``); ``(B_ii + B_jj)/2 + (B_ii - B_jj)/2 cos 2theta - (B_ij +
+    B_ji)/2 sin 2theta`` and its three like entries (harmonic in ``2 theta``),
+    all blocks' entries enclosed by two calls of :func:`harmonic`.
+    """
+    lo, hi = spatial
+    i, j = (k + 1) % 3, (k + 2) % 3
+
+    def e(a: int, b: int) -> Interval:
+        rows = np.array([r + a for r, _ in _BLOCKS])
+        cols = np.array([c + b for _, c in _BLOCKS])
+        return lo[:, rows, cols], hi[:, rows, cols]
+
+    def cat(*parts: Interval) -> Interval:
+        return np.concatenate([p[0] for p in parts], axis=1), np.concatenate(
+            [p[1] for p in parts], axis=1
+        )
+
+    ik, jk, ki, kj = e(i, k), e(j, k), e(k, i), e(k, j)
+    zero = np.zeros((lo.shape[0], 16))
+    single = harmonic(
+        (zero, zero),
+        cat(ik, jk, ki, kj),
+        cat(ia.neg(jk), ik, ia.neg(kj), ki),
+        (theta[0][:, None], theta[1][:, None]),
+    )
+    ii, jj, ij, ji = e(i, i), e(j, j), e(i, j), e(j, i)
+    mean = _half(ia.add(ii, jj))
+    diff = _half(ia.sub(ii, jj))
+    cross = _half(ia.add(ij, ji))
+    skew = _half(ia.sub(ij, ji))
+    double = harmonic(
+        cat(mean, mean, skew, ia.neg(skew)),
+        cat(diff, ia.neg(diff), cross, cross),
+        cat(ia.neg(cross), cross, diff, diff),
+        (2.0 * theta[0][:, None], 2.0 * theta[1][:, None]),
+    )
+    out_lo, out_hi = lo.copy(), hi.copy()  # the kk entries stay
+    for n, (a, b) in enumerate(((i, k), (j, k), (k, i), (k, j))):
+        for m, (r, c) in enumerate(_BLOCKS):
+            out_lo[:, r + a, c + b] = single[0][:, 4 * n + m]
+            out_hi[:, r + a, c + b] = single[1][:, 4 * n + m]
+    for n, (a, b) in enumerate(((i, i), (j, j), (i, j), (j, i))):
+        for m, (r, c) in enumerate(_BLOCKS):
+            out_lo[:, r + a, c + b] = double[0][:, 4 * n + m]
+            out_hi[:, r + a, c + b] = double[1][:, 4 * n + m]
+    return out_lo, out_hi
+
+
+def _matmul(a: Interval, b: Interval) -> Interval:
+    """Interval matrix product over the last two axes (sums rounded outward)."""
+    products = ia.mul(
+        (a[0][..., :, :, None], a[1][..., :, :, None]),
+        (b[0][..., None, :, :], b[1][..., None, :, :]),
+    )
+    total = (products[0][..., 0, :], products[1][..., 0, :])
+    for k in range(1, products[0].shape[-2]):
+        total = ia.add(total, (products[0][..., k, :], products[1][..., k, :]))
+    return total
+
+
+def _transpose(a: Interval) -> Interval:
+    return np.swapaxes(a[0], -1, -2), np.swapaxes(a[1], -1, -2)
+
+
+@dataclass(frozen=True)
+class _Link:
+    """One joint and its body: everything in the joint's (moving) frame."""
+
+    axis: int  # 0, 1, 2: the coordinate axis of the rotation
+    sign: float  # +1 or -1: the axis' direction
+    transform: Interval  # (6, 6) force transform of the fixed origin: joint frame -> parent
+    inertia: Interval  # (6, 6) the body's spatial inertia (angular, linear) about the origin
+    armature: tuple[float, float]
+
+
+class ArticulatedChain:
+    """The enclosed data of a serial chain for the pivot recursion (module docstring).
+
+    Use :meth:`from_chain`; ``None`` for a chain outside the scope.
+    """
+
+    def __init__(self, links: tuple[_Link, ...]) -> None:
+        self.links = links
+        self.n = len(links)
+
+    @classmethod
+    def from_chain(cls, chain) -> ArticulatedChain | None:
+        """The recursion's data of a :class:`verify.model.chain.ChainModel`, or None.
+
+        The caller proves the bodies physical (the floor of :class:`PivotObjective`);
+        the recursion itself needs only fixed parameters and coordinate axes.
+        """
+        if not chain.joints:
+            return None
+        links = []
+        for joint in chain.joints:
+            nonzero = [k for k, a in enumerate(joint.axis) if a != 0]
+            values = _numbers(joint)
+            if (
+                joint.kind != "revolute"
+                or len(nonzero) != 1
+                or any(sp.sympify(v).free_symbols for v in values)
+            ):
+                return None
+            k = nonzero[0]
+            if abs(sp.sympify(joint.axis[k])) != 1:
+                return None
+            R = sp.Matrix(joint.rotation)
+            t = sp.Matrix(joint.translation)
+            force = sp.zeros(6, 6)
+            force[:3, :3] = R
+            force[3:, 3:] = R
+            force[:3, 3:] = _skew(t) * R
+            body = joint.body
+            h = sp.Matrix(body.first_moment)
+            spatial = sp.zeros(6, 6)
+            spatial[:3, :3] = sp.Matrix(body.inertia)
+            spatial[:3, 3:] = _skew(h)
+            spatial[3:, :3] = _skew(h).T
+            spatial[3:, 3:] = sp.sympify(body.mass) * sp.eye(3)
+            links.append(
+                _Link(
+                    axis=k,
+                    sign=1.0 if sp.sympify(joint.axis[k]) > 0 else -1.0,
+                    transform=_enclose_matrix(force),
+                    inertia=_enclose_matrix(spatial),
+                    armature=_point(joint.armature),
+                )
+            )
+        return cls(tuple(links))
+
+    def _transfer(self, i: int, matrix: Interval, q_lo: np.ndarray, q_hi: np.ndarray) -> Interval:
+        """A matrix of joint ``i``'s frame seen in its parent's frame, over the joint's range."""
+        link = self.links[i]
+        theta = (q_lo[:, i], q_hi[:, i]) if link.sign > 0 else (-q_hi[:, i], -q_lo[:, i])
+        rotated = _rotate(matrix, link.axis, theta)
+        t = link.transform
+        return self._symmetric(_matmul(_matmul(t, rotated), _transpose(t)))
+
+    def _body(self, i: int, count: int) -> Interval:
+        inertia = self.links[i].inertia
+        return (
+            np.broadcast_to(inertia[0], (count, 6, 6)).copy(),
+            np.broadcast_to(inertia[1], (count, 6, 6)).copy(),
+        )
+
+    def pivots(
+        self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray, dropped: int = 0
+    ) -> list[Interval]:
+        """Interval pivots of ``M - beta I`` over the boxes ``[q_lo, q_hi]`` (N, n), tip first.
+
+        ``beta`` (N,) is exact (a float).  Each of the last ``dropped`` joints
+        (the tip's) passes on only the defect of its articulated inertia from
+        its own body's positive semidefinite ``I_i - U0 U0^T / D0`` (module
+        docstring, "Dropping"), the others eliminate exactly: the pivots
+        are then those of a matrix below ``M - beta I``, so positive ones
+        still prove it positive definite.  A pivot whose
+        interval is not positive makes the rest meaningless; it is kept (with
+        infinite passed matrices) so that callers test ``all(lo > 0)``.
+        """
+        with np.errstate(all="ignore"):  # unbounded ends after a failed pivot: 0 * inf
+            return self._pivots(q_lo, q_hi, beta, dropped)
+
+    def _pivots(self, q_lo, q_hi, beta, dropped: int) -> list[Interval]:
+        count = q_lo.shape[0]
+        passed: Interval | None = None
+        found = []
+        for i in reversed(range(self.n)):
+            link, p = self.links[i], self.links[i].axis
+            body = self._body(i, count)
+            lo, hi = body if passed is None else ia.add(body, passed)
+            a = link.armature
+            shift = (ia.down(a[0] - beta), ia.up(a[1] - beta))
+            x = (lo[:, p, p], hi[:, p, p])
+            pivot = ia.add(x, shift)
+            found.append(pivot)
+            if i == 0:
+                break
+            positive = pivot[0] > 0.0
+            safe = (np.where(positive, pivot[0], 1.0), np.where(positive, pivot[1], 1.0))
+            if i >= self.n - dropped:
+                own = ia.add((body[0][:, p, p], body[1][:, p, p]), a)
+                ratio = ia.div(
+                    (body[0][:, :, p], body[1][:, :, p]), (own[0][:, None], own[1][:, None])
+                )
+                defect = passed or (np.zeros((count, 6, 6)), np.zeros((count, 6, 6)))
+                change = ia.sub(pivot, own)
+                eliminated = self._defect(defect, p, own, ratio, change, safe)
+            else:
+                eliminated = self._eliminate((lo, hi), p, x, shift, safe)
+            keep = positive[:, None, None]
+            eliminated = (
+                np.where(keep, eliminated[0], -np.inf),
+                np.where(keep, eliminated[1], np.inf),
+            )
+            passed = self._transfer(i, eliminated, q_lo, q_hi)
+        return found
+
+    @staticmethod
+    def _defect(defect: Interval, p: int, d0: Interval, l0: Interval, change: Interval, pivot):
+        """The eliminated defect ``dA - g (l0 dU^T + dU l0^T - dD l0 l0^T) - dU dU^T / D``.
+
+        With ``A = A0 + dA`` (``A0`` at ``beta = 0``), ``U = U0 + dU``, ``D =
+        D0 + dD``: ``A - U U^T / D - (A0 - U0 U0^T / D0)`` is this, ``g = D0 / D
+        = 1 / (1 + dD / D0)`` and ``l0 = U0 / D0``.  Every term is a product
+        with a small defect, so the wide enclosures of the ``beta = 0``
+        quantities of an arm's large bodies are only scaled by it.
+        """
+        column = (defect[0][:, :, p], defect[1][:, :, p])
+        g = ia.div((1.0, 1.0), ia.add((1.0, 1.0), ia.div(change, d0)))
+        g = (g[0][:, None, None], g[1][:, None, None])
+
+        def outer(u: Interval, v: Interval) -> Interval:
+            return ia.mul(
+                (u[0][:, :, None], u[1][:, :, None]), (v[0][:, None, :], v[1][:, None, :])
+            )
+
+        cross = ia.add(outer(l0, column), outer(column, l0))
+        along = outer(l0, l0)
+        along = ia.mul(along, (change[0][:, None, None], change[1][:, None, None]))
+        bracket = ia.mul(g, ia.sub(cross, along))
+        square = ia.div(outer(column, column), (pivot[0][:, None, None], pivot[1][:, None, None]))
+        return ia.sub(defect, ia.add(bracket, square))
+
+    @staticmethod
+    def _symmetric(a: Interval) -> Interval:
+        """The intersection of an enclosure of a symmetric matrix with its transpose."""
+        return np.maximum(a[0], np.swapaxes(a[0], -1, -2)), np.minimum(
+            a[1], np.swapaxes(a[1], -1, -2)
+        )
+
+    @staticmethod
+    def _eliminate(articulated: Interval, p: int, x: Interval, shift: Interval, pivot: Interval):
+        """``I^A - U U^T / D`` with ``U = I^A e_p``, ``D = x + shift``, ``x = I^A_pp``."""
+        lo, hi = articulated
+        out_lo, out_hi = lo.copy(), hi.copy()
+        column = (lo[:, :, p], hi[:, :, p])
+        scaled = ia.div(column, (pivot[0][:, None], pivot[1][:, None]))
+        update = ia.mul(
+            (column[0][:, :, None], column[1][:, :, None]),
+            (scaled[0][:, None, :], scaled[1][:, None, :]),
+        )
+        out_lo, out_hi = ia.sub((out_lo, out_hi), update)
+        squares = ia.div(ia.sqr(column), (pivot[0][:, None], pivot[1][:, None]))
+        rows = np.arange(6)
+        diag = ia.sub((lo[:, rows, rows], hi[:, rows, rows]), squares)
+        out_lo[:, rows, rows], out_hi[:, rows, rows] = diag
+        # column p: I^A_jp (1 - x / D) = I^A_jp shift / D
+        ratio = ia.div(shift, pivot)
+        col = ia.mul(column, (ratio[0][:, None], ratio[1][:, None]))
+        out_lo[:, :, p], out_hi[:, :, p] = col
+        out_lo[:, p, :], out_hi[:, p, :] = col
+        # entry pp: x shift / (x + shift), increasing in x and in shift where x + shift > 0
+        low = ia.div(
+            ia.mul((x[0], x[0]), (shift[0], shift[0])), ia.add((x[0], x[0]), (shift[0], shift[0]))
+        )
+        high = ia.div(
+            ia.mul((x[1], x[1]), (shift[1], shift[1])), ia.add((x[1], x[1]), (shift[1], shift[1]))
+        )
+        out_lo[:, p, p] = np.maximum(low[0], col[0][:, p])
+        out_hi[:, p, p] = np.minimum(high[1], col[1][:, p])
+        return out_lo, out_hi
+
+    def proves(self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray) -> np.ndarray:
+        """True where ``M(q) - beta I`` is proved positive definite on the whole box.
+
+        Any depth's proof suffices (module docstring, "Dropping"): the plain
+        recursion is exact at points and tight on narrow boxes, dropping at
+        the wrist keeps its wrapping from the shoulder; each depth runs only
+        on the boxes the shallower ones left.
+        """
+        proved = np.zeros(q_lo.shape[0], dtype=bool)
+        # joint 0 passes nothing on, so n - 1 dropped joints is the fully dropping recursion
+        for dropped in range(self.n):
+            rest = np.flatnonzero(~proved)  # each box's arithmetic is its own: a subset is exact
+            if rest.size == 0:
+                break
+            pivots = self.pivots(q_lo[rest], q_hi[rest], beta[rest], dropped=dropped)
+            proved[rest] = self._all_positive(pivots, rest.size)
+        return proved
+
+    @staticmethod
+    def _all_positive(pivots: list[Interval], count: int) -> np.ndarray:
+        ok = np.ones(count, dtype=bool)
+        for pivot in pivots:
+            ok &= pivot[0] > 0.0
+        return ok
+
+
+def positive_definite_margin(
+    chain: ArticulatedChain,
+    q_lo: np.ndarray,
+    q_hi: np.ndarray,
+    floor: np.ndarray,
+    ceiling: np.ndarray,
+    steps: int,
+) -> np.ndarray:
+    """The largest ``beta`` found by bisection in ``[floor, ceiling]`` with ``M - beta I`` proved
+    positive definite on each box; ``floor`` where none is (``floor`` must itself be certified).
+    """
+    low, high = floor.astype(float).copy(), ceiling.astype(float).copy()
+    for _ in range(steps):
+        beta = 0.5 * low + 0.5 * high
+        proved = chain.proves(q_lo, q_hi, beta)
+        low = np.where(proved, beta, low)
+        high = np.where(proved, high, beta)
+    return low
+
+
+SEARCH_STEPS = 7
+"""Bisection steps of a box's ``beta``, on a logarithmic scale (see :class:`PivotObjective`)."""
+
+SEARCH_EXPONENT = 20.0
+"""``beta`` is searched from ``2^-21`` of the way above the floor to ``2^-21`` below the
+centre's value."""
+
+
+class PivotObjective:
+    """``phi(x) = -lambda_min(M(x))`` with box bounds from the pivot recursion.
+
+    Point values and certified point bounds are those of the eigenvalue
+    objective of ``-M`` (``eigen``, an :class:`verify.bounds.objective.EigenObjective`
+    on the same box variables).  A box's upper bound is ``-beta`` for the
+    largest ``beta`` proved by :meth:`ArticulatedChain.proves`, searched as
+    ``beta = floor + (lambda_c - floor) t(u)`` with ``lambda_c`` the float
+    ``lambda_min`` at the box's centre, ``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``
+    and ``2^(u-1)`` below, ``u`` bisected in ``[-20, 20]``
+    (:data:`SEARCH_STEPS` tests): both the deficit below the centre value and
+    a small proved fraction of it are found to within a factor ``2^(40/128)``.
+    ``floor`` is a certified lower bound of ``lambda_min`` on the whole
+    envelope (the armature floor), returned where nothing larger is proved.
+
+    Parameters
+    ----------
+    chain : ArticulatedChain
+    eigen : EigenObjective
+        ``lambda_max(-M(x))`` on the box variables.
+    joints : sequence of int
+        The chain joint of each box variable; the other joints are held at 0
+        (``M`` does not depend on them).
+    floor : float
+    """
+
+    def __init__(self, chain: ArticulatedChain, eigen, joints, floor: float) -> None:
+        self.chain = chain
+        self.eigen = eigen
+        self.joints = np.asarray(joints, dtype=int)
+        self.floor = float(floor)
+
+    @property
+    def dim(self) -> int:
+        """Number of variables."""
+        return self.eigen.dim
+
+    def _joint_boxes(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q_lo = np.zeros((lo.shape[0], self.chain.n))
+        q_hi = np.zeros((lo.shape[0], self.chain.n))
+        q_lo[:, self.joints] = lo
+        q_hi[:, self.joints] = hi
+        return q_lo, q_hi
+
+    def proved_minimum(self, lo: np.ndarray, hi: np.ndarray, centre_value: np.ndarray):
+        """Certified lower bounds of ``lambda_min(M)`` over the boxes (class docstring).
+
+        Also returns, per box, the smallest ``beta`` not proved (``inf`` where
+        every test passed).
+        """
+        q_lo, q_hi = self._joint_boxes(lo, hi)
+        floor = np.full(lo.shape[0], self.floor)
+        ceiling = np.where(np.isfinite(centre_value), np.maximum(centre_value, floor), floor)
+        low = np.full(lo.shape[0], -SEARCH_EXPONENT)
+        high = np.full(lo.shape[0], SEARCH_EXPONENT)
+        best = floor.copy()
+        refused = np.full(lo.shape[0], np.inf)
+        for _ in range(SEARCH_STEPS):
+            s = 0.5 * low + 0.5 * high
+            t = np.where(s >= 0.0, 1.0 - np.exp2(-s - 1.0), np.exp2(s - 1.0))
+            beta = floor + (ceiling - floor) * t
+            proved = self.chain.proves(q_lo, q_hi, beta) & (beta > best)
+            refused = np.where(proved, refused, np.minimum(refused, beta))
+            best = np.where(proved, beta, best)
+            low = np.where(proved, s, low)
+            high = np.where(proved, high, s)
+        return best, refused
+
+    def _sensitivity(self, lo: np.ndarray, hi: np.ndarray, refused: np.ndarray) -> np.ndarray:
+        """What each variable's width costs the first pivot that failed, per unit width.
+
+        At the smallest ``beta`` refused, the recursion is run again with each
+        variable in turn held at its centre (one batch of N d boxes); the rise
+        of the failing pivot's lower end over its width is the variable's
+        weight.  Boxes where every test passed weigh their variables alike.
+        """
+        count, d = lo.shape
+        sensitivity = np.ones((count, d))
+        failing = np.flatnonzero(np.isfinite(refused))
+        if failing.size == 0 or d == 0:
+            return sensitivity
+        lo_f, hi_f, beta = lo[failing], hi[failing], refused[failing]
+        q_lo, q_hi = self._joint_boxes(lo_f, hi_f)
+        full = self.chain.pivots(q_lo, q_hi, beta)
+        lowest = np.array([p[0] for p in full])  # (n, F), tip first
+        step = np.argmax(~(lowest > 0.0), axis=0)  # the first pivot not proved positive
+        rows = np.arange(failing.size)
+        base = lowest[step, rows]
+        held_lo = np.repeat(lo_f[:, None, :], d, axis=1)
+        held_hi = np.repeat(hi_f[:, None, :], d, axis=1)
+        centre = 0.5 * lo_f + 0.5 * hi_f
+        index = np.arange(d)
+        held_lo[:, index, index] = centre
+        held_hi[:, index, index] = centre
+        q_lo, q_hi = self._joint_boxes(held_lo.reshape(-1, d), held_hi.reshape(-1, d))
+        held = self.chain.pivots(q_lo, q_hi, np.repeat(beta, d))
+        held_lowest = np.array([p[0] for p in held]).reshape(len(held), failing.size, d)
+        rise = held_lowest[step, rows, :] - base[:, None]
+        rise = np.where(np.isfinite(rise), np.maximum(rise, 0.0), 0.0)
+        width = hi_f - lo_f
+        weight = np.where(width > 0.0, rise / np.where(width > 0.0, width, 1.0), 0.0)
+        sensitivity[failing] = weight + 1e-9 * (weight.max(axis=1, keepdims=True) + 1e-300)
+        return sensitivity
+
+    def bounds(self, lo: np.ndarray, hi: np.ndarray):
+        """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
+        c, _ = centre_radius(lo, hi)
+        lower, value = self.eigen.lower_at(c), self.eigen.values(c)
+        minimum, refused = self.proved_minimum(lo, hi, -value)
+        return BoxBounds(
+            upper=-minimum,
+            lower=lower,
+            value=value,
+            sensitivity=self._sensitivity(lo, hi, refused),
+        )
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Float values of ``-lambda_min(M)`` at points ``x`` (N, d)."""
+        return self.eigen.values(x)
+
+    def lower_at(self, x: np.ndarray) -> np.ndarray:
+        """Certified lower bounds of ``-lambda_min(M)`` at points ``x`` (N, d)."""
+        return self.eigen.lower_at(x)

@@ -1,0 +1,226 @@
+"""The results of a check: one type per thing decided, each with its JSON form.
+
+:class:`ConditionResult` (a condition's outcome with its statement, numbers
+line, dependencies and note), :class:`AssumptionResult`,
+:class:`TheoremResult` (a theorem's verdict, its conditions and assumptions,
+its quantities), :class:`AuditResult` (a constant a paper reports, against
+the certified one) and :class:`CheckReport` (everything
+:func:`verify.check.check_case` established about a case).  A condition's
+JSON gives ``lhs``, ``rhs`` and ``margin`` at the unfavourable end, the
+intervals beside; the relative margin (the margin over the larger side)
+orders the conditions by tightness.  Nothing here computes: the types only
+hold and render.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from verify import bounds as bnd
+from verify.case import Case
+from verify.theorems import Outcome, Theorem, Value
+
+__all__ = [
+    "AssumptionResult",
+    "AuditResult",
+    "CheckReport",
+    "ConditionResult",
+    "TheoremResult",
+]
+
+
+@dataclass(frozen=True)
+class ConditionResult(Outcome):
+    """One evaluated condition: the instance's :class:`verify.theorems.Outcome` with the
+    statement, the numbers line, the dependencies and a note."""
+
+    latex: str
+    numbers: str
+    source: str
+    note: str
+    needs: tuple[str, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form; ``lhs``/``rhs``/``margin`` at the unfavourable end, intervals beside."""
+        return {
+            "id": self.id,
+            "latex": self.latex,
+            "numbers": self.numbers,
+            "source": self.source,
+            "lhs": self.lhs.lo,
+            "rhs": self.rhs.hi,
+            "margin": self.margin.lo,
+            "relative_margin": _relative(self.margin.lo, self.lhs, self.rhs),
+            "relation": self.relation,
+            "verdict": self.verdict,
+            "tight": self.tight,
+            "note": self.note,
+            "needs": list(self.needs),
+            "intervals": {
+                "lhs": self.lhs.to_json(),
+                "rhs": self.rhs.to_json(),
+                "margin": self.margin.to_json(),
+            },
+        }
+
+
+def _relative(margin: float, lhs: Value, rhs: Value) -> float:
+    scale = max(abs(lhs.est), abs(rhs.est), 1e-300)
+    return margin / scale
+
+
+@dataclass(frozen=True)
+class AssumptionResult:
+    """One decided assumption."""
+
+    id: str
+    latex: str
+    source: str
+    verdict: str
+    detail: str
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form."""
+        return {
+            "id": self.id,
+            "latex": self.latex,
+            "source": self.source,
+            "verdict": self.verdict,
+            "detail": self.detail,
+        }
+
+
+@dataclass(frozen=True)
+class TheoremResult:
+    """Verdict of one theorem on a case."""
+
+    theorem: Theorem
+    verdict: str
+    assumptions: tuple[AssumptionResult, ...]
+    conditions: tuple[ConditionResult, ...]
+    quantities: dict[str, Value]
+
+    @property
+    def id(self) -> str:
+        """The theorem id."""
+        return self.theorem.id
+
+    @property
+    def verdicts(self) -> dict[str, str]:
+        """Verdict of each assumption and condition by id."""
+        return {r.id: r.verdict for r in (*self.assumptions, *self.conditions)}
+
+    @property
+    def tightest(self) -> ConditionResult | None:
+        """The condition with the smallest relative margin."""
+        if not self.conditions:
+            return None
+        return min(self.conditions, key=lambda c: _relative(c.margin.lo, c.lhs, c.rhs))
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form."""
+        t = self.theorem
+        return {
+            "id": t.id,
+            "title": t.title,
+            "paper": t.paper,
+            "source": t.source,
+            "law": t.law,
+            "verdict": self.verdict,
+            "conclusion": t.conclusion,
+            "reading": list(t.reading),
+            "assumptions": [a.to_json() for a in self.assumptions],
+            "conditions": [c.to_json() for c in self.conditions],
+            "quantities": {k: v.to_json() for k, v in self.quantities.items()},
+        }
+
+
+@dataclass(frozen=True)
+class AuditResult:
+    """Whether a constant reported by a paper is a valid bound of the right kind."""
+
+    name: str
+    reported: float
+    kind: str
+    verdict: str
+    detail: str
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form."""
+        return {
+            "reported": self.reported,
+            "kind": self.kind,
+            "verdict": self.verdict,
+            "detail": self.detail,
+        }
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """Everything :func:`check_case` established about a case."""
+
+    case: Case
+    theorems: tuple[TheoremResult, ...]
+    constants: dict[str, bnd.Bound]
+    audit: tuple[AuditResult, ...]
+    assumptions_made: tuple[str, ...]
+    seconds: float
+    tol: float
+    envelope: Any = field(repr=False, default=None)
+    budget: int = bnd.DEFAULT_BUDGET
+
+    @property
+    def holds(self) -> bool:
+        """True when every theorem holds."""
+        return all(t.verdict == "holds" for t in self.theorems)
+
+    def to_json(self, timings: bool = True) -> dict[str, Any]:
+        """``{"case", "model", "theorems": [...], "constants": {...}, ...}``.
+
+        Without ``timings`` the seconds are left out, so that the dict depends
+        only on the inputs and the budget (byte-identical under any load).
+        """
+        data = {
+            "case": self.case.name,
+            "model": self.case.model.name,
+            "theorems": [t.to_json() for t in self.theorems],
+            "constants": {k: v.to_json(timings) for k, v in self.constants.items()},
+            "audit": {a.name: a.to_json() for a in self.audit},
+            "assumptions_made": list(self.assumptions_made),
+            "tol": self.tol,
+            "budget": self.budget,
+        }
+        if timings:
+            data["seconds"] = self.seconds
+        return data
+
+    def _repr_html_(self) -> str:
+        """Each theorem's verdict and conditions, then the constants, as tables (notebooks).
+
+        A condition's row shows the ends its margin is computed from, as the
+        command line's table does: ``lhs.lo - rhs.hi``, rounded down.
+        """
+        from verify.tables import CONSTANTS_HEADER, constants_rows, html_table, number
+
+        parts = [f"<p><b>{self.case.name}</b>: {'holds' if self.holds else 'does not hold'}</p>"]
+        header = ("condition", "lhs (low end)", "rel", "rhs (high end)", "margin", "verdict")
+        for t in self.theorems:
+            rows = [
+                (
+                    c.id,
+                    number(c.lhs.lo),
+                    "=" if c.tight else c.relation,
+                    number(c.rhs.hi),
+                    "0 (exact)" if c.tight else number(c.margin.lo),
+                    c.verdict,
+                )
+                for c in t.conditions
+            ]
+            rows += [(a.id, "", "", "", "", a.verdict) for a in t.assumptions]
+            caption = f"{t.id}: {t.theorem.title}: {t.verdict}"
+            parts.append(html_table(header, rows, caption=caption))
+        parts.append(
+            html_table(CONSTANTS_HEADER, constants_rows(self.constants), caption="constants")
+        )
+        return "".join(parts)

@@ -1,0 +1,218 @@
+"""The subcommands about the gains: tune (certified gains) and region (the map of two)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from verify.cli.inputs import (
+    checked_tolerance,
+    named_case,
+    parse_caps,
+    require_corner_memory,
+    require_theorem_of,
+    show_progress,
+    theorem_constants,
+)
+from verify.cli.options import EXIT_CODES, TOL_HELP, cache_option, case_command, positive_int
+from verify.cli.text import text_table
+from verify.errors import InputError
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    import tomllib
+
+    from verify.atomic import check_writable
+    from verify.tune import check_destination, tune, write_case
+
+    case = named_case(args.case)
+    target = Path(args.out or f"{case.name}-{args.theorem}-tuned.toml")
+    check_writable(target, field="--out")
+    if target.exists() and not args.force:
+        raise InputError("<command line>", "--out", f"{target} exists; --force to overwrite it")
+    # the model path as the case file writes it (the loaded case holds it resolved)
+    written_model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
+    check_destination(written_model, case.path, target)
+    require_corner_memory(case.model, str(case.model.path))
+    with show_progress(args) as progress:
+        # the constants first, with their bars; tune reuses them
+        constants = theorem_constants(case, args.theorem, args.tol, progress)
+        progress.stage(f"tune {args.theorem} ({args.objective})")
+        result = tune(
+            case,
+            args.theorem,
+            objective=args.objective,
+            margin=args.margin,
+            caps=parse_caps(args.cap),
+            tol=checked_tolerance(args.tol),
+            constants=constants,
+            free_lambda_p=args.free_lambda_p,
+        )
+    written = None
+    if result.verified:
+        try:
+            written = write_case(result, target, force=args.force)
+        except FileExistsError:
+            raise InputError(
+                "<command line>", "--out", f"{target} exists; --force to overwrite it"
+            ) from None
+    if args.json:
+        data = result.to_json()
+        data["written"] = str(written) if written else None
+        print(json.dumps(data, indent=2, default=str))
+    else:
+        print(result.summary())
+        if written:
+            print(f"wrote {written} (re-checked: {args.theorem} holds)")
+        else:
+            print(f"no case file written: {result.status}, not verified by a re-check")
+    return 0 if result.verified else 1
+
+
+def add_tune(sub: argparse._SubParsersAction) -> None:
+    """``verify tune CASE --theorem ID``."""
+    p = case_command(
+        sub,
+        "tune",
+        help="find gains the checker certifies (convex programs)",
+        epilog="exit codes: 0 a tuned case was written and its re-check holds, 1 no verified "
+        "gains (nothing written), 2 bad input",
+    )
+    p.add_argument("--theorem", required=True, help="theorem id of the case to tune for")
+    p.add_argument(
+        "--objective",
+        default="nearest",
+        help="nearest (the smallest relative change to the case's gains), gains (smallest "
+        "max eigenvalues), trace, torque or margin (default nearest)",
+    )
+    p.add_argument(
+        "--margin",
+        type=float,
+        default=1e-3,
+        help="how strictly each condition must hold (default 1e-3)",
+    )
+    p.add_argument(
+        "--cap",
+        action="append",
+        metavar="NAME=VALUE",
+        help="largest eigenvalue allowed for a gain (repeatable)",
+    )
+    p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
+    p.add_argument(
+        "--free-lambda-p", action="store_true", help="also search lambda_p (Sadegh et al.'s laws)"
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        help="tuned case file (default CASE-THEOREM-tuned.toml; never replaced without --force)",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    cache_option(p)
+    p.set_defaults(func=_cmd_tune)
+
+
+def _cmd_region(args: argparse.Namespace) -> int:
+    from verify.atomic import check_writable
+    from verify.case import load_case
+    from verify.region import check_arguments, plot_region, region_map
+
+    case = load_case(args.case)
+    require_theorem_of(case, args.theorem, "--theorem")
+    tuned = load_case(args.tuned).gains if args.tuned else None
+    out = args.out
+    if out is None and not args.json:
+        out = f"{case.name}-{args.theorem}-region.svg"
+    if out is not None:
+        if Path(out).suffix not in (".svg", ".png"):
+            raise InputError("<command line>", "--out", "the figure must be a .svg or .png file")
+        check_writable(out, field="--out")  # before the work, not after it
+    check_arguments(case, args.theorem, x=args.x, y=args.y, ranges=args.range, size=args.size)
+    with show_progress(args) as progress:
+        constants = theorem_constants(case, args.theorem, args.tol, progress)
+        progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
+        region = region_map(
+            case,
+            args.theorem,
+            constants,
+            x=args.x,
+            y=args.y,
+            ranges=args.range,
+            size=args.size,
+            tuned=tuned,
+            max_cells=args.max_cells,
+        )
+        if out is not None:
+            progress.stage(f"draw {out}")
+            plot_region(region, out)
+    if args.json:
+        data = region.to_json()
+        data["figure"] = out
+        print(json.dumps(data))
+        return 0
+    x, y = region.x, region.y
+    print(
+        f"{case.name} / {region.theorem}: {x.gain} in [{x.lo:g}, {x.hi:g}], "
+        f"{y.gain} in [{y.lo:g}, {y.hi:g}], {len(x.values)} x {len(y.values)} cells"
+    )
+    for tie in region.ties:
+        print(f"  tied by the law: {tie}")
+    counts = {
+        w: int((region.verdict == c).sum())
+        for w, c in (("holds", 1), ("undecided", 0), ("fails", -1))
+    }
+    print("  cells: " + ", ".join(f"{n} {w}" for w, n in counts.items()))
+    rows = [
+        (cid, ",".join(region.depends[cid]) or "-", region.how[cid]) for cid in region.conditions
+    ]
+    print(text_table(("condition", "axes", "decided by"), rows))
+    for name, (mx, my) in region.marks.items():
+        verdict = (
+            region.verdict_at(mx, my)
+            if x.lo <= mx <= x.hi and y.lo <= my <= y.hi
+            else "off the map"
+        )
+        print(f"  {name} gains at ({mx:.6g}, {my:.6g}): {verdict}")
+    failing = [f"{a} {v}" for a, v in region.assumptions.items() if v != "holds"]
+    if failing:
+        print(f"  assumptions (independent of the gains): {', '.join(failing)}")
+    print(f"  {region.seconds:.2f} s for the map; figure: {out}")
+    return 0
+
+
+def add_region(sub: argparse._SubParsersAction) -> None:
+    """``verify region CASE --theorem ID``."""
+    p = case_command(
+        sub,
+        "region",
+        help="map where a theorem's conditions hold over two gains",
+        description="Colour a grid over two gains holds / fails / undecided from the certified "
+        "constants, with each condition's boundary and the case's (and tuned) gains marked.",
+        epilog=EXIT_CODES,
+    )
+    p.add_argument("--theorem", required=True, help="theorem id of the case to map")
+    p.add_argument("--x", metavar="GAIN", help="gain on the x axis (default per theorem family)")
+    p.add_argument("--y", metavar="GAIN", help="gain on the y axis (default per theorem family)")
+    p.add_argument(
+        "--range",
+        metavar="XMIN,XMAX,YMIN,YMAX",
+        help="the map's extent (default: around the case's gains and the conditions' switches)",
+    )
+    p.add_argument("--size", type=positive_int, default=200, help="cells per axis (default 200)")
+    p.add_argument("--tuned", metavar="FILE", help="a tuned case file whose gains are marked")
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        help="figure, .svg or .png (default CASE-THEOREM-region.svg; none with --json)",
+    )
+    p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
+    p.add_argument(
+        "--max-cells",
+        type=positive_int,
+        default=2500,
+        help="most cells decided one by one for a condition on both gains (default 2500)",
+    )
+    p.add_argument("--json", action="store_true", help="print the grid as JSON")
+    cache_option(p)
+    p.set_defaults(func=_cmd_region)

@@ -1,0 +1,102 @@
+"""Options and argument types shared by several subcommands, and the subcommands' first argument."""
+
+from __future__ import annotations
+
+import argparse
+
+from verify.errors import ArgumentError
+from verify.resources import parse_bytes
+
+TOL_HELP = "relative gap to which the constants are bounded (default 1e-3)"
+EXIT_CODES = "exit codes: 0 done, 2 bad input (one line on stderr; --debug for the traceback)"
+
+
+def case_command(sub: argparse._SubParsersAction, name: str, **kwargs) -> argparse.ArgumentParser:
+    """The subcommand ``name`` (``add_parser``'s ``kwargs``) whose first argument is a case."""
+    p = sub.add_parser(name, **kwargs)
+    p.add_argument("case", help="bundled case name or path to a case file")
+    return p
+
+
+def model_command(sub: argparse._SubParsersAction, name: str, **kwargs) -> argparse.ArgumentParser:
+    """The subcommand ``name`` (``add_parser``'s ``kwargs``) whose first argument is a model."""
+    p = sub.add_parser(name, **kwargs)
+    p.add_argument("model", help="bundled model name or path to a model file")
+    return p
+
+
+def quiet_option(parser: argparse.ArgumentParser, default) -> None:
+    parser.add_argument(
+        "--quiet",
+        action="store_true",
+        default=default,
+        help="no progress on stderr (default: a bar on a terminal, else one line per stage)",
+    )
+
+
+def work_options(p: argparse.ArgumentParser) -> None:
+    """``--budget``, ``--json`` and ``--no-timings`` of the commands that bound constants."""
+    from verify.bounds import DEFAULT_BUDGET, GRAPH_BUDGET
+
+    p.add_argument(
+        "--budget",
+        type=_budget,
+        default=None,
+        help="boxes per constant for the branch and bound (default "
+        f"{DEFAULT_BUDGET} for a closed-form model, {GRAPH_BUDGET} for a URDF one; a "
+        "constant stopped by it is flagged 'budget (gap > tol)')",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument(
+        "--no-timings",
+        action="store_true",
+        help="leave the seconds out of the JSON (the rest depends only on the inputs)",
+    )
+
+
+def cache_option(p: argparse.ArgumentParser) -> None:
+    """``--no-cache`` of the commands that bound constants."""
+    p.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="compute every constant, neither reading nor writing the constants cache "
+        "(also VERIFY_NO_CACHE=1); within the command each is still computed once",
+    )
+
+
+def memory_option(parser: argparse.ArgumentParser, default) -> None:
+    parser.add_argument(
+        "--max-memory",
+        type=_size,
+        default=default,
+        metavar="SIZE",
+        help="largest memory a run may plan to allocate, e.g. 2G (default: half the machine's)",
+    )
+
+
+def _size(text: str) -> int:
+    try:
+        return parse_bytes(text)
+    except ArgumentError as exc:
+        raise argparse.ArgumentTypeError(exc.reason) from None
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not positive")
+    return value
+
+
+def _budget(text: str) -> int:
+    """``--budget``: a positive number of boxes per constant."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive whole number of boxes, got {text!r}")
+    return value

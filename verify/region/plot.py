@@ -1,0 +1,131 @@
+"""The figure of a region map: cells coloured by verdict, each condition's boundary, marks.
+
+The cells are drawn as rectangles (runs of equal cells merged), vector shapes without an
+embedded image, so the report's inline SVG fetches and embeds nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from verify.atomic import SHARED, atomic_write
+from verify.errors import ArgumentError
+from verify.region.codes import FAILS, HOLDS, UNDECIDED
+from verify.region.map import RegionMap
+
+__all__ = ["plot_region"]
+
+_COLOURS = {HOLDS: "#b8e0b0", UNDECIDED: "#f5d58a", FAILS: "#f2b5b0"}
+_LINES = ("#1b5e20", "#0d47a1", "#6a1b9a", "#b71c1c", "#e65100", "#004d40", "#37474f")
+
+
+def _cell_patches(region: RegionMap):
+    """A PatchCollection of the map's cells: rectangles of equal runs, equal rows stacked."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    x, y = region.x, region.y
+    nx, ny = len(x.values), len(y.values)
+    dx, dy = (x.hi - x.lo) / nx, (y.hi - y.lo) / ny
+
+    def runs(row: np.ndarray) -> list[tuple[int, int, int]]:
+        edges = np.flatnonzero(np.diff(row)) + 1
+        starts, ends = np.r_[0, edges], np.r_[edges, len(row)]
+        return [(int(a), int(b), int(row[a])) for a, b in zip(starts, ends, strict=True)]
+
+    patches, colours = [], []
+    j = 0
+    while j < ny:
+        k = j + 1
+        while k < ny and np.array_equal(region.verdict[k], region.verdict[j]):
+            k += 1
+        for a, b, code in runs(region.verdict[j]):
+            patches.append(Rectangle((x.lo + a * dx, y.lo + j * dy), (b - a) * dx, (k - j) * dy))
+            colours.append(_COLOURS[code])
+        j = k
+    return PatchCollection(patches, facecolors=colours, edgecolors=colours, linewidths=0.3)
+
+
+def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int = 120):
+    """Draw a map: cells coloured by verdict, each condition's boundary labelled, marks.
+
+    Parameters
+    ----------
+    region : RegionMap
+    path : str or Path, optional
+        ``.svg`` or ``.png``; without it the matplotlib Figure is returned unsaved.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    figure = Figure(figsize=(7.0, 5.2), layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.subplots()
+    x, y = region.x, region.y
+    # the cells as rectangles (runs of equal cells merged), vector shapes without an embedded
+    # image, so the report's inline SVG fetches and embeds nothing
+    ax.add_collection(_cell_patches(region))
+    handles = [
+        Patch(color=_COLOURS[HOLDS], label="all conditions hold"),
+        Patch(color=_COLOURS[UNDECIDED], label="undecided"),
+        Patch(color=_COLOURS[FAILS], label="a condition fails"),
+    ]
+    xx, yy = np.meshgrid(x.floats, y.floats)
+    constant = []
+    for k, (cid, grid) in enumerate(region.conditions.items()):
+        mask = (grid == HOLDS).astype(float)
+        if mask.min() == mask.max():
+            constant.append(f"{cid} {'holds' if mask[0, 0] else 'does not hold'}")
+            continue
+        colour = _LINES[k % len(_LINES)]
+        lines = ax.contour(xx, yy, mask, levels=[0.5], colors=[colour], linewidths=1.4)
+        ax.clabel(lines, fmt={0.5: cid}, fontsize=7, inline=True)
+        handles.append(Line2D([], [], color=colour, label=f"boundary of {cid}"))
+    for name, marker in (("case", "X"), ("tuned", "*")):
+        if name in region.marks:
+            mx, my = region.marks[name]
+            ax.plot([mx], [my], marker=marker, color="black", markersize=10, linestyle="none")
+            handles.append(
+                Line2D(
+                    [], [], marker=marker, color="black", linestyle="none", label=f"{name} gains"
+                )
+            )
+    ax.set_xlim(x.lo, x.hi)
+    ax.set_ylim(y.lo, y.hi)
+    ax.set_xlabel(x.label)
+    ax.set_ylabel(y.label)
+    title = f"{region.theorem} on {region.case}"
+    if region.ties:
+        title += f" ({'; '.join(region.ties)})"
+    ax.set_title(title, fontsize=9)
+    failing = [a for a, v in region.assumptions.items() if v != "holds"]
+    notes = []
+    if failing:
+        notes.append(f"assumptions not holding (independent of the gains): {', '.join(failing)}")
+    if constant:
+        notes.append("over the whole map: " + "; ".join(constant))
+    if notes:
+        figure.supxlabel("\n".join(notes), fontsize=6.5, x=0.01, ha="left")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", framealpha=0.85)
+    if path is not None:
+        target = Path(path)
+        if target.suffix not in (".svg", ".png"):
+            raise ArgumentError("path", "the figure must be a .svg or .png file")
+        metadata = {"Date": None} if target.suffix == ".svg" else None
+        atomic_write(
+            target,
+            lambda stream: figure.savefig(
+                stream, format=target.suffix[1:], dpi=dpi, metadata=metadata
+            ),
+            mode=SHARED,
+            field="path",
+        )
+    return figure
