@@ -317,7 +317,8 @@ def bundled_cases() -> dict[str, Path]:
     found = {}
     folder = cases_dir()
     if folder.is_dir():
-        for path in sorted(folder.glob("*.toml")):
+        # by name, not file name: "puma560.toml" sorts after "puma560-6.toml" ('.' > '-')
+        for path in sorted(folder.glob("*.toml"), key=lambda p: p.stem):
             try:
                 if "case" in read_toml(path):
                     found[path.stem] = path

@@ -37,3 +37,17 @@ def test_a_bundled_case_named_as_a_model_resolves_to_its_case_file():
     assert resolve_path("tayebi-thm1") == cases_dir() / "tayebi-thm1.toml"
     assert resolve_path("planar2") == models_dir() / "planar2.toml"
     assert resolve_path("ur5.urdf") == models_dir() / "ur5.urdf"
+
+
+def test_models_and_cases_are_listed_by_name(tmp_path, monkeypatch):
+    """A name before its longer variants, whatever the file's suffix ('.' sorts after '-')."""
+    case = (cases_dir() / "bouakrif-puma560.toml").read_text(encoding="utf-8")
+    model = (models_dir() / "planar2.toml").read_text(encoding="utf-8")
+    for stem in ("arm", "arm-6"):
+        (tmp_path / f"{stem}.toml").write_text(case, encoding="utf-8")
+    (tmp_path / "arm-2.toml").write_text(model, encoding="utf-8")
+    (tmp_path / "arm.urdf").write_bytes((models_dir() / "ur5.urdf").read_bytes())
+    monkeypatch.setenv("VERIFY_MODELS", str(tmp_path))
+    monkeypatch.setenv("VERIFY_CASES", str(tmp_path))
+    assert list(bundled_cases()) == ["arm", "arm-6"]
+    assert list(bundled_models()) == ["arm", "arm-2"]

@@ -420,7 +420,6 @@ class ChainDynamics:
         self.data_values: tuple[sp.Expr, ...] = tuple(graph.values)
         self.M = M
         self.G = G
-        self.C = self._christoffel(M)
 
     def _motion(self, i: int, axes: list[ca.SX], origins: list[ca.SX]) -> tuple[ca.SX, ca.SX]:
         """Unit motion of joint i: angular velocity and velocity of the point at the base origin."""
@@ -469,8 +468,16 @@ class ChainDynamics:
             tau[i] = ca.dot(self._axes[i], along) + self._armature[i] * qdd[i]
         return tau
 
-    def _christoffel(self, M: ca.SX) -> ca.SX:
+    @cached_property
+    def C(self) -> ca.SX:
+        """The Christoffel matrix of ``M``, formed when first asked for.
+
+        Its n^3 derivative terms cost more than M and G together (4 of the
+        5.8 s that listing the bundled models took went here), and listing,
+        describing or checking a model's hypotheses never reads it.
+        """
         n = self.chain.n
+        M = self.M
         dM = [ca.jacobian(M, self.q[i]) for i in range(n)]  # each (n*n) x 1, column-major
         dMq = [ca.reshape(d, n, n) for d in dM]
         C = ca.SX.zeros(n, n)

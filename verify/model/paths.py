@@ -82,7 +82,7 @@ def bundled_models() -> dict[str, Path]:
             found[path.stem] = path
     for path in sorted(models_dir().glob("*.urdf")):
         found.setdefault(path.stem, path)
-    return found
+    return dict(sorted(found.items()))  # by name: puma560 before puma560-3, TOML or URDF alike
 
 
 def spelled_as_path(text: str) -> bool:
