@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from verify.bounds.value import Value
+from verify.jsontext import number as json_number
 
 __all__ = ["GAP_FLOOR", "STOP_REASONS", "Bound"]
 
@@ -27,15 +28,8 @@ operations near zero leaves noise of order 1e-307, which must not count as a
 large relative gap for a constant that is zero."""
 
 
-def _json_number(x: float) -> float | str:
-    # JSON has no infinities; spell them out rather than emit non-standard tokens.
-    if math.isfinite(x):
-        return float(x)
-    return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
-
-
 def _number_from_json(x: object) -> float:
-    # The inverse of _json_number: JSON floats are written with repr, which round-trips.
+    # The inverse of verify.jsontext.number: JSON floats are written with repr, which round-trips.
     if isinstance(x, str):
         if x not in ("nan", "inf", "-inf"):
             raise ValueError(f"not a number: {x!r}")
@@ -155,11 +149,11 @@ class Bound:
         """
         data = {
             "name": self.name,
-            "estimate": _json_number(self.estimate),
-            "lower": _json_number(self.lower),
-            "upper": _json_number(self.upper),
-            "gap": _json_number(self.gap),
-            "witness": {k: _json_number(v) for k, v in self.witness.items()},
+            "estimate": json_number(self.estimate),
+            "lower": json_number(self.lower),
+            "upper": json_number(self.upper),
+            "gap": json_number(self.gap),
+            "witness": {k: json_number(v) for k, v in self.witness.items()},
             "method": self.method,
             "stopped_by": self.stopped_by,
             "boxes": int(self.boxes),

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from verify.cli.inputs import (
     checked_tolerance,
@@ -15,6 +14,7 @@ from verify.cli.inputs import (
 from verify.cli.options import TOL_HELP, cache_option, case_command, positive_int, work_options
 from verify.cli.text import check_text, constants_table
 from verify.errors import InputError
+from verify.jsontext import dumps
 
 
 def _cmd_bounds(args: argparse.Namespace) -> int:
@@ -55,7 +55,7 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
         }
         if case is not None:
             data["case"] = case.name
-        print(json.dumps(data, indent=2))
+        print(dumps(data, indent=2))
         return 0
     print(f"{model.name}: {model.title}" + (f" (envelope of case {case.name})" if case else ""))
     print(constants_table(constants))
@@ -101,7 +101,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
             case, tol=checked_tolerance(args.tol), budget=args.budget, progress=progress
         )
     if args.json:
-        print(json.dumps(report.to_json(timings=not args.no_timings), indent=2))
+        print(dumps(report.to_json(timings=not args.no_timings), indent=2))
     else:
         print(check_text(report))
     return 0 if report.holds else 1

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from verify.cli.inputs import named_model, parse_numbers
 from verify.cli.options import EXIT_CODES, model_command, positive_int
 from verify.cli.text import text_table
+from verify.jsontext import dumps
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
@@ -105,7 +105,7 @@ def _cmd_theorems(args: argparse.Namespace) -> int:
             }
             for t in catalogue()
         ]
-        print(json.dumps(data, indent=2))
+        print(dumps(data, indent=2))
         return 0
     for theorem in catalogue():
         print(f"{theorem.id}: {theorem.title}")
@@ -146,7 +146,7 @@ def _cmd_dynamics(args: argparse.Namespace) -> int:
         "Cqd": (C @ qd).tolist(),
     }
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(dumps(result, indent=2))
         return 0
     print(f"{model.name} at q = {q.tolist()}, qd = {qd.tolist()} (nominal parameters)")
     for label in ("M", "C"):
@@ -186,7 +186,7 @@ def _cmd_properties(args: argparse.Namespace) -> int:
     # exit 1 when a property fails, as `check` does when a theorem fails
     code = 1 if any(r.holds is False for r in report.properties.values()) else 0
     if args.json:
-        print(json.dumps(report.to_json(), indent=2))
+        print(dumps(report.to_json(), indent=2))
         return code
     rows = []
     for pid, result in report.properties.items():

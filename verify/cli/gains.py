@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from verify.cli.inputs import (
@@ -18,6 +17,7 @@ from verify.cli.inputs import (
 from verify.cli.options import EXIT_CODES, TOL_HELP, cache_option, case_command, positive_int
 from verify.cli.text import text_table
 from verify.errors import InputError
+from verify.jsontext import dumps
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
@@ -60,7 +60,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.json:
         data = result.to_json()
         data["written"] = str(written) if written else None
-        print(json.dumps(data, indent=2, default=str))
+        print(dumps(data, indent=2, default=str))
     else:
         print(result.summary())
         if written:
@@ -149,7 +149,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
     if args.json:
         data = region.to_json()
         data["figure"] = out
-        print(json.dumps(data))
+        print(dumps(data))
         return 0
     x, y = region.x, region.y
     print(
