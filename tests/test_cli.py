@@ -207,3 +207,30 @@ def test_attach_number_lists_leaves_everything_else_as_written():
         "--json",
     ]
     assert attach_number_lists(["--q"]) == ["--q"]
+
+
+def test_one_overwrite_policy_for_every_output(tmp_path, capsys, monkeypatch):
+    """A file an option names is never replaced without --force; missing folders are
+    created; what no option names goes to reports/ and is regenerated there."""
+    monkeypatch.chdir(tmp_path)
+    region = ["region", "tayebi-thm3", "--theorem", "ailc-3", "--size", "4"]
+    for _ in range(2):
+        assert main(region) == 0
+    capsys.readouterr()
+    assert (tmp_path / "reports" / "tayebi-thm3-ailc-3-region.svg").is_file()
+    named = tmp_path / "new" / "folder" / "map.svg"
+    assert main([*region, "--out", str(named)]) == 0 and named.is_file()
+    before = named.read_bytes()
+    capsys.readouterr()
+    for command in (
+        [*region, "--out", str(named)],
+        ["report", "tayebi-thm3", "--html", str(named.with_suffix(".html"))],
+    ):
+        named.with_suffix(".html").write_text("mine", encoding="utf-8")
+        assert main(command) == 2
+        err = capsys.readouterr().err
+        assert "exists; --force to overwrite it" in err and len(err.strip().splitlines()) == 1
+    assert named.read_bytes() == before
+    assert named.with_suffix(".html").read_text(encoding="utf-8") == "mine"
+    assert main([*region, "--out", str(named), "--force"]) == 0
+    assert main(["report", "--all", "--force"]) == 2

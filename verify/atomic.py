@@ -25,7 +25,22 @@ from typing import IO
 
 from verify.errors import InputError
 
-__all__ = ["PRIVATE", "SHARED", "atomic_write", "check_folder", "check_writable"]
+__all__ = [
+    "OUTPUT_FOLDER",
+    "OVERWRITE",
+    "PRIVATE",
+    "SHARED",
+    "atomic_write",
+    "check_folder",
+    "check_writable",
+]
+
+OVERWRITE = "--force to overwrite it"
+"""What the refusal of an existing output file says to do."""
+
+OUTPUT_FOLDER = Path("reports")
+"""Where the commands write what no option names (reports, tuned cases, region maps),
+relative to the current directory: the toolkit's own folder, regenerated at will."""
 
 SHARED = 0o644
 """Mode of every output the user asked for (reports, figures, tuned cases)."""
@@ -89,7 +104,11 @@ def check_folder(
 
 
 def check_writable(
-    path: str | os.PathLike[str], *, field: str = "output", parents: bool = False
+    path: str | os.PathLike[str],
+    *,
+    field: str = "output",
+    parents: bool = False,
+    replace: bool = True,
 ) -> Path:
     """Refuse, before any work, a target :func:`atomic_write` could not write.
 
@@ -101,6 +120,8 @@ def check_writable(
         The option or field that named it, for the error message.
     parents : bool
         Whether missing folders will be created (else a missing folder is refused).
+    replace : bool
+        Whether an existing file may be replaced (else it is refused).
 
     Returns
     -------
@@ -110,11 +131,14 @@ def check_writable(
     Raises
     ------
     InputError
-        If the target is a directory, or its folder fails :func:`check_folder`.
+        If the target is a directory, exists without ``replace``, or its
+        folder fails :func:`check_folder`.
     """
     target = Path(path)
     if target.is_dir():
         raise InputError(str(target), field, "is a directory, not a file")
+    if not replace and os.path.lexists(target):
+        raise InputError(str(target), field, f"exists; {OVERWRITE}")
     try:
         check_folder(target.parent, field=field, parents=parents)
     except InputError as exc:
@@ -159,12 +183,11 @@ def atomic_write(
     Raises
     ------
     InputError
-        If the target cannot be written (see :func:`check_writable`), or
+        If the target cannot be written (see :func:`check_writable`; without
+        ``replace``, it exists, even if it appeared while writing), or
         writing fails with an operating-system error; nothing is left behind.
-    FileExistsError
-        Without ``replace``, if the target exists.
     """
-    target = check_writable(path, field=field, parents=parents)
+    target = check_writable(path, field=field, parents=parents, replace=replace)
     try:
         if parents:
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -189,7 +212,7 @@ def atomic_write(
             os.unlink(temporary)
     except FileExistsError:
         Path(temporary).unlink(missing_ok=True)
-        raise
+        raise InputError(str(target), field, f"exists; {OVERWRITE}") from None
     except OSError as exc:
         Path(temporary).unlink(missing_ok=True)
         raise InputError(str(target), field, f"cannot write: {_reason(exc)}") from None

@@ -12,6 +12,7 @@ import pytest
 from verify.case import case_from_data, load_case
 from verify.check import check_case
 from verify.cli import main
+from verify.errors import InputError
 from verify.tune import tune, tuning_constants, write_case
 from verify.tune.tomltext import replace_table
 
@@ -79,7 +80,7 @@ def test_write_case_never_overwrites_without_force(tmp_path):
     result = tune(case, "ailc-3", constants=tuning_constants(case, "ailc-3"))
     target = tmp_path / "t.toml"
     target.write_text("mine", encoding="utf-8")
-    with pytest.raises(FileExistsError):
+    with pytest.raises(InputError, match="exists; --force to overwrite it"):
         write_case(result, target)
     assert target.read_text(encoding="utf-8") == "mine"
     assert [p.name for p in tmp_path.iterdir()] == ["t.toml"]

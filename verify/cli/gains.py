@@ -8,13 +8,21 @@ from pathlib import Path
 from verify.cli.inputs import (
     checked_tolerance,
     named_case,
+    output_target,
     parse_caps,
     require_corner_memory,
     require_theorem_of,
     show_progress,
     theorem_constants,
 )
-from verify.cli.options import EXIT_CODES, TOL_HELP, cache_option, case_command, positive_int
+from verify.cli.options import (
+    EXIT_CODES,
+    TOL_HELP,
+    cache_option,
+    case_command,
+    force_option,
+    positive_int,
+)
 from verify.cli.text import text_table
 from verify.errors import InputError
 from verify.jsontext import dumps
@@ -23,14 +31,12 @@ from verify.jsontext import dumps
 def _cmd_tune(args: argparse.Namespace) -> int:
     import tomllib
 
-    from verify.atomic import check_writable
     from verify.tune import check_destination, tune, write_case
 
     case = named_case(args.case)
-    target = Path(args.out or f"{case.name}-{args.theorem}-tuned.toml")
-    check_writable(target, field="--out")
-    if target.exists() and not args.force:
-        raise InputError("<command line>", "--out", f"{target} exists; --force to overwrite it")
+    target, replace = output_target(
+        args.out, f"{case.name}-{args.theorem}-tuned.toml", "--out", args.force
+    )
     # the model path as the case file writes it (the loaded case holds it resolved)
     written_model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
     check_destination(written_model, case.path, target)
@@ -49,14 +55,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             constants=constants,
             free_lambda_p=args.free_lambda_p,
         )
-    written = None
-    if result.verified:
-        try:
-            written = write_case(result, target, force=args.force)
-        except FileExistsError:
-            raise InputError(
-                "<command line>", "--out", f"{target} exists; --force to overwrite it"
-            ) from None
+    written = write_case(result, target, force=replace) if result.verified else None
     if args.json:
         data = result.to_json()
         data["written"] = str(written) if written else None
@@ -105,29 +104,29 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out",
         metavar="FILE",
-        help="tuned case file (default CASE-THEOREM-tuned.toml; never replaced without --force)",
+        help="tuned case file (default reports/CASE-THEOREM-tuned.toml; never replaced "
+        "without --force)",
     )
-    p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    force_option(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     cache_option(p)
     p.set_defaults(func=_cmd_tune)
 
 
 def _cmd_region(args: argparse.Namespace) -> int:
-    from verify.atomic import check_writable
     from verify.case import load_case
     from verify.region import check_arguments, plot_region, region_map
 
     case = load_case(args.case)
     require_theorem_of(case, args.theorem, "--theorem")
     tuned = load_case(args.tuned).gains if args.tuned else None
-    out = args.out
-    if out is None and not args.json:
-        out = f"{case.name}-{args.theorem}-region.svg"
-    if out is not None:
-        if Path(out).suffix not in (".svg", ".png"):
+    out, replace = None, False
+    if args.out is not None or not args.json:
+        if args.out is not None and Path(args.out).suffix not in (".svg", ".png"):
             raise InputError("<command line>", "--out", "the figure must be a .svg or .png file")
-        check_writable(out, field="--out")  # before the work, not after it
+        out, replace = output_target(
+            args.out, f"{case.name}-{args.theorem}-region.svg", "--out", args.force
+        )
     check_arguments(case, args.theorem, x=args.x, y=args.y, ranges=args.range, size=args.size)
     with show_progress(args) as progress:
         constants = theorem_constants(case, args.theorem, args.tol, progress)
@@ -145,10 +144,10 @@ def _cmd_region(args: argparse.Namespace) -> int:
         )
         if out is not None:
             progress.stage(f"draw {out}")
-            plot_region(region, out)
+            plot_region(region, out, replace=replace)
     if args.json:
         data = region.to_json()
-        data["figure"] = out
+        data["figure"] = None if out is None else str(out)
         print(dumps(data))
         return 0
     x, y = region.x, region.y
@@ -204,8 +203,10 @@ def add_region(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out",
         metavar="FILE",
-        help="figure, .svg or .png (default CASE-THEOREM-region.svg; none with --json)",
+        help="figure, .svg or .png (default reports/CASE-THEOREM-region.svg, none with --json; "
+        "never replaced without --force)",
     )
+    force_option(p)
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     p.add_argument(
         "--max-cells",

@@ -22,6 +22,21 @@ def require_theorem_of(case, theorem_id: str | None, option: str) -> None:
         )
 
 
+def output_target(given: str | None, default: str, option: str, force: bool) -> tuple[Path, bool]:
+    """Where a command writes, and whether it may replace a file there; checked before the work.
+
+    One policy for every command: a file the user names (``option``) is
+    never replaced without ``--force``; what no option names goes to
+    ``reports/`` (:data:`verify.atomic.OUTPUT_FOLDER`), the toolkit's own
+    folder, where it is regenerated.  Missing folders are created.
+    """
+    from verify.atomic import OUTPUT_FOLDER, check_writable
+
+    replace = force or given is None
+    target = Path(given) if given is not None else OUTPUT_FOLDER / default
+    return check_writable(target, field=option, parents=True, replace=replace), replace
+
+
 def show_progress(args: argparse.Namespace):
     """The command's progress on stderr (:mod:`verify.progress`), silent with ``--quiet``."""
     from verify.progress import Progress

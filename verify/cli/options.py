@@ -54,6 +54,13 @@ def work_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def force_option(parser: argparse.ArgumentParser) -> None:
+    """``--force``: replace the files the options name (:func:`verify.cli.inputs.output_target`)."""
+    parser.add_argument(
+        "--force", action="store_true", help="replace an existing file named by an option"
+    )
+
+
 def cache_option(p: argparse.ArgumentParser) -> None:
     """``--no-cache`` of the commands that bound constants."""
     p.add_argument(

@@ -7,8 +7,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from verify.cli.inputs import named_case, require_corner_memory, require_theorem_of, show_progress
-from verify.cli.options import EXIT_CODES, cache_option, case_command, positive_int
+from verify.cli.inputs import (
+    named_case,
+    output_target,
+    require_corner_memory,
+    require_theorem_of,
+    show_progress,
+)
+from verify.cli.options import EXIT_CODES, cache_option, case_command, force_option, positive_int
 from verify.cli.text import table_row
 from verify.errors import InputError
 
@@ -109,8 +115,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     command = " ".join(["verify", *sys.argv[1:]]) if sys.argv else "verify report"
     if args.all:
-        if args.case or args.html or args.pdf or args.tune:
-            raise InputError("<command line>", "--all", "takes no CASE, --html, --pdf or --tune")
+        if args.case or args.html or args.pdf or args.tune or args.force:
+            raise InputError(
+                "<command line>", "--all", "takes no CASE, --html, --pdf, --tune or --force"
+            )
         with show_progress(args) as progress:
             written = write_bundled_reports(
                 simulate=args.simulate,
@@ -125,13 +133,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise InputError("<command line>", "--processes", "is for --all")
     if not args.case:
         raise InputError("<command line>", "CASE", "name a case, or give --all")
-    from verify.atomic import check_writable
-
     case = named_case(args.case)
     html, pdf = report_paths(case.name, args.html, args.pdf)
+    named = args.html is not None or args.pdf is not None
     for path, option in ((html, "--html"), (pdf, "--pdf")):
-        if path is not None:
-            check_writable(path, field=option, parents=True)
+        if path is not None:  # a default path is reports/, regenerated; a named one is the user's
+            output_target(str(path) if named else None, path.name, option, args.force)
+    replace = args.force or not named
     require_corner_memory(case.model, str(case.model.path))
     require_theorem_of(case, args.tune, "--tune")
     with show_progress(args) as progress:
@@ -147,7 +155,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         for path, write, what in ((html, write_html, "write"), (pdf, write_pdf, "print")):
             if path is not None:
                 progress.stage(f"{case.name}: {what} {path}")
-                written.append(write(report, path))
+                written.append(write(report, path, replace=replace))
     for path in written:
         print(f"wrote {path}")
     verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.check.theorems)
@@ -159,8 +167,13 @@ def add_report(sub: argparse._SubParsersAction) -> None:
     """``verify report CASE`` and ``verify report --all``."""
     p = sub.add_parser("report", help="write the HTML and PDF report of a case", epilog=EXIT_CODES)
     p.add_argument("case", nargs="?", help="bundled case name or path to a case file")
-    p.add_argument("--html", metavar="FILE", help="write the HTML here")
-    p.add_argument("--pdf", metavar="FILE", help="write the PDF here")
+    p.add_argument(
+        "--html", metavar="FILE", help="write the HTML here (never replaced without --force)"
+    )
+    p.add_argument(
+        "--pdf", metavar="FILE", help="write the PDF here (never replaced without --force)"
+    )
+    force_option(p)
     p.add_argument(
         "--simulate",
         action=argparse.BooleanOptionalAction,

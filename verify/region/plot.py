@@ -48,7 +48,9 @@ def _cell_patches(region: RegionMap):
     return PatchCollection(patches, facecolors=colours, edgecolors=colours, linewidths=0.3)
 
 
-def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int = 120):
+def plot_region(
+    region: RegionMap, path: str | Path | None = None, *, dpi: int = 120, replace: bool = True
+):
     """Draw a map: cells coloured by verdict, each condition's boundary labelled, marks.
 
     Parameters
@@ -56,6 +58,10 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
     region : RegionMap
     path : str or Path, optional
         ``.svg`` or ``.png``; without it the matplotlib Figure is returned unsaved.
+        Missing folders are created.
+    dpi : int
+    replace : bool
+        Replace an existing file (default); without, an existing one is refused.
 
     Returns
     -------
@@ -127,5 +133,7 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
             ),
             mode=SHARED,
             field="path",
+            parents=True,
+            replace=replace,
         )
     return figure

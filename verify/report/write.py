@@ -53,7 +53,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from verify.atomic import SHARED, atomic_write
+from verify.atomic import OUTPUT_FOLDER, SHARED, atomic_write
 from verify.report.build import Report
 from verify.report.cached import cached_value
 
@@ -69,7 +69,7 @@ __all__ = [
     "write_pdf",
 ]
 
-DEFAULT_FOLDER = Path("reports")
+DEFAULT_FOLDER = OUTPUT_FOLDER
 """Where reports go when no file is named, relative to the current directory."""
 
 
@@ -505,23 +505,25 @@ def _picture_fetcher(pictures: dict[str, bytes]):
     return Fetcher()
 
 
-def write_html(report: Report, path: str | os.PathLike[str]) -> Path:
-    """Write the report's self-contained HTML document.
+def write_html(report: Report, path: str | os.PathLike[str], *, replace: bool = True) -> Path:
+    """Write the report's self-contained HTML document, creating missing folders.
 
     Parameters
     ----------
     report : Report
     path : path
+    replace : bool
+        Replace an existing file (default); without, an existing one is refused.
 
     Returns
     -------
     pathlib.Path
     """
     data = report.html.encode("utf-8")
-    return atomic_write(path, data, mode=SHARED, field="--html", parents=True)
+    return atomic_write(path, data, mode=SHARED, field="--html", parents=True, replace=replace)
 
 
-def write_pdf(report: Report, path: str | os.PathLike[str]) -> Path:
+def write_pdf(report: Report, path: str | os.PathLike[str], *, replace: bool = True) -> Path:
     """Print the report's HTML document to PDF with WeasyPrint (arguments as :func:`write_html`).
 
     Returns
@@ -547,6 +549,7 @@ def write_pdf(report: Report, path: str | os.PathLike[str]) -> Path:
             mode=SHARED,
             field="--pdf",
             parents=True,
+            replace=replace,
         )
     finally:
         if collecting:

@@ -150,7 +150,7 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
 
     An existing file is never replaced unless ``force``: the new file is linked
     into place, which fails if the name exists, so no check-then-write race can
-    overwrite one either.
+    overwrite one either.  Missing folders are created.
 
     Raises
     ------
@@ -159,9 +159,8 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
     InputError
         If the case names its model by a relative path that would not
         resolve from the new file's folder, or the target cannot be written
-        (a directory, a missing or unwritable folder); nothing is written.
-    FileExistsError
-        If ``path`` exists and ``force`` is not set.
+        (a directory, an unwritable folder, an existing file without
+        ``force``); nothing is written.
     """
     if not result.verified or result.text is None:
         raise ArgumentError(
@@ -169,8 +168,13 @@ def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool 
             f"refusing to write the tuned {result.case} case: the re-check did not verify "
             f"{result.theorem} (status {result.status})",
         )
-    target = check_writable(path, field="--out")
+    target = check_writable(path, field="--out", parents=True, replace=force)
     check_destination(tomllib.loads(result.text)["case"]["model"], result.source, target)
     return atomic_write(
-        target, result.text.encode("utf-8"), mode=SHARED, field="--out", replace=force
+        target,
+        result.text.encode("utf-8"),
+        mode=SHARED,
+        field="--out",
+        parents=True,
+        replace=force,
     )
