@@ -75,15 +75,41 @@ def test_a_pool_writes_the_reports_one_process_writes(patched, tmp_path):
         assert "regenerate" in text
         assert without_clock(text) == without_clock(other.read_text(encoding="utf-8"))
         assert other.stat().st_mode & 0o777 == 0o644
-    # the same stage lines, those of different cases interleaved
-    assert sorted(serial_lines) == sorted(pooled_lines)
-    assert serial_lines.count("verify: tayebi-thm2: property checks of planar2") == 1
+    # the same stage lines, those of different cases interleaved (the finished lines' counts
+    # and estimates are of the order the cases finished in)
+    assert sorted(map(without_pace, serial_lines)) == sorted(map(without_pace, pooled_lines))
+    assert serial_lines.count("verify: [2/3] tayebi-thm2: property checks of planar2") == 1
     assert not any(p.name.startswith(".") for p in (tmp_path / "pooled").iterdir())
+
+
+def without_pace(line: str) -> str:
+    return re.sub(r"; \d+ to go, about \d+ (s|min) at this pace$", "", line)
+
+
+@pytest.mark.parametrize("processes", [1, 2])
+def test_every_line_names_its_case_and_place_and_each_finish_says_what_is_left(
+    patched, tmp_path, processes
+):
+    _, lines = run(tmp_path / "reports", processes)
+    places = {name: f"[{k}/3] {name}: " for k, name in enumerate(NAMES, 1)}
+    for line in lines:
+        assert line.startswith("verify: [") and any(p in line for p in places.values()), line
+    finished = [line for line in lines if ": written" in line]
+    assert len(finished) == 3 and {line.split("]")[0] for line in finished} == {
+        "verify: [1/3",
+        "verify: [2/3",
+        "verify: [3/3",
+    }
+    counts = sorted(
+        re.search(r"; (\d) to go, about \d+ (s|min) at this pace$", line)[1]
+        for line in finished[:2]
+    )
+    assert counts == ["1", "2"] and finished[2].endswith(": written")
 
 
 @pytest.mark.parametrize("processes", [1, 2])
 @pytest.mark.parametrize("failing", ["tayebi-thm2", "bouakrif-puma560"])
-def test_the_first_failed_case_is_raised_and_no_later_one_written(
+def test_the_first_failed_case_is_raised_after_every_other_is_written(
     patched, tmp_path, monkeypatch, processes, failing
 ):
     built = batch.build_report
@@ -104,11 +130,31 @@ def test_the_first_failed_case_is_raised_and_no_later_one_written(
         # raised with the worker's traceback as its cause, which --debug shows
         assert isinstance(error.__cause__, RemoteTraceback)
         assert "in build\n" in str(error.__cause__)
-    if failing == "tayebi-thm2":
-        # the case before it in name order is written, none from it on, nothing staged is left
-        assert sorted(p.name for p in folder.iterdir()) == ["bouakrif-puma560.html"]
-    else:
-        assert not folder.exists()  # nothing written: the folder the call made is gone
+    # every other case is written, whatever its model or its place; nothing staged is left
+    others = sorted(f"{name}.html" for name in NAMES if name != failing)
+    assert sorted(p.name for p in folder.iterdir()) == others
+
+
+def test_the_engines_stages_are_named_by_their_case_too():
+    stream = io.StringIO()
+    with Progress(stream) as progress:
+        shown = batch._CaseProgress(progress, "tayebi-thm2", 2, 3)
+        shown("beta1", 0.5, 1e-3, 10)  # the bounds engine's callback
+        shown.stage("tayebi-thm2: check")  # the report's own stage, which names its case
+    assert stream.getvalue().splitlines() == [
+        "verify: [2/3] tayebi-thm2: bound beta1",
+        "verify: [2/3] tayebi-thm2: check",
+    ]
+
+
+def test_a_folder_the_run_made_goes_when_nothing_was_written(patched, tmp_path, monkeypatch):
+    def build(case, **options):
+        raise InputError(str(case.path), "gains.k", "refused for the test")
+
+    monkeypatch.setattr(batch, "build_report", build)
+    with pytest.raises(InputError):
+        run(tmp_path / "reports", 1)
+    assert not (tmp_path / "reports").exists()
 
 
 def test_each_workers_stage_is_a_line_even_under_the_same_name():

@@ -18,21 +18,28 @@ are, nor what reaches the disk, so the plan is:
    the regressors and checked properties they need are in the user's cache
    (:func:`verify.properties.stored_regressor`).  With one worker (or one
    group) the groups are built here, in this process, by the same function.
-3. Each worker writes its reports with :func:`write_html` and
+3. Each worker writes a case's reports with :func:`write_html` and
    :func:`write_pdf` (atomically) into a private staging folder inside the
-   destination folder.  This process then moves them into place
-   (``os.replace``, atomic on one file system) in case name order, HTML then
-   PDF, and stops at the first case, in name order, that failed: its error is
-   raised, and the files of every case before it are in place, the later
-   ones are not, as when the cases are built one after another.  The staging
-   folder is removed in every case (also on an interrupt), and one that a
-   killed run left (SIGKILL) is removed by the next run on the same machine.
+   destination folder and, once both are there, moves them into place
+   (``os.replace``, atomic on one file system), HTML then PDF: a run of
+   minutes shows each case's files as it finishes, and never one of a
+   case's two files without the other.  A case that fails does not stop the
+   others (of its model or not); when the run is over, the error of the first
+   failed case in name order is raised, after every other case was written.
+   What reaches the disk is so the same for any number of workers.  The
+   staging folder is removed in every case (also on an interrupt), and one
+   that a killed run left (SIGKILL) is removed by the next run on the same
+   machine.
 4. The memory a run may plan to allocate (``--max-memory``,
    :mod:`verify.resources`) is shared: each of ``k`` workers gets a ``k``-th
    of the limit, so that side by side they plan no more than one run may.
 5. A worker's stages and bars go to this process through a queue and are
    shown by the command's :class:`~verify.progress.Progress`, so their lines
-   are those of the serial loop (each names its case), interleaved.
+   are those of the serial loop, interleaved.  Every stage line names its
+   case and its place, ``[k/N] case: stage`` (the bounds engine's own stages,
+   "bound beta1", name no case), and each finished case says how many are
+   left and, at the pace so far, about how long they will take
+   (:class:`_Tally`: an estimate from the clock, shown, never computed on).
 
 Exceptions cross the process boundary by pickling
 (:meth:`verify.errors.VerifyError.__reduce__`).  Workers ignore SIGINT: an
@@ -52,7 +59,8 @@ import signal
 import socket
 import tempfile
 import threading
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -80,32 +88,90 @@ def _start_worker(queue: Any, memory: int) -> None:
     set_memory_limit(memory)
 
 
+class _CaseProgress(Progress):
+    """The progress of one case: every stage shown as ``[k/N] case: stage``."""
+
+    def __init__(self, inner: Progress, case: str, place: int, total: int) -> None:
+        super().__init__(quiet=True)
+        self.inner = inner
+        self.case = case
+        self.label = f"[{place}/{total}] {case}: "
+
+    def stage(self, name: str) -> None:
+        # the report's own stages name their case already; the engine's ("bound beta1") do not
+        own = name.removeprefix(f"{self.case}: ")
+        self.inner.stage(self.label + own)
+
+    def update(self, fraction: float, detail: str = "") -> None:
+        self.inner.update(fraction, detail)
+
+
+class _Tally:
+    """Counts the finished cases and says, at the pace so far, about how long the rest take."""
+
+    def __init__(self, total: int, progress: Progress) -> None:
+        self.total = total
+        self.progress = progress
+        self.finished = 0
+        self.started = time.monotonic()
+
+    def __call__(self, case: str, place: int, failed: bool) -> None:
+        self.finished += 1
+        left = self.total - self.finished
+        what = "failed (raised at the end)" if failed else "written"
+        text = f"[{place}/{self.total}] {case}: {what}"
+        if left:
+            elapsed = time.monotonic() - self.started
+            text += (
+                f"; {left} to go, about {_duration(elapsed * left / self.finished)} at this pace"
+            )
+        self.progress.current = None  # a line of its own, whichever worker's stage was shown
+        self.progress.stage(text)
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+
+
 def _group_reports(
     names: Sequence[str],
     staging: str,
+    folder: str,
+    places: dict[str, int],
     simulate: bool | None,
     command: str | None,
     pdf: bool,
     progress: Progress | None = None,
+    tally: Callable[[str, int, bool], None] | None = None,
 ) -> list[tuple[str, list[str] | BaseException]]:
-    """Build and write the reports of one group's cases (one model) in ``staging``.
+    """Build the reports of one group's cases (one model) and write each into ``folder``.
 
-    Returns ``(case, files)`` per case built, or ``(case, error)`` for the
-    case that failed, after which the group stops, as the serial loop does.
+    Each case's files are written in ``staging`` and moved into ``folder``
+    as soon as both are there.  Returns ``(case, files)`` per case built, or
+    ``(case, error)`` for a case that failed; the group goes on with its
+    other cases.  ``places`` gives each case's place in name order (1-based)
+    for the progress lines; ``tally`` is told of each finished case (in a
+    worker, the parent's is, through the queue).
     """
     if progress is None:
         progress = Relay(_QUEUE) if _QUEUE is not None else Progress(quiet=True)
-    folder = Path(staging)
+    if tally is None:
+
+        def tally(case: str, place: int, failed: bool) -> None:
+            _QUEUE.put(("finished", os.getpid(), case, place, failed))
+
+    total = len(places)
     done: list[tuple[str, list[str] | BaseException]] = []
     checked: dict[tuple[str, str | None], Any] = {}
     for name in names:
+        shown = _CaseProgress(progress, name, places[name], total)
         try:
             case = load_case(name)
             model = case.model
             # the model file's bytes and name: a case cannot change what its model's properties are
             key = (model.name, file_sha256(Path(model.path)) if model.path is not None else None)
             if key not in checked:
-                progress.stage(f"{name}: property checks of {model.name}")
+                shown.stage(f"property checks of {model.name}")
                 checked[key] = cached_properties(model)
             properties, properties_cached = checked[key]
             report = build_report(
@@ -114,17 +180,24 @@ def _group_reports(
                 command=command,
                 properties=properties,
                 properties_cached=properties_cached,
-                progress=progress,
+                progress=shown,
                 printing=pdf,
             )
-            files = [str(write_html(report, folder / f"{name}.html"))]
+            staged = [write_html(report, Path(staging) / f"{name}.html")]
             if pdf:
-                progress.stage(f"{name}: print the PDF")
-                files.append(str(write_pdf(report, folder / f"{name}.pdf")))
+                shown.stage("print the PDF")
+                staged.append(write_pdf(report, Path(staging) / f"{name}.pdf"))
+            files = []
+            for path in staged:
+                target = Path(folder) / path.name
+                os.replace(path, target)
+                files.append(str(target))
         except Exception as exc:  # handed to the parent, which raises it in name order
             done.append((name, exc if _QUEUE is None else portable(exc)))
-            return done
+            tally(name, places[name], True)
+            continue
         done.append((name, files))
+        tally(name, places[name], False)
     return done
 
 
@@ -172,10 +245,11 @@ class _WorkerProgress(threading.Thread):
     write lock); it polls it, and on :meth:`finish` reads what is left before it stops.
     """
 
-    def __init__(self, queue: Any, progress: Progress) -> None:
+    def __init__(self, queue: Any, progress: Progress, tally: _Tally | None = None) -> None:
         super().__init__(daemon=True)
         self.queue = queue
         self.progress = progress
+        self.tally = tally
         self.done = threading.Event()
         self.drain = True
 
@@ -191,6 +265,10 @@ class _WorkerProgress(threading.Thread):
                         self.progress.current = None
                         owner = worker
                     self.progress.stage(*what)
+                elif kind == "finished":
+                    if self.tally is not None:
+                        self.tally(*what)
+                    owner = None
                 elif worker == owner:
                     self.progress.update(*what)  # another worker's bar waits for its next stage
             elif self.done.is_set():
@@ -206,7 +284,12 @@ class _WorkerProgress(threading.Thread):
 
 
 def _pooled(
-    groups: list[list[str]], count: int, staging: str, options: tuple, progress: Progress
+    groups: list[list[str]],
+    count: int,
+    where: tuple,
+    options: tuple,
+    progress: Progress,
+    tally: _Tally,
 ) -> list[tuple[str, list[str] | BaseException]]:
     methods = multiprocessing.get_all_start_methods()
     # fork: the workers start with this process's imports; elsewhere the default method
@@ -227,10 +310,10 @@ def _pooled(
         # the workers plan their allocations side by side: each gets its share of the limit
         initargs=(queue, memory_limit() // count),
     )
-    shower = _WorkerProgress(queue, progress)
+    shower = _WorkerProgress(queue, progress, tally)
     results: list[tuple[str, list[str] | BaseException]] = []
     try:
-        jobs = [pool.submit(_group_reports, g, staging, *options) for g in groups]
+        jobs = [pool.submit(_group_reports, g, *where, *options) for g in groups]
         # with fork every worker is started at the first submission, before the thread that
         # shows their progress (a process is forked with its threads' locks as they are)
         shower.start()
@@ -318,9 +401,8 @@ def write_bundled_reports(
     Raises
     ------
     InputError
-        The error of the first case, in name order, that failed (the files of
-        the cases before it are written, none after it); also when the folder
-        cannot be written.
+        The error of the first case, in name order, that failed, once every
+        other case is written; also when the folder cannot be written.
     """
     progress = Progress(quiet=True) if progress is None else progress
     folder = Path(folder)
@@ -335,27 +417,27 @@ def write_bundled_reports(
     except OSError as exc:
         raise InputError(str(folder), "--all", f"cannot write: {exc.strerror or exc}") from None
     options = (simulate, command, pdf)
-    written: list[Path] = []
+    where = (staging, str(folder), {name: k + 1 for k, name in enumerate(names)})
+    tally = _Tally(len(names), progress)
     try:
         if count <= 1:
-            results = [r for g in groups for r in _group_reports(g, staging, *options, progress)]
+            results = [
+                r for g in groups for r in _group_reports(g, *where, *options, progress, tally)
+            ]
         else:
-            results = _pooled(groups, count, staging, options, progress)
+            results = _pooled(groups, count, where, options, progress, tally)
         by_case = dict(results)
-        for name in names:
-            # a case missing here comes after its group's failed case, which is raised first
-            outcome = by_case[name]
-            if isinstance(outcome, BaseException):
-                raise outcome
-            for staged in outcome:
-                target = folder / Path(staged).name
-                os.replace(staged, target)
-                written.append(target)
+        written = [
+            Path(f) for name in names if isinstance(by_case[name], list) for f in by_case[name]
+        ]
+        failed = [by_case[name] for name in names if isinstance(by_case[name], BaseException)]
+        if failed:
+            raise failed[0]
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
-        if made and not written:
+        if made:
             with contextlib.suppress(OSError):
-                folder.rmdir()  # nothing written: the folder this call made goes too
+                folder.rmdir()  # nothing written (else not empty): the folder this call made goes
         raise
     shutil.rmtree(staging, ignore_errors=True)
     return written
