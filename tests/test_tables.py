@@ -70,6 +70,34 @@ def test_a_check_report_shows_each_condition_from_its_ends():
     for name, bound in report.constants.items():
         assert [name, number(bound.lower)] == next(r for r in rows if r[0] == name)[:2]
     assert "tayebi-thm2</b>: holds" in page
+    for a in theorem.assumptions:  # an assumption's row gives its reason
+        assert next(r for r in rows if r[0] == a.id)[5:] == [a.verdict, a.detail]
+    assert theorem._repr_html_() in page
+
+
+def test_a_failing_check_says_fails_as_the_command_line_does():
+    from verify.case import load_case
+    from verify.check import check_case
+
+    report = check_case(load_case("bouakrif-puma560"))
+    assert report.verdict == "fails"
+    assert "bouakrif-puma560</b>: fails" in report._repr_html_()
+    assert "does not hold" not in report._repr_html_()
+
+
+def test_a_property_report_is_a_table_of_verdicts_and_reasons():
+    from verify.model import load_model
+    from verify.properties import check_properties
+
+    report = check_properties(load_model("planar2"), samples=50)
+    rows = _rows(report._repr_html_())
+    assert rows[0] == ["property", "verdict", "how", "detail"]
+    assert [r[0] for r in rows[1:]] == list(report.properties)
+    for row in rows[1:]:
+        result = report.properties[row[0]]
+        assert row[1] in ("holds", "fails", "undecided", "n/a")
+        assert row[1] == {True: "holds", False: "fails"}.get(result.holds, row[1])
+        assert row[3] == result.detail
 
 
 def test_a_simulation_shows_its_trials():

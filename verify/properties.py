@@ -164,10 +164,19 @@ class PropertyResult:
     data: dict[str, Any] = field(default_factory=dict)
     largest: tuple[ResidualEntry, ...] = ()
 
+    @property
+    def verdict(self) -> str:
+        """``"holds"``, ``"fails"``, ``"undecided"`` (neither proved nor refuted) or ``"n/a"``
+        (the property does not apply to the model: decided, with no truth value)."""
+        if self.holds is not None:
+            return "holds" if self.holds else "fails"
+        return "n/a" if self.exact else "undecided"
+
     def to_json(self) -> dict[str, Any]:
         """Plain-data form for JSON output."""
         return {
             "holds": self.holds,
+            "verdict": self.verdict,
             "exact": self.exact,
             "detail": self.detail,
             "residual": dict(self.residual),
@@ -194,6 +203,17 @@ class PropertyReport:
             "properties": {k: v.to_json() for k, v in self.properties.items()},
             "sampling": {"samples": self.samples, "seed": self.seed},
         }
+
+    def _repr_html_(self) -> str:
+        """Each property's verdict, how it was decided and why, as a table (notebooks)."""
+        from verify.tables import html_table
+
+        rows = [
+            (pid, r.verdict, "exact" if r.exact else "sampled", r.detail)
+            for pid, r in self.properties.items()
+        ]
+        caption = f"properties of {self.model}"
+        return html_table(("property", "verdict", "how", "detail"), rows, caption=caption)
 
 
 def _angles(model: RobotModel) -> list[sp.Symbol]:

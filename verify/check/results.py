@@ -135,6 +135,31 @@ class TheoremResult:
             "quantities": {k: v.to_json() for k, v in self.quantities.items()},
         }
 
+    def _repr_html_(self) -> str:
+        """The verdict, each condition and each assumption with its reason, as a table.
+
+        A condition's row shows the ends its margin is computed from, as the
+        command line's table does: ``lhs.lo - rhs.hi``, rounded down.
+        """
+        from verify.tables import html_table, number
+
+        header = ("condition", "lhs (low end)", "rel", "rhs (high end)", "margin", "verdict", "why")
+        rows = [
+            (
+                c.id,
+                number(c.lhs.lo),
+                "=" if c.tight else c.relation,
+                number(c.rhs.hi),
+                "0 (exact)" if c.tight else number(c.margin.lo),
+                c.verdict,
+                c.note,
+            )
+            for c in self.conditions
+        ]
+        rows += [(a.id, "", "", "", "", a.verdict, a.detail) for a in self.assumptions]
+        caption = f"{self.id}: {self.theorem.title}: {self.verdict}"
+        return html_table(header, rows, caption=caption)
+
 
 @dataclass(frozen=True)
 class AuditResult:
@@ -175,6 +200,14 @@ class CheckReport:
         """True when every theorem holds."""
         return all(t.verdict == "holds" for t in self.theorems)
 
+    @property
+    def verdict(self) -> str:
+        """Every theorem holds: "holds"; one fails: "fails"; else "undecided"."""
+        verdicts = {t.verdict for t in self.theorems}
+        if verdicts == {"holds"}:
+            return "holds"
+        return "fails" if "fails" in verdicts else "undecided"
+
     def to_json(self, timings: bool = True) -> dict[str, Any]:
         """``{"case", "model", "theorems": [...], "constants": {...}, ...}``.
 
@@ -196,30 +229,14 @@ class CheckReport:
         return data
 
     def _repr_html_(self) -> str:
-        """Each theorem's verdict and conditions, then the constants, as tables (notebooks).
+        """The verdict, each theorem's table (:meth:`TheoremResult._repr_html_`), then the
+        constants (notebooks)."""
+        import html
 
-        A condition's row shows the ends its margin is computed from, as the
-        command line's table does: ``lhs.lo - rhs.hi``, rounded down.
-        """
-        from verify.tables import CONSTANTS_HEADER, constants_rows, html_table, number
+        from verify.tables import CONSTANTS_HEADER, constants_rows, html_table
 
-        parts = [f"<p><b>{self.case.name}</b>: {'holds' if self.holds else 'does not hold'}</p>"]
-        header = ("condition", "lhs (low end)", "rel", "rhs (high end)", "margin", "verdict")
-        for t in self.theorems:
-            rows = [
-                (
-                    c.id,
-                    number(c.lhs.lo),
-                    "=" if c.tight else c.relation,
-                    number(c.rhs.hi),
-                    "0 (exact)" if c.tight else number(c.margin.lo),
-                    c.verdict,
-                )
-                for c in t.conditions
-            ]
-            rows += [(a.id, "", "", "", "", a.verdict) for a in t.assumptions]
-            caption = f"{t.id}: {t.theorem.title}: {t.verdict}"
-            parts.append(html_table(header, rows, caption=caption))
+        parts = [f"<p><b>{html.escape(self.case.name)}</b>: {self.verdict}</p>"]
+        parts += [t._repr_html_() for t in self.theorems]
         parts.append(
             html_table(CONSTANTS_HEADER, constants_rows(self.constants), caption="constants")
         )

@@ -190,7 +190,7 @@ def _cmd_properties(args: argparse.Namespace) -> int:
         return code
     rows = []
     for pid, result in report.properties.items():
-        verdict = {True: "holds", False: "FAILS", None: "n/a"}[result.holds]
+        verdict = "FAILS" if result.verdict == "fails" else result.verdict
         how = "exact" if result.exact else "sampled"
         rows.append((pid, verdict, how, result.detail))
     print(f"{model.name}: {model.title}")

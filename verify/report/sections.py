@@ -271,7 +271,7 @@ def _residual_lines(terms: tuple[str, ...]) -> tuple[list[str], int]:
 def properties_view(properties: PropertyReport, render: MathRenderer) -> list[dict[str, Any]]:
     rows = []
     for pid, p in properties.properties.items():
-        verdict = {True: "holds", False: "fails", None: "n/a"}[p.holds]
+        verdict = p.verdict
         largest = []
         for entry in p.largest[:RESIDUAL_ENTRIES]:
             lines, more = _residual_lines(entry.terms)
