@@ -234,3 +234,14 @@ def test_one_overwrite_policy_for_every_output(tmp_path, capsys, monkeypatch):
     assert named.with_suffix(".html").read_text(encoding="utf-8") == "mine"
     assert main([*region, "--out", str(named), "--force"]) == 0
     assert main(["report", "--all", "--force"]) == 2
+
+
+def test_dynamics_prints_no_negative_zero_nor_rounding_noise(capsys):
+    code, out, _ = run(capsys, "dynamics", "planar2", "--q", "0,0", "--qd", "0,1")
+    assert code == 0
+    c_rows = out.split("C =\n")[1].split("G =")[0].split()
+    assert c_rows == ["0"] * 4  # C(0, (0, 1)) computes -0.0 entries
+    numbers = out.split("\n(")[0]  # without the closing note
+    assert "-0 " not in numbers and "e-" not in numbers
+    code, out, _ = run(capsys, "dynamics", "planar2", "--q", "0,0", "--qd", "0,1", "--json")
+    assert json.loads(out)["C"][0][0] == 0.0

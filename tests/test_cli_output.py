@@ -79,3 +79,26 @@ def test_theorems_prints_unicode_and_json_keeps_latex(capsys):
     data = json.loads(capsys.readouterr().out)
     doilc = next(t for t in data if t["id"] == "doilc")
     assert any(c["latex"] == r"\sigma^2 \ge 2\psi" for c in doilc["conditions"])
+
+
+def test_theorems_cite_each_source_in_one_pair_of_parentheses(capsys):
+    """'A1 ((11))' read as a typo (issue 28); a source of several groups keeps its own."""
+    assert main(["theorems"]) == 0
+    out = capsys.readouterr().out
+    assert "assumption A1 (11): " in out and "((11))" not in out
+    assert "condition kp_sigma_kv ((13); used in (21)): " in out
+
+
+def test_a_cached_constant_shows_no_seconds_of_this_run():
+    """A warm run printed the original computation's seconds beside source = cache."""
+    import dataclasses
+
+    from verify.bounds import Bound
+    from verify.bounds.value import Value
+    from verify.cli.text import constants_table
+
+    computed = Bound("beta1", Value(2.25, 2.75, 2.5), stopped_by="budget", seconds=12.34)
+    cached = dataclasses.replace(computed, name="beta2", source="cache")
+    rows = constants_table({"beta1": computed, "beta2": cached}).splitlines()
+    assert "12.34" in rows[2] and "12.34" not in rows[3]
+    assert rows[3].split()[5:7] == ["-", "cache"]

@@ -103,15 +103,36 @@ def test_every_mapped_flag_is_a_flag_of_the_command_line(capsys):
         assert f"{flag} " in helps, (parameter, flag)
 
 
-def test_a_bad_size_on_the_command_line_is_one_argparse_line(capsys):
+def test_a_bad_size_on_the_command_line_is_one_line(capsys):
     with pytest.raises(SystemExit) as exited:
         main(["--max-memory", "lots", "check", "tayebi-thm1"])
     err = capsys.readouterr().err
     assert exited.value.code == 2
-    assert (
-        err.splitlines()[-1]
-        == "verify: error: argument --max-memory: 'lots' is not a size (e.g. 512M, 4G)"
-    )
+    assert err.splitlines() == [
+        "verify: error: <command line>: --max-memory: 'lots' is not a size (e.g. 512M, 4G)"
+    ]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["bounds", "planar2", "--budget", "0"],
+        ["bounds", "planar2", "--tol", "0"],
+        ["bounds"],
+        ["nonsense"],
+        ["models", "--frobnicate"],
+    ],
+)
+def test_every_usage_error_is_one_line_of_the_one_format(capsys, argv):
+    """argparse's usage block for --budget 0 against one line for --tol 0 (issue 28)."""
+    try:
+        code = main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    err = capsys.readouterr().err
+    assert code == 2
+    (line,) = err.splitlines()
+    assert line.startswith("verify: error: <command line>: "), line
 
 
 def test_a_parameter_no_flag_sets_keeps_its_library_name():

@@ -111,11 +111,23 @@ def _cmd_theorems(args: argparse.Namespace) -> int:
         print(f"{theorem.id}: {theorem.title}")
         print(f"  {theorem.paper}; {theorem.source}; law {theorem.law}")
         for a in theorem.assumptions:
-            print(f"  assumption {a.id} ({a.source}): {to_unicode(a.latex)}")
+            print(f"  assumption {a.id}{_cited(a.source)}: {to_unicode(a.latex)}")
         for c in theorem.all_conditions:
-            print(f"  condition {c.id} ({c.source}): {to_unicode(c.latex)}")
+            print(f"  condition {c.id}{_cited(c.source)}: {to_unicode(c.latex)}")
         print(f"  then: {to_unicode(theorem.conclusion)}")
     return 0
+
+
+def _cited(source: str) -> str:
+    """Where the paper states it, after an id: " (11)" for "(11)", " (Theorem 1, (A1))"."""
+    if not source:
+        return ""
+    depth = 0
+    for k, char in enumerate(source):
+        depth += {"(": 1, ")": -1}.get(char, 0)
+        if depth == 0:  # the first group closes here: the whole source only if it is the end
+            return f" {source}" if k == len(source) - 1 and char == ")" else f" ({source})"
+    return f" ({source})"
 
 
 def add_theorems(sub: argparse._SubParsersAction) -> None:
@@ -149,13 +161,35 @@ def _cmd_dynamics(args: argparse.Namespace) -> int:
         print(dumps(result, indent=2))
         return 0
     print(f"{model.name} at q = {q.tolist()}, qd = {qd.tolist()} (nominal parameters)")
+    shown = {label: _readable(np.atleast_2d(result[label])) for label in ("M", "C", "G", "Cqd")}
     for label in ("M", "C"):
         print(f"{label} =")
-        for row in result[label]:
-            print("  " + "  ".join(f"{v: .12g}" for v in row))
+        for row in shown[label]:
+            print("  " + "  ".join(row))
     for label in ("G", "Cqd"):
-        print(f"{label} = " + "  ".join(f"{v: .12g}" for v in result[label]))
+        print(f"{label} = " + "  ".join(shown[label][0]))
+    print(
+        f"(floating-point values to {_DIGITS} digits; an entry within {_NOISE:g} of zero "
+        "relative to its array's largest is shown as 0; --json gives every value as computed)"
+    )
     return 0
+
+
+_DIGITS = 10
+_NOISE = 1e-12
+
+
+def _readable(values) -> list[list[str]]:
+    """The entries as aligned text: ``_DIGITS`` significant digits, rounding noise and -0 as 0."""
+    import numpy as np
+
+    scale = float(np.max(np.abs(values))) if values.size else 0.0
+    text = [
+        ["0" if abs(v) <= _NOISE * scale else f"{v + 0.0:.{_DIGITS}g}" for v in row]
+        for row in values.tolist()
+    ]
+    width = max((len(t) for row in text for t in row), default=1)
+    return [[t.rjust(width) for t in row] for row in text]
 
 
 def add_dynamics(sub: argparse._SubParsersAction) -> None:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import re
+from typing import NoReturn
 
 from verify.cli import certify, describe, gains, runs
 from verify.cli.options import memory_option, quiet_option
@@ -23,14 +25,25 @@ COMMANDS = (
 """Who adds each subcommand, in the order ``verify --help`` lists them."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """Argparse whose usage errors are one line, in the format of every other bad input
+    (``verify: error: <command line>: --budget: must be ...``), not a usage block; the
+    subcommands' parsers are of this class too (``add_subparsers`` takes the parent's)."""
+
+    def error(self, message: str) -> NoReturn:
+        named = re.fullmatch(r"argument ([^:]+): (.*)", message, re.DOTALL)
+        text = f"{named[1].split('/')[0]}: {named[2]}" if named else message
+        self.exit(2, f"verify: error: <command line>: {text}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``verify`` and its subcommands (built anew for each run of :func:`main`)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="verify",
         description="Certify the convergence conditions of learning controllers for robots.",
         epilog="exit codes: 0 done (a check: every theorem holds), 1 a theorem fails or is "
         "undecided, a simulation diverges or a tuned case is not verified, 2 bad input; "
-        "'verify COMMAND --help' states each command's",
+        "'verify COMMAND --help' gives each command's own.",
     )
     from verify import __version__
 

@@ -41,7 +41,7 @@ def constants_table(constants) -> str:
                 number_text(b.estimate),
                 number_text(b.upper),
                 f"{b.gap:.1e}",
-                f"{b.seconds:.2f}",
+                "-" if b.source == "cache" else f"{b.seconds:.2f}",  # not spent by this run
                 b.source,
                 str(b.boxes),
                 _stop_flag(b),

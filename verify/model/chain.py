@@ -577,6 +577,7 @@ def by_construction(chain: ChainModel) -> dict[str, str]:
         ),
         "linear_parametrization": (
             f"M qddot + C qdot + G is linear in the standard parameters (m, h, I_O) of each "
-            f"of the {chain.n} bodies and in the armatures: every term of the build is"
+            f"of the {chain.n} bodies and in the armatures: every term of the build is one "
+            "of them times a function of q, qdot and qddot alone"
         ),
     }
