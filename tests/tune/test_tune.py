@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -96,7 +97,7 @@ def test_dccl_with_nominal_parameters_is_not_verified(sadegh):
     _, _, results = sadegh
     result = results["dccl"]
     assert result.status == "optimal" and not result.verified
-    assert [a for a, _ in result.failing_assumptions] == ["w_d_zero"]
+    assert [a for a, *_ in result.failing_assumptions] == ["w_d_zero"]
     assert all(c.verdict == "holds" for c in result.conditions)
 
 
@@ -117,8 +118,11 @@ def test_failing_assumption_is_reported_not_tuned_away():
     assert result.status == "optimal" and not result.verified
     theorem = get_theorem("doilc")
     assert [c.verdict for c in result.conditions] == ["holds"] * len(theorem.all_conditions)
-    assert [a for a, _ in result.failing_assumptions] == ["A1"]
-    assert "A1" in result.summary()
+    assert [a for a, *_ in result.failing_assumptions] == ["A1"]
+    assert "assumption A1 fails (no gains can mend it)" in result.summary()
+    undecided = dataclasses.replace(result, failing_assumptions=(("A1", "undecided", "why"),))
+    assert "A1 fails" not in undecided.summary() and "A1 does not hold" not in undecided.summary()
+    assert "assumption A1 is undecided (it does not depend on the gains" in undecided.summary()
     with pytest.raises(ValueError, match="refusing"):
         write_case(result, "/nonexistent/never-written.toml")
 

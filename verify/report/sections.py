@@ -495,7 +495,9 @@ def tuning_view(case: Case, theorem: str, check: CheckReport) -> dict[str, Any]:
         "gains": rows,
         "conditions": conditions,
         "conflicts": list(result.conflicts),
-        "failing_assumptions": [f"{a}: {why}" for a, why in result.failing_assumptions],
+        "failing_assumptions": [
+            f"{a} {verdict}: {why}" for a, verdict, why in result.failing_assumptions
+        ],
         "notes": list(result.notes),
         "seconds": f"{result.seconds:.3f}",
         "json": result.to_json(),

@@ -102,7 +102,9 @@ def tune(
             ConditionSummary(c.id, c.verdict, c.lhs.lo, c.rhs.hi, c.margin.lo, c.relation)
             for c in result.conditions
         )
-        failing = tuple((a.id, a.detail) for a in result.assumptions if a.verdict != "holds")
+        failing = tuple(
+            (a.id, a.verdict, a.detail) for a in result.assumptions if a.verdict != "holds"
+        )
     return TuneResult(
         case=case.name,
         theorem=theorem_id,

@@ -89,9 +89,10 @@ class TuneResult:
     verified : bool
         True iff the re-check gives ``holds`` for the theorem.
     conditions : tuple of ConditionSummary
-    failing_assumptions : tuple of (str, str)
-        Assumptions the re-check does not find to hold, with the reason: no
-        gains can mend these.
+    failing_assumptions : tuple of (str, str, str)
+        Assumptions the re-check does not find to hold: id, verdict ("fails"
+        or "undecided") and the reason.  No gains can mend these: they do
+        not depend on the gains.
     conflicts : tuple of str
     notes : tuple of str
     objective_value : float or None
@@ -111,7 +112,7 @@ class TuneResult:
     recheck: CheckReport | None
     verified: bool
     conditions: tuple[ConditionSummary, ...]
-    failing_assumptions: tuple[tuple[str, str], ...]
+    failing_assumptions: tuple[tuple[str, str, str], ...]
     conflicts: tuple[str, ...]
     notes: tuple[str, ...]
     objective_value: float | None
@@ -132,7 +133,9 @@ class TuneResult:
             "gains": {k: np.asarray(v).tolist() for k, v in self.gains.items()},
             "tuned": list(self.tuned),
             "conditions": [c.to_json() for c in self.conditions],
-            "failing_assumptions": [{"id": a, "detail": d} for a, d in self.failing_assumptions],
+            "failing_assumptions": [
+                {"id": a, "verdict": v, "detail": d} for a, v, d in self.failing_assumptions
+            ],
             "conflicts": list(self.conflicts),
             "notes": list(self.notes),
             "objective_value": self.objective_value,
@@ -152,8 +155,14 @@ class TuneResult:
                 f"  [{c.verdict}] {c.id}: {number_text(c.lhs)} {c.relation} {number_text(c.rhs)} "
                 f"(margin {number_text(c.margin)})"
             )
-        for aid, detail in self.failing_assumptions:
-            lines.append(f"  assumption {aid} does not hold (no gains can mend it): {detail}")
+        for aid, verdict, detail in self.failing_assumptions:
+            if verdict == "fails":
+                lines.append(f"  assumption {aid} fails (no gains can mend it): {detail}")
+            else:
+                lines.append(
+                    f"  assumption {aid} is {verdict} (it does not depend on the gains: the case "
+                    f"or a larger --budget must decide it): {detail}"
+                )
         if self.conflicts:
             lines.append(f"  conflicting conditions: {', '.join(self.conflicts)}")
         lines.extend(f"  note: {n}" for n in self.notes)
