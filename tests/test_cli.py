@@ -245,3 +245,21 @@ def test_dynamics_prints_no_negative_zero_nor_rounding_noise(capsys):
     assert "-0 " not in numbers and "e-" not in numbers
     code, out, _ = run(capsys, "dynamics", "planar2", "--q", "0,0", "--qd", "0,1", "--json")
     assert json.loads(out)["C"][0][0] == 0.0
+
+
+def test_models_and_show_have_json(capsys):
+    from verify.case import bundled_cases
+    from verify.model import bundled_models
+
+    code, out, _ = run(capsys, "models", "--json")
+    data = json.loads(out)
+    assert code == 0 and [m["name"] for m in data["models"]] == list(bundled_models())
+    assert [c["name"] for c in data["cases"]] == list(bundled_cases())
+    puma = next(c for c in data["cases"] if c["name"] == "bouakrif-puma560")
+    assert puma["model"] == "puma560-3" and puma["theorems"] == ["doilc"]
+    code, out, _ = run(capsys, "show", "planar2", "--json")
+    shown = json.loads(out)
+    assert code == 0 and [j["name"] for j in shown["joints"]] == ["q1", "q2"]
+    assert len(shown["dynamics"]["M"]) == 2 and "cos(q2)" in shown["dynamics"]["M"][0][0]
+    code, out, _ = run(capsys, "show", "planar2", "--json", "--latex")
+    assert "\\cos" in json.loads(out)["dynamics"]["M"][0][0]

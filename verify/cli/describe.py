@@ -17,19 +17,82 @@ def _cmd_models(args: argparse.Namespace) -> int:
     models, cases = [], []  # both read before either is printed: a bad folder prints nothing
     for name, path in bundled_models().items():
         model = load_model(path)
-        models.append((name, str(model.n), model.form, model.title))
+        models.append(
+            {
+                "name": name,
+                "joints": model.n,
+                "form": model.form,
+                "title": model.title,
+                "path": str(path),
+            }
+        )
     for name, path in bundled_cases().items():
         case = load_case(path)
-        cases.append((name, case.model.name, ", ".join(case.theorems), case.title))
-    print(text_table(("model", "joints", "form", "title"), models))
+        cases.append(
+            {
+                "name": name,
+                "model": case.model.name,
+                "theorems": list(case.theorems),
+                "title": case.title,
+                "path": str(path),
+            }
+        )
+    if args.json:
+        print(dumps({"models": models, "cases": cases}, indent=2))
+        return 0
+    rows = [(m["name"], str(m["joints"]), m["form"], m["title"]) for m in models]
+    print(text_table(("model", "joints", "form", "title"), rows))
     print()
-    print(text_table(("case", "model", "theorems", "title"), cases))
+    rows = [(c["name"], c["model"], ", ".join(c["theorems"]), c["title"]) for c in cases]
+    print(text_table(("case", "model", "theorems", "title"), rows))
     return 0
+
+
+def _model_json(model, render) -> dict:
+    """``verify show --json``: what the text shows, the entries rendered as ``render`` does."""
+    dynamics = None
+    if model.dynamics is None:
+        dynamics = {
+            label: [[render(matrix[i, j]) for j in range(matrix.cols)] for i in range(matrix.rows)]
+            for label, matrix in (("M", model.M), ("C", model.C), ("G", model.G))
+        }
+    return {
+        "model": model.name,
+        "title": model.title,
+        "source": model.source,
+        "form": model.form,
+        "c_origin": model.c_origin,
+        "joints": [
+            {
+                "name": j.name,
+                "velocity": j.velocity,
+                "kind": j.kind,
+                "lower": j.lower,
+                "upper": j.upper,
+            }
+            for j in model.joints
+        ],
+        "parameters": [
+            {
+                "name": p.name,
+                "nominal": float(p.nominal),
+                "lower": float(p.lower),
+                "upper": float(p.upper),
+                "unit": p.unit,
+                "description": p.description,
+            }
+            for p in model.parameters
+        ],
+        # a URDF model's dynamics is a CasADi graph, not formulae (see `verify dynamics`)
+        "dynamics": dynamics,
+        "notes": list(model.notes),
+    }
 
 
 def add_models(sub: argparse._SubParsersAction) -> None:
     """``verify models``."""
     p = sub.add_parser("models", help="list the bundled models", epilog=EXIT_CODES)
+    p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_models)
 
 
@@ -38,6 +101,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
     model = named_model(args.model)
     render = sp.latex if args.latex else sp.sstr
+    if args.json:
+        print(dumps(_model_json(model, render), indent=2))
+        return 0
     print(f"{model.name}: {model.title}")
     if model.source:
         print(f"source: {model.source}")
@@ -79,6 +145,7 @@ def add_show(sub: argparse._SubParsersAction) -> None:
     """``verify show MODEL``."""
     p = model_command(sub, "show", help="print a model's M, C, G", epilog=EXIT_CODES)
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of ASCII art")
+    p.add_argument("--json", action="store_true", help="print JSON (entries as --latex chooses)")
     p.set_defaults(func=_cmd_show)
 
 
