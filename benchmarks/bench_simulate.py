@@ -135,7 +135,7 @@ keys = ("half_step_deviation", "cvodes_deviation", "cvodes_position_deviation",
         "cvodes_lyapunov_deviation")
 print(json.dumps({"cpu": cpu, "wall": wall, "methods": sorted(set(i.get("methods", ["RK4"]))),
                   "substeps": sorted(set(i["substeps"])), "trials": len(result.trials),
-                  "nonincreasing": bool(result.lyapunov_nonincreasing),
+                  "lyapunov": result.verdict, "resolution": result.resolution,
                   **{k: i[k] for k in keys}}))
 """
 
@@ -224,7 +224,7 @@ def main() -> None:
             result = simulate(case, scheme=scheme)
             first = np.array2string(result.trials[0].error_sup, precision=3)
             last = np.array2string(result.trials[-1].error_sup, precision=3)
-            verdict = "non-increasing" if result.lyapunov_nonincreasing else "INCREASES"
+            verdict = result.verdict
             if not result.finished:
                 verdict = f"DIVERGED k={result.diverged.trial}"
             dev = result.integrator["cvodes_position_deviation"]

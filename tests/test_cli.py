@@ -83,8 +83,11 @@ def test_simulate_json(capsys):
         "case",
         "scheme",
         "iterations",
-        "lyapunov_nonincreasing",
+        "lyapunov",
+        "resolution",
+        "lyapunov_reason",
         "max_increase",
+        "envelope",
         "integrator",
         "seconds",
     }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from html import escape as html_escape
 
 
 def test_simulation_section(report_of):
@@ -17,8 +18,10 @@ def test_simulation_section(report_of):
     section = html[html.index('<section id="simulation"') :]
     figures = re.findall(r'<figure class="plot" data-figure="([^"]+)"><svg class="figure"', section)
     assert figures == ["positions", "velocities", "position-errors", "error-sup", "lyapunov"]
-    verdict = "non-increasing" if result.lyapunov_nonincreasing else "increasing"
-    assert f'data-lyapunov="{verdict}"' in section
+    assert f'data-lyapunov="{result.verdict}"' in section
+    assert html_escape(result.verdict_reason, quote=False) in section
+    for label in ("envelope: joint box", "envelope: first exit"):
+        assert f'<th scope="row">{label}</th>' in section
     assert section.count('<tr class="trial') == len(result.trials) == result.requested
     for label in (
         "method",

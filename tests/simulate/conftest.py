@@ -63,3 +63,75 @@ def case():
 def sampled_constants():
     """Function returning the sampled model constants of a bundled case."""
     return _sampled_constants
+
+
+MASSES_MODEL = """
+[model]
+name = "masses2"
+title = "Two unit masses under a constant load"
+form = "closed"
+
+[[joints]]
+name = "q1"
+range = ["{low}", "{high}"]
+
+[[joints]]
+name = "q2"
+range = ["{low}", "{high}"]
+
+[parameters]
+g0 = {{ value = {load}, unit = "N m" }}
+
+[closed_form]
+M = [["1", "0"], ["0", "1"]]
+C = [["0", "0"], ["0", "0"]]
+G = ["g0", "g0"]
+"""
+
+MASSES_CASE = """
+[case]
+name = "{name}"
+model = "masses2.toml"
+theorems = ["doilc"]
+
+[gains]
+sigma = 2
+K_v = 10
+K_p = 20
+eta = [{eta}, {eta}]
+
+[trajectory]
+T = 2
+q_d = ["sin(t)", "sin(t)"]
+
+[envelope]
+velocity_margin = 1.0
+
+[initial]
+policy = "resetting"
+
+[simulation]
+iterations = {trials}
+dt = {dt}
+"""
+
+
+@pytest.fixture
+def masses(tmp_path):
+    """Function returning DO-ILC on two unit masses under a constant load g0 (N m).
+
+    The law (13) is the exact computed-torque law of this plant, so each joint's
+    error obeys ``eddot + K_v edot + K_p e = g0 - S_k`` from e = 0: with no load
+    it stays exactly zero, trial after trial, and V_k = 0.  eta = 400 breaks
+    condition 2 (k_v - sigma = 8 < eta / 2), so the learning amplifies the error
+    from one trial to the next.
+    """
+
+    def build(load: float, eta: float, trials: int, dt: float = 1e-3, box: float = 10.0):
+        (tmp_path / "masses2.toml").write_text(MASSES_MODEL.format(low=-box, high=box, load=load))
+        name = f"masses-{len(list(tmp_path.glob('*.toml')))}"
+        path = tmp_path / f"{name}.toml"
+        path.write_text(MASSES_CASE.format(name=name, eta=eta, trials=trials, dt=dt))
+        return load_case(path)
+
+    return build

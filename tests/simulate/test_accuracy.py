@@ -92,7 +92,7 @@ def test_the_dead_zone_of_remark_2_is_a_discontinuity(case, sampled_constants):
     plain = simulate(scara, 3, constants=constants, scheme="rcl")
     zoned = simulate(scara, 3, constants=constants, scheme="rcl", dead_zone=0.05)
     assert zoned.settings["dead_zone"] == 0.05
-    assert zoned.lyapunov_nonincreasing and np.all(np.diff(zoned.lyapunov) < 0)
+    assert zoned.verdict == "non-increasing" and np.all(np.diff(zoned.lyapunov) < 0)
     ratio = zoned.integrator["half_step_deviation"] / plain.integrator["half_step_deviation"]
     assert ratio > 100
     assert "CV_TOO_MUCH_WORK" in zoned.integrator["cvodes_error"]

@@ -170,7 +170,7 @@ def test_lyapunov_sequence_is_the_closed_form_one(runs):
     assert np.all(np.diff(exact) < 0)
     for result in runs.values():
         np.testing.assert_allclose(result.lyapunov, exact, rtol=1e-5)
-        assert result.lyapunov_nonincreasing
+        assert result.verdict == "non-increasing", result.verdict_reason
         assert result.max_increase == 0.0
     # As for the errors, the remaining gap is the second-order interpolation of S_k.
     extrapolated = (4.0 * runs[5e-4].lyapunov - runs[1e-3].lyapunov) / 3.0

@@ -31,8 +31,11 @@ def test_json_has_exactly_the_documented_keys(rcl):
         "case",
         "scheme",
         "iterations",
-        "lyapunov_nonincreasing",
+        "lyapunov",
+        "resolution",
+        "lyapunov_reason",
         "max_increase",
+        "envelope",
         "integrator",
         "seconds",
     }

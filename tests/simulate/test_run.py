@@ -1,4 +1,5 @@
-"""The half-step run and the CVODES checks beside the main run: the same numbers, no leftovers."""
+"""The half-step run and the CVODES checks beside the main run (the same numbers, no leftovers)
+and the three-valued verdict on the Lyapunov-like sequence."""
 
 from __future__ import annotations
 
@@ -9,8 +10,10 @@ import threading
 import numpy as np
 import pytest
 
+from verify.cli import main
 from verify.errors import ArgumentError
-from verify.simulate import simulate
+from verify.simulate import SimulationDiverged, simulate
+from verify.simulate import run as run_module
 from verify.simulate.integrate import FastPath
 
 
@@ -109,3 +112,102 @@ def test_a_check_of_a_trial_that_did_not_run_is_refused_beside_too(case, sampled
             parallel=True,
         )
     assert not {"half-step run", "cvodes check_0"} & _threads()
+
+
+# The verdict on the Lyapunov-like sequence -------------------------------------------------
+
+
+def _judge(values, errors, **given):
+    options = {"measured": True, "diverged": None, "left": None, "integrator": {}} | given
+    return run_module._verdict(np.array(values, float), np.array(errors, float), **options)
+
+
+def test_a_constant_sequence_resolved_to_1e_3_is_non_increasing():
+    judged = _judge([5.0, 5.0, 5.0], [1e-12] * 3)
+    assert judged.verdict == "non-increasing"
+    assert judged.resolution == pytest.approx(2e-13)
+    assert "estimates, not certificates" in judged.reason
+
+
+def test_a_rise_beyond_the_two_errors_rises():
+    judged = _judge([5.0, 4.0, 4.5], [0.1, 0.1, 0.1])
+    assert judged.verdict == "rises"
+    assert judged.max_increase == pytest.approx(0.5)
+    assert judged.reason.startswith("V_3 - V_2 = 0.5 exceeds")
+
+
+def test_no_rise_at_a_coarse_resolution_is_not_resolved():
+    """No rise exceeds e_k + e_{k+1}, but the errors are 1 % of V: nothing is decided."""
+    judged = _judge([5.0, 4.0, 4.1], [0.05, 0.05, 0.05])
+    assert judged.verdict == "not resolved"
+    assert judged.resolution == pytest.approx(0.01)
+    assert "r = 0.01 of the largest V, above 0.001" in judged.reason
+    as_large = _judge([1e-20, 2e-20], [3e-20, 3e-20])
+    assert as_large.verdict == "not resolved"
+    assert as_large.reason == "the error is as large as V (r = 1.5)"
+
+
+def test_an_unmeasured_error_a_stop_or_an_unresolved_integrator_is_not_resolved():
+    assert _judge([5.0, 4.0], [0.0, 0.0], measured=False).verdict == "not resolved"
+    stopped = SimulationDiverged(3, 0.5, "position error 101 rad of joint 2 exceeds 100 rad")
+    judged = _judge([5.0, 4.0], [1e-12, 1e-12], diverged=stopped)
+    assert judged.verdict == "not resolved"
+    assert "a run that does not finish is never non-increasing" in judged.reason
+    judged = _judge([5.0, 4.0], [1e-12, 1e-12], integrator={"cvodes_position_deviation": 0.15})
+    assert judged.verdict == "not resolved"
+    assert "the integrator does not resolve the loop" in judged.reason
+    assert _judge([], [], measured=True).verdict == "not resolved"
+
+
+def test_the_rising_sequence_of_the_issue_is_not_called_non_increasing(masses, capsys):
+    """Two unit masses, the exact computed-torque law, a load of 1e-11 N m, eta = 400 I.
+
+    The exact errors grow by the trial-to-trial map (condition 2 fails): the
+    computed V_k rise from 6.8e-21 to 0.13 in seven trials.  The half-step
+    run's V differs from the main run's by as much as V itself (RK4's error of
+    the positions, 1e-13 rad, is as large as the error the load causes, and
+    the learning amplifies both alike), so the rise is not resolved; before,
+    the run said "non-increasing (largest rise ...)" and exited 0.
+    """
+    loaded = masses(1e-11, 400, 7)
+    result = simulate(loaded)
+    assert result.finished
+    assert np.all(np.diff(result.lyapunov) > 0) and result.max_increase > 1e-3
+    assert result.verdict == "not resolved"
+    assert "the integrator does not resolve the loop" in result.verdict_reason
+    assert "the error is as large as V" in result.verdict_reason
+    document = json.loads(json.dumps(result.to_json()))
+    assert document["lyapunov"] == "not resolved"
+    assert document["resolution"] == result.resolution > 1.0
+    assert document["lyapunov_reason"] == result.verdict_reason
+    assert main(["simulate", str(loaded.path)]) == 1
+    out = capsys.readouterr().out
+    assert f"Lyapunov-like sequence: not resolved (resolution {result.resolution:.3g}" in out
+
+
+def test_a_diverged_run_is_never_non_increasing(masses):
+    """eta = 4000 I and no load: the error is zero in exact arithmetic, and the learning
+    amplifies the integration error until a position error passes 100 rad."""
+    result = simulate(masses(0.0, 4000, 12))
+    assert result.diverged is not None and not result.finished
+    assert result.verdict == "not resolved"
+    assert "a run that does not finish is never non-increasing" in result.verdict_reason
+    assert result.to_json()["lyapunov"] == "not resolved"
+
+
+def test_the_error_estimate_of_a_zero_error_loop_covers_its_value(masses):
+    """The exact V_k of a loop whose error is zero is 0.
+
+    Integrated along the RK4 stages, the computed one was the stages' O(h^4)
+    bias: 6.0e-13 at dt = 1e-3, 3.8e-14 at 5e-4.  From the grid it is the
+    square of RK4's error of the motion, 3.4e-23 and 1.3e-25, and each V_k is below
+    its error estimate e_k (the half-step run, CVODES, the quadrature's): the
+    verdict is not resolved.
+    """
+    for dt in (1e-3, 5e-4):
+        result = simulate(masses(0.0, 4, 3, dt=dt))
+        errors = np.asarray(result.integrator["tolerances"])
+        assert np.all(result.lyapunov < 1e-20)
+        assert np.all(result.lyapunov < errors)
+        assert result.verdict == "not resolved"
+        assert result.verdict_reason.startswith("the error is as large as V")

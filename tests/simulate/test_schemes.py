@@ -71,12 +71,19 @@ def test_runs_to_the_end_and_the_sequence_does_not_rise(run, scheme):
     assert result.finished
     assert result.scheme == scheme
     assert len(result.trials) == trials(scheme)
-    # Every scheme's Lyapunov-like sequence is non-increasing on its case; all
-    # but DCCL's (constant at rounding level, below) strictly decrease.
-    assert result.lyapunov_nonincreasing
-    if scheme != "dccl":
+    # Every scheme's Lyapunov-like sequence strictly decreases on its case, resolved
+    # to 1e-3 of its values, but DCCL's: constant at rounding level (below), where the
+    # error estimates are as large as V itself, so that no verdict is resolved.
+    if scheme == "dccl":
+        assert result.verdict == "not resolved"
+        assert result.resolution > 1.0
+        assert result.verdict_reason == f"the error is as large as V (r = {result.resolution:.3g})"
+    else:
+        assert result.verdict == "non-increasing", result.verdict_reason
+        assert result.resolution <= 1e-6
         assert np.all(np.diff(result.lyapunov) < 0)
         assert result.max_increase == 0.0
+    assert result.envelope_exit is None
 
 
 @pytest.mark.parametrize("scheme", BUNDLED_THEOREMS)
@@ -128,8 +135,8 @@ def test_dccl_compensates_exactly(run):
     """With nominal W Theta and a start on the trajectory the error stays at rounding level.
 
     There is no disturbance in the case, so DCCL's feedforward is exact and
-    V of (3.17) stays at about 5e-18; its tiny changes are within the
-    floating-point tolerance of the verdict.
+    V of (3.17) stays at about 5e-18, of the size of its own error
+    estimates: the sequence is not resolved (above).
     """
     result = run("dccl")
     assert np.all(result.error_sup() < 1e-9)

@@ -16,6 +16,7 @@ from verify.errors import InputError
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from verify.atomic import check_folder
     from verify.simulate import plot, simulate
+    from verify.simulate.run import NON_INCREASING
 
     case = named_case(args.case)
     if args.plots:
@@ -64,8 +65,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                 f"{t.lyapunov:.6g}",
             )
             print(table_row(cells, widths))
-        verdict = "non-increasing" if result.lyapunov_nonincreasing else "INCREASES"
-        print(f"Lyapunov-like sequence: {verdict} (largest rise {result.max_increase:.3g})")
+        print(
+            f"Lyapunov-like sequence: {result.verdict} (resolution {result.resolution:.3g}, "
+            f"largest rise {result.max_increase:.3g}): {result.verdict_reason}"
+        )
+        if result.envelope_exit is not None:
+            print(f"envelope: {result.envelope_exit.describe()}")
         integ = result.integrator
         print(
             f"integrator: {integ.get('method')}, step {integ.get('step')}; {result.seconds:.2f} s"
@@ -78,7 +83,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             f"verify: simulation stopped: trial {d.trial}, t = {d.time:.6g} s: {d.reason}",
             file=sys.stderr,
         )
-    return 0 if result.finished and result.lyapunov_nonincreasing else 1
+    return 0 if result.verdict == NON_INCREASING else 1
 
 
 def add_simulate(sub: argparse._SubParsersAction) -> None:
@@ -87,8 +92,9 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
         sub,
         "simulate",
         help="simulate a case's closed loop over the trials",
-        epilog="exit codes: 0 every trial finished with a non-increasing Lyapunov-like "
-        "sequence, 1 otherwise, 2 bad input",
+        epilog="exit codes: 0 every trial finished inside the certified envelope with a "
+        "Lyapunov-like sequence resolved as non-increasing, 1 otherwise (it rises or is not "
+        "resolved), 2 bad input",
     )
     p.add_argument("--iterations", type=positive_int, help="trials or periods to run")
     p.add_argument("--scheme", help="which of the case's theorems to simulate (default its first)")

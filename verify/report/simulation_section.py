@@ -10,6 +10,7 @@ the report.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 from verify.case import Case
@@ -49,6 +50,18 @@ def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
         label = f"{result.title}: {name.replace('-', ' ')}"
         figures.append({"name": name, "svg": figure_markup(document, f"f{index}-{n}-", label)})
     return figures
+
+
+_VERDICT_CLASS = {"non-increasing": "holds", "rises": "fails", "not resolved": "undecided"}
+"""The verdict's colour: the three verdicts of the sequence as the check's three."""
+
+
+def _box(bounds: list[float]) -> str:
+    """``"[lo, hi]"``, with a winding joint's unbounded box as ``"any (winds)"``."""
+    lo, hi = bounds
+    if lo == -math.inf and hi == math.inf:
+        return "any (winds)"
+    return f"[{num(lo)}, {num(hi)}]"
 
 
 def _span(values: list[int]) -> str:
@@ -98,7 +111,9 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
         ("CVODES deviation (state)", num(integ.get("cvodes_deviation"))),
         ("CVODES deviation (positions)", num(integ.get("cvodes_position_deviation"))),
         ("CVODES deviation (Lyapunov-like value)", num(integ.get("cvodes_lyapunov_deviation"))),
-        ("largest per-trial tolerance of the verdict", num(integ.get("tolerance"))),
+        ("half-step deviation (positions)", num(integ.get("half_step_position_deviation"))),
+        ("quadrature error of V_k (largest)", num(integ.get("quadrature_error"))),
+        ("largest error estimate e_k of the verdict", num(integ.get("tolerance"))),
     ]
     if integ.get("cvodes_error"):
         integrator.append(("CVODES error", str(integ["cvodes_error"])))
@@ -110,16 +125,18 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
                 ", ".join(f"{k} = {num(v)}" for k, v in constants.items()),
             )
         )
-    if result.lyapunov_nonincreasing:
-        verdict = "non-increasing"
-        detail = (
-            "every rise of the sequence stays within the integration tolerance of its trials"
-            if result.increases
-            else "the sequence never rose"
-        )
-    else:
-        verdict = "increasing"
-        detail = f"largest rise {num(result.max_increase)} exceeds the integration tolerance"
+    envelope = result.envelope
+    boxes = [
+        ("envelope: joint box", ", ".join(_box(b) for b in envelope["joints"])),
+        ("envelope: velocity box", ", ".join(_box(b) for b in envelope["velocity"])),
+        ("envelope: assumed", "; ".join(envelope["stated"])),
+        (
+            "envelope: first exit",
+            "none: every trial stays inside at every grid point"
+            if result.envelope_exit is None
+            else result.envelope_exit.describe(),
+        ),
+    ]
     return {
         "scheme": result.scheme,
         "equations": result.equations,
@@ -130,9 +147,13 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
         if result.diverged is None
         else f"trial {result.diverged.trial} at t = {num(result.diverged.time)} s: "
         f"{result.diverged.reason}",
-        "verdict": verdict,
-        "detail": detail,
+        "verdict": result.verdict,
+        "verdict_class": _VERDICT_CLASS[result.verdict],
+        "detail": result.verdict_reason,
+        "resolution": num(result.resolution),
         "max_increase": num(result.max_increase),
+        "envelope": boxes,
+        "envelope_exit": None if result.envelope_exit is None else result.envelope_exit.describe(),
         "trials": trials,
         "integrator": integrator,
         "seconds": f"{result.seconds:.1f}",

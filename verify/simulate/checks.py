@@ -73,6 +73,7 @@ class HalfStep:
     def __init__(self, runner: Runner, fast: FastPath, count: int, beside: bool) -> None:
         self.gaps = np.zeros(count)
         self.deviation = 0.0
+        self.position_deviation = 0.0
         self.outcome: dict[str, SimulationDiverged | None] = {}
         self._n = runner.n
         self._fast = fast
@@ -98,9 +99,9 @@ class HalfStep:
 
     def _compare(self, fine: Trial) -> None:
         main, n = self._main, self._n
-        self.deviation = max(
-            self.deviation, float(np.max(np.abs(main.X[:, : 2 * n] - fine.X[:, : 2 * n])))
-        )
+        diff = np.abs(main.X[:, : 2 * n] - fine.X[:, : 2 * n])
+        self.deviation = max(self.deviation, float(diff.max()))
+        self.position_deviation = max(self.position_deviation, float(diff[:, :n].max()))
         self.gaps[fine.k - 1] = 2.0 * abs(main.V - fine.V)
         self._main = None
 

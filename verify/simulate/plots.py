@@ -183,13 +183,16 @@ def _lyapunov(result: SimulationResult):
     rises = [item["k"] for item in result.increases if item["significant"]]
     if rises:
         ax.plot(
-            rises, values[np.array(rises) - 1], "rx", markersize=10, label="rise beyond tolerance"
+            rises,
+            values[np.array(rises) - 1],
+            "rx",
+            markersize=10,
+            label="rise beyond the error estimates",
         )
     ax.set_xlabel("trial k")
     ax.xaxis.set_major_locator(_integer_ticks())
     ax.set_ylabel(f"Lyapunov-like value [{result.lyapunov_unit}]")
-    verdict = "non-increasing" if result.lyapunov_nonincreasing else "increases"
-    ax.set_title(f"Lyapunov-like sequence ({verdict})")
+    ax.set_title(f"Lyapunov-like sequence ({result.verdict})")
     ax.legend(loc="best", fontsize="small")
     return figure
 

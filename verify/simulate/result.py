@@ -15,9 +15,12 @@ import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from verify.simulate.envelope import EnvelopeExit
 
 __all__ = [
     "SimulationDiverged",
@@ -152,15 +155,24 @@ class SimulationResult:
         The completed trials (a sequence of :class:`TrialRecord`; signals
         are kept for the first and the last trial, and for all when they
         fit in :data:`verify.simulate.setup.SIGNAL_BUDGET`).
-    lyapunov_nonincreasing : bool
-        Whether every rise of the Lyapunov-like sequence stays within the
-        tolerance of its two trials (see ``increases``).
+    verdict : str
+        The verdict on the Lyapunov-like sequence: "non-increasing", "rises"
+        or "not resolved" (:func:`verify.simulate.simulate`).
+    resolution : float
+        ``r = max_k e_k / max_k |V_k|``, e_k the measured error estimate of V_k.
+    verdict_reason : str
+        Why the verdict is what it is, in words.
     max_increase : float
         Largest rise ``V_{k+1} - V_k`` (0 when the sequence never rose).
     increases : list of dict
         The rises: ``{"k": k + 1, "rise", "tolerance", "significant"}``,
         every significant one and the insignificant ones up to
         :data:`verify.simulate.run.MAX_LISTED` entries in all.
+    envelope : dict
+        The joint and velocity boxes every trial was checked against (those the
+        case's constants are certified over) and the check's statement of them.
+    envelope_exit : EnvelopeExit or None
+        The first grid point of a trial outside them.
     integrator : dict
         Method, step, eps, the CVODES and half-step deviations and the
         per-trial tolerances of the verdict (see :func:`verify.simulate.simulate`).
@@ -182,9 +194,13 @@ class SimulationResult:
     times: np.ndarray
     requested: int
     trials: TrialSequence
-    lyapunov_nonincreasing: bool
+    verdict: str
+    resolution: float
+    verdict_reason: str
     max_increase: float
     increases: list[dict[str, Any]]
+    envelope: dict[str, Any]
+    envelope_exit: EnvelopeExit | None
     integrator: dict[str, Any]
     seconds: float
     diverged: SimulationDiverged | None
@@ -209,11 +225,11 @@ class SimulationResult:
                     number(t.lyapunov),
                 )
             )
-        verdict = "non-increasing" if self.lyapunov_nonincreasing else "increasing"
         caption = (
             f"{self.case} / {self.scheme} ({self.equations}): {len(self.trials)} of "
-            f"{self.requested} trials, Lyapunov-like sequence {verdict} "
-            f"(largest rise {number(self.max_increase)})"
+            f"{self.requested} trials, Lyapunov-like sequence {self.verdict} "
+            f"(resolution {number(self.resolution)}, largest rise {number(self.max_increase)}): "
+            f"{self.verdict_reason}"
         )
         header = ("k", "sup |e| per joint", "sup |edot| per joint", f"V_k [{self.lyapunov_unit}]")
         left = len(self.trials) - len(shown)
@@ -249,8 +265,12 @@ class SimulationResult:
             "case": self.case,
             "scheme": self.scheme,
             "iterations": None,
-            "lyapunov_nonincreasing": bool(self.lyapunov_nonincreasing),
+            "lyapunov": self.verdict,
+            "resolution": json_number(self.resolution),
+            "lyapunov_reason": self.verdict_reason,
             "max_increase": json_number(self.max_increase),
+            "envelope": _plain(self.envelope)
+            | {"exit": None if self.envelope_exit is None else self.envelope_exit.to_json()},
             "integrator": _plain(self.integrator),
             "seconds": json_number(self.seconds),
         }

@@ -29,7 +29,11 @@ trusted:
   state under the same learning input, and reports the largest deviation
   of the fast path's positions, velocities and Lyapunov-like value;
 * the floating-point floor ``N eps |V|`` (N steps, eps the machine
-  epsilon) covers the rounding of the accumulated integrals.
+  epsilon) covers the rounding of the accumulated integrals;
+* a value computed by a quadrature over the grid (DO-ILC's) carries that
+  quadrature's estimated error
+  (:meth:`~verify.simulate.schemes.Scheme.lyapunov_error`), the same in
+  every run on the grid, so it adds to the others.
 
 Side by side: where the process may use two cores and the fast path is
 compiled, the half-step run follows the main run in a thread of its own
@@ -41,9 +45,20 @@ steps the main run chose for trial k, and a check only on its trial, so
 the numbers are the same as one after the other (``parallel=False``),
 which the tests compare.
 
-The tolerance of trial k is the largest of these; a rise
-``V_{k+1} - V_k`` counts against "non-increasing" only when it exceeds
-the sum of the two trials' tolerances.
+The error estimate e_k of trial k is the largest of the first three plus
+the quadrature's (measured estimates, not certificates).  The verdict on
+the sequence is three-valued:
+
+* **rises** where some ``V_{k+1} - V_k`` exceeds ``e_k + e_{k+1}``;
+* **non-increasing** where none does, the resolution ``r = max_k e_k /
+  max_k |V_k|`` is at most :data:`RESOLUTION`, the run finished, its errors
+  were measured, the positions deviate by at most
+  :data:`RESOLVED_DEVIATION` from the half-step run and from CVODES, and
+  every trial stayed in the envelope the constants are certified over
+  (:mod:`verify.simulate.envelope`: the theorem's hypothesis);
+* **not resolved** otherwise, with the reasons: the run stopped, a trial
+  left the envelope, the integrator does not resolve the loop, the error
+  is as large as V.
 
 Divergence stops the run and is recorded, not raised
 (:mod:`verify.simulate.trials`).  The parts: :mod:`verify.simulate.setup`
@@ -55,8 +70,10 @@ CVODES checks); this module runs them and judges the sequence.
 from __future__ import annotations
 
 import array
+import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -65,6 +82,7 @@ from verify.case import Case
 from verify.errors import ArgumentError
 from verify.resources import workers
 from verify.simulate.checks import AHEAD, CvodesCheck, CvodesChecks, HalfStep, record_checks
+from verify.simulate.envelope import EnvelopeExit, TrialEnvelope
 from verify.simulate.integrate import (
     CVODES_TOLERANCE,
     MAX_SUBSTEPS,
@@ -107,7 +125,12 @@ __all__ = [
     "DEFAULT_STEP",
     "GRID_COPIES",
     "MAX_LISTED",
+    "NON_INCREASING",
+    "NOT_RESOLVED",
     "POSITION_BOUND",
+    "RESOLUTION",
+    "RESOLVED_DEVIATION",
+    "RISES",
     "SIGNAL_BUDGET",
     "VELOCITY_BOUND",
     "simulate",
@@ -117,8 +140,31 @@ __all__ = [
 MAX_LISTED = 10_000
 """Most rises of the Lyapunov-like sequence listed one by one (every significant one first)."""
 
+NON_INCREASING, RISES, NOT_RESOLVED = "non-increasing", "rises", "not resolved"
+"""The three verdicts on the Lyapunov-like sequence."""
 
-def _verdict(values: np.ndarray, tolerances: np.ndarray) -> tuple[bool, float, list[dict]]:
+RESOLUTION = 1e-3
+"""Largest resolution ``r = max_k e_k / max_k |V_k|`` of a sequence called non-increasing.
+
+Above it the error estimates are too large a part of the values for "no rise beyond
+the errors" to say that the sequence does not rise."""
+
+RESOLVED_DEVIATION = 1e-3
+"""Largest deviation (rad) of the positions from the half-step run or CVODES of a loop the
+fixed-step path resolves; beyond it an unresolved verdict names the integrator."""
+
+
+@dataclass(frozen=True)
+class _Judged:
+    verdict: str
+    resolution: float
+    reason: str
+    max_increase: float
+    increases: list[dict]
+
+
+def _rises(values: np.ndarray, tolerances: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
+    """The rises, the allowance of each (e_k + e_{k+1}) and the listed ones."""
     rises = np.diff(values)
     allowed = tolerances[:-1] + tolerances[1:]
     significant = rises > allowed
@@ -134,9 +180,106 @@ def _verdict(values: np.ndarray, tolerances: np.ndarray) -> tuple[bool, float, l
         }
         for k in listed
     ]
-    nonincreasing = not significant.any()
+    return rises, allowed, increases
+
+
+def _resolution(values: np.ndarray, tolerances: np.ndarray) -> float:
+    """``max_k e_k / max_k |V_k|``: 0 for no error, infinite for an error over a zero sequence."""
+    error = float(tolerances.max()) if len(tolerances) else 0.0
+    scale = float(np.abs(values).max()) if len(values) else 0.0
+    if error == 0.0:
+        return 0.0
+    return error / scale if scale > 0.0 else math.inf
+
+
+def _unresolved_integrator(integrator: Mapping[str, Any], stopped: bool) -> str | None:
+    """Why the integrator does not resolve the loop, from the checks' records, or None.
+
+    ``stopped``: the main run diverged (then a half-step run that did too says nothing).
+    """
+    halved = integrator.get("half_step_diverged")
+    if halved is not None and not stopped:
+        return (
+            f"the integrator does not resolve the loop: the half-step run diverged in trial "
+            f"{halved['trial']} ({halved['reason']}) where the main run did not"
+        )
+    deviations = [
+        (integrator.get("cvodes_position_deviation"), "CVODES"),
+        (integrator.get("half_step_position_deviation"), "the half-step run"),
+    ]
+    for value, what in deviations:
+        if value is not None and not value <= RESOLVED_DEVIATION:
+            return (
+                f"the integrator does not resolve the loop: the positions deviate by "
+                f"{value:.3g} rad from {what} (resolved below {RESOLVED_DEVIATION:g} rad)"
+            )
+    return None
+
+
+def _verdict(
+    values: np.ndarray,
+    tolerances: np.ndarray,
+    *,
+    measured: bool,
+    diverged: SimulationDiverged | None,
+    left: EnvelopeExit | None,
+    integrator: Mapping[str, Any],
+) -> _Judged:
+    """Judge the Lyapunov-like sequence: non-increasing, rises, or not resolved (and why).
+
+    ``tolerances`` are the error estimates e_k of the values; ``measured``
+    says whether a half-step run or a CVODES check measured them (else
+    they are the floating-point floor alone).
+    """
+    rises, allowed, increases = _rises(values, tolerances)
     largest = float(max(rises.max(initial=0.0), 0.0)) if len(rises) else 0.0
-    return nonincreasing, largest, increases
+    r = _resolution(values, tolerances)
+    hypothesis = (
+        f"{left.describe()}, so the theorem's hypothesis (every trial stays in the envelope "
+        "its constants are certified over) is violated"
+        if left is not None
+        else None
+    )
+    significant = rises > allowed
+    if significant.any():
+        i = int(np.argmax(np.where(significant, rises, -np.inf)))
+        reason = (
+            f"V_{i + 2} - V_{i + 1} = {rises[i]:.3g} exceeds the error estimates of the two "
+            f"trials, e_{i + 1} + e_{i + 2} = {allowed[i]:.3g} (estimates, not certificates)"
+        )
+        if hypothesis is not None:
+            reason += f"; {hypothesis}, and the rise does not contradict the theorem"
+        return _Judged(RISES, r, reason, largest, increases)
+    why = []
+    if diverged is not None:
+        why.append(
+            f"the run stopped in trial {diverged.trial} at t = {diverged.time:.6g} s "
+            f"({diverged.reason}): a run that does not finish is never non-increasing"
+        )
+    if hypothesis is not None:
+        why.append(hypothesis)
+    if not len(values):
+        why.append("no trial completed")
+    elif not measured:
+        why.append("the numerical error of V_k was not measured (no half-step run or CVODES check)")
+    else:
+        integrator_reason = _unresolved_integrator(integrator, diverged is not None)
+        if integrator_reason is not None:
+            why.append(integrator_reason)
+        if not r <= RESOLUTION:
+            why.append(
+                f"the error is as large as V (r = {r:.3g})"
+                if r >= 1.0
+                else f"the error estimates reach r = {r:.3g} of the largest V, above {RESOLUTION:g}"
+            )
+    if why:
+        return _Judged(NOT_RESOLVED, r, "; ".join(why), largest, increases)
+    reason = (
+        "no rise exceeds the error estimates of its two trials, "
+        f"at resolution r = {r:.3g} <= {RESOLUTION:g} (e_k from the half-step run and the "
+        "CVODES checks: estimates, not certificates)"
+    )
+    return _Judged(NON_INCREASING, r, reason, largest, increases)
 
 
 def _result(
@@ -148,9 +291,19 @@ def _result(
     integrator: dict[str, Any],
     clock: float,
     timings: dict[str, float],
+    envelope: TrialEnvelope,
+    left: EnvelopeExit | None,
+    measured: bool,
 ) -> SimulationResult:
     values = done.values[: done.done]
-    nonincreasing, largest, increases = _verdict(values, tolerances)
+    judged = _verdict(
+        values,
+        tolerances,
+        measured=measured,
+        diverged=diverged,
+        left=left,
+        integrator=integrator,
+    )
     integrator["tolerance"] = float(tolerances.max()) if len(tolerances) else 0.0
     integrator["tolerances"] = array.array("d", tolerances)
     integrator["diverged"] = diverged.to_json() if diverged else None
@@ -167,9 +320,13 @@ def _result(
         times=setup.times,
         requested=setup.trials,
         trials=done.trials(),
-        lyapunov_nonincreasing=nonincreasing,
-        max_increase=largest,
-        increases=increases,
+        verdict=judged.verdict,
+        resolution=judged.resolution,
+        verdict_reason=judged.reason,
+        max_increase=judged.max_increase,
+        increases=judged.increases,
+        envelope=envelope.to_json(),
+        envelope_exit=left,
         integrator=integrator,
         seconds=time.perf_counter() - clock,
         diverged=diverged,
@@ -219,7 +376,8 @@ def simulate(
         Width of Remark 2's dead zone for RCL (default none).
     check : bool
         Run the half-step and CVODES checks (default True).  Without them
-        the verdict's tolerance is the floating-point floor only.
+        the error of the values is not measured and the sequence is not
+        resolved.
     cvodes_trials : sequence of int, optional
         Trials to check with CVODES (default the first and the last).
     substeps : int
@@ -251,8 +409,14 @@ def simulate(
         trials, positions and velocities), ``cvodes_position_deviation``
         (rad), ``cvodes_lyapunov_deviation``, ``cvodes_method`` (how CVODES
         evaluated the right-hand side), ``half_step_deviation``,
-        ``tolerance`` (largest per-trial tolerance), ``tolerances`` and
-        ``diverged``.
+        ``half_step_position_deviation`` (rad), ``quadrature_error`` (the
+        largest quadrature error of a value computed on the grid, 0 for a
+        value integrated with the motion), ``tolerance`` (largest
+        per-trial error estimate e_k), ``tolerances`` (the e_k) and
+        ``diverged``.  Its ``verdict`` on the Lyapunov-like sequence is
+        :data:`NON_INCREASING`, :data:`RISES` or :data:`NOT_RESOLVED`, with its
+        ``resolution`` and ``verdict_reason``; ``envelope_exit`` is the first
+        grid point of a trial outside the certified envelope, if any.
 
     Raises
     ------
@@ -271,6 +435,7 @@ def simulate(
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ArgumentError("substeps", f"must be a positive integer, got {substeps!r}")
     setup = make_setup(case, scheme, iterations, constants, eps, dead_zone)
+    envelope = TrialEnvelope(case)
     timings = {"build": time.perf_counter() - clock}
     mark = time.perf_counter()
     steps = len(setup.times) - 1
@@ -289,10 +454,12 @@ def simulate(
         half = HalfStep(make_runner(setup, case, twin), twin, setup.trials, beside)
         checks = CvodesChecks(setup, runner, stem, compiled, beside)
     outcome: dict[str, SimulationDiverged | None] = {}
+    left: EnvelopeExit | None = None
     mark = time.perf_counter()
     try:
         for trial in runner.trials(stable, setup.trials, progress, outcome):
             done.add(trial)
+            left = left or envelope.exit(trial.k, setup.times, trial.Y["q"], trial.Y["qd"])
             if half is not None:
                 half.add(trial)
                 if trial.k in chosen:
@@ -321,7 +488,12 @@ def simulate(
     if check and done.done:
         tolerances = _with_checks(integrator, tolerances, half, checks, found, done.done)
         timings["cvodes"] = time.perf_counter() - mark
-    return _result(case, setup, done, diverged, tolerances, integrator, clock, timings)
+    # the quadrature's error is the same in the runs compared above: it adds to theirs
+    tolerances = tolerances + done.quadrature[: done.done]
+    integrator["quadrature_error"] = float(done.quadrature[: done.done].max(initial=0.0))
+    return _result(
+        case, setup, done, diverged, tolerances, integrator, clock, timings, envelope, left, check
+    )
 
 
 def _stable(runner: Runner, fast: FastPath, substeps: int) -> Integrate:
@@ -356,6 +528,7 @@ def _fast_record(functions: Functions, done: Collector, setup: Setup) -> dict[st
         "cvodes_position_deviation": None,
         "cvodes_lyapunov_deviation": None,
         "half_step_deviation": None,
+        "half_step_position_deviation": None,
         "half_step_diverged": None,
         "divergence_bounds": {"position_error": POSITION_BOUND, "velocity_error": VELOCITY_BOUND},
     }
@@ -371,6 +544,7 @@ def _with_checks(
 ) -> np.ndarray:
     """Record the half-step run and the CVODES checks; the tolerances, each check's gap joined."""
     integrator["half_step_deviation"] = half.deviation
+    integrator["half_step_position_deviation"] = half.position_deviation
     if half.outcome.get("diverged") is not None:
         integrator["half_step_diverged"] = half.outcome["diverged"].to_json()
     tolerances = np.maximum(tolerances, half.gaps[:trials])
@@ -397,7 +571,8 @@ def simulate_reference(
     of this result with those of :func:`simulate` gives the fast path's
     deviation including its propagation through the learning.  Parameters
     as for :func:`simulate`; ``tolerance`` is CVODES's abstol and reltol.
-    The verdict's tolerance is the floating-point floor only.
+    No check measures CVODES's own error, so the sequence is "not resolved"
+    unless it rises beyond the floating-point floor.
     """
     clock = time.perf_counter()
     setup = make_setup(case, scheme, iterations, constants, eps, dead_zone)
@@ -414,18 +589,23 @@ def simulate_reference(
     def integrate(k, x0, U, draw, m):
         return reference.run(x0, U, draw), Stepping("CVODES", 0), float("nan")
 
+    envelope = TrialEnvelope(case)
     mark = time.perf_counter()
     done = make_collector(setup, set())
     outcome: dict[str, SimulationDiverged | None] = {}
+    left: EnvelopeExit | None = None
     for trial in runner.trials(integrate, setup.trials, progress, outcome):
         done.add(trial)
+        left = left or envelope.exit(trial.k, setup.times, trial.Y["q"], trial.Y["qd"])
     timings["cvodes"] = time.perf_counter() - mark
     values = done.values[: done.done]
     integrator = {"method": reference.method, "step": setup.dt, "cvodes_tolerance": tolerance}
     integrator["eps"] = setup.eps if setup.plant.smoothed else None
-    tolerances = np.finfo(float).eps * steps * np.abs(values)
+    tolerances = np.finfo(float).eps * steps * np.abs(values) + done.quadrature[: done.done]
     diverged = outcome.get("diverged")
-    return _result(case, setup, done, diverged, tolerances, integrator, clock, timings)
+    return _result(
+        case, setup, done, diverged, tolerances, integrator, clock, timings, envelope, left, False
+    )
 
 
 def _method(functions: Functions, methods: Sequence[str]) -> str:

@@ -66,9 +66,10 @@ SIGNAL_BUDGET = 256 << 20
 """Bytes of recorded signals kept for the figures; beyond it only the first and the last
 trial keep theirs (the figures over all trials then show those two)."""
 
-_PER_TRIAL = 8 * 11
-"""Bytes kept per trial besides its sup-norm errors: V, half-step gap, substeps, method,
-stiffness, draw, and the tolerances (floor, combined, and the copy in the result)."""
+_PER_TRIAL = 8 * 12
+"""Bytes kept per trial besides its sup-norm errors: V, its quadrature error, half-step gap,
+substeps, method, stiffness, draw, and the tolerances (floor, combined, and the copy in the
+result)."""
 
 
 def _draws(case: Case, trials: int) -> np.ndarray:

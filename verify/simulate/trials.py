@@ -54,7 +54,11 @@ Integrate = Callable[
 
 @dataclass
 class Trial:
-    """One integrated trial: its start, input, grid states and outputs."""
+    """One integrated trial: its start, input, grid states and outputs.
+
+    ``quadrature`` is the scheme's estimate of the error of V that every run on
+    the grid shares (:meth:`~verify.simulate.schemes.Scheme.lyapunov_error`).
+    """
 
     k: int
     x0: np.ndarray
@@ -66,6 +70,7 @@ class Trial:
     V: float
     stepping: Stepping = _START
     stiffness: float = float("nan")
+    quadrature: float = 0.0
 
 
 class Runner:
@@ -139,7 +144,8 @@ class Runner:
     def finish(self, k: int, x0, U, draw, X) -> Trial:
         Y = self.outputs(X, U, draw)
         U_next = self.scheme.next_input(U, Y)
-        return Trial(k, x0, U, draw, X, Y, U_next, self.scheme.lyapunov(Y, U_next))
+        V = self.scheme.lyapunov(Y, U_next)
+        return Trial(k, x0, U, draw, X, Y, U_next, V, quadrature=self.scheme.lyapunov_error(Y))
 
     def trials(
         self,
@@ -201,6 +207,7 @@ class Collector:
 
     def __post_init__(self) -> None:
         self.values = np.empty(self.count)
+        self.quadrature = np.empty(self.count)
         self.error_sup = np.empty((self.count, self.n))
         self.velocity_sup = np.empty((self.count, self.n))
         self.substeps = array.array("q")
@@ -210,6 +217,7 @@ class Collector:
     def add(self, trial: Trial) -> None:
         i = self.done
         self.values[i] = trial.V
+        self.quadrature[i] = trial.quadrature
         self.error_sup[i] = _sup(trial.Y["q_d"] - trial.Y["q"])
         self.velocity_sup[i] = _sup(trial.Y["qd_d"] - trial.Y["qd"])
         self.substeps.append(trial.stepping.substeps)

@@ -2,6 +2,16 @@
 
 Decision on the transcription: the sum in (14) is empty on the first trial,
 so it runs without an estimate.
+
+The Lyapunov-like value ``V_k(T) = int_0^T z_k^T eta z_k`` is a quadrature
+of the integrand on the grid (:func:`~verify.simulate.schemes.scheme.grid_quadrature`),
+not an integral carried along in the RK4 stages: a stage state is only a
+first- or second-order estimate of the motion, so the square z^T eta z at
+the stages adds a positive O(h^4) bias to the value (a loop whose error is
+exactly zero had V_k = 6.0e-13 at dt = 1e-3 and 3.8e-14 at 5e-4 on two unit
+masses with eta = 4 I; from the grid, 3.4e-23 and 1.3e-25).  At the grid
+points the states carry the method's own global error, and the
+quadrature's error is estimated and joins e_k.
 """
 
 from __future__ import annotations
@@ -9,7 +19,7 @@ from __future__ import annotations
 import casadi as ca
 
 from verify.simulate.loop import Context, Law
-from verify.simulate.schemes.scheme import Scheme, quadratic, register
+from verify.simulate.schemes.scheme import Scheme, grid_quadrature, quadratic, register
 
 __all__ = ["DoIlc"]
 
@@ -22,7 +32,8 @@ class DoIlc(Scheme):
     with ``dhat_k(t) = M(q_k(t)) S_k(t)``, ``S_k = sum_{j<k} eta z_j`` (14),
     ``z_j = edot_j + sigma e_j``, ``e = q_d - q``.  ``S_k`` is the learning
     input: stored on the grid, linear in between; empty (zero) on the first
-    trial.  Lyapunov-like value: ``V_k(T) = int_0^T z_k^T eta z_k`` (22).
+    trial.  Lyapunov-like value: ``V_k(T) = int_0^T z_k^T eta z_k`` (22), by
+    Simpson's rule over the grid (see the module docstring).
     K_p is the case's (the paper has K_p = sigma K_v; sigma K_v is used when
     K_p is absent).
     """
@@ -30,7 +41,6 @@ class DoIlc(Scheme):
     id = "doilc"
     equations = "Bouakrif et al. (13)-(14), V_k(T) of (22)"
     lyapunov_unit = "rad²/s²"
-    n_quad = 1
     plot_signals = ("q", "qd", "q_d", "qd_d")
 
     def __init__(self, case, plant, times, constants, theorem=None) -> None:
@@ -47,7 +57,13 @@ class DoIlc(Scheme):
         a = ctx.qdd_d + ca.DM(self.K_v) @ ed + ca.DM(self.K_p) @ e + ctx.u
         tau = self.plant.M(ctx.q) @ a + self.plant.coriolis_vector(ctx.q, ctx.qd)
         z = ed + self.sigma * e
-        return Law(tau, ca.SX(0, 1), quadratic(z, self.eta), {"z": z, "lyap": ctx.quad[0]})
+        return Law(tau, ca.SX(0, 1), ca.SX(0, 1), {"z": z, "energy": quadratic(z, self.eta)})
 
     def next_input(self, U, Y):
         return U + Y["z"] @ self.eta.T
+
+    def lyapunov(self, Y, U_next):
+        return grid_quadrature(Y["energy"][:, 0], self.times)[0]
+
+    def lyapunov_error(self, Y):
+        return grid_quadrature(Y["energy"][:, 0], self.times)[1]

@@ -28,6 +28,7 @@ from typing import Literal, TypeVar
 
 import casadi as ca
 import numpy as np
+from scipy.integrate import simpson
 
 from verify.case import Case
 from verify.errors import ArgumentError
@@ -40,6 +41,7 @@ __all__ = [
     "SCHEME_CLASSES",
     "Policy",
     "Scheme",
+    "grid_quadrature",
     "make_scheme",
     "periodic",
     "quadratic",
@@ -52,6 +54,22 @@ Policy = Literal["resetting", "alignment", "continuous"]
 
 FINE = 10
 """Sampling of time-only suprema and bounds: this many points per grid interval."""
+
+
+def grid_quadrature(values: np.ndarray, times: np.ndarray) -> tuple[float, float]:
+    """``int values dt`` over the grid by Simpson's rule, and an estimate of its error.
+
+    The estimate is the difference from Simpson's rule on every other grid
+    point (the last one kept when the count of intervals is odd): for a
+    smooth integrand about 15 times the error of the fine rule, and it grows
+    where the integrand is not resolved by the grid.
+    """
+    fine = float(simpson(values, x=times))
+    every_other = np.r_[0 : len(times) : 2]
+    if every_other[-1] != len(times) - 1:
+        every_other = np.append(every_other, len(times) - 1)
+    coarse = float(simpson(values[every_other], x=times[every_other]))
+    return fine, abs(fine - coarse)
 
 
 def quadratic(x: ca.SX, matrix: np.ndarray) -> ca.SX:
@@ -163,6 +181,17 @@ class Scheme(abc.ABC):
     def lyapunov(self, Y: Mapping[str, np.ndarray], U_next: np.ndarray) -> float:
         """The Lyapunov-like value at the end of the trial (the ``lyap`` output at t = T)."""
         return float(Y["lyap"][-1, 0])
+
+    def lyapunov_error(self, Y: Mapping[str, np.ndarray]) -> float:
+        """An estimate of the error of :meth:`lyapunov` that the integrators share.
+
+        0 for a value integrated with the motion: its error is the
+        integrator's, which the half-step run and CVODES measure.  A value
+        computed from the grid (a quadrature of recorded outputs) has the
+        same quadrature error in every run on that grid, so its scheme
+        estimates it here, and it joins the error estimate e_k.
+        """
+        return 0.0
 
     def settings(self) -> dict[str, float | str | list]:
         """Values the run depends on beyond the case (for the report)."""
