@@ -163,10 +163,12 @@ def test_the_rising_sequence_of_the_issue_is_not_called_non_increasing(masses, c
     """Two unit masses, the exact computed-torque law, a load of 1e-11 N m, eta = 400 I.
 
     The exact errors grow by the trial-to-trial map (condition 2 fails): the
-    computed V_k rise from 6.8e-21 to 0.13 in seven trials.  The half-step
-    run's V differs from the main run's by as much as V itself (RK4's error of
-    the positions, 1e-13 rad, is as large as the error the load causes, and
-    the learning amplifies both alike), so the rise is not resolved; before,
+    fixed-step V_k rise from 6.8e-21 to 0.13 in seven trials.  The half-step
+    run's positions differ from the main run's by 3.4e-3 rad and its V by as
+    much as V itself (RK4's error of the positions, 1e-13 rad, is as large as
+    the error the load causes, and the learning amplifies both alike), so the
+    trials run again on CVODES at 1e-10 and 1e-8: those differ by 2.2 rad
+    (CVODES's error is larger still), and the rise is not resolved.  Before,
     the run said "non-increasing (largest rise ...)" and exited 0.
     """
     loaded = masses(1e-11, 400, 7)
@@ -174,7 +176,14 @@ def test_the_rising_sequence_of_the_issue_is_not_called_non_increasing(masses, c
     assert result.finished
     assert np.all(np.diff(result.lyapunov) > 0) and result.max_increase > 1e-3
     assert result.verdict == "not resolved"
-    assert "the integrator does not resolve the loop" in result.verdict_reason
+    fixed = result.integrator["fixed_step"]
+    assert fixed["verdict"] == "not resolved"
+    assert fixed["half_step_position_deviation"] > 1e-3
+    assert result.integrator["resolved_by"].startswith(
+        "CVODES on every trial, because the integrator does not resolve the loop"
+    )
+    assert result.integrator["looser_position_deviation"] > 1e-3
+    assert "from CVODES at the looser tolerance" in result.verdict_reason
     assert "the error is as large as V" in result.verdict_reason
     document = json.loads(json.dumps(result.to_json()))
     assert document["lyapunov"] == "not resolved"
@@ -187,12 +196,21 @@ def test_the_rising_sequence_of_the_issue_is_not_called_non_increasing(masses, c
 
 def test_a_diverged_run_is_never_non_increasing(masses):
     """eta = 4000 I and no load: the error is zero in exact arithmetic, and the learning
-    amplifies the integration error until a position error passes 100 rad."""
-    result = simulate(masses(0.0, 4000, 12))
-    assert result.diverged is not None and not result.finished
-    assert result.verdict == "not resolved"
-    assert "a run that does not finish is never non-increasing" in result.verdict_reason
-    assert result.to_json()["lyapunov"] == "not resolved"
+    amplifies the integration error until a position error passes 100 rad (trial 7).
+
+    The half-step run's positions differ by 9.3 rad, so the trials run again on CVODES,
+    whose run at the looser tolerance passes 100 rad in trial 6: not resolved either.
+    """
+    case = masses(0.0, 4000, 12)
+    fixed = simulate(case, resolve=False)
+    assert fixed.diverged is not None and not fixed.finished
+    assert fixed.verdict == "not resolved"
+    assert "a run that does not finish is never non-increasing" in fixed.verdict_reason
+    assert fixed.to_json()["lyapunov"] == "not resolved"
+    result = simulate(case)
+    assert result.integrator["fixed_step"]["reason"] == fixed.verdict_reason
+    assert result.verdict == "not resolved" and not result.finished
+    assert "CVODES at the looser tolerance diverged in trial" in result.verdict_reason
 
 
 def test_the_error_estimate_of_a_zero_error_loop_covers_its_value(masses):
@@ -211,3 +229,49 @@ def test_the_error_estimate_of_a_zero_error_loop_covers_its_value(masses):
         assert np.all(result.lyapunov < errors)
         assert result.verdict == "not resolved"
         assert result.verdict_reason.startswith("the error is as large as V")
+
+
+def test_a_loop_the_fixed_step_does_not_resolve_is_judged_on_cvodes(masses, monkeypatch):
+    """Where the checks say the fixed-step path does not resolve the loop (here made to say
+    so of a smooth loop, which it does resolve), the trials run again on CVODES at 1e-10
+    and 1e-8, which agree, and their falling sequence is resolved as non-increasing."""
+    case = masses(-5.0, 4, 3)
+    fixed = simulate(case)
+    assert fixed.verdict == "non-increasing" and "resolved_by" not in fixed.integrator
+    original = run_module._unresolved_integrator
+
+    def fixed_step_unresolved(integrator, stopped):
+        if "looser_tolerance" in integrator:
+            return original(integrator, stopped)
+        return "the integrator does not resolve the loop (as this test says)"
+
+    monkeypatch.setattr(run_module, "_unresolved_integrator", fixed_step_unresolved)
+    assert simulate(case, resolve=False).verdict == "not resolved"
+    result = simulate(case)
+    integrator = result.integrator
+    assert integrator["method"].startswith("CVODES (abstol = reltol = 1e-10)")
+    assert integrator["resolved_by"] == (
+        "CVODES on every trial, because the integrator does not resolve the loop (as this "
+        "test says)"
+    )
+    assert integrator["looser_tolerance"] == 1e-8
+    assert 0.0 < integrator["looser_position_deviation"] < 1e-6
+    assert integrator["fixed_step"]["verdict"] == "not resolved"
+    assert integrator["fixed_step"]["method"].startswith("RK4")
+    assert result.verdict == "non-increasing", result.verdict_reason
+    np.testing.assert_allclose(result.lyapunov, fixed.lyapunov, rtol=1e-6)
+    assert result.finished and len(result.trials) == 3
+
+
+def test_a_resolving_run_that_fails_leaves_the_fixed_step_verdict(masses, monkeypatch):
+    monkeypatch.setattr(run_module, "RESOLVED_DEVIATION", 0.0)
+
+    def fail(self, x0, U, draw):
+        raise RuntimeError("CV_TOO_MUCH_WORK")
+
+    monkeypatch.setattr(run_module.CvodesPath, "run", fail)
+    result = simulate(masses(-5.0, 4, 2), check=True)
+    assert result.verdict == "not resolved"
+    assert "CVODES, run on every trial to resolve it, failed (CV_TOO_MUCH_WORK)" in (
+        result.verdict_reason
+    )

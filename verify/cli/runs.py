@@ -72,6 +72,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         if result.envelope_exit is not None:
             print(f"envelope: {result.envelope_exit.describe()}")
         integ = result.integrator
+        if integ.get("resolved_by"):
+            fixed = integ["fixed_step"]
+            print(f"fixed-step run: {fixed['verdict']}: {fixed['reason']}")
+            print(f"resolving run: {integ['resolved_by']}")
         print(
             f"integrator: {integ.get('method')}, step {integ.get('step')}; {result.seconds:.2f} s"
         )

@@ -117,6 +117,19 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
     ]
     if integ.get("cvodes_error"):
         integrator.append(("CVODES error", str(integ["cvodes_error"])))
+    if integ.get("resolve_error"):
+        integrator.append(("resolving run", str(integ["resolve_error"])))
+    if integ.get("resolved_by"):
+        fixed = integ["fixed_step"]
+        integrator += [
+            ("resolving run", str(integ["resolved_by"])),
+            (
+                "resolving run: deviation from CVODES at tolerance "
+                f"{num(integ['looser_tolerance'])} (positions)",
+                num(integ.get("looser_position_deviation")),
+            ),
+            ("fixed-step run", f"{fixed['method']}: {fixed['verdict']}: {fixed['reason']}"),
+        ]
     constants = result.settings.get("constants", {})
     if constants:
         integrator.append(

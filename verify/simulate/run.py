@@ -60,6 +60,14 @@ the sequence is three-valued:
   left the envelope, the integrator does not resolve the loop, the error
   is as large as V.
 
+Where the checks find that the fixed-step path does not resolve the loop,
+the trials run again with CVODES as their integrator, at its tolerance and
+at :data:`LOOSER` times it side by side, and that run is judged the same
+way, its error estimates and deviation from the two tolerances
+(:func:`_resolved`; the fixed-step run's record is kept beside it).  CVODES
+locates no events: a loop whose stick-slip it cannot follow either stays
+not resolved, and says so.
+
 Divergence stops the run and is recorded, not raised
 (:mod:`verify.simulate.trials`).  The parts: :mod:`verify.simulate.setup`
 (what a run needs, built from the case), :mod:`verify.simulate.trials` (the
@@ -153,6 +161,10 @@ RESOLVED_DEVIATION = 1e-3
 """Largest deviation (rad) of the positions from the half-step run or CVODES of a loop the
 fixed-step path resolves; beyond it an unresolved verdict names the integrator."""
 
+LOOSER = 100.0
+"""The resolving run's second CVODES tolerance is this many times its first: the difference
+of the two runs estimates the error of the first."""
+
 
 @dataclass(frozen=True)
 class _Judged:
@@ -197,15 +209,20 @@ def _unresolved_integrator(integrator: Mapping[str, Any], stopped: bool) -> str 
 
     ``stopped``: the main run diverged (then a half-step run that did too says nothing).
     """
-    halved = integrator.get("half_step_diverged")
-    if halved is not None and not stopped:
-        return (
-            f"the integrator does not resolve the loop: the half-step run diverged in trial "
-            f"{halved['trial']} ({halved['reason']}) where the main run did not"
-        )
+    for key, what in (
+        ("half_step_diverged", "the half-step run"),
+        ("looser_diverged", "CVODES at the looser tolerance"),
+    ):
+        other = integrator.get(key)
+        if other is not None and not stopped:
+            return (
+                f"the integrator does not resolve the loop: {what} diverged in trial "
+                f"{other['trial']} ({other['reason']}) where the main run did not"
+            )
     deviations = [
         (integrator.get("cvodes_position_deviation"), "CVODES"),
         (integrator.get("half_step_position_deviation"), "the half-step run"),
+        (integrator.get("looser_position_deviation"), "CVODES at the looser tolerance"),
     ]
     for value, what in deviations:
         if value is not None and not value <= RESOLVED_DEVIATION:
@@ -350,6 +367,7 @@ def simulate(
     compiled: bool = True,
     all_signals: bool = True,
     parallel: bool | None = None,
+    resolve: bool = True,
 ) -> SimulationResult:
     """Simulate a case's scheme trial by trial and judge its Lyapunov-like sequence.
 
@@ -397,6 +415,13 @@ def simulate(
         main run (default: when the process may use two or more cores).
         Only a compiled fast path runs beside (CasADi's virtual machine is
         not shared between threads).  The numbers are the same either way.
+    resolve : bool
+        Where the checks find that the fixed-step path does not resolve the
+        loop (its positions deviate by more than :data:`RESOLVED_DEVIATION`
+        from CVODES or from the half-step run, or the half-step run
+        diverged), run every trial again with CVODES as the integrator, at
+        its tolerance and at :data:`LOOSER` times it side by side, and judge
+        that run (default True; see :func:`_resolved`).
 
     Returns
     -------
@@ -491,9 +516,13 @@ def simulate(
     # the quadrature's error is the same in the runs compared above: it adds to theirs
     tolerances = tolerances + done.quadrature[: done.done]
     integrator["quadrature_error"] = float(done.quadrature[: done.done].max(initial=0.0))
-    return _result(
+    result = _result(
         case, setup, done, diverged, tolerances, integrator, clock, timings, envelope, left, check
     )
+    unresolved = _unresolved_integrator(integrator, diverged is not None) if check else None
+    if not resolve or result.verdict != NOT_RESOLVED or unresolved is None:
+        return result
+    return _resolved(case, setup, fast, result, unresolved, envelope, progress, compiled, clock)
 
 
 def _stable(runner: Runner, fast: FastPath, substeps: int) -> Integrate:
@@ -552,6 +581,106 @@ def _with_checks(
         integrator["cvodes_method"] = checks.reference.method
     record_checks(found, tolerances, integrator)
     return tolerances
+
+
+def _resolved(
+    case: Case,
+    setup: Setup,
+    fast: FastPath,
+    fixed: SimulationResult,
+    unresolved: str,
+    envelope: TrialEnvelope,
+    progress: Progress | None,
+    compiled: bool,
+    clock: float,
+) -> SimulationResult:
+    """The trials again with CVODES as their integrator, for a loop the fixed-step path
+    does not resolve (``unresolved`` says why), judged on that run.
+
+    Two CVODES runs go trial by trial side by side, at :data:`CVODES_TOLERANCE`
+    and :data:`LOOSER` times it, each learning from its own states; the
+    error estimate of the first's V_k is twice their difference (plus the
+    floor and the quadrature's), and their largest difference of the
+    positions is the deviation that decides whether CVODES resolves the
+    loop.  The fixed-step run's record is kept under ``fixed_step``.  Where
+    CVODES fails, the fixed-step result is returned with the failure added
+    to its reason.
+    """
+    mark = time.perf_counter()
+    stem = f"{case.name}-{setup.scheme_id}"
+    tolerances = (CVODES_TOLERANCE, LOOSER * CVODES_TOLERANCE)
+    paths = [
+        CvodesPath(setup.loop, setup.times, tol, setup.law.restart, stem, compiled)
+        for tol in tolerances
+    ]
+    outcomes: list[dict[str, SimulationDiverged | None]] = [{}, {}]
+
+    def integrator_of(path: CvodesPath) -> Integrate:
+        def integrate(k, x0, U, draw, m):
+            return path.run(x0, U, draw), Stepping("CVODES", 0), float("nan")
+
+        return integrate
+
+    tight, loose = (
+        make_runner(setup, case, fast).trials(
+            integrator_of(path), setup.trials, progress if n == 0 else None, outcomes[n]
+        )
+        for n, path in enumerate(paths)
+    )
+    done = make_collector(setup, set())
+    gaps = np.zeros(setup.trials)
+    deviation = position = 0.0
+    left: EnvelopeExit | None = None
+    n = setup.law.n
+    try:
+        for first, second in zip(tight, loose, strict=False):
+            done.add(first)
+            left = left or envelope.exit(first.k, setup.times, first.Y["q"], first.Y["qd"])
+            gaps[first.k - 1] = 2.0 * abs(first.V - second.V)
+            diff = np.abs(first.X[:, : 2 * n] - second.X[:, : 2 * n])
+            deviation = max(deviation, float(diff.max()))
+            position = max(position, float(diff[:, :n].max()))
+    except RuntimeError as exc:
+        fixed.integrator["resolve_error"] = f"CVODES on every trial failed: {exc}"
+        fixed.verdict_reason += f"; CVODES, run on every trial to resolve it, failed ({exc})"
+        return fixed
+    fixed_step = {
+        key: fixed.integrator.get(key)
+        for key in (
+            "method",
+            "half_step_deviation",
+            "half_step_position_deviation",
+            "cvodes_deviation",
+            "cvodes_position_deviation",
+            "cvodes_lyapunov_deviation",
+        )
+    }
+    fixed_step |= {"verdict": fixed.verdict, "reason": fixed.verdict_reason}
+    values = done.values[: done.done]
+    steps = len(setup.times) - 1
+    errors = np.finfo(float).eps * steps * np.abs(values) + gaps[: done.done]
+    errors = errors + done.quadrature[: done.done]
+    diverged = outcomes[0].get("diverged")
+    integrator = {
+        "method": paths[0].method,
+        "step": setup.dt,
+        "eps": fixed.integrator.get("eps"),
+        "smoothed": fixed.integrator.get("smoothed"),
+        "cvodes_tolerance": CVODES_TOLERANCE,
+        "resolved_by": f"CVODES on every trial, because {unresolved}",
+        "looser_tolerance": tolerances[1],
+        "looser_deviation": deviation,
+        "looser_position_deviation": position,
+        "looser_diverged": None
+        if outcomes[1].get("diverged") is None
+        else outcomes[1]["diverged"].to_json(),
+        "quadrature_error": float(done.quadrature[: done.done].max(initial=0.0)),
+        "fixed_step": fixed_step,
+    }
+    timings = fixed.timings | {"resolve": time.perf_counter() - mark}
+    return _result(
+        case, setup, done, diverged, errors, integrator, clock, timings, envelope, left, True
+    )
 
 
 def simulate_reference(
