@@ -72,6 +72,29 @@ def _span(values: list[int]) -> str:
     return str(low) if low == high else f"{low} to {high}"
 
 
+def _check_rows(integ: dict[str, Any]) -> list[tuple[str, str]]:
+    """The fixed-step run's methods and its checks: the half-step run and CVODES."""
+    rows = [
+        ("substeps per step", _span(integ.get("substeps") or [])),
+        ("half-step deviation (state)", num(integ.get("half_step_deviation"))),
+        ("half-step deviation (positions)", num(integ.get("half_step_position_deviation"))),
+        (
+            "CVODES check",
+            f"trials {', '.join(str(k) for k in integ.get('cvodes_trials') or []) or 'none'}, "
+            f"tolerance {num(integ.get('cvodes_tolerance'))}",
+        ),
+        ("CVODES method", str(integ.get("cvodes_method") or "not run")),
+        ("CVODES deviation (state)", num(integ.get("cvodes_deviation"))),
+        ("CVODES deviation (positions)", num(integ.get("cvodes_position_deviation"))),
+        ("CVODES deviation (Lyapunov-like value)", num(integ.get("cvodes_lyapunov_deviation"))),
+    ]
+    if integ.get("cvodes_error"):
+        rows.append(("CVODES error", str(integ["cvodes_error"])))
+    if integ.get("resolve_error"):
+        rows.append(("resolving run", str(integ["resolve_error"])))
+    return rows
+
+
 def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
     integ = result.integrator
     tolerances = integ.get("tolerances") or []
@@ -90,46 +113,33 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
                 "significant": bool(rise and rise.get("significant")),
             }
         )
-    substeps = integ.get("substeps") or []
     integrator = [
         ("method", str(integ.get("method"))),
         ("step", f"{num(integ.get('step'))} s"),
-        ("substeps per step", _span(substeps)),
         (
             "sign smoothed",
             f"saturation of width eps = {num(integ['eps'])}: {', '.join(integ['smoothed'])}"
             if integ.get("eps") is not None
             else "no sign term smoothed",
         ),
-        ("half-step deviation (state)", num(integ.get("half_step_deviation"))),
-        (
-            "CVODES check",
-            f"trials {', '.join(str(k) for k in integ.get('cvodes_trials') or []) or 'none'}, "
-            f"tolerance {num(integ.get('cvodes_tolerance'))}",
-        ),
-        ("CVODES method", str(integ.get("cvodes_method") or "not run")),
-        ("CVODES deviation (state)", num(integ.get("cvodes_deviation"))),
-        ("CVODES deviation (positions)", num(integ.get("cvodes_position_deviation"))),
-        ("CVODES deviation (Lyapunov-like value)", num(integ.get("cvodes_lyapunov_deviation"))),
-        ("half-step deviation (positions)", num(integ.get("half_step_position_deviation"))),
-        ("quadrature error of V_k (largest)", num(integ.get("quadrature_error"))),
-        ("largest error estimate e_k of the verdict", num(integ.get("tolerance"))),
     ]
-    if integ.get("cvodes_error"):
-        integrator.append(("CVODES error", str(integ["cvodes_error"])))
-    if integ.get("resolve_error"):
-        integrator.append(("resolving run", str(integ["resolve_error"])))
-    if integ.get("resolved_by"):
+    resolved = integ.get("resolved_by")
+    if resolved:
         fixed = integ["fixed_step"]
         integrator += [
-            ("resolving run", str(integ["resolved_by"])),
+            ("resolving run", str(resolved)),
             (
-                "resolving run: deviation from CVODES at tolerance "
-                f"{num(integ['looser_tolerance'])} (positions)",
+                f"deviation from CVODES at tolerance {num(integ['looser_tolerance'])} (positions)",
                 num(integ.get("looser_position_deviation")),
             ),
             ("fixed-step run", f"{fixed['method']}: {fixed['verdict']}: {fixed['reason']}"),
         ]
+    else:
+        integrator += _check_rows(integ)
+    integrator += [
+        ("quadrature error of V_k (largest)", num(integ.get("quadrature_error"))),
+        ("largest error estimate e_k of the verdict", num(integ.get("tolerance"))),
+    ]
     constants = result.settings.get("constants", {})
     if constants:
         integrator.append(

@@ -5,9 +5,11 @@ disturbance as CasADi expressions straight from the sympy model, closes the
 loop with the case's scheme (Bouakrif et al.'s DO-ILC, Tayebi's adaptive
 ILC laws, Sadegh et al.'s DCCL, DCAL, RCL and HRCL), runs the trials on a
 compiled fixed-step path (RK4, or the L-stable RODAS3 where the loop is too
-stiff for it), checks it against a half-step run and CVODES, and judges the
-theorem's Lyapunov-like sequence; ``plot(result, folder)`` draws the
-papers' figures.
+stiff for it), checks it against a half-step run and CVODES (and runs it
+on CVODES where the fixed step does not resolve the loop), checks every
+trial against the envelope the constants are certified over, and judges
+the theorem's Lyapunov-like sequence: non-increasing, rises, or not
+resolved; ``plot(result, folder)`` draws the papers' figures.
 """
 
 from verify.simulate.constants import CONSTANTS, model_constants

@@ -452,7 +452,9 @@ def simulate(
         ``cvodes_trials`` entry that did not run).
     InputError
         For a case the simulator cannot run (grid not dividing the horizon,
-        a repetitive law on a non-periodic trajectory).
+        a repetitive law on a non-periodic trajectory), or whose desired
+        trajectory or initial state leaves its envelope (refused as the
+        check refuses it: :func:`verify.check.envelope.envelope_of`).
     ComputationError
         When constants are needed and cannot be computed.
     """
