@@ -275,3 +275,18 @@ def test_a_resolving_run_that_fails_leaves_the_fixed_step_verdict(masses, monkey
     assert "CVODES, run on every trial to resolve it, failed (CV_TOO_MUCH_WORK)" in (
         result.verdict_reason
     )
+
+
+def test_a_rise_the_integrator_resolves_rises(masses, capsys):
+    """A load of 0.01 N m under eta = 400 I: the error the learning amplifies is ten
+    orders of magnitude above RK4's, and V_k rises far beyond its error estimates."""
+    case = masses(0.01, 400, 3)
+    result = simulate(case)
+    assert result.finished and result.verdict == "rises"
+    assert result.resolution < 1e-6
+    first = next(item for item in result.increases if item["significant"])
+    assert first["rise"] > 1e3 * first["tolerance"]
+    assert result.verdict_reason.startswith("V_")
+    assert "resolved_by" not in result.integrator
+    assert main(["simulate", str(case.path)]) == 1
+    assert "Lyapunov-like sequence: rises" in capsys.readouterr().out
