@@ -10,6 +10,7 @@ the report.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 from verify.case import Case
@@ -51,12 +52,47 @@ def _figures(result: SimulationResult, index: int) -> list[dict[str, Any]]:
     return figures
 
 
+_VERDICT_CLASS = {"non-increasing": "holds", "rises": "fails", "not resolved": "undecided"}
+"""The verdict's colour: the three verdicts of the sequence as the check's three."""
+
+
+def _box(bounds: list[float]) -> str:
+    """``"[lo, hi]"``, with a winding joint's unbounded box as ``"any (winds)"``."""
+    lo, hi = bounds
+    if lo == -math.inf and hi == math.inf:
+        return "any (winds)"
+    return f"[{num(lo)}, {num(hi)}]"
+
+
 def _span(values: list[int]) -> str:
     """``"4"``, ``"1 to 8"``, or ``"-"`` for no values."""
     if not values:
         return "-"
     low, high = min(values), max(values)
     return str(low) if low == high else f"{low} to {high}"
+
+
+def _check_rows(integ: dict[str, Any]) -> list[tuple[str, str]]:
+    """The fixed-step run's methods and its checks: the half-step run and CVODES."""
+    rows = [
+        ("substeps per step", _span(integ.get("substeps") or [])),
+        ("half-step deviation (state)", num(integ.get("half_step_deviation"))),
+        ("half-step deviation (positions)", num(integ.get("half_step_position_deviation"))),
+        (
+            "CVODES check",
+            f"trials {', '.join(str(k) for k in integ.get('cvodes_trials') or []) or 'none'}, "
+            f"tolerance {num(integ.get('cvodes_tolerance'))}",
+        ),
+        ("CVODES method", str(integ.get("cvodes_method") or "not run")),
+        ("CVODES deviation (state)", num(integ.get("cvodes_deviation"))),
+        ("CVODES deviation (positions)", num(integ.get("cvodes_position_deviation"))),
+        ("CVODES deviation (Lyapunov-like value)", num(integ.get("cvodes_lyapunov_deviation"))),
+    ]
+    if integ.get("cvodes_error"):
+        rows.append(("CVODES error", str(integ["cvodes_error"])))
+    if integ.get("resolve_error"):
+        rows.append(("resolving run", str(integ["resolve_error"])))
+    return rows
 
 
 def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
@@ -77,31 +113,33 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
                 "significant": bool(rise and rise.get("significant")),
             }
         )
-    substeps = integ.get("substeps") or []
     integrator = [
         ("method", str(integ.get("method"))),
         ("step", f"{num(integ.get('step'))} s"),
-        ("substeps per step", _span(substeps)),
         (
             "sign smoothed",
             f"saturation of width eps = {num(integ['eps'])}: {', '.join(integ['smoothed'])}"
             if integ.get("eps") is not None
             else "no sign term smoothed",
         ),
-        ("half-step deviation (state)", num(integ.get("half_step_deviation"))),
-        (
-            "CVODES check",
-            f"trials {', '.join(str(k) for k in integ.get('cvodes_trials') or []) or 'none'}, "
-            f"tolerance {num(integ.get('cvodes_tolerance'))}",
-        ),
-        ("CVODES method", str(integ.get("cvodes_method") or "not run")),
-        ("CVODES deviation (state)", num(integ.get("cvodes_deviation"))),
-        ("CVODES deviation (positions)", num(integ.get("cvodes_position_deviation"))),
-        ("CVODES deviation (Lyapunov-like value)", num(integ.get("cvodes_lyapunov_deviation"))),
-        ("largest per-trial tolerance of the verdict", num(integ.get("tolerance"))),
     ]
-    if integ.get("cvodes_error"):
-        integrator.append(("CVODES error", str(integ["cvodes_error"])))
+    resolved = integ.get("resolved_by")
+    if resolved:
+        fixed = integ["fixed_step"]
+        integrator += [
+            ("resolving run", str(resolved)),
+            (
+                f"deviation from CVODES at tolerance {num(integ['looser_tolerance'])} (positions)",
+                num(integ.get("looser_position_deviation")),
+            ),
+            ("fixed-step run", f"{fixed['method']}: {fixed['verdict']}: {fixed['reason']}"),
+        ]
+    else:
+        integrator += _check_rows(integ)
+    integrator += [
+        ("quadrature error of V_k (largest)", num(integ.get("quadrature_error"))),
+        ("largest error estimate e_k of the verdict", num(integ.get("tolerance"))),
+    ]
     constants = result.settings.get("constants", {})
     if constants:
         integrator.append(
@@ -110,16 +148,18 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
                 ", ".join(f"{k} = {num(v)}" for k, v in constants.items()),
             )
         )
-    if result.lyapunov_nonincreasing:
-        verdict = "non-increasing"
-        detail = (
-            "every rise of the sequence stays within the integration tolerance of its trials"
-            if result.increases
-            else "the sequence never rose"
-        )
-    else:
-        verdict = "increasing"
-        detail = f"largest rise {num(result.max_increase)} exceeds the integration tolerance"
+    envelope = result.envelope
+    boxes = [
+        ("envelope: joint box", ", ".join(_box(b) for b in envelope["joints"])),
+        ("envelope: velocity box", ", ".join(_box(b) for b in envelope["velocity"])),
+        ("envelope: assumed", "; ".join(envelope["stated"])),
+        (
+            "envelope: first exit",
+            "none: every trial stays inside at every grid point"
+            if result.envelope_exit is None
+            else result.envelope_exit.describe(),
+        ),
+    ]
     return {
         "scheme": result.scheme,
         "equations": result.equations,
@@ -130,9 +170,13 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
         if result.diverged is None
         else f"trial {result.diverged.trial} at t = {num(result.diverged.time)} s: "
         f"{result.diverged.reason}",
-        "verdict": verdict,
-        "detail": detail,
+        "verdict": result.verdict,
+        "verdict_class": _VERDICT_CLASS[result.verdict],
+        "detail": result.verdict_reason,
+        "resolution": num(result.resolution),
         "max_increase": num(result.max_increase),
+        "envelope": boxes,
+        "envelope_exit": None if result.envelope_exit is None else result.envelope_exit.describe(),
         "trials": trials,
         "integrator": integrator,
         "seconds": f"{result.seconds:.1f}",
