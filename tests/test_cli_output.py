@@ -15,9 +15,10 @@ from verify.cli import CONDITION_HEADER, condition_rows, main
 @pytest.fixture(scope="module", params=sorted(bundled_cases()))
 def checked(request):
     case = load_case(request.param)
-    # the URDF arms' l_m and k_c take minutes at their default budget of 4,096 boxes; the
-    # table's arithmetic is what is tested here, so they run at 2,000 boxes
-    return check_case(case, budget=2000 if case.model.dynamics is not None else None)
+    # the URDF arms' constants take minutes at their default budget of 4,096 boxes (the
+    # seven-joint ones at 2,000 boxes were a third of the suite); the table's arithmetic is
+    # what is tested here, the same at any budget, so they run at 64 boxes (13-18 CPU s each)
+    return check_case(case, budget=64 if case.model.dynamics is not None else None)
 
 
 def test_check_table_margin_is_lhs_minus_rhs_at_the_printed_ends(checked):
