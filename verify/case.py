@@ -48,6 +48,9 @@ data (TOML), read through the whitelisting parser.  Layout::
     [simulation]                    # settings of `verify simulate`
     iterations = 40
     dt = 0.001
+    sign = "sgn"                    # Tayebi's sign terms: "sgn" (the theorems' own,
+                                    # elementwise), "remark7-vector" or
+                                    # "remark7-elementwise" (Remark 7's saturation, width eps)
 
 Every field is validated here for its *form* (numbers finite, matrices
 square and of the right size, names declared); whether the gains a theorem
@@ -83,6 +86,7 @@ from verify.model.reader import FileReader
 from verify.model.symbolic import RobotModel
 
 __all__ = [
+    "SIGN_LAW_NAMES",
     "Case",
     "Disturbance",
     "EnvelopeSpec",
@@ -108,7 +112,9 @@ _TOP = {
 _CASE = {"name", "title", "source", "model", "theorems", "base_law", "law_parameters", "notes"}
 _ENVELOPE = {"joints", "velocity", "velocity_margin", "parameters"}
 _INITIAL = {"policy", "q", "qd"}
-_SIMULATION = {"iterations", "dt", "periods", "eps", "seed"}
+_SIMULATION = {"iterations", "dt", "periods", "eps", "seed", "sign"}
+SIGN_LAW_NAMES = ("sgn", "remark7-vector", "remark7-elementwise")
+"""What ``simulation.sign`` may name (:data:`verify.simulate.sliding.SIGN_LAWS`)."""
 MAX_MAGNITUDE = 1e100
 """Largest absolute value of a number in a case file: squares of gains and their products
 with certified constants must stay far inside the floating-point range (1.8e308)."""
@@ -646,4 +652,11 @@ class _CaseReader(FileReader):
         for key in ("dt", "eps"):
             if key in table:
                 result[key] = self.number(table[key], f"simulation.{key}", positive=True)
+        if "sign" in table:
+            value = table["sign"]
+            if not isinstance(value, str) or value not in SIGN_LAW_NAMES:
+                raise self.fail(
+                    "simulation.sign", f"expected one of {', '.join(SIGN_LAW_NAMES)}, got {value!r}"
+                )
+            result["sign"] = value
         return result

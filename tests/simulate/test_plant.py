@@ -1,4 +1,4 @@
-"""The smoothed sign terms: Remark 7's vector saturation and the per-joint friction ramp."""
+"""The sign terms: the theorems' sgn, Remark 7's saturations and the per-joint friction ramp."""
 
 from __future__ import annotations
 
@@ -50,6 +50,34 @@ def _context(n: int, m: int) -> Context:
 
 
 @pytest.mark.parametrize("name", ["tayebi-thm2", "tayebi-thm3"])
+def test_tayebi_laws_use_the_elementwise_sgn_by_default(case, sampled_constants, name):
+    """Tayebi's torque with the signum of every element of qtildedot (Theorem 1's sgn).
+
+    At the velocity error (0.3, -0.4) sgn is (1, -1), whose norm is sqrt(2),
+    where Remark 7's vector saturation would give (0.6, -0.8); the learned
+    parameters take ``sgn(qtildedot)^T qtildedot = ||qtildedot||_1 = 0.7``.
+    """
+    c = case(name)
+    plant = Plant.from_case(c, 0.05)
+    times = np.linspace(0.0, c.trajectory.T, 11)
+    scheme = make_scheme(c, c.theorems[0], plant, times, sampled_constants(name))
+    ctx = _context(scheme.n, scheme.n_input)
+    tau = scheme.law(ctx).tau
+    ((sigma, argument, _),) = plant.switches
+    tau = ca.substitute(tau, sigma, ca.sign(argument))
+    value = ca.Function("tau", [ctx.q, ctx.qd, ctx.u, ctx.q_d, ctx.qd_d], [tau])
+    qt, qtd = np.array([0.1, -0.2]), np.array([0.3, -0.4])
+    u = np.full(scheme.n_input, 2.0)
+    got = np.asarray(value(np.zeros(2), -qtd, u, qt, np.zeros(2))).ravel()
+    f = np.array([1.0, -1.0])
+    phi = f[:, None] if scheme.n_input == 1 else np.column_stack([qtd, f])
+    theta_hat = u + scheme.Gamma @ (phi.T @ qtd)
+    expected = scheme.K_P @ qt + scheme.K_D @ qtd + phi @ theta_hat
+    np.testing.assert_allclose(got, expected, rtol=1e-13)
+    assert scheme.settings()["sign_law"]["law"] == f"sgn (Theorem {scheme.law_number}, elementwise)"
+
+
+@pytest.mark.parametrize("name", ["tayebi-thm2", "tayebi-thm3"])
 def test_tayebi_laws_use_the_vector_saturation(case, sampled_constants, name):
     """Tayebi's torque with f = Remark 7's saturation of qtildedot, at a state where it matters.
 
@@ -61,7 +89,7 @@ def test_tayebi_laws_use_the_vector_saturation(case, sampled_constants, name):
     """
     c = case(name)
     eps = 0.05
-    plant = Plant.from_case(c, eps)
+    plant = Plant.from_case(c, eps, "remark7-vector")
     times = np.linspace(0.0, c.trajectory.T, 11)
     scheme = make_scheme(c, c.theorems[0], plant, times, sampled_constants(name))
     ctx = _context(scheme.n, scheme.n_input)

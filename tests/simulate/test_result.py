@@ -30,6 +30,7 @@ def test_json_has_exactly_the_documented_keys(rcl):
     assert set(document) == {
         "case",
         "scheme",
+        "sign_law",
         "iterations",
         "lyapunov_nonincreasing",
         "max_increase",
@@ -37,6 +38,7 @@ def test_json_has_exactly_the_documented_keys(rcl):
         "seconds",
     }
     assert document["case"] == "sadegh-scara" and document["scheme"] == "rcl"
+    assert document["sign_law"] is None  # RCL has no sign terms
     assert [set(item) for item in document["iterations"]] == [
         {"k", "error_sup", "velocity_error_sup", "lyapunov"}
     ] * 2

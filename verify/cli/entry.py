@@ -15,6 +15,7 @@ PARAMETER_FLAGS = {
     "budget": "--budget",
     "iterations": "--iterations",
     "scheme": "--scheme",
+    "sign": "--sign",
     "names": "--only",
     "nbytes": "--max-memory",
     # verify.region.region_map

@@ -28,6 +28,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             args.iterations,
             progress=progress.trials,
             scheme=args.scheme,
+            sign=args.sign,
             # only the figures use the signals of the trials between the first and the last
             all_signals=bool(args.plots),
         )
@@ -41,6 +42,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     else:
         print(f"{case.name}: {result.title} ({result.scheme}, {result.equations})")
+        law = result.settings.get("sign_law")
+        if law is not None:
+            print(f"sign law: {law['law']}; confirms {law['promise']}")
         header = (
             "k",
             "sup |e| per joint",
@@ -92,6 +96,13 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--iterations", type=positive_int, help="trials or periods to run")
     p.add_argument("--scheme", help="which of the case's theorems to simulate (default its first)")
+    p.add_argument(
+        "--sign",
+        metavar="LAW",
+        help="Tayebi's sign terms: sgn (the theorems' own, elementwise; the default unless "
+        "the case's simulation.sign says otherwise), remark7-vector or remark7-elementwise "
+        "(Remark 7's saturation of width simulation.eps, whose promise is a neighbourhood)",
+    )
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
     p.add_argument("--json", action="store_true", help="print JSON")
     cache_option(p)

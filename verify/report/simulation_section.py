@@ -78,7 +78,17 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
             }
         )
     substeps = integ.get("substeps") or []
+    law = result.settings.get("sign_law")
     integrator = [
+        *(
+            [
+                ("sign law", law["law"]),
+                ("which promise it confirms", law["promise"]),
+                ("how the sign is integrated", law["resolution"]),
+            ]
+            if law is not None
+            else []
+        ),
         ("method", str(integ.get("method"))),
         ("step", f"{num(integ.get('step'))} s"),
         ("substeps per step", _span(substeps)),

@@ -95,7 +95,11 @@ STIFF = rosenbrock.NAME
 
 
 def _rk4_step(loop: ClosedLoop) -> ca.Function:
-    """One RK4 step ``(x, uL, uR, [sL; sM; sR; t; h], p) -> x(t + h)``."""
+    """One RK4 step ``(x, uL, uR, [sL; sM; sR; t; h], p) -> x(t + h)``.
+
+    Sign vectors of the sgn law are held at the step's selection
+    (:meth:`~verify.simulate.loop.ClosedLoop.held`).
+    """
     x = ca.SX.sym("x", loop.nx)
     u_left = ca.SX.sym("uL", loop.nu)
     u_right = ca.SX.sym("uR", loop.nu)
@@ -103,12 +107,13 @@ def _rk4_step(loop: ClosedLoop) -> ca.Function:
     p = ca.SX.sym("p")
     s_left, s_mid, s_right = (stat[i * loop.ns : (i + 1) * loop.ns] for i in range(3))
     t, h = stat[3 * loop.ns], stat[3 * loop.ns + 1]
+    f, close = loop.held(t, x, u_left, p, s_left, s_right, h)
     u_mid = 0.5 * (u_left + u_right)
-    k1 = loop.f(t, x, u_left, p, s_left)
-    k2 = loop.f(t + h / 2, x + h / 2 * k1, u_mid, p, s_mid)
-    k3 = loop.f(t + h / 2, x + h / 2 * k2, u_mid, p, s_mid)
-    k4 = loop.f(t + h, x + h * k3, u_right, p, s_right)
-    x_next = ca.cse(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+    k1 = f(t, x, u_left, p, s_left)
+    k2 = f(t + h / 2, x + h / 2 * k1, u_mid, p, s_mid)
+    k3 = f(t + h / 2, x + h / 2 * k2, u_mid, p, s_mid)
+    k4 = f(t + h, x + h * k3, u_right, p, s_right)
+    x_next = ca.cse(close(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
     return ca.Function("rk4", [x, u_left, u_right, stat, p], [x_next])
 
 

@@ -17,15 +17,25 @@ trigonometric functions at every step of every trial; CVODES evaluates
 Theta_hat) and ``quad`` the integrals of the Lyapunov-like quantities,
 integrated along with the motion by the same method and reset at the start
 of every trial.
+
+A law that uses the theorems' own ``sgn`` (:meth:`verify.simulate.plant.Plant.sign`)
+leaves a placeholder ``sigma`` for each sign vector; the loop then also has
+``switched(t, x, u, p, s, sigma)``, the right-hand side with ``sigma`` given,
+and ``selection(t, x, u, p, s, s_next, h)``, the value each fixed step of
+length h holds (:mod:`verify.simulate.sliding`), while ``f`` itself has
+``sigma = sign(e)``, the literal law CVODES integrates.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
 
+from verify.errors import InputError
 from verify.simulate.plant import Plant
+from verify.simulate.sliding import select
 
 __all__ = ["ClosedLoop", "Context", "Law", "Signals", "closed_loop"]
 
@@ -107,6 +117,12 @@ class ClosedLoop:
         Sizes; the plant occupies ``x[:2n]``.
     hold : bool
         Whether ``u`` is held constant over a grid interval (else linear).
+    switched : casadi.Function or None
+        ``(t, x, u, p, s, sigma) -> xdot`` for a law with set-valued sign
+        vectors ``sigma`` (None without).
+    selection : casadi.Function or None
+        ``(t, x, u, p, s, s_next, h) -> sigma``, the sign vectors one step of
+        length h holds from state x at time t (``s_next`` the signals at t + h).
     """
 
     f: ca.Function
@@ -120,6 +136,28 @@ class ClosedLoop:
     n_extra: int
     n_quad: int
     hold: bool
+    switched: ca.Function | None = None
+    selection: ca.Function | None = None
+
+    def held(self, t, x, u_left, p, s_left, s_right, h) -> tuple[Callable, Callable]:
+        """The right-hand side one fixed step integrates, and how to close its sign vectors.
+
+        Without set-valued signs: ``f`` and the identity.  With them
+        (:mod:`verify.simulate.sliding`): the right-hand side at a free
+        ``sigma``, constant over the step (so a Jacobian of it treats the
+        selection as the constant it is), and the substitution of the step's
+        selection (from its start, with the signals ``s_right`` at its end and
+        its length h) for that ``sigma`` in an expression.
+        """
+        if self.selection is None:
+            return self.f, lambda value: value
+        sigma = ca.SX.sym("sigma", self.selection.size1_out(0))
+        chosen = self.selection(t, x, u_left, p, s_left, s_right, h)
+
+        def field(*args):
+            return self.switched(*args, sigma)
+
+        return field, lambda value: ca.substitute(value, sigma, chosen)
 
 
 @dataclass
@@ -184,13 +222,22 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
         layout[name] = slice(start, start + value.numel())
         start += value.numel()
     y = ca.cse(ca.vertcat(*(ca.vec(v) for v in named.values())))
+    s = signals.symbol
+    switched = selection = None
+    if plant.switches:
+        sigma = ca.vertcat(*(v for v, _, _ in plant.switches))
+        argument = ca.vertcat(*(e for _, e, _ in plant.switches))
+        switched = ca.Function("switched", [t, x, u, p, s, sigma], [rhs])
+        selection = _selection(plant, t, x, u, p, s, rhs, sigma, argument)
+        literal = ca.sign(argument)
+        rhs = ca.cse(ca.substitute(rhs, sigma, literal))
+        y = ca.cse(ca.substitute(y, sigma, literal))
     dynamic = 2 * n + scheme.n_extra
     jacobian = ca.jacobian(rhs[:dynamic], x[:dynamic])
     row_sums = ca.sum2(ca.fabs(jacobian))
     norm = row_sums[0]
     for i in range(1, dynamic):
         norm = ca.fmax(norm, row_sums[i])
-    s = signals.symbol
     return ClosedLoop(
         f=ca.Function("f", [t, x, u, p, s], [rhs]),
         outputs=ca.Function("y", [t, x, u, p, s], [y]),
@@ -203,4 +250,45 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
         n_extra=scheme.n_extra,
         n_quad=scheme.n_quad,
         hold=scheme.hold,
+        switched=switched,
+        selection=selection,
     )
+
+
+def _selection(
+    plant: Plant,
+    t: ca.SX,
+    x: ca.SX,
+    u: ca.SX,
+    p: ca.SX,
+    s: ca.SX,
+    rhs: ca.SX,
+    sigma: ca.SX,
+    argument: ca.SX,
+) -> ca.Function:
+    """``(t, x, u, p, s, s_next, h) -> sigma``: the implicit Euler selection of the sign vectors.
+
+    The arguments of the signs (the velocity errors) predicted at t + h by
+    an explicit Euler step with ``sigma`` left free are affine in it,
+    ``e_+ = a - G sigma``; :func:`verify.simulate.sliding.select` solves
+    ``sigma in Sgn(e_+)``.
+
+    Raises
+    ------
+    InputError
+        (field ``simulation.sign``) when a sign enters the loop non-affinely
+        (a disturbance that depends on the torque), which the selection cannot solve.
+    """
+    h = ca.SX.sym("h")
+    s_next = ca.SX.sym("s_next", s.numel())
+    predicted = ca.substitute(argument, ca.vertcat(t, x, s), ca.vertcat(t + h, x + h * rhs, s_next))
+    G = -ca.jacobian(predicted, sigma)
+    if ca.depends_on(G, sigma):
+        raise InputError(
+            str(plant.case.path),
+            "simulation.sign",
+            "the sign terms of the law enter the closed loop non-linearly (the disturbance "
+            "depends on the torque): the sgn law cannot be resolved here; choose a Remark 7 law",
+        )
+    a = ca.substitute(predicted, sigma, ca.DM.zeros(sigma.numel()))
+    return ca.Function("selection", [t, x, u, p, s, s_next, h], [ca.cse(select(G, a))])

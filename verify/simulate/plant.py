@@ -11,6 +11,12 @@ CasADi expression (:meth:`verify.disturbance.Disturbance.torque`: the
 friction of Bouakrif et al. opposes the motion on the torque side, Tayebi's
 ``d_k`` is added to it), with the plant's per-joint :func:`smooth_sign` for
 the discontinuous ``sgn`` it may need.
+
+The sign terms of a control law (Tayebi's ``sgn(qtildedot)``) are read by
+the plant's sign law (:mod:`verify.simulate.sliding`): by default the
+theorems' own elementwise signum, kept set-valued (:meth:`Plant.sign`
+returns a placeholder that each step of the fast path selects, see
+:mod:`verify.simulate.sliding`), or one of Remark 7's saturations.
 """
 
 from __future__ import annotations
@@ -23,19 +29,31 @@ import numpy as np
 
 from verify.case import T_SYMBOL, Case
 from verify.simulate.expressions import matrix_to_casadi
+from verify.simulate.sliding import DEFAULT_SIGN_LAW, SignLaw, sign_law
 
-__all__ = ["Plant", "saturate", "smooth_sign", "spd_solve"]
+__all__ = ["Plant", "saturate", "sgn", "smooth_sign", "spd_solve"]
+
+
+def sgn(x: ca.SX) -> ca.SX:
+    """The signum applied to every element of x (Tayebi, Theorem 1): 1, -1, or 0 at 0.
+
+    The single-valued function; where a law's ``sgn(x)`` makes the
+    right-hand side discontinuous the simulation keeps it set-valued at 0
+    (:meth:`Plant.sign`).
+    """
+    return ca.sign(x)
 
 
 def saturate(x: ca.SX, eps: float) -> ca.SX:
     """Tayebi's Remark 7 saturation of a vector: ``f(x) = x / max(eps, ||x||)``.
 
-    It stands in for the vector ``sgn(x)`` of Tayebi's laws, whose proofs
-    use ``x^T sgn(x) = ||x||`` (the unit vector ``x / ||x||``, not the
-    componentwise sign).  It equals ``x / ||x||`` where ``||x|| >= eps`` and
+    Remark 7 offers it in place of the laws' ``sgn(x)``, which Theorem 1
+    defines as the signum of every element (:func:`sgn`; the proofs use
+    ``x^T sgn(x) = ||x||_1 >= ||x||_2``).  It is a different law with a
+    weaker promise: it equals ``x / ||x||`` where ``||x|| >= eps`` and
     ``x / eps`` inside the ball, so it is continuous and Lipschitz with
-    constant 1/eps; the error converges to a neighbourhood shrinking with
-    eps (Remark 7).  The norm is ``sqrt(max(|x|^2, 1e-300))``: the same value
+    constant 1/eps, and the error converges only to a neighbourhood that
+    shrinks with eps (Remark 7).  The norm is ``sqrt(max(|x|^2, 1e-300))``: the same value
     wherever it can exceed eps, and a finite derivative at x = 0 (``norm_2``'s
     is 0 / 0 there, which made the Jacobian of RODAS3 NaN at every trial's start).
     """
@@ -47,8 +65,8 @@ def smooth_sign(x: ca.SX, eps: float) -> ca.SX:
 
     For the Coulomb friction of each joint, which opposes that joint's own
     velocity: ``sgn(x_i)`` where ``|x_i| >= eps``, linear in between, so
-    Lipschitz with constant 1/eps.  Not Remark 7 (that is :func:`saturate`,
-    on the vector).
+    Lipschitz with constant 1/eps.  Applied to a law's sign vector it is
+    Remark 7's saturation read per element (``remark7-elementwise``).
     """
     return x / ca.fmax(eps, ca.fabs(x))
 
@@ -100,6 +118,12 @@ class Plant:
         matters.
     coriolis : casadi.Function or None
         ``(q, v) -> C(q, v) v`` when the model has a faster form (URDF graphs).
+    sign_law : SignLaw
+        How a law's ``sgn`` is read (:data:`verify.simulate.sliding.SIGN_LAWS`).
+    switches : list of (casadi.SX, casadi.SX, str)
+        The set-valued sign vectors of the sgn law: each placeholder, the
+        vector whose signum it stands for, and where it is used
+        (:func:`verify.simulate.loop.closed_loop` resolves them).
     """
 
     n: int
@@ -111,6 +135,8 @@ class Plant:
     eps: float
     smoothed: list[str] = field(default_factory=list)
     coriolis: ca.Function | None = None
+    sign_law: SignLaw = field(default_factory=lambda: sign_law(DEFAULT_SIGN_LAW))
+    switches: list[tuple[ca.SX, ca.SX, str]] = field(default_factory=list)
 
     def coriolis_vector(self, q: ca.SX, v: ca.SX) -> ca.SX:
         """``C(q, v) v``: for URDF models by the graph's recursive Newton-Euler pass.
@@ -124,8 +150,12 @@ class Plant:
         return self.C(q, v) @ v
 
     @classmethod
-    def from_case(cls, case: Case, eps: float) -> Plant:
-        """Build the plant of a case (nominal parameters) with saturation width ``eps``."""
+    def from_case(cls, case: Case, eps: float, sign: str = DEFAULT_SIGN_LAW) -> Plant:
+        """Build the plant of a case (nominal parameters) with saturation width ``eps``.
+
+        ``sign`` names the reading of the laws' sign terms
+        (:data:`verify.simulate.sliding.SIGN_LAWS`; a name it lacks raises KeyError).
+        """
         model = case.model
         n = model.n
         q = ca.SX.sym("q", n)
@@ -150,7 +180,7 @@ class Plant:
             [t],
             [matrix_to_casadi(m, tsym) for m in (traj.q, traj.qd, traj.qdd)],
         )
-        return cls(n, M, C, G, desired, case, eps, coriolis=coriolis)
+        return cls(n, M, C, G, desired, case, eps, coriolis=coriolis, sign_law=sign_law(sign))
 
     def _smoothed(self, what: str) -> None:
         if what not in self.smoothed:
@@ -160,6 +190,27 @@ class Plant:
         """Remark 7's :func:`saturate` with the plant's eps, for the vector sgn(x) in ``what``."""
         self._smoothed(f"{what} (Remark 7: x / max(eps, |x|))")
         return saturate(x, self.eps)
+
+    def sign(self, x: ca.SX, what: str) -> tuple[ca.SX, ca.SX]:
+        """A law's ``sgn(x)`` as the plant's sign law reads it, and ``x^T`` times it.
+
+        The sgn law returns a placeholder for the elementwise signum, which
+        stays set-valued where an element is 0 (each step selects its value:
+        :mod:`verify.simulate.sliding`), and ``x^T sgn(x) = ||x||_1`` exactly,
+        so the learned parameters stay free of the placeholder.  Remark 7's
+        laws return the saturation and ``x^T f(x)``.
+        """
+        name = self.sign_law.name
+        if name == "sgn":
+            sigma = ca.SX.sym(f"sgn{len(self.switches)}", x.numel())
+            self.switches.append((sigma, x, what))
+            return sigma, ca.sum1(ca.fabs(x))
+        if name == "remark7-vector":
+            value = self.saturate(x, what)
+        else:
+            self._smoothed(f"{what} (Remark 7 per element: x_i / max(eps, |x_i|))")
+            value = smooth_sign(x, self.eps)
+        return value, ca.dot(x, value)
 
     def smooth_sign(self, x: ca.SX, what: str) -> ca.SX:
         """The per-joint :func:`smooth_sign` with the plant's eps, for ``sgn(x_i)`` in ``what``."""

@@ -248,6 +248,8 @@ class SimulationResult:
         return {
             "case": self.case,
             "scheme": self.scheme,
+            # which reading of Tayebi's sgn ran and what it confirms (None: no sign terms)
+            "sign_law": self.settings.get("sign_law"),
             "iterations": None,
             "lyapunov_nonincreasing": bool(self.lyapunov_nonincreasing),
             "max_increase": json_number(self.max_increase),

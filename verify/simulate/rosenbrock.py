@@ -107,7 +107,8 @@ def step(loop: ClosedLoop) -> ca.Function:
     p = ca.SX.sym("p")
     s_left, s_right, s_rate = (stat[i * ns : (i + 1) * ns] for i in range(3))
     t, h = stat[3 * ns], stat[3 * ns + 1]
-    start = loop.f(t, x, u_left, p, s_left)
+    f, close = loop.held(t, x, u_left, p, s_left, s_right, h)
+    start = f(t, x, u_left, p, s_left)
     jacobian = ca.jacobian(start, x)
     # d/dt f(t, x0, u(t), p, s(t)) at t0: explicit t, the input's slope, the signals' rates
     rate = ca.jtimes(
@@ -122,12 +123,13 @@ def step(loop: ClosedLoop) -> ca.Function:
             # the stage times are the step's ends, where the input and the signals are given
             u, s = (u_left, s_left) if ALPHA[i] == 0.0 else (u_right, s_right)
             where = x + sum((a * stages[j] for j, a in enumerate(STAGE_A[i]) if a), ca.SX(nx, 1))
-            value = loop.f(t + ALPHA[i] * h, where, u, p, s)
+            value = f(t + ALPHA[i] * h, where, u, p, s)
         rhs = value + sum((c / h * stages[j] for j, c in enumerate(STAGE_C[i]) if c), ca.SX(nx, 1))
         if GAMMA_SUM[i]:
             rhs = rhs + GAMMA_SUM[i] * h * rate
         stages.append(solve(rhs))
-    x_next = ca.cse(x + sum((w * stages[i] for i, w in enumerate(WEIGHTS) if w), ca.SX(nx, 1)))
+    x_next = x + sum((w * stages[i] for i, w in enumerate(WEIGHTS) if w), ca.SX(nx, 1))
+    x_next = ca.cse(close(x_next))
     return ca.Function("rodas3", [x, u_left, u_right, stat, p], [x_next])
 
 

@@ -187,6 +187,7 @@ def simulate(
     scheme: str | None = None,
     eps: float | None = None,
     dead_zone: float | None = None,
+    sign: str | None = None,
     check: bool = True,
     cvodes_trials: Sequence[int] | None = None,
     substeps: int = 1,
@@ -217,6 +218,9 @@ def simulate(
         case's ``simulation.eps``, else :data:`DEFAULT_EPS`.
     dead_zone : float, optional
         Width of Remark 2's dead zone for RCL (default none).
+    sign : str, optional
+        How Tayebi's sign terms are read (:data:`verify.simulate.sliding.SIGN_LAWS`):
+        default the case's ``simulation.sign``, else ``"sgn"``, the theorems' own.
     check : bool
         Run the half-step and CVODES checks (default True).  Without them
         the verdict's tolerance is the floating-point floor only.
@@ -270,7 +274,7 @@ def simulate(
     clock = time.perf_counter()
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ArgumentError("substeps", f"must be a positive integer, got {substeps!r}")
-    setup = make_setup(case, scheme, iterations, constants, eps, dead_zone)
+    setup = make_setup(case, scheme, iterations, constants, eps, dead_zone, sign)
     timings = {"build": time.perf_counter() - clock}
     mark = time.perf_counter()
     steps = len(setup.times) - 1
@@ -389,6 +393,7 @@ def simulate_reference(
     scheme: str | None = None,
     eps: float | None = None,
     dead_zone: float | None = None,
+    sign: str | None = None,
     tolerance: float = CVODES_TOLERANCE,
 ) -> SimulationResult:
     """The same trials with CVODES as the integrator of every trial (a slow reference).
@@ -400,7 +405,7 @@ def simulate_reference(
     The verdict's tolerance is the floating-point floor only.
     """
     clock = time.perf_counter()
-    setup = make_setup(case, scheme, iterations, constants, eps, dead_zone)
+    setup = make_setup(case, scheme, iterations, constants, eps, dead_zone, sign)
     steps = len(setup.times) - 1
     functions = Functions(
         setup.loop, steps, len(sample_indices(steps)), f"{case.name}-{setup.scheme_id}"

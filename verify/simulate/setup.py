@@ -26,6 +26,7 @@ from verify.simulate.integrate import FastPath
 from verify.simulate.loop import ClosedLoop, closed_loop
 from verify.simulate.plant import Plant
 from verify.simulate.schemes import Scheme, make_scheme, periodic, required_constants
+from verify.simulate.sliding import DEFAULT_SIGN_LAW, SIGN_LAWS
 from verify.simulate.trials import Collector, Runner
 
 __all__ = [
@@ -148,7 +149,16 @@ def make_setup(
     constants: Mapping[str, float] | None,
     eps: float | None,
     dead_zone: float | None,
+    sign: str | None = None,
 ) -> Setup:
+    """The setup of a run; ``sign`` names the sign law (default the case's, else sgn).
+
+    Raises
+    ------
+    ArgumentError
+        For a bad argument, naming the parameter (``sign`` not in
+        :data:`verify.simulate.sliding.SIGN_LAWS`, among others).
+    """
     scheme_id = scheme or case.theorems[0]
     if scheme_id not in case.theorems:
         raise ArgumentError(
@@ -161,7 +171,10 @@ def make_setup(
         raise ArgumentError("eps", f"must be positive, got {width!r}")
     if constants is None:
         constants = model_constants(case, required_constants(case, scheme_id), scheme_id)
-    plant = Plant.from_case(case, width)
+    law_name = sign if sign is not None else case.simulation.get("sign", DEFAULT_SIGN_LAW)
+    if law_name not in SIGN_LAWS:
+        raise ArgumentError("sign", f"expected one of {', '.join(SIGN_LAWS)}, got {law_name!r}")
+    plant = Plant.from_case(case, width, law_name)
     law = make_scheme(case, scheme_id, plant, times, constants, dead_zone)
     if law.policy == "continuous" and not periodic(case):
         raise InputError(

@@ -6,9 +6,14 @@ Decisions on the transcription slips of the paper:
   in the proofs (8)-(10) and (17)-(21), not on ``qddot_k`` (Theorem 1) or
   ``qtilde_k`` (Theorem 2) as printed; W_k of (24) integrates
   ``(delta - deltahat_k)^2``.
-* Remark 7: the sign vector sgn(qtildedot) of the laws is replaced by the
-  saturation ``x / max(eps, ||x||)`` of the vector
-  (:func:`verify.simulate.plant.saturate`).
+* sgn is the signum of every element, as Theorem 1 defines it (the proofs
+  use ``x^T sgn(x) = ||x||_1 >= ||x||_2``), and a run uses it by default,
+  its sliding modes resolved as :mod:`verify.simulate.sliding` describes.
+  Remark 7's saturation ``x / max(eps, ||x||)`` (a different law: its
+  promise is a neighbourhood of zero, not convergence) runs only when the
+  case's ``simulation.sign`` or ``--sign`` asks for it, read on the vector
+  as printed (``remark7-vector``) or per element (``remark7-elementwise``);
+  :meth:`TayebiLaw.settings` names the law that ran and what it confirms.
 
 Theorem 4 (alignment) runs one of these laws with each trial starting where
 the previous one ended (:class:`~verify.simulate.schemes.scheme.Scheme`).
@@ -30,13 +35,19 @@ from verify.simulate.schemes.scheme import Scheme, quadratic, register
 
 __all__ = ["TayebiLaw", "TayebiLaw1", "TayebiLaw2", "TayebiLaw3"]
 
+CONVERGENCE = "convergence of the tracking error to zero"
+"""The conclusion of Theorems 1-3."""
+
+ALIGNED = "convergence of the tracking error to a limit that vanishes as lambda_min(K_P) grows"
+"""The conclusion of Theorem 4 (alignment instead of resetting)."""
+
 
 class TayebiLaw(Scheme):
     """Tayebi's adaptive ILC laws (2)-(3), (15)-(16) and (22)-(23).
 
-    With ``qtilde = q_d - q`` and ``f(x) = x / max(eps, ||x||)`` the
-    Remark 7 saturation of the vector standing in for sgn (of the velocity
-    error, as in the proofs):
+    With ``qtilde = q_d - q`` and ``f`` the plant's reading of sgn of the
+    velocity error (as in the proofs): the elementwise signum by default,
+    or a Remark 7 saturation (:meth:`verify.simulate.plant.Plant.sign`):
 
     * law 1, (2)-(3): ``tau = K_P qtilde + K_D qtildedot + phi thetahat_k``,
       ``phi = [Psi(q, qdot), f(qtildedot)]``,
@@ -103,21 +114,27 @@ class TayebiLaw(Scheme):
     def law(self, ctx: Context) -> Law:
         qt = ctx.q_d - ctx.q
         qtd = ctx.qd_d - ctx.qd
-        f = self.plant.saturate(qtd, f"sgn(qtildedot) of {self.equations.split(',')[0]}")
+        # f^T qtildedot is written out (||qtildedot||_1 for sgn), so that the learned
+        # parameters do not depend on a set-valued sign (verify.simulate.sliding)
+        f, inner = self.plant.sign(qtd, f"sgn(qtildedot) of {self.equations.split(',')[0]}")
         if self.law_number == 1:
             model = self.case.model
             symbols = {s: ctx.q[i] for i, s in enumerate(model.q)}
             symbols |= {s: ctx.qd[i] for i, s in enumerate(model.qd)}
-            phi = ca.horzcat(matrix_to_casadi(self.case.psi, symbols), f)
+            psi = matrix_to_casadi(self.case.psi, symbols)
+            phi = ca.horzcat(psi, f)
+            projected = ca.vertcat(psi.T @ qtd, inner)
             zeta = ctx.signals.add("zeta", self._zeta(ctx.signals.t))
             theta = ca.vertcat(zeta, self.constants["beta"])
         elif self.law_number == 2:
             phi = ca.horzcat(qtd, f)
+            projected = ca.vertcat(ca.dot(qtd, qtd), inner)
             theta = ca.DM([self.alpha, self.delta])
         else:
             phi = f
+            projected = inner
             theta = ca.DM([self.delta])
-        theta_hat = ctx.u + ca.DM(self.Gamma) @ (phi.T @ qtd)
+        theta_hat = ctx.u + ca.DM(self.Gamma) @ projected
         tau = ca.DM(self.K_P) @ qt + ca.DM(self.K_D) @ qtd + phi @ theta_hat
         error = theta - theta_hat
         energy = 0.5 * ca.dot(qtd, self.plant.M(ctx.q) @ qtd) + 0.5 * quadratic(qt, self.K_P)
@@ -132,7 +149,12 @@ class TayebiLaw(Scheme):
         return Y["theta_hat"].copy()
 
     def settings(self):
+        """The scheme's settings, with the sign law that ran and the promise it confirms."""
         out = super().settings()
+        theorem, promise = f"Theorem {self.law_number}", CONVERGENCE
+        if self.policy == "alignment":
+            theorem, promise = f"Theorem 4 over Theorem {self.law_number}'s law", ALIGNED
+        out["sign_law"] = self.plant.sign_law.describe(theorem, promise, self.plant.eps)
         if self.law_number != 1:
             out |= {"alpha": self.alpha, "delta": self.delta}
         return out
