@@ -55,6 +55,12 @@ def test_bundled_cases_load_and_validate(name):
     assert case.sha256 and len(case.sha256) == 64
 
 
+@pytest.mark.parametrize("law", ["sgn", "remark7-vector", "remark7-elementwise"])
+def test_the_sign_law_is_read_from_the_simulation_table(tmp_path, law):
+    path = write(tmp_path, CASE + f'\n[simulation]\nsign = "{law}"\n')
+    assert load_case(path).simulation["sign"] == law
+
+
 def test_trajectory_derivatives_are_symbolic():
     case = load_case("bouakrif-puma560")
     t = case.trajectory.t
@@ -103,6 +109,8 @@ BAD = [
         "ailc-4 needs base_law",
     ),
     (CASE.replace('["ailc-2"]', '["ailc-2"]\nbase_law = 2'), "case.base_law", "a theorem id"),
+    (CASE + '\n[simulation]\nsign = "sign"\n', "simulation.sign", "expected one of sgn, "),
+    (CASE + "\n[simulation]\nsign = 1\n", "simulation.sign", "remark7-elementwise, got 1"),
 ]
 
 

@@ -91,6 +91,25 @@ def test_simulate_json(capsys):
     assert [i["k"] for i in data["iterations"]] == [1, 2]
 
 
+def test_simulate_names_the_sign_law_that_ran(capsys):
+    assert main(["simulate", "tayebi-thm3", "--iterations", "1"]) in (0, 1)
+    out = capsys.readouterr().out
+    assert "sign law: sgn (Theorem 3, elementwise); confirms convergence of the tracking " in out
+    assert main(
+        ["simulate", "tayebi-thm3", "--iterations", "1", "--sign", "remark7-elementwise"]
+    ) in (0, 1)
+    out = capsys.readouterr().out
+    assert "sign law: Remark 7 saturation, eps = 0.05, elementwise" in out
+    assert "confirms convergence to a neighbourhood of zero" in out
+
+
+def test_simulate_unknown_sign_law_is_one_line_exit_2(capsys):
+    assert main(["simulate", "tayebi-thm3", "--sign", "saturation"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert err.startswith("verify: error: <command line>: --sign: expected one of sgn, ")
+
+
 def test_simulate_unknown_scheme_is_input_error(capsys):
     assert main(["simulate", "tayebi-thm3", "--scheme", "dccl"]) == 2
     assert "--scheme" in capsys.readouterr().err

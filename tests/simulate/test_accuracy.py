@@ -34,10 +34,15 @@ def test_saturated_sign_converges_as_the_step_shrinks(thm3):
     1.4 here) but by more than 2^4 over the three, an order above 4/3.
     """
     case, constants = thm3
-    reference = simulate_reference(case, TRIALS, constants=constants, tolerance=1e-12)
+    saturation = "remark7-vector"
+    reference = simulate_reference(
+        case, TRIALS, constants=constants, sign=saturation, tolerance=1e-12
+    )
     gaps = []
     for m in (4, 8, 16, 32):
-        result = simulate(case, TRIALS, constants=constants, substeps=m, check=False)
+        result = simulate(
+            case, TRIALS, constants=constants, sign=saturation, substeps=m, check=False
+        )
         assert list(result.integrator["substeps"]) == [m] * TRIALS
         gaps.append(np.abs(_positions(result) - _positions(reference)).max())
     ratios = np.array(gaps[:-1]) / np.array(gaps[1:])
@@ -60,8 +65,8 @@ def test_a_narrow_saturation_makes_fixed_steps_chatter(thm3):
     and 46 times here), and the verdict's tolerance grows with them.
     """
     case, constants = thm3
-    wide = simulate(case, TRIALS, constants=constants)
-    narrow = simulate(case, TRIALS, constants=constants, eps=1e-4)
+    wide = simulate(case, TRIALS, constants=constants, sign="remark7-vector")
+    narrow = simulate(case, TRIALS, constants=constants, sign="remark7-vector", eps=1e-4)
     assert narrow.integrator["eps"] == 1e-4
     assert narrow.integrator["substeps"][-1] > wide.integrator["substeps"][-1]
     assert narrow.integrator["half_step_deviation"] > 10 * wide.integrator["half_step_deviation"]

@@ -107,9 +107,11 @@ def test_tayebi_laws_reduce_the_error(run, scheme):
     result = run(scheme)
     sup = result.error_sup()
     assert np.all(np.diff(sup, axis=0) < 0)
-    # The sign terms are smoothed (Remark 7), and the run says with what width.
-    assert result.integrator["eps"] == 0.05
-    assert result.integrator["smoothed"]
+    # The theorems' own sgn ran, nothing was smoothed, and the run says so.
+    assert result.settings["sign_law"]["name"] == "sgn"
+    assert result.settings["sign_law"]["law"].startswith("sgn (Theorem ")
+    assert result.integrator["eps"] is None
+    assert not result.integrator["smoothed"]
 
 
 def test_alignment_starts_each_trial_where_the_last_ended(run):
