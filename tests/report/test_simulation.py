@@ -26,8 +26,15 @@ def test_simulation_section(report_of):
         "CVODES method",
         "CVODES deviation (state)",
         "half-step deviation (state)",
+        "sign law",
+        "which promise it confirms",
+        "how the sign is integrated",
     ):
         assert f'<th scope="row">{label}</th>' in section
+    # the theorem's own sgn ran, and the section says so and what it confirms
+    assert "<td>sgn (Theorem 2, elementwise)</td>" in section
+    assert "convergence of the tracking error to zero (Theorem 2)" in section
+    assert report.data["simulation"][0]["sign_law"]["name"] == "sgn"
     assert "right-hand side and Jacobian compiled C" in result.integrator["cvodes_method"]
     assert f"{result.integrator['cvodes_deviation']:.6g}" in section
     assert "run for ailc-2" in report.data["provenance"]["simulation"]

@@ -56,11 +56,13 @@ def test_every_theorem_has_a_bundled_case():
 @pytest.fixture(scope="module")
 def run(case, sampled_constants):
     @functools.cache
-    def result(scheme: str):
+    def result(scheme: str, sign: str | None = None):
         name = smallest_case(scheme)
         needed = required_constants(case(name), scheme)
         constants = sampled_constants(name) if needed else {}
-        return simulate(case(name), iterations=trials(scheme), scheme=scheme, constants=constants)
+        return simulate(
+            case(name), iterations=trials(scheme), scheme=scheme, constants=constants, sign=sign
+        )
 
     return result
 
@@ -87,8 +89,18 @@ def test_fast_path_agrees_with_cvodes(run, scheme):
     the error, so the CVODES deviation is at most twice it, plus CVODES's
     own error: below 1e-7 (HRCL's reference restarts 300 times per period
     at tolerance 1e-10, on states of order one).
+
+    That presumes an error expanding in powers of the step, which holds for
+    a Lipschitz loop: Tayebi's laws run here with Remark 7's saturation.
+    Under the theorems' sgn the error of a step that meets a switching
+    surface depends on where in the step the switch falls, and the half-step
+    estimate can fall short of CVODES's (tayebi-thm2: 6.3e-4 against 1.5e-3),
+    so the verdict's tolerance takes the larger of the two;
+    ``tests/simulate/test_sliding.py`` checks that the sgn law converges to
+    the CVODES reference instead.
     """
-    integrator = run(scheme).integrator
+    sign = "remark7-vector" if scheme.startswith("ailc") else None
+    integrator = run(scheme, sign).integrator
     assert integrator["cvodes_trials"] == [1, trials(scheme)]
     assert integrator["cvodes_deviation"] <= 2 * integrator["half_step_deviation"] + 1e-7
     assert integrator["cvodes_position_deviation"] <= integrator["cvodes_deviation"]

@@ -164,3 +164,24 @@ def test_the_sgn_law_converges_as_the_step_shrinks(case, sampled_constants):
     assert gaps[0] > gaps[1] > gaps[2]
     assert gaps[0] / gaps[2] > 16  # at least first order over the 16-fold refinement
     assert gaps[2] < 2e-6
+
+
+def test_the_sgn_law_converges_to_the_cvodes_reference(case, sampled_constants):
+    """The fast path's sgn solution against CVODES on the narrow regularisation (width 1e-6).
+
+    The two are computed independently (the implicit selection of each fixed
+    step against a BDF integration of a continuous law), so their agreement
+    as the step shrinks is evidence that both approach the sliding solution.
+    Measured on tayebi-thm3 (two trials, states): 3.7e-3, 4.0e-4, 5.7e-5 at
+    1, 8, 64 steps per 1 ms interval.
+    """
+    c = case("tayebi-thm3")
+    constants = sampled_constants("tayebi-thm3")
+    deviations = []
+    for m in (1, 8, 64):
+        result = simulate(c, 2, constants=constants, substeps=m, cvodes_trials=[1, 2])
+        integrator = result.integrator
+        assert "regularised as x_i / max(1e-06, |x_i|)" in integrator["cvodes_method"]
+        deviations.append(integrator["cvodes_deviation"])
+    assert deviations[0] > 4 * deviations[1] > 16 * deviations[2]
+    assert deviations[2] < 1e-4

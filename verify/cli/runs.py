@@ -45,6 +45,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         law = result.settings.get("sign_law")
         if law is not None:
             print(f"sign law: {law['law']}; confirms {law['promise']}")
+            print(f"sign integrated: {law['resolution']}")
         header = (
             "k",
             "sup |e| per joint",

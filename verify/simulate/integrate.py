@@ -56,6 +56,7 @@ from verify.resources import require
 from verify.simulate import rosenbrock
 from verify.simulate.compiled import PORTABLE_FLAGS, compile_external, compile_functions
 from verify.simulate.loop import ClosedLoop
+from verify.simulate.sliding import REFERENCE_WIDTH
 
 __all__ = [
     "CASADI",
@@ -586,7 +587,9 @@ class CvodesPath:
         u_left, u_right, t_left = control[:nu], control[nu : 2 * nu], control[2 * nu]
         t = start + local
         u = u_left + (t - t_left) / dt * (u_right - u_left)
-        ode = loop.f(t, x, u, draw, loop.signals(t))
+        # the sgn law's discontinuity stops CVODES on a sliding mode: it integrates the
+        # narrow regularisation instead (verify.simulate.sliding, "What CVODES does")
+        ode = (loop.reference or loop.f)(t, x, u, draw, loop.signals(t))
         dae, how = _cvodes_dae({"t": local, "x": x, "p": p, "u": control}, ode, stem, compiled)
         piece = ca.integrator(
             "piece",
@@ -598,7 +601,12 @@ class CvodesPath:
         )
         self._trial = piece.mapaccum("reference", steps // segment)
         restarts = "" if segment == steps else f", restarted every {segment} grid intervals"
-        self.method = f"CVODES (abstol = reltol = {tolerance:g}){restarts}, {how}"
+        regularised = (
+            ""
+            if loop.reference is None
+            else f", the sgn law's signs regularised as x_i / max({REFERENCE_WIDTH:g}, |x_i|)"
+        )
+        self.method = f"CVODES (abstol = reltol = {tolerance:g}){restarts}{regularised}, {how}"
 
     def run(self, x0: np.ndarray, U: np.ndarray, draw: float) -> np.ndarray:
         """States on the grid, shape (N + 1, nx).

@@ -22,8 +22,10 @@ A law that uses the theorems' own ``sgn`` (:meth:`verify.simulate.plant.Plant.si
 leaves a placeholder ``sigma`` for each sign vector; the loop then also has
 ``switched(t, x, u, p, s, sigma)``, the right-hand side with ``sigma`` given,
 and ``selection(t, x, u, p, s, s_next, h)``, the value each fixed step of
-length h holds (:mod:`verify.simulate.sliding`), while ``f`` itself has
-``sigma = sign(e)``, the literal law CVODES integrates.
+length h holds (:mod:`verify.simulate.sliding`), and ``reference``, the law
+regularised to a narrow width, which CVODES integrates; ``f`` itself has
+``sigma = sign(e)``, the literal law (its Jacobian, the stiffness, sees the
+smooth part).
 """
 
 from __future__ import annotations
@@ -34,8 +36,8 @@ from dataclasses import dataclass
 import casadi as ca
 
 from verify.errors import InputError
-from verify.simulate.plant import Plant
-from verify.simulate.sliding import select
+from verify.simulate.plant import Plant, smooth_sign
+from verify.simulate.sliding import REFERENCE_WIDTH, select
 
 __all__ = ["ClosedLoop", "Context", "Law", "Signals", "closed_loop"]
 
@@ -123,6 +125,10 @@ class ClosedLoop:
     selection : casadi.Function or None
         ``(t, x, u, p, s, s_next, h) -> sigma``, the sign vectors one step of
         length h holds from state x at time t (``s_next`` the signals at t + h).
+    reference : casadi.Function or None
+        ``(t, x, u, p, s) -> xdot`` with those sign vectors regularised to
+        width :data:`~verify.simulate.sliding.REFERENCE_WIDTH`, what CVODES
+        integrates (None without them: CVODES integrates ``f``).
     """
 
     f: ca.Function
@@ -138,6 +144,7 @@ class ClosedLoop:
     hold: bool
     switched: ca.Function | None = None
     selection: ca.Function | None = None
+    reference: ca.Function | None = None
 
     def held(self, t, x, u_left, p, s_left, s_right, h) -> tuple[Callable, Callable]:
         """The right-hand side one fixed step integrates, and how to close its sign vectors.
@@ -223,12 +230,14 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
         start += value.numel()
     y = ca.cse(ca.vertcat(*(ca.vec(v) for v in named.values())))
     s = signals.symbol
-    switched = selection = None
+    switched = selection = reference = None
     if plant.switches:
         sigma = ca.vertcat(*(v for v, _, _ in plant.switches))
         argument = ca.vertcat(*(e for _, e, _ in plant.switches))
         switched = ca.Function("switched", [t, x, u, p, s, sigma], [rhs])
         selection = _selection(plant, t, x, u, p, s, rhs, sigma, argument)
+        narrow = ca.substitute(rhs, sigma, smooth_sign(argument, REFERENCE_WIDTH))
+        reference = ca.Function("reference", [t, x, u, p, s], [ca.cse(narrow)])
         literal = ca.sign(argument)
         rhs = ca.cse(ca.substitute(rhs, sigma, literal))
         y = ca.cse(ca.substitute(y, sigma, literal))
@@ -252,6 +261,7 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
         hold=scheme.hold,
         switched=switched,
         selection=selection,
+        reference=reference,
     )
 
 

@@ -42,17 +42,31 @@ What the fast path does instead (an implicit, sliding-mode-aware selection)
     first order, so the sliding motion is resolved without chattering (the
     velocity error stays within O(h^2) of the surface); a step that crosses
     a surface errs by O(h^2) once, so the solution converges to Filippov's
-    with order 1 where it switches.  The half-step run measures that error
-    as it measures any other.  Where ``c <= 0`` (a repelling surface, with
-    no unique Filippov solution) ``sigma`` is the sign of the prediction: not
-    a resolution, and the run then says so through its checks.
+    with order 1 where it switches.  The half-step run estimates that error
+    less reliably than a smooth loop's: how much a step errs at a switch
+    depends on where in the step the switch falls, not on a power of h, and
+    the estimate can fall short (tayebi-thm2: half-step deviation 6.3e-4,
+    CVODES 1.5e-3), which is why the CVODES check below matters here.
+    Where ``c <= 0`` (a repelling surface, with no unique Filippov solution;
+    Tayebi's learned c never falls below 0 with a diagonal Gamma, but may with
+    another) ``sigma`` is the sign of the prediction: not a resolution, and
+    only the half-step and CVODES comparisons would show its error.
 
-What CVODES does
-    CVODES integrates the theorem's law literally, ``sign(e)`` in its
-    right-hand side: on a sliding mode its steps shrink until it fails or
-    exceeds its step limit, and the check says that it did not resolve the
-    trial; it is no reference for the sgn law.  Remark 7's laws are
-    Lipschitz (slope c / eps), so CVODES resolves them.
+What CVODES does (the reference of the checks)
+    CVODES cannot integrate ``sign(e)`` itself: on a sliding mode its steps
+    shrink until it exceeds its step limit (measured: tayebi-thm3 stops at
+    t = 6.5 ms).  It integrates the law with each sign regularised as
+    ``e_i / max(w, |e_i|)`` at the narrow width ``w =``
+    :data:`REFERENCE_WIDTH`, whose solutions tend to the sliding (Filippov)
+    solution as w tends to 0 (the error is of order w where the sliding is
+    transversal): a reference independent of the fast path's selection.
+    That error is estimated, not bounded: measured on trial 1 of tayebi-thm3,
+    the states of the references at w = 1e-3, 1e-4, 1e-5, 1e-6 differ
+    from the fast path at 64 steps per 1 ms interval by 9.9e-4, 1.3e-4,
+    5.7e-5, 5.7e-5 and the positions by 2.0e-4, 2.0e-5, 2.0e-6, 8.7e-7 rad,
+    so at 1e-6 the regularisation's part is below the fast path's own error.
+    Remark 7's laws are Lipschitz (slope c / eps), and CVODES integrates them
+    as they are.
 """
 
 from __future__ import annotations
@@ -63,6 +77,7 @@ from verify.case import SIGN_LAW_NAMES
 
 __all__ = [
     "DEFAULT_SIGN_LAW",
+    "REFERENCE_WIDTH",
     "SIGN_LAWS",
     "SWEEPS",
     "SignLaw",
@@ -76,8 +91,15 @@ SWEEPS = 30
 The sweeps only have to find which components slide (``|sigma_i| < 1``);
 the linear solve on that set makes the values exact.  Gauss-Seidel on the
 box QP converges for any symmetric positive definite G, at a rate set by
-the condition number of M (the two-link arms: a few sweeps; 30 is ample for
-the bundled arms, and the tests compare the result with an exhaustive search)."""
+the condition number of M.  Measured against an exhaustive search of the 3^7
+patterns, at 40 seeded states each of the bundled seven-joint arms (cond M up
+to 877 on the Panda, 4.2e3 on the iiwa 14, 1.4e4 on the xArm 7) and inputs
+that slide on some joints and not on others, the selection agreed to 4.5e-15;
+``tests/simulate/test_sliding.py`` repeats the comparison on 3 x 3 matrices."""
+
+
+REFERENCE_WIDTH = 1e-6
+"""Width (rad/s) of the regularised sign CVODES integrates for the sgn law (see above)."""
 
 
 class SignLaw:
@@ -135,8 +157,10 @@ SIGN_LAWS: dict[str, SignLaw] = {
             "{promise} ({theorem})",
             "set-valued at 0 (Filippov); each fixed step holds the sign vector of an implicit "
             "Euler step, so sliding modes are resolved without chattering, to first order where "
-            "the sign switches (the half-step run measures the error); CVODES integrates "
-            "sign() literally and cannot pass a sliding mode, so its check fails there",
+            "the sign switches (where the half-step run can underestimate the error); the "
+            f"CVODES check integrates the sign regularised to a width of {REFERENCE_WIDTH:g} "
+            "rad/s, whose solution tends to the sliding one as the width tends to 0 (an "
+            "estimate of the error, not a bound)",
         ),
         SignLaw(
             "remark7-vector",
