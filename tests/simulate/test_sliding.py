@@ -8,8 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from verify.case import SIGN_LAW_NAMES
-from verify.errors import ArgumentError
+from verify.case import SIGN_LAW_NAMES, load_case
+from verify.errors import ArgumentError, InputError
+from verify.model.paths import cases_dir
 from verify.simulate import simulate
 from verify.simulate.plant import Plant, sgn
 from verify.simulate.sliding import DEFAULT_SIGN_LAW, SIGN_LAWS, select
@@ -185,3 +186,27 @@ def test_the_sgn_law_converges_to_the_cvodes_reference(case, sampled_constants):
         deviations.append(integrator["cvodes_deviation"])
     assert deviations[0] > 4 * deviations[1] > 16 * deviations[2]
     assert deviations[2] < 1e-4
+
+
+def test_a_sign_inside_a_torque_dependent_disturbance_is_refused(tmp_path):
+    """Bouakrif's revised friction saturates the torque, so sgn would enter non-affinely.
+
+    The implicit selection needs the predicted velocity error affine in the
+    sign vector; the run refuses the sgn law with the field to change rather
+    than integrate something it cannot resolve, and Remark 7 still runs.
+    """
+    text = (cases_dir() / "tayebi-thm3.toml").read_text()
+    text = text.replace(
+        'kind = "tayebi"\namplitude = 1.0\nseed = 2004',
+        'kind = "friction"\nc1 = [1, 1]\nc2 = [0.3, 0.3]\nl = 0.1\nK = 1',
+    )
+    path = tmp_path / "friction.toml"
+    path.write_text(text)
+    case = load_case(path)
+    constants = {"beta": 30.0, "k_c": 1.0, "k_g": 10.0}
+    with pytest.raises(InputError) as info:
+        simulate(case, 1, constants=constants, check=False)
+    assert info.value.file == str(path) and info.value.field == "simulation.sign"
+    assert "choose a Remark 7 law" in info.value.reason
+    result = simulate(case, 1, constants=constants, sign="remark7-elementwise", check=False)
+    assert result.settings["sign_law"]["name"] == "remark7-elementwise"
