@@ -94,7 +94,7 @@ def test_fast_path_agrees_with_cvodes(run, scheme):
     a Lipschitz loop: Tayebi's laws run here with Remark 7's saturation.
     Under the theorems' sgn the error of a step that meets a switching
     surface depends on where in the step the switch falls, and the half-step
-    estimate can fall short of CVODES's (tayebi-thm2: 6.3e-4 against 1.5e-3),
+    estimate can fall short of CVODES's (tayebi-thm3: 3.3e-5 against 4.0e-4),
     so the verdict's tolerance takes the larger of the two;
     ``tests/simulate/test_sliding.py`` checks that the sgn law converges to
     the CVODES reference instead.

@@ -56,7 +56,7 @@ from verify.resources import require
 from verify.simulate import rosenbrock
 from verify.simulate.compiled import PORTABLE_FLAGS, compile_external, compile_functions
 from verify.simulate.loop import ClosedLoop
-from verify.simulate.sliding import REFERENCE_WIDTH
+from verify.simulate.sliding import REFERENCE_WIDTH, SLIDING_SUBSTEPS
 
 __all__ = [
     "CASADI",
@@ -479,13 +479,17 @@ class FastPath:
         bad : callable
             ``bad(X) -> bool``: whether the states diverged.
         floor : int
-            Fewest RK4 steps per interval (the caller's ``substeps``).
+            Fewest RK4 steps per interval (the caller's ``substeps``; at least
+            :data:`~verify.simulate.sliding.SLIDING_SUBSTEPS` for a loop with
+            the sgn law's set-valued signs, whose error the stiffness does not see).
 
         Returns
         -------
         (numpy.ndarray, Stepping, float)
             The grid states, the method and steps used and the sampled stiffness.
         """
+        if self.loop.selection is not None:
+            floor = max(floor, SLIDING_SUBSTEPS)
         limit = max(RK4_LIMIT, floor)
         m = max(hint.substeps, floor)
         stiff = hint.method == STIFF or self._stiff_from_start(x0, U, draw, m, limit)

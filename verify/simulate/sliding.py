@@ -45,8 +45,11 @@ What the fast path does instead (an implicit, sliding-mode-aware selection)
     with order 1 where it switches.  The half-step run estimates that error
     less reliably than a smooth loop's: how much a step errs at a switch
     depends on where in the step the switch falls, not on a power of h, and
-    the estimate can fall short (tayebi-thm2: half-step deviation 6.3e-4,
-    CVODES 1.5e-3), which is why the CVODES check below matters here.
+    the estimate can fall short (tayebi-thm3, three trials at 4 steps per
+    interval: half-step deviation 3.3e-5, CVODES 4.0e-4), which is why the
+    CVODES check below matters here.  The stiffness control sees only the
+    smooth part, so such a loop takes at least :data:`SLIDING_SUBSTEPS`
+    steps per grid interval.
     Where ``c <= 0`` (a repelling surface, with no unique Filippov solution;
     Tayebi's learned c never falls below 0 with a diagonal Gamma, but may with
     another) ``sigma`` is the sign of the prediction: not a resolution, and
@@ -79,6 +82,7 @@ __all__ = [
     "DEFAULT_SIGN_LAW",
     "REFERENCE_WIDTH",
     "SIGN_LAWS",
+    "SLIDING_SUBSTEPS",
     "SWEEPS",
     "SignLaw",
     "select",
@@ -97,6 +101,18 @@ to 877 on the Panda, 4.2e3 on the iiwa 14, 1.4e4 on the xArm 7) and inputs
 that slide on some joints and not on others, the selection agreed to 4.5e-15;
 ``tests/simulate/test_sliding.py`` repeats the comparison on 3 x 3 matrices."""
 
+
+SLIDING_SUBSTEPS = 4
+"""Fewest fixed steps per grid interval of a loop with the sgn law's set-valued signs.
+
+The stiffness control sees only the smooth part of such a loop (the held
+sign has no Jacobian), so on the two-link arms it would take one step per
+1 ms interval, where Remark 7's steep saturation made it take 4 to 8.  The
+error then sits at the switches, which the stiffness cannot see.  Measured
+on tayebi-thm2 (20 trials): the largest tolerance of the Lyapunov-like
+value over the largest value is 1.0e-3 at 1 step, 6.1e-5 at 4 and 3.8e-6 at
+16 (it falls as h^2), and the run takes 1.8, 3.1 and 6.4 s; 4 steps put it
+well inside the resolution the verdict asks for, at 1.7 times the time of one."""
 
 REFERENCE_WIDTH = 1e-6
 """Width (rad/s) of the regularised sign CVODES integrates for the sgn law (see above)."""
