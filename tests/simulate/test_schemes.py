@@ -56,11 +56,13 @@ def test_every_theorem_has_a_bundled_case():
 @pytest.fixture(scope="module")
 def run(case, sampled_constants):
     @functools.cache
-    def result(scheme: str):
+    def result(scheme: str, sign: str | None = None):
         name = smallest_case(scheme)
         needed = required_constants(case(name), scheme)
         constants = sampled_constants(name) if needed else {}
-        return simulate(case(name), iterations=trials(scheme), scheme=scheme, constants=constants)
+        return simulate(
+            case(name), iterations=trials(scheme), scheme=scheme, constants=constants, sign=sign
+        )
 
     return result
 
@@ -94,8 +96,18 @@ def test_fast_path_agrees_with_cvodes(run, scheme):
     the error, so the CVODES deviation is at most twice it, plus CVODES's
     own error: below 1e-7 (HRCL's reference restarts 300 times per period
     at tolerance 1e-10, on states of order one).
+
+    That presumes an error expanding in powers of the step, which holds for
+    a Lipschitz loop: Tayebi's laws run here with Remark 7's saturation.
+    Under the theorems' sgn the error of a step that meets a switching
+    surface depends on where in the step the switch falls, and the half-step
+    estimate can fall short of CVODES's (tayebi-thm3: 3.3e-5 against 4.0e-4),
+    so the verdict's tolerance takes the larger of the two;
+    ``tests/simulate/test_sliding.py`` checks that the sgn law converges to
+    the CVODES reference instead.
     """
-    integrator = run(scheme).integrator
+    sign = "remark7-vector" if scheme.startswith("ailc") else None
+    integrator = run(scheme, sign).integrator
     assert integrator["cvodes_trials"] == [1, trials(scheme)]
     assert integrator["cvodes_deviation"] <= 2 * integrator["half_step_deviation"] + 1e-7
     assert integrator["cvodes_position_deviation"] <= integrator["cvodes_deviation"]
@@ -114,9 +126,11 @@ def test_tayebi_laws_reduce_the_error(run, scheme):
     result = run(scheme)
     sup = result.error_sup()
     assert np.all(np.diff(sup, axis=0) < 0)
-    # The sign terms are smoothed (Remark 7), and the run says with what width.
-    assert result.integrator["eps"] == 0.05
-    assert result.integrator["smoothed"]
+    # The theorems' own sgn ran, nothing was smoothed, and the run says so.
+    assert result.settings["sign_law"]["name"] == "sgn"
+    assert result.settings["sign_law"]["law"].startswith("sgn (Theorem ")
+    assert result.integrator["eps"] is None
+    assert not result.integrator["smoothed"]
 
 
 def test_alignment_starts_each_trial_where_the_last_ended(run):

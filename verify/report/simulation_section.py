@@ -113,7 +113,17 @@ def _simulation_view(result: SimulationResult, index: int) -> dict[str, Any]:
                 "significant": bool(rise and rise.get("significant")),
             }
         )
+    law = result.settings.get("sign_law")
     integrator = [
+        *(
+            [
+                ("sign law", law["law"]),
+                ("which promise it confirms", law["promise"]),
+                ("how the sign is integrated", law["resolution"]),
+            ]
+            if law is not None
+            else []
+        ),
         ("method", str(integ.get("method"))),
         ("step", f"{num(integ.get('step'))} s"),
         (

@@ -56,6 +56,7 @@ from verify.resources import require
 from verify.simulate import rosenbrock
 from verify.simulate.compiled import PORTABLE_FLAGS, compile_external, compile_functions
 from verify.simulate.loop import ClosedLoop
+from verify.simulate.sliding import REFERENCE_WIDTH, SLIDING_SUBSTEPS
 
 __all__ = [
     "CASADI",
@@ -95,7 +96,11 @@ STIFF = rosenbrock.NAME
 
 
 def _rk4_step(loop: ClosedLoop) -> ca.Function:
-    """One RK4 step ``(x, uL, uR, [sL; sM; sR; t; h], p) -> x(t + h)``."""
+    """One RK4 step ``(x, uL, uR, [sL; sM; sR; t; h], p) -> x(t + h)``.
+
+    Sign vectors of the sgn law are held at the step's selection
+    (:meth:`~verify.simulate.loop.ClosedLoop.held`).
+    """
     x = ca.SX.sym("x", loop.nx)
     u_left = ca.SX.sym("uL", loop.nu)
     u_right = ca.SX.sym("uR", loop.nu)
@@ -103,12 +108,13 @@ def _rk4_step(loop: ClosedLoop) -> ca.Function:
     p = ca.SX.sym("p")
     s_left, s_mid, s_right = (stat[i * loop.ns : (i + 1) * loop.ns] for i in range(3))
     t, h = stat[3 * loop.ns], stat[3 * loop.ns + 1]
+    f, close = loop.held(t, x, u_left, p, s_left, s_right, h)
     u_mid = 0.5 * (u_left + u_right)
-    k1 = loop.f(t, x, u_left, p, s_left)
-    k2 = loop.f(t + h / 2, x + h / 2 * k1, u_mid, p, s_mid)
-    k3 = loop.f(t + h / 2, x + h / 2 * k2, u_mid, p, s_mid)
-    k4 = loop.f(t + h, x + h * k3, u_right, p, s_right)
-    x_next = ca.cse(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+    k1 = f(t, x, u_left, p, s_left)
+    k2 = f(t + h / 2, x + h / 2 * k1, u_mid, p, s_mid)
+    k3 = f(t + h / 2, x + h / 2 * k2, u_mid, p, s_mid)
+    k4 = f(t + h, x + h * k3, u_right, p, s_right)
+    x_next = ca.cse(close(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
     return ca.Function("rk4", [x, u_left, u_right, stat, p], [x_next])
 
 
@@ -473,13 +479,17 @@ class FastPath:
         bad : callable
             ``bad(X) -> bool``: whether the states diverged.
         floor : int
-            Fewest RK4 steps per interval (the caller's ``substeps``).
+            Fewest RK4 steps per interval (the caller's ``substeps``; at least
+            :data:`~verify.simulate.sliding.SLIDING_SUBSTEPS` for a loop with
+            the sgn law's set-valued signs, whose error the stiffness does not see).
 
         Returns
         -------
         (numpy.ndarray, Stepping, float)
             The grid states, the method and steps used and the sampled stiffness.
         """
+        if self.loop.selection is not None:
+            floor = max(floor, SLIDING_SUBSTEPS)
         limit = max(RK4_LIMIT, floor)
         m = max(hint.substeps, floor)
         stiff = hint.method == STIFF or self._stiff_from_start(x0, U, draw, m, limit)
@@ -581,7 +591,9 @@ class CvodesPath:
         u_left, u_right, t_left = control[:nu], control[nu : 2 * nu], control[2 * nu]
         t = start + local
         u = u_left + (t - t_left) / dt * (u_right - u_left)
-        ode = loop.f(t, x, u, draw, loop.signals(t))
+        # the sgn law's discontinuity stops CVODES on a sliding mode: it integrates the
+        # narrow regularisation instead (verify.simulate.sliding, "What CVODES does")
+        ode = (loop.reference or loop.f)(t, x, u, draw, loop.signals(t))
         dae, how = _cvodes_dae({"t": local, "x": x, "p": p, "u": control}, ode, stem, compiled)
         piece = ca.integrator(
             "piece",
@@ -593,7 +605,12 @@ class CvodesPath:
         )
         self._trial = piece.mapaccum("reference", steps // segment)
         restarts = "" if segment == steps else f", restarted every {segment} grid intervals"
-        self.method = f"CVODES (abstol = reltol = {tolerance:g}){restarts}, {how}"
+        regularised = (
+            ""
+            if loop.reference is None
+            else f", the sgn law's signs regularised as x_i / max({REFERENCE_WIDTH:g}, |x_i|)"
+        )
+        self.method = f"CVODES (abstol = reltol = {tolerance:g}){restarts}{regularised}, {how}"
 
     def run(self, x0: np.ndarray, U: np.ndarray, draw: float) -> np.ndarray:
         """States on the grid, shape (N + 1, nx).

@@ -264,6 +264,8 @@ class SimulationResult:
         return {
             "case": self.case,
             "scheme": self.scheme,
+            # which reading of Tayebi's sgn ran and what it confirms (None: no sign terms)
+            "sign_law": self.settings.get("sign_law"),
             "iterations": None,
             "lyapunov": self.verdict,
             "resolution": json_number(self.resolution),
