@@ -12,6 +12,7 @@ stage may use it.
 
 from __future__ import annotations
 
+import array
 import json
 import math
 from collections.abc import Callable, Mapping
@@ -34,7 +35,7 @@ def plain(value: Any) -> Any:
     """``value`` with every non-finite float spelled and NumPy scalars and arrays made plain."""
     if isinstance(value, Mapping):
         return {k if isinstance(k, str) else str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray):
+    if isinstance(value, list | tuple | np.ndarray | array.array):
         return [plain(v) for v in value]
     if isinstance(value, bool | np.bool_):
         return bool(value)

@@ -82,7 +82,11 @@ def test_runs_to_the_end_and_the_sequence_does_not_rise(run, scheme):
         assert result.verdict_reason == f"the error is as large as V (r = {result.resolution:.3g})"
     else:
         assert result.verdict == "non-increasing", result.verdict_reason
-        assert result.resolution <= 1e-6
+        # Tayebi's laws run the theorems' own sgn, integrated to first order at the switches
+        # (verify/simulate/sliding.py): its measured error is 1e-5 to 1e-4 of V, within the
+        # verdict's 1e-3; the smooth loops are resolved a hundred times finer than that
+        smooth = result.settings.get("sign_law") is None
+        assert result.resolution <= (1e-6 if smooth else 1e-3)
         assert np.all(np.diff(result.lyapunov) < 0)
         assert result.max_increase == 0.0
     assert result.envelope_exit is None

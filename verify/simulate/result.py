@@ -10,14 +10,15 @@ same reason.
 
 from __future__ import annotations
 
-import array
 import json
-import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from verify.jsontext import number as json_number
+from verify.jsontext import plain
 
 if TYPE_CHECKING:
     from verify.simulate.envelope import EnvelopeExit
@@ -27,16 +28,7 @@ __all__ = [
     "SimulationResult",
     "TrialRecord",
     "TrialSequence",
-    "json_number",
 ]
-
-
-def json_number(x: float) -> float | str:
-    """A float for JSON; infinities and NaN (not valid JSON) are spelled as strings."""
-    x = float(x)
-    if math.isfinite(x):
-        return x
-    return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
 
 
 @dataclass(frozen=True)
@@ -271,9 +263,9 @@ class SimulationResult:
             "resolution": json_number(self.resolution),
             "lyapunov_reason": self.verdict_reason,
             "max_increase": json_number(self.max_increase),
-            "envelope": _plain(self.envelope)
+            "envelope": plain(self.envelope)
             | {"exit": None if self.envelope_exit is None else self.envelope_exit.to_json()},
-            "integrator": _plain(self.integrator),
+            "integrator": plain(self.integrator),
             "seconds": json_number(self.seconds),
         }
 
@@ -297,17 +289,3 @@ class SimulationResult:
                 first = False
             yield "[]" if first else f"\n{pad}]"
         yield "\n}"
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray | array.array):
-        return [_plain(v) for v in value]
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        return json_number(value)
-    return value
