@@ -103,6 +103,12 @@ BAD = [
         "ailc-4 needs base_law",
     ),
     (CASE.replace('["ailc-2"]', '["ailc-2"]\nbase_law = 2'), "case.base_law", "a theorem id"),
+    # exact numbers are held to a size their arithmetic answers in (MAX_DIGITS, bits)
+    (CASE.replace("K_P = 10", "K_P = 10." + "3" * 618), "gains.K_P", "620 digits (at most 40)"),
+    (CASE.replace("K_P = 10", "K_P = 1" + "0" * 40), "gains.K_P", "41 digits"),
+    (CASE.replace("T = 1", "T = 1." + "0" * 39 + "1"), "trajectory.T", "41 digits"),
+    (CASE.replace("K_P = 10", "K_P = 1e-2000"), "gains.K_P", "more than 4096 bits"),
+    (CASE + "\n[initial]\nq = [0, 1e-2000]\n", "initial.q[2]", "more than 4096 bits"),
 ]
 
 
@@ -178,3 +184,50 @@ def test_fuzzed_case_files_never_traceback(tmp_path, edits):
     path.write_text(CASE)
     with contextlib.suppress(InputError):
         validate_case(case_from_data(data, path))
+
+
+def test_forty_digits_and_tiny_exact_numbers_are_read_exactly(tmp_path):
+    digits = "10." + "3" * 38
+    case = load_case(write(tmp_path, CASE.replace("K_P = 10", f"K_P = {digits}")))
+    assert case.exact_gains["K_P"][()] == sp.Rational(digits)
+    case = load_case(write(tmp_path, CASE.replace("K_P = 10", "K_P = 1e-300")))
+    assert case.exact_gains["K_P"][()] == sp.Rational(1, 10**300)
+
+
+def test_the_initial_state_is_kept_as_written(tmp_path):
+    text = CASE + '\n[initial]\npolicy = "resetting"\nq = [1e16, 0.1]\n'
+    case = load_case(write(tmp_path, text))
+    assert case.initial_stated
+    assert case.exact_initial("q") == (sp.Integer(10**16), sp.Rational(1, 10))
+    assert case.exact_initial("qd") is None
+    assert list(case.initial_q) == [1e16, 0.1]
+
+
+def test_an_unstated_policy_is_recorded(tmp_path):
+    case = load_case(write(tmp_path, CASE))
+    assert case.initial_policy == "resetting" and not case.initial_stated
+
+
+def test_a_missing_velocity_envelope_defaults_to_a_stated_margin(tmp_path):
+    envelope = load_case(write(tmp_path, CASE)).envelope
+    assert envelope.velocity is None
+    assert envelope.velocity_margin == 1.0 and envelope.margin_default
+    stated = load_case(write(tmp_path, CASE + "\n[envelope]\nvelocity_margin = 1.0\n"))
+    assert stated.envelope.velocity_margin == 1.0 and not stated.envelope.margin_default
+
+
+def test_the_model_resolves_beside_the_case_from_any_folder(tmp_path, monkeypatch):
+    from verify.model.paths import models_dir
+
+    folder, elsewhere = tmp_path / "cases", tmp_path / "elsewhere"
+    folder.mkdir()
+    elsewhere.mkdir()
+    (folder / "arm.urdf").write_bytes((models_dir() / "ur3.urdf").read_bytes())
+    # a file of the same name in the working directory, which must not be used
+    (elsewhere / "arm.urdf").write_bytes((models_dir() / "kinova.urdf").read_bytes())
+    text = (cases_dir() / "bouakrif-ur3.toml").read_text(encoding="utf-8")
+    path = folder / "arm-case.toml"
+    path.write_text(text.replace('model = "ur3.urdf"', 'model = "arm.urdf"'))
+    monkeypatch.chdir(elsewhere)
+    case = load_case(path)
+    assert case.model.path == folder / "arm.urdf" and case.model.n == 6

@@ -9,6 +9,7 @@ data (TOML), read through the whitelisting parser.  Layout::
     title = "..."
     source = "..."                  # paper section the numbers come from
     model = "puma560-3"             # bundled model name, or a path relative to this file
+                                    # (then a bundled file name; never the working directory)
     law_parameters = "nominal"      # or "true": the law uses the robot's own parameters
     theorems = ["doilc"]            # theorem ids (see `verify theorems`)
     notes = ["..."]                 # statements of how the paper was read
@@ -25,6 +26,7 @@ data (TOML), read through the whitelisting parser.  Layout::
     [envelope]                      # where the bounds are taken
     joints = [[-3.2, 3.2], ...]     # optional; default the model's joint ranges
     velocity = [[-11, 11], ...]     # or: velocity_margin = 1.0 around the desired velocity
+                                    # (neither: the margin 1.0, stated as a default)
     parameters = "model"            # the model's parameter intervals (default)
 
     [disturbance]                   # a model of verify.disturbance, by its kind:
@@ -35,7 +37,7 @@ data (TOML), read through the whitelisting parser.  Layout::
     K = 400                         # torque saturation of the revised model (34)
 
     [initial]
-    policy = "resetting"            # or "alignment"
+    policy = "resetting"            # or "alignment" (unstated: resetting is not assumed to hold)
     q = [...]                       # initial state of the first trial (default q_d(0))
     qd = [...]
 
@@ -49,8 +51,9 @@ data (TOML), read through the whitelisting parser.  Layout::
     iterations = 40
     dt = 0.001
 
-Every field is validated here for its *form* (numbers finite, matrices
-square and of the right size, names declared); whether the gains a theorem
+Every field is validated here for its *form* (numbers finite, of at most
+:data:`MAX_DIGITS` digits and at most :data:`MAX_MAGNITUDE` in absolute value,
+matrices square and of the right size, names declared); whether the gains a theorem
 needs are present, symmetric and definite is checked by the theorem
 catalogue, which knows what each theorem requires.
 """
@@ -70,13 +73,14 @@ import sympy as sp
 
 from verify.disturbance import Disturbance, read_disturbance
 from verify.errors import ArgumentError, InputError
-from verify.model.expr import parse_expression
+from verify.model.expr import MAX_CONSTANT_BITS, MAX_LITERAL_DIGITS, parse_expression
 from verify.model.files import load_model
 from verify.model.paths import (
     cases_dir,
     existing_file,
     file_sha256,
     read_toml,
+    resolve_beside,
     spelled_as_path,
 )
 from verify.model.reader import FileReader
@@ -112,6 +116,17 @@ _SIMULATION = {"iterations", "dt", "periods", "eps", "seed"}
 MAX_MAGNITUDE = 1e100
 """Largest absolute value of a number in a case file: squares of gains and their products
 with certified constants must stay far inside the floating-point range (1.8e308)."""
+MAX_DIGITS = MAX_LITERAL_DIGITS
+"""Most significant digits a number of a case file may be written with, as an expression's
+literal (:data:`verify.model.expr.MAX_LITERAL_DIGITS`): gains, T and the initial state are
+decided as the exact rationals they denote, whose arithmetic pays for every digit.  Their
+denominators are held to :data:`verify.model.expr.MAX_CONSTANT_BITS` bits as an
+expression's constants are (1e-99999 would be a rational of 330 000 bits)."""
+DEFAULT_VELOCITY_MARGIN = 1.0
+"""Velocity margin (rad/s or m/s per joint) around the desired velocities' range when the
+case states neither ``envelope.velocity`` nor ``envelope.velocity_margin``: the envelope
+must contain what the theorem ranges over, the desired velocities, and every bundled case
+states this margin."""
 
 
 @dataclass(frozen=True)
@@ -164,6 +179,9 @@ class EnvelopeSpec:
     velocity: tuple[tuple[float, float], ...] | None
     velocity_margin: float | None
     parameters: Literal["model", "nominal"]
+    margin_default: bool = False
+    """Whether ``velocity_margin`` is :data:`DEFAULT_VELOCITY_MARGIN` because the case states
+    no velocity envelope (said so among the assumptions made)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,7 +206,15 @@ class Case:
     envelope : EnvelopeSpec
     disturbance : Disturbance
     initial_policy : {"resetting", "alignment"}
+        As stated in ``initial.policy``; "resetting" when the case states none
+        (``initial_stated`` then False, and no theorem takes it as given).
     initial_q, initial_qd : numpy.ndarray or None
+        In floats, for the simulation.
+    initial_exact : dict of str to tuple of sympy.Rational
+        ``initial.q`` and ``initial.qd`` (keys "q", "qd") as the exact rationals
+        written, which the initial conditions are decided on.
+    initial_stated : bool
+        Whether the case states ``initial.policy``.
     reported : dict of str to float
     psi : sympy.ImmutableMatrix or None
     simulation : dict
@@ -221,6 +247,23 @@ class Case:
     sha256: str = ""
     exact_gains: dict[str, np.ndarray] = field(default_factory=dict)
     law_parameters: Literal["nominal", "true"] = "nominal"
+    initial_exact: dict[str, tuple[sp.Rational, ...]] = field(default_factory=dict)
+    initial_stated: bool = True
+
+    def exact_initial(self, label: Literal["q", "qd"]) -> tuple[sp.Rational, ...] | None:
+        """``initial.q`` or ``initial.qd`` as exact rationals (None when the case gives none).
+
+        The rationals written in the file where they are those of the float
+        values; a case whose floats were replaced in memory gets their own
+        binary rationals.
+        """
+        floats = self.initial_q if label == "q" else self.initial_qd
+        if floats is None:
+            return None
+        exact = self.initial_exact.get(label)
+        if exact is not None and [float(v) for v in exact] == list(floats):
+            return exact
+        return tuple(sp.Rational(*float(v).as_integer_ratio()) for v in floats)
 
     def gain(self, name: str, size: int, *, theorem: str) -> np.ndarray:
         """A gain as a ``size`` x ``size`` matrix (scalar -> s I, list -> diagonal).
@@ -398,6 +441,23 @@ class _CaseReader(FileReader):
             raise self.fail(
                 field_name, f"{number:g} exceeds the limit {MAX_MAGNITUDE:g} in absolute value"
             )
+        # a float (data built in memory) is its own binary rational: only what a file writes
+        digits = (
+            len(value.as_tuple().digits)
+            if isinstance(value, Decimal)
+            else len(str(abs(value)))
+            if isinstance(value, int)
+            else 0
+        )
+        if digits > MAX_DIGITS:
+            raise self.fail(field_name, f"a number of {digits} digits (at most {MAX_DIGITS})")
+        places = -value.as_tuple().exponent if isinstance(value, Decimal) else 0
+        if places * math.log2(10) > MAX_CONSTANT_BITS:
+            raise self.fail(
+                field_name,
+                f"{value} is an exact rational of more than {MAX_CONSTANT_BITS} bits "
+                f"(its denominator is 10**{places})",
+            )
         if positive and number <= 0:
             raise self.fail(field_name, f"must be positive, got {number:g}")
         return number
@@ -406,6 +466,11 @@ class _CaseReader(FileReader):
         if not isinstance(value, list) or len(value) != n:
             raise self.fail(field_name, f"expected a list of {n} numbers")
         return np.array([self.number(v, f"{field_name}[{i + 1}]") for i, v in enumerate(value)])
+
+    def exact_vector(self, value: Any, field_name: str, n: int) -> tuple[sp.Rational, ...]:
+        """A list of ``n`` numbers as the exact rationals written."""
+        self.vector(value, field_name, n)
+        return tuple(self.exact_number(v, f"{field_name}[{i + 1}]") for i, v in enumerate(value))
 
     def boxes(self, value: Any, field_name: str, n: int) -> tuple[tuple[float, float], ...]:
         if not isinstance(value, list) or len(value) != n:
@@ -482,16 +547,13 @@ class _CaseReader(FileReader):
     def read_model(self, value: Any) -> RobotModel:
         if not isinstance(value, str) or not value:
             raise self.fail("case.model", "expected a bundled model name or a relative path")
-        if value.endswith(".toml") or "/" in value:
-            target = (self.path.parent / value).resolve()
-            if not target.is_file():
-                raise self.fail(
-                    "case.model",
-                    f"no model file {value!r} (relative to the case file: looked for {target})",
-                )
-            return load_model(target)
+        # beside the case file, then a bundled model: never the working directory
         try:
-            return load_model(value)
+            target = resolve_beside(value, self.path.parent, "case.model")
+        except InputError as exc:
+            raise self.fail("case.model", exc.reason) from None
+        try:
+            return load_model(target)
         except InputError as exc:
             if exc.field == "model":
                 raise self.fail("case.model", exc.reason) from None
@@ -572,8 +634,10 @@ class _CaseReader(FileReader):
         velocity = (
             self.boxes(table["velocity"], "envelope.velocity", n) if "velocity" in table else None
         )
-        margin = None
-        if "velocity_margin" in table:
+        margin, default = None, velocity is None and "velocity_margin" not in table
+        if default:
+            margin = DEFAULT_VELOCITY_MARGIN
+        elif "velocity_margin" in table:
             if velocity is not None:
                 raise self.fail(
                     "envelope.velocity_margin", "give velocity or velocity_margin, not both"
@@ -584,7 +648,7 @@ class _CaseReader(FileReader):
         params = table.get("parameters", "model")
         if params not in ("model", "nominal"):
             raise self.fail("envelope.parameters", "expected 'model' (the intervals) or 'nominal'")
-        return EnvelopeSpec(joints, velocity, margin, params)
+        return EnvelopeSpec(joints, velocity, margin, params, default)
 
     def read_disturbance(self, n: int) -> Disturbance:
         # the model's own keys are checked by the model's class, once its kind is known
@@ -595,9 +659,19 @@ class _CaseReader(FileReader):
         policy = table.get("policy", "resetting")
         if policy not in ("resetting", "alignment"):
             raise self.fail("initial.policy", f"expected resetting or alignment, got {policy!r}")
-        q0 = self.vector(table["q"], "initial.q", n) if "q" in table else None
-        qd0 = self.vector(table["qd"], "initial.qd", n) if "qd" in table else None
-        return {"initial_policy": policy, "initial_q": q0, "initial_qd": qd0}
+        exact = {
+            label: self.exact_vector(table[label], f"initial.{label}", n)
+            for label in ("q", "qd")
+            if label in table
+        }
+        floats = {label: np.array([float(v) for v in values]) for label, values in exact.items()}
+        return {
+            "initial_policy": policy,
+            "initial_q": floats.get("q"),
+            "initial_qd": floats.get("qd"),
+            "initial_exact": exact,
+            "initial_stated": "policy" in table,
+        }
 
     def read_reported(self) -> dict[str, float]:
         table = self.table("reported", set())

@@ -89,6 +89,27 @@ def test_gains_violating_the_law_fail(recheck_bouakrif, gains, condition):
     assert r.verdicts[condition] == "fails"
 
 
+@pytest.mark.parametrize(
+    ("gains", "needle"),
+    [
+        ({"K_v": [[28, 1, 0], [1, 28, 0], [0, 0, 28]]}, "K_v is not a multiple of I"),
+        ({"K_v": [27, 28, 27], "K_p": [675, 700, 675]}, "diagonal entry 2 = 28"),
+        ({"K_p": [675, 675, D("675.000000000000001")]}, "K_p is not a multiple of I"),
+    ],
+)
+def test_the_law_takes_scalar_gains(recheck_bouakrif, gains, needle):
+    # (13): K_v = k_v I, K_p = k_p I; a symmetric positive definite K_v is not enough
+    r = recheck_bouakrif("doilc", gains=gains)
+    (form,) = (a for a in r.assumptions if a.id == "gain_form")
+    assert form.verdict == "fails" and needle in form.detail
+    assert r.verdict == "fails"
+
+
+def test_the_published_gains_have_the_law_s_form(recheck_bouakrif):
+    (form,) = (a for a in recheck_bouakrif("doilc").assumptions if a.id == "gain_form")
+    assert form.verdict == "holds" and "K_v = 27 I" in form.detail
+
+
 MODEL = """
 [model]
 name = "tiny-inertia"

@@ -3,7 +3,8 @@
 :func:`envelope_of` turns the case's ``[envelope]`` into the boxes of
 :class:`verify.bounds.Envelope`: the joint box (the case's or the model's
 ranges), the velocity box (the case's, or the desired velocity's certified
-range per joint plus a margin) and the parameter box (nominal or the
+range per joint plus a margin, 1 rad/s by default, so that the box always
+contains the desired velocities the theorems range over) and the parameter box (nominal or the
 model's intervals), with a plain-language statement of each assumption.  The
 constants are suprema over that envelope, so a case whose desired trajectory
 or initial state leaves it is refused (:func:`_require_inside`) with the
@@ -121,6 +122,12 @@ def envelope_of(
         stated.append(
             f"joint velocities stay within {spec.velocity_margin:g} of the desired velocity's "
             "range, per joint, on every trial"
+            + (
+                " (a default: the case states neither envelope.velocity nor "
+                "envelope.velocity_margin)"
+                if spec.margin_default
+                else ""
+            )
         )
     parameters = None
     if spec.parameters == "nominal":

@@ -13,7 +13,10 @@ separately.
 Paths: what the user spelled as a path (a ``.toml`` or ``.urdf`` suffix or a
 folder separator) is a path; a bare name is a bundled one first.  A
 directory, a symbolic-link loop or a missing file is reported as such, with
-the absolute path looked for.
+the absolute path looked for.  A file named *inside* a data file (a case's
+model, an overlay's URDF) is looked for beside that data file, then as a
+bundled model, never in the working directory (:func:`resolve_beside`): the
+same case means the same robot wherever it is run from.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ __all__ = [
     "file_sha256",
     "models_dir",
     "read_toml",
+    "resolve_beside",
     "resolve_path",
     "spelled_as_path",
 ]
@@ -138,6 +142,46 @@ def resolve_path(name_or_path: str | os.PathLike[str], kind: str = "model") -> P
         return existing_file(text, kind)
     names = ", ".join(bundled) or "none"
     raise InputError(text, kind, f"unknown {kind} (bundled models: {names})")
+
+
+def resolve_beside(text: str, folder: Path, field: str = "model") -> Path:
+    """The file a data file in ``folder`` names by ``text``, never looked for in the cwd.
+
+    A path (see :func:`spelled_as_path`) is relative to ``folder`` (an
+    absolute one stays as it is); when there is no such file, a name without
+    a folder is a bundled model's file name (``ur5.urdf``).  A bare name is a
+    bundled model (or a bundled case, whose reader then says that it is not a
+    model file).
+
+    Raises
+    ------
+    InputError
+        If neither exists (naming ``field``), with the absolute path looked for.
+    """
+    if spelled_as_path(text):
+        local = folder / text
+        if os.path.lexists(local):
+            return existing_file(os.fspath(local), field)
+        separators = {os.sep, os.altsep or os.sep}
+        bundled = models_dir() / text
+        if not separators & set(text) and bundled.is_file():
+            return bundled
+        raise InputError(
+            text,
+            field,
+            f"no model file {text!r} (relative to the file that names it: looked for "
+            f"{local.resolve()}, and for a bundled file of that name)",
+        )
+    models = bundled_models()
+    if text in models:
+        return models[text]
+    other = cases_dir() / f"{text}.toml"
+    if other.is_file():
+        return other
+    names = ", ".join(models) or "none"
+    raise InputError(
+        text, field, f"unknown model {text!r} (bundled models: {names}; write a path for a file)"
+    )
 
 
 def file_sha256(path: Path) -> str:

@@ -178,7 +178,8 @@ def model_view(case: Case, render: MathRenderer) -> dict[str, Any]:
     if env.velocity is not None:
         envelope.append(("velocity", ", ".join(interval(*b) for b in env.velocity)))
     if env.velocity_margin is not None:
-        envelope.append(("velocity margin", num(env.velocity_margin)))
+        default = " (a default: the case states no velocity envelope)" if env.margin_default else ""
+        envelope.append(("velocity margin", num(env.velocity_margin) + default))
     envelope.append(("parameters", env.parameters))
     disturbance = [
         (
@@ -187,7 +188,14 @@ def model_view(case: Case, render: MathRenderer) -> dict[str, Any]:
         )
         for label, value in case.disturbance.rows()
     ]
-    initial = [("policy", case.initial_policy)]
+    initial = [
+        (
+            "policy",
+            case.initial_policy
+            if case.initial_stated
+            else f"not stated in the case (the simulation runs {case.initial_policy})",
+        )
+    ]
     if case.initial_q is not None:
         initial.append(("q(0)", ", ".join(num(v) for v in case.initial_q)))
     if case.initial_qd is not None:

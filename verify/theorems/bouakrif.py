@@ -17,6 +17,9 @@ Reading of the paper
   (30) of the paper's own Sec. 4, does not satisfy it.
 * The proof needs K_p = sigma K_v (21); that is checked as a condition
   rather than assumed, and eta = mu K_v likewise.
+* The law (13) takes K_v = k_v I and K_p = k_p I: a hypothesis of the
+  theorem (``gain_form``), decided on the gains' exact entries, so a
+  symmetric positive definite K_v that is not a multiple of I fails it.
 * Equation number (16) is used twice in the paper; (16) here is the limit
   dhat -> d + G of the theorem.
 """
@@ -47,6 +50,17 @@ from verify.theorems.symbolic import (
 __all__ = ["DOILC"]
 
 
+def _gain_form(evidence) -> AssumptionOutcome:
+    """K_v = k_v I and K_p = k_p I, the form the law (13) takes them in."""
+    outcomes = [
+        evidence.identity_multiple(spec.name, spec.identity)
+        for spec in DOILC.gains
+        if spec.identity
+    ]
+    verdict = "holds" if all(o.verdict == "holds" for o in outcomes) else "fails"
+    return AssumptionOutcome(verdict, "; ".join(o.detail for o in outcomes))
+
+
 def _repetitive_disturbance(evidence) -> AssumptionOutcome:
     holds, detail = evidence.case.disturbance.repetition(evidence.constants["l_d"].hi)
     return AssumptionOutcome("holds" if holds else "fails", detail)
@@ -66,8 +80,8 @@ DOILC = Theorem(
     law="(13)-(14)",
     gains=(
         GainSpec("sigma", "scalar", "positive", "sigma of z = edot + sigma e", r"\sigma"),
-        GainSpec("K_v", "n", "pd", "velocity gain K_v = k_v I", "K_v"),
-        GainSpec("K_p", "n", "pd", "position gain K_p = k_p I", "K_p"),
+        GainSpec("K_v", "n", "pd", "velocity gain K_v = k_v I", "K_v", identity="(13)"),
+        GainSpec("K_p", "n", "pd", "position gain K_p = k_p I", "K_p", identity="(13)"),
         GainSpec("eta", "n", "pd", "learning gain eta = mu K_v", r"\eta"),
     ),
     quantities=(
@@ -94,6 +108,13 @@ DOILC = Theorem(
         ),
     ),
     assumptions=(
+        Assumption(
+            "gain_form",
+            r"K_v = k_v I_n,\ K_p = k_p I_n",
+            "(13)",
+            _gain_form,
+            "the law's gains are scalar multiples of the identity",
+        ),
         Assumption(
             "A1",
             r"d(t) \text{ repetitive}, \ \|d(t)\| \le l_d \ \forall t \in [0, T]",

@@ -109,6 +109,10 @@ class GainSpec:
         Why tuning keeps the case's value of the gain (empty: the tuner may
         choose it): the conditions depend on it other than convexly, e.g. the
         gain enters the constants' formulas nonlinearly.
+    identity : str
+        Where the law takes the matrix gain as a scalar times the identity
+        (empty: any matrix of its size).  The theorem checks that form as a
+        hypothesis; tuning chooses such a gain as one scalar.
     """
 
     name: str
@@ -119,6 +123,7 @@ class GainSpec:
     source: str = ""
     feedback: Literal["position", "velocity"] | None = None
     held: str = ""
+    identity: str = ""
 
     @property
     def symbol(self) -> sp.Basic:

@@ -15,6 +15,7 @@ import math
 import weakref
 from dataclasses import dataclass, field
 
+import numpy as np
 import sympy as sp
 
 from verify.case import Case
@@ -24,6 +25,23 @@ from verify.theorems.core import AssumptionOutcome, Value
 from verify.theorems.values import eigen_value, exact_sign
 
 __all__ = ["Evidence"]
+
+
+def _decimal(value: sp.Rational) -> str:
+    """A rational as the exact decimal it is when it has one (as a file writes it), else p/q."""
+    q = int(value.q)
+    twos = fives = 0
+    while q % 2 == 0:
+        q, twos = q // 2, twos + 1
+    while q % 5 == 0:
+        q, fives = q // 5, fives + 1
+    if q != 1:
+        return str(value)
+    places = max(twos, fives)
+    digits = str(abs(int(value * 10**places))).rjust(places + 1, "0")
+    whole, frac = digits[: len(digits) - places], digits[len(digits) - places :].rstrip("0")
+    return ("-" if value < 0 else "") + whole + ("." + frac if frac else "")
+
 
 # the properties depend on the model alone: id(model) -> (a weak reference to it, pid -> result)
 _MODEL_PROPERTIES: dict[int, tuple[weakref.ref, dict[str, PropertyResult]]] = {}
@@ -166,38 +184,102 @@ class Evidence:
             )
         return AssumptionOutcome("undecided" if infinite else "holds", text)
 
-    def resetting(self) -> AssumptionOutcome:
-        """A2: every trial starts on the desired trajectory."""
+    def identity_multiple(self, name: str, law: str) -> AssumptionOutcome:
+        """A gain the law writes as a scalar times the identity, decided on its exact entries.
+
+        ``law`` names where the law says so, e.g. ``"(13)"``.  A scalar gain
+        is one; a diagonal or full one must have equal diagonal entries and
+        zero off-diagonal ones exactly as written (20 and 20 + 1e-16 differ,
+        although their floats do not).
+        """
         case = self.case
+        entries = case.exact_gain(name, case.model.n, theorem=law)
+        first = entries[0, 0]
+        for (i, j), value in np.ndenumerate(np.array(entries.tolist(), dtype=object)):
+            if i != j and value != 0:
+                return AssumptionOutcome(
+                    "fails",
+                    f"{name} is not a multiple of I as {law} requires: entry ({i + 1}, {j + 1}) "
+                    f"= {_decimal(value)} is off the diagonal",
+                )
+            if i == j and value != first:
+                return AssumptionOutcome(
+                    "fails",
+                    f"{name} is not a multiple of I as {law} requires: diagonal entry {i + 1} "
+                    f"= {_decimal(value)} differs from entry 1 = {_decimal(first)}",
+                )
+        return AssumptionOutcome(
+            "holds", f"{name} = {_decimal(first)} I as {law} requires (exactly as written)"
+        )
+
+    def resetting(self) -> AssumptionOutcome:
+        """A2: every trial starts on the desired trajectory, decided on the exact numbers.
+
+        The case must state the policy (a hypothesis the file does not state
+        is not one that holds), and a given initial state must equal q_d(0),
+        qdot_d(0) exactly: the rationals the file writes against the exact
+        desired values, as the conditions are decided, not their floats.
+        """
+        case = self.case
+        if not case.initial_stated:
+            return AssumptionOutcome(
+                "undecided",
+                "resetting: not stated in the case (add [initial] policy = 'resetting', or "
+                "'alignment')",
+            )
         if case.initial_policy != "resetting":
             return AssumptionOutcome(
                 "fails", f"the case uses the {case.initial_policy} policy, not resetting"
             )
         traj = case.trajectory
-        for label, given, desired in (
-            ("q", case.initial_q, traj.q),
-            ("qdot", case.initial_qd, traj.qd),
-        ):
+        bad, open_ = [], []
+        for label, desired, name in (("q", traj.q, "q_d"), ("qd", traj.qd, "qdot_d")):
+            given = case.exact_initial(label)
             if given is None:
                 continue
-            start = [float(e.subs(traj.t, 0)) for e in desired]
-            if any(abs(a - b) > 0 for a, b in zip(given, start, strict=True)):
-                return AssumptionOutcome(
-                    "fails", f"initial.{label} = {list(given)} differs from the desired {start}"
+            for i, (value, expr) in enumerate(zip(given, desired, strict=True)):
+                start = expr.subs(traj.t, 0)
+                test = is_zero(start - value, [])
+                text = (
+                    f"initial.{label}[{i + 1}] = {_decimal(value)} against "
+                    f"{name}[{i + 1}](0) = {start}"
                 )
+                if test.zero is False:
+                    bad.append(f"{text} (difference {sp.N(start - value, 6)})")
+                elif test.zero is None:
+                    open_.append(f"{text} ({test.method})")
+        if bad:
+            return AssumptionOutcome(
+                "fails", "the initial state is not on the trajectory: " + "; ".join(bad)
+            )
+        if open_:
+            return AssumptionOutcome(
+                "undecided", "resetting not decided exactly: " + "; ".join(open_)
+            )
+        given = " (the given initial state equals them exactly)" if case.initial_exact else ""
         return AssumptionOutcome(
-            "holds", "resetting: each trial starts at q_d(0), qdot_d(0) (stated in the case)"
+            "holds",
+            f"resetting: each trial starts at q_d(0), qdot_d(0) (stated in the case){given}",
         )
 
     def alignment(self) -> AssumptionOutcome:
-        """Theorem 4's alignment: q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T), decided exactly."""
+        """Theorem 4's alignment: q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T), decided exactly.
+
+        T is the exact rational the file writes (1.00000000000000001 is not 1).
+        """
         case = self.case
+        if not case.initial_stated:
+            return AssumptionOutcome(
+                "undecided",
+                "alignment: not stated in the case (add [initial] policy = 'alignment')",
+            )
         if case.initial_policy != "alignment":
             return AssumptionOutcome(
                 "fails", "the case uses resetting; alignment needs initial.policy = 'alignment'"
             )
         traj = case.trajectory
-        horizon = sp.nsimplify(traj.T, rational=True)
+        horizon = traj.T_exact
+        written = _decimal(horizon)
         bad, open_ = [], []
         for label, matrix in (("q_d", traj.q), ("qdot_d", traj.qd)):
             for i, e in enumerate(matrix):
@@ -208,13 +290,15 @@ class Evidence:
                 elif test.zero is None:
                     open_.append(f"{label}[{i + 1}](T) - {label}[{i + 1}](0) ({test.method})")
         if bad:
-            return AssumptionOutcome("fails", "the trajectory is not aligned: " + "; ".join(bad))
+            return AssumptionOutcome(
+                "fails", f"the trajectory is not aligned (T = {written}): " + "; ".join(bad)
+            )
         if open_:
             return AssumptionOutcome(
-                "undecided", "alignment not decided exactly: " + "; ".join(open_)
+                "undecided", f"alignment not decided exactly (T = {written}): " + "; ".join(open_)
             )
         return AssumptionOutcome(
-            "holds", f"q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T) exactly (T = {traj.T:g})"
+            "holds", f"q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T) exactly (T = {written})"
         )
 
     def bounded_trajectory(self) -> AssumptionOutcome:

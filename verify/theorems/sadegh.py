@@ -265,13 +265,7 @@ def _dccl_quantity_list() -> tuple[Quantity, ...]:
 
 
 def _fp_scalar(ev) -> AssumptionOutcome:
-    fp = ev.case.gains.get("F_p")
-    if fp is not None and fp.ndim > 0:
-        values = np.diag(fp) if fp.ndim == 2 else fp
-        off = fp - np.diag(np.diag(fp)) if fp.ndim == 2 else np.zeros(1)
-        if np.any(values != values[0]) or np.any(off != 0):
-            return AssumptionOutcome("fails", "F_p must be sigma_p^2 I (a multiple of I)")
-    return AssumptionOutcome("holds", "F_p = sigma_p^2 I as (3.4) requires")
+    return ev.identity_multiple("F_p", "(3.4)")
 
 
 def _no_unmodelled_disturbance(ev) -> AssumptionOutcome:

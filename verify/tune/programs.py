@@ -399,8 +399,13 @@ class _Builder:
         self.roles = _roles(ctx)
         specs = {s.name: s for s in ctx.theorem.gains}
         self.specs = specs
+        # a gain the law takes as k I (DO-ILC's K_v) is one scalar, whatever the case writes
         self.free = {
-            k: make_gain(k, form_of(ctx.case.gains.get(k)), ctx.size(specs[k]))
+            k: make_gain(
+                k,
+                "scalar" if specs[k].identity else form_of(ctx.case.gains.get(k)),
+                ctx.size(specs[k]),
+            )
             for k in self.roles.decision
         }
         searched = {}
@@ -559,7 +564,7 @@ class _Builder:
                     lambda x, step=step: _short_decimal(x, Fraction(step)) if x else Fraction(0),
                     otypes=[object],
                 )(matrix)
-                out[base] = as_form(_floats(k), form_of(value))
+                out[base] = as_form(_floats(k), form_of(case.gains.get(base)))
                 for t in on:
                     r = t.ratio if t.ratio is not None else factor
                     out[t.gain] = as_form(_floats(k * r), form_of(case.gains.get(t.gain)))
