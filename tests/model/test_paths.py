@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from verify.case import bundled_cases
 from verify.errors import InputError
-from verify.model.paths import bundled_models, cases_dir, models_dir, resolve_path
+from verify.model.paths import (
+    bundled_models,
+    cases_dir,
+    models_dir,
+    resolve_beside,
+    resolve_path,
+)
 
 
 def test_models_and_cases_have_folders_of_their_own():
@@ -37,3 +45,24 @@ def test_a_bundled_case_named_as_a_model_resolves_to_its_case_file():
     assert resolve_path("tayebi-thm1") == cases_dir() / "tayebi-thm1.toml"
     assert resolve_path("planar2") == models_dir() / "planar2.toml"
     assert resolve_path("ur5.urdf") == models_dir() / "ur5.urdf"
+
+
+def test_a_named_file_resolves_beside_its_namer_then_bundled_never_in_the_cwd(
+    tmp_path, monkeypatch
+):
+    folder, elsewhere = tmp_path / "cases", tmp_path / "elsewhere"
+    folder.mkdir()
+    elsewhere.mkdir()
+    (folder / "arm.urdf").write_text("beside")
+    (elsewhere / "arm.urdf").write_text("in the working directory")
+    (elsewhere / "ur5.urdf").write_text("in the working directory")
+    monkeypatch.chdir(elsewhere)
+    assert resolve_beside("arm.urdf", folder) == folder / "arm.urdf"
+    # not beside the case: the bundled file of that name, not the working directory's
+    assert resolve_beside("ur5.urdf", folder) == models_dir() / "ur5.urdf"
+    assert resolve_beside("planar2", folder) == models_dir() / "planar2.toml"
+    with pytest.raises(InputError, match=re.escape(f"looked for {folder / 'sub' / 'arm.urdf'}")):
+        resolve_beside("sub/arm.urdf", folder)
+    (tmp_path / "other.urdf").write_text("")
+    with pytest.raises(InputError, match="bundled file of that name"):
+        resolve_beside("other.urdf", folder)

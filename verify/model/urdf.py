@@ -72,7 +72,7 @@ import sympy as sp
 
 from verify.errors import InputError
 from verify.model.chain import Body, ChainDynamics, ChainModel
-from verify.model.paths import resolve_path
+from verify.model.paths import resolve_beside
 from verify.model.reader import ModelFileReader
 from verify.model.symbolic import Joint, Parameter, RobotModel
 from verify.model.urdf_chain import TreeOptions, serial_chain
@@ -334,8 +334,13 @@ class _Overlay(ModelFileReader):
         raw_file = meta.get("file")
         if not isinstance(raw_file, str):
             raise self.fail("model.file", "expected the URDF file name")
-        local = (self.path.parent / raw_file).resolve()
-        urdf_path = local if local.is_file() else resolve_path(raw_file)
+        if not raw_file:
+            raise self.fail("model.file", "expected the URDF file name")
+        try:
+            # beside the overlay, then a bundled URDF: never the working directory
+            urdf_path = resolve_beside(raw_file, self.path.parent, "model.file")
+        except InputError as exc:
+            raise self.fail("model.file", exc.reason) from None
         if urdf_path.suffix.lower() != ".urdf":
             raise self.fail("model.file", f"{raw_file!r} is not a .urdf file")
         return urdf_path

@@ -59,7 +59,8 @@ from typing import Any
 
 from verify.case import bundled_cases, load_case
 from verify.errors import InputError, portable
-from verify.model.files import file_sha256, read_toml, resolve_path
+from verify.model.files import file_sha256, read_toml
+from verify.model.paths import resolve_beside
 from verify.progress import REDRAW, Progress, Relay
 from verify.report.build import build_report
 from verify.report.cached import cached_properties
@@ -131,10 +132,7 @@ def _group_reports(
 def _model_file(path: Path) -> str:
     """The model file a case file names (resolved as the case reader resolves it)."""
     try:
-        value = read_toml(path)["case"]["model"]
-        if value.endswith(".toml") or "/" in value:
-            return str((path.parent / value).resolve())
-        return str(resolve_path(value).resolve())
+        return str(resolve_beside(read_toml(path)["case"]["model"], path.parent).resolve())
     except (InputError, KeyError, TypeError, AttributeError):
         return str(path)  # a group of its own: building it reports what is wrong
 

@@ -21,6 +21,7 @@ from verify.atomic import SHARED, atomic_write, check_writable
 from verify.case import Case, case_from_data
 from verify.check import check_case
 from verify.errors import ArgumentError, InputError
+from verify.model.paths import resolve_beside
 from verify.tune.optimise import optimise, tuning_constants
 from verify.tune.result import ConditionSummary, TuneResult
 from verify.tune.tomltext import replace_table
@@ -124,19 +125,25 @@ def tune(
 
 
 def check_destination(model: str, source: str | os.PathLike[str], target: Path) -> None:
-    """Refuse a tuned case's destination from which its model would not resolve.
+    """Refuse a tuned case's destination from which its model would resolve to another file.
 
-    A case naming its model by a relative path (``model = "x.toml"`` or a path
-    with a folder) must sit beside the case it was tuned from; the CLI calls
-    this before any work, :func:`write_case` again before writing.
+    A case's model is looked for beside the case, then as a bundled model
+    (:func:`verify.model.paths.resolve_beside`); a tuned case written in
+    another folder must find the same file from there.  The CLI calls this
+    before any work, :func:`write_case` again before writing.
 
     Raises
     ------
     InputError
-        If ``model`` is relative and ``target`` is not in ``source``'s folder.
+        If ``model`` resolves from ``target``'s folder to no file or to
+        another one than from ``source``'s.
     """
-    relative = model.endswith(".toml") or "/" in model
-    if relative and Path(target).resolve().parent != Path(source).resolve().parent:
+    here = resolve_beside(model, Path(source).resolve().parent).resolve()
+    try:
+        there = resolve_beside(model, Path(target).resolve().parent).resolve()
+    except InputError:
+        there = None
+    if there != here:
         raise InputError(
             str(target),
             "--out",
