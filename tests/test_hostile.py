@@ -466,3 +466,39 @@ def test_an_interrupt_of_a_report_ends_its_workers_and_leaves_nothing(tmp_path, 
     assert workers or len(os.sched_getaffinity(0)) == 1
     assert not any(Path(f"/proc/{pid}").exists() for pid in workers)
     assert not (tmp_path / "reports").exists()  # nothing written, the folder it made gone
+
+
+# -- issue 25: inputs that crashed or ran without end ----------------------------------------
+
+
+def test_dcal_on_a_urdf_model_is_refused_in_one_line(capsys, tmp_path):
+    urdf = ROOT / "tests" / "data" / "urdf" / "double_pendulum.urdf"
+    (tmp_path / "dp.toml").write_text(
+        f'[model]\nform = "urdf"\nfile = "{urdf}"\n'
+        "[joints.joint1]\nlower = -3.2\nupper = 3.2\n[joints.joint2]\nlower = -3.2\nupper = 3.2\n"
+    )
+    path = case_variant(tmp_path, "dcal", 'model = "scara2"', 'model = "dp.toml"', "sadegh-scara")
+    text = path.read_text().replace('["dccl", "dcal", "rcl", "hrcl"]', '["dcal"]')
+    assert 'theorems = ["dcal"]' in text
+    path.write_text(text)
+    code, out, err = run(capsys, "check", str(path))
+    assert code == 2 and out == ""
+    one_line(err, "dp.toml: model:", "regressor", "DCAL")
+
+
+def test_christoffel_of_a_non_differentiable_inertia_is_refused(capsys, tmp_path):
+    text = (models_dir() / "planar2.toml").read_text(encoding="utf-8")
+    start, end = text.index("C = ["), text.index("\n]\n", text.index("C = [")) + 3
+    text = text[:start] + 'C = "christoffel"\n' + text[end:]
+    path = tmp_path / "kinked.toml"
+    path.write_text(text.replace('"m2*lc2**2 + I2"]', '"m2*lc2**2 + I2 + sign(q2)/100"]'))
+    code, _, err = run(capsys, "show", str(path))
+    assert code == 2
+    one_line(err, "closed_form.M[2,2]", "sign(q2)", "write C explicitly")
+
+
+def test_a_gain_of_620_digits_is_refused_at_once(capsys, tmp_path):
+    path = case_variant(tmp_path, "digits", "K_P = 10", "K_P = 10." + "3" * 618, "tayebi-thm2")
+    code, _, err = run(capsys, "check", str(path))
+    assert code == 2
+    one_line(err, "gains.K_P", "620 digits (at most 40)")

@@ -52,7 +52,7 @@ import numpy as np
 import sympy as sp
 
 from verify import cache
-from verify.errors import ArgumentError
+from verify.errors import ArgumentError, InputError
 from verify.linalg import eigh
 from verify.model.algebra import is_zero, trig_coefficients, trig_normal_form
 from verify.model.chain import by_construction
@@ -470,11 +470,24 @@ def regressor(model: RobotModel) -> Regressor | None:
     without parameters has the one column M a + C v + G and theta = (1,).
     Returns None when the dynamics are not polynomial in the parameters.
 
+    A model whose dynamics are a computation graph (a URDF) has no
+    closed-form M, C and G to expand: it is refused (InputError naming the
+    model file), so that a law that needs Y (Sadegh et al.'s DCAL) is refused
+    with one line rather than failing inside sympy.
+
     Found once per model object (a model is immutable): the check, the region
     maps, the advice, the simulation of DCAL and the property checks of one
     report each ask for it, and sympy takes seconds to find it.  Between
     processes it is kept in the user's cache (:func:`stored_regressor`).
     """
+    if model.M is None:
+        raise InputError(
+            str(model.path or model.name),
+            "model",
+            "its dynamics are a URDF's computation graph, with no closed-form M, C and G to "
+            "expand into a regressor Y(q, qdot, v, a) theta (DCAL's law (4.1)-(4.2) needs one): "
+            "give the model as a TOML file with closed-form dynamics",
+        )
     if model not in _REGRESSORS:
         _REGRESSORS[model] = stored_regressor(model)
     return _REGRESSORS[model]

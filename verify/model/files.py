@@ -269,6 +269,7 @@ class _Reader(ModelFileReader):
                 raise self.fail("model.gravity", "only link-parameter models take a gravity vector")
             M, C, G, c_origin = self.read_closed_form(data.get("closed_form"), len(joints), angles)
             if c_origin == "christoffel":
+                self.require_differentiable(M, q)
                 C = christoffel_matrix(M, q, qd)
         else:
             if "closed_form" in data:
@@ -576,6 +577,22 @@ class _Reader(ModelFileReader):
                 else:
                     result[j, i] = expr
         return sp.ImmutableMatrix(result)
+
+    def require_differentiable(self, M: sp.Matrix, q: tuple[sp.Symbol, ...]) -> None:
+        """Refuse C = "christoffel" from an M that is not differentiable in the joints.
+
+        The Christoffel symbols are derivatives of M: sign of a joint
+        expression differentiates to a Dirac delta and abs to a jump, which no
+        bound or simulation can evaluate.
+        """
+        for (i, j), entry in np.ndenumerate(np.array(M.tolist(), dtype=object)):
+            kinks = [f for f in entry.atoms(sp.sign, sp.Abs) if f.args[0].free_symbols & set(q)]
+            if kinks:
+                raise self.fail(
+                    f"closed_form.M[{i + 1},{j + 1}]",
+                    f"uses {kinks[0]} of a joint position, which C = 'christoffel' would "
+                    "differentiate (not differentiable there); write C explicitly",
+                )
 
     def read_closed_form(self, value: Any, n: int, angles: list):
         table = self.table(value, "closed_form", {"M", "C", "G"})

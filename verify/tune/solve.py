@@ -143,9 +143,15 @@ def ok(status: str) -> bool:
 
 
 def _bisect(pred: Callable[[float], bool], bad: float, good: float, rel: float = _REL) -> float:
-    """The point where ``pred`` turns true, to relative ``rel``, from the ``good`` side."""
+    """The point where ``pred`` turns true, to relative ``rel``, from the ``good`` side.
+
+    A ``rel`` finer than the floats resolve (``--margin 1e-300`` asks for a tenth of it)
+    ends where no float lies strictly between the two ends: the loop always ends.
+    """
     while abs(good - bad) > rel * abs(good):
         mid = math.sqrt(bad * good) if bad > 0 and good > 0 else (bad + good) / 2
+        if not min(bad, good) < mid < max(bad, good):
+            break
         if pred(mid):
             good = mid
         else:
