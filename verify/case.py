@@ -253,9 +253,8 @@ class Case:
     def exact_initial(self, label: Literal["q", "qd"]) -> tuple[sp.Rational, ...] | None:
         """``initial.q`` or ``initial.qd`` as exact rationals (None when the case gives none).
 
-        The rationals written in the file where they are those of the float
-        values; a case whose floats were replaced in memory gets their own
-        binary rationals.
+        The file's rationals while the floats are still theirs; a case whose
+        floats were replaced in memory gets the floats' own binary rationals.
         """
         floats = self.initial_q if label == "q" else self.initial_qd
         if floats is None:

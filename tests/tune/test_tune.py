@@ -91,6 +91,18 @@ def test_doilc_variant_verified(doilc_tuned):
     assert not doilc_tuned.failing_assumptions
 
 
+def test_doilc_gains_tune_to_multiples_of_the_identity(tmp_path, no_friction_constants):
+    # (13) takes K_v = k_v I: tuned as one scalar (a diagonal nearest to [27, 30, 27] would
+    # keep its 30), written back in the case's list form
+    case = _variant(tmp_path, "bouakrif-puma560", "disturbance", {"kind": "none"})
+    gains = {"K_v": np.array([27.0, 30.0, 27.0]), "K_p": np.array([675.0, 750.0, 675.0])}
+    case = case.with_gains({**case.gains, **gains})
+    result = tune(case, "doilc", constants=no_friction_constants)
+    assert result.verified, result.summary()
+    for name in ("K_v", "K_p"):
+        assert result.gains[name].shape == (3,) and len(set(result.gains[name])) == 1
+
+
 def test_dccl_with_nominal_parameters_is_not_verified(sadegh):
     """The DCCL law at the nominal values of the payload intervals: w_d != 0, whatever the gains."""
     _, _, results = sadegh

@@ -256,7 +256,11 @@ class Evidence:
             return AssumptionOutcome(
                 "undecided", "resetting not decided exactly: " + "; ".join(open_)
             )
-        given = " (the given initial state equals them exactly)" if case.initial_exact else ""
+        given = (
+            " (the given initial state equals them exactly)"
+            if case.initial_q is not None or case.initial_qd is not None
+            else ""
+        )
         return AssumptionOutcome(
             "holds",
             f"resetting: each trial starts at q_d(0), qdot_d(0) (stated in the case){given}",
