@@ -502,3 +502,13 @@ def test_a_gain_of_620_digits_is_refused_at_once(capsys, tmp_path):
     code, _, err = run(capsys, "check", str(path))
     assert code == 2
     one_line(err, "gains.K_P", "620 digits (at most 40)")
+
+
+def test_tune_with_a_margin_of_1e_300_ends(capsys, tmp_path):
+    # the scale search bisected to a tenth of the margin, finer than any two floats: it
+    # never ended (faulthandler: solve._bisect under _scale_factor)
+    out = tmp_path / "tuned.toml"
+    argv = ["tune", "tayebi-thm3", "--theorem", "ailc-3", "--objective", "gains"]
+    code, _, err = run(capsys, *argv, "--margin", "1e-300", "--out", str(out))
+    assert code == 0, err
+    assert out.is_file()
