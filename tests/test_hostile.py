@@ -512,3 +512,39 @@ def test_tune_with_a_margin_of_1e_300_ends(capsys, tmp_path):
     code, _, err = run(capsys, *argv, "--margin", "1e-300", "--out", str(out))
     assert code == 0, err
     assert out.is_file()
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "needles"),
+    [
+        ("K_P = 10\n", "K_P = 10\nK_I = 3\n", ["gains.K_I", "no theorem of the case takes"]),
+        ("K_P = 10\n", "K_p = 10\n", ["gains.K_p", "did you mean K_P?"]),
+        ('["ailc-1"]', '["ailc-1", "ailc-1"]', ["case.theorems", "'ailc-1' is listed twice"]),
+    ],
+    ids=["unknown-gain", "misspelt-gain", "repeated-theorem"],
+)
+@pytest.mark.parametrize("command", ["check", "simulate", "tune"])
+def test_a_case_that_says_what_no_theorem_reads_is_refused(
+    tmp_path, capsys, old, new, needles, command
+):
+    """An unknown gain was ignored and a repeated theorem checked twice (issue 28)."""
+    path = case_variant(tmp_path, "strict", old, new)
+    argv = [command, str(path)] + (["--theorem", "ailc-1"] if command == "tune" else [])
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    one_line(captured.err, str(path), *needles)
+
+
+def test_a_file_that_is_not_toml_says_what_it_is(tmp_path, capsys):
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + (cases_dir() / "tayebi-thm1.toml").read_bytes())
+    xacro = tmp_path / "arm.urdf.xacro"
+    xacro.write_text('<robot xmlns:xacro="http://www.ros.org/wiki/xacro"/>\n', encoding="utf-8")
+    for argv, needles in (
+        (["check", str(bom)], ["byte-order mark", "save it as UTF-8 without one"]),
+        (["show", str(xacro)], ["xacro file", "xacro arm.urdf.xacro > arm.urdf"]),
+        (["check", "-"], ["<command line>", "not read from standard input"]),
+    ):
+        assert main(argv) == 2
+        one_line(capsys.readouterr().err, *needles)

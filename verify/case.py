@@ -510,6 +510,9 @@ class _CaseReader(FileReader):
         theorems = self.strings(meta.get("theorems", []), "case.theorems")
         if not theorems:
             raise self.fail("case.theorems", "list at least one theorem id")
+        repeated = sorted({t for t in theorems if theorems.count(t) > 1})
+        if repeated:
+            raise self.fail("case.theorems", f"{repeated[0]!r} is listed twice")
         gains, exact_gains = self.read_gains()
         trajectory = self.read_trajectory(n)
         law_parameters = meta.get("law_parameters", "nominal")

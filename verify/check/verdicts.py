@@ -17,6 +17,7 @@ undecided otherwise.
 
 from __future__ import annotations
 
+import difflib
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -112,6 +113,7 @@ def validate_case(case: Case, theorems: Sequence[str] | None = None) -> list[The
     """
     ids = tuple(theorems) if theorems else case.theorems
     catalogue = [get_theorem(i, base_law=case.base_law, file=str(case.path)) for i in ids]
+    _refuse_unknown_gains(case)
     for theorem in catalogue:
         TheoremInstance(theorem, case, {}).read_gains()
         # a learning update period (HRCL's dt) must fit in the period it samples
@@ -121,6 +123,22 @@ def validate_case(case: Case, theorems: Sequence[str] | None = None) -> list[The
         ):
             raise InputError(str(case.path), "gains.dt", "must be shorter than the period T")
     return catalogue
+
+
+def _refuse_unknown_gains(case: Case) -> None:
+    """A gain no theorem of the case takes is a typo until shown otherwise: never ignored."""
+    known: set[str] = set()
+    for theorem_id in case.theorems:
+        known |= set(get_theorem(theorem_id, base_law=case.base_law).gain_names)
+    unknown = sorted(set(case.gains) - known)
+    if unknown:
+        nearest = difflib.get_close_matches(unknown[0], sorted(known), n=1)
+        hint = f"; did you mean {nearest[0]}?" if nearest else ""
+        raise InputError(
+            str(case.path),
+            f"gains.{unknown[0]}",
+            f"no theorem of the case takes this gain (theirs: {', '.join(sorted(known))}){hint}",
+        )
 
 
 def evaluate_case(

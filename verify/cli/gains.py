@@ -117,7 +117,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
     from verify.case import load_case
     from verify.region import check_arguments, plot_region, region_map
 
-    case = load_case(args.case)
+    case = named_case(args.case)
     require_theorem_of(case, args.theorem, "--theorem")
     tuned = load_case(args.tuned).gains if args.tuned else None
     out, replace = None, False

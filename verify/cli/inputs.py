@@ -79,11 +79,26 @@ def named_model(name: str):
 
 
 def named_case(name: str):
-    from verify.case import load_case, resolve_case
+    """The case a command names, its theorems and gains validated before any work.
 
+    ``-`` (standard input) is refused: a case is read with its folder, against
+    which the model path it names resolves.
+    """
+    from verify.case import load_case, resolve_case
+    from verify.check import validate_case
+
+    if name == "-":
+        raise InputError(
+            "<command line>",
+            "CASE",
+            "a case is not read from standard input: it names its model by a path relative "
+            "to its own folder; write it to a file and name that",
+        )
     path = resolve_case(name)
     _note_shadowed(name, path)
-    return load_case(path)
+    case = load_case(path)
+    validate_case(case)
+    return case
 
 
 def named_model_or_case(name: str):

@@ -195,10 +195,25 @@ def read_toml(path: Path, *, parse_float: Callable[[str], Any] = float) -> dict[
     ``parse_float`` is tomllib's hook: :class:`decimal.Decimal` keeps a
     decimal exactly as written (case files, whose gains are exact rationals).
     """
+    if path.suffix.lower() == ".xacro":
+        urdf = path.stem if path.stem.endswith(".urdf") else f"{path.stem}.urdf"
+        raise InputError(
+            str(path),
+            "file",
+            f"a xacro file is a macro source, not a model: expand it first (xacro {path.name} "
+            f"> {urdf}) and name the URDF file",
+        )
     try:
         raw = path.read_bytes()
     except OSError as exc:
         raise InputError(str(path), "file", f"cannot read: {exc.strerror}") from None
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raise InputError(
+            str(path),
+            "file",
+            "starts with a UTF-8 byte-order mark, which TOML does not allow: "
+            "save it as UTF-8 without one",
+        )
     try:
         return tomllib.loads(raw.decode("utf-8"), parse_float=parse_float)
     except UnicodeDecodeError:
