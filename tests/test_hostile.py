@@ -370,7 +370,8 @@ def test_ctrl_c_exits_130_without_traceback(capsys, monkeypatch):
         (["simulate", "tayebi-thm1", "--iterations", "1", "--plots", "afile"], "--plots"),
         (["simulate", "tayebi-thm1", "--iterations", "1", "--plots", "/proc/p"], "--plots"),
         (["tune", "tayebi-thm3", "--theorem", "ailc-3", "--out", "folder"], "is a directory"),
-        (["tune", "tayebi-thm3", "--theorem", "ailc-3", "--out", "a/b/t.toml"], "does not exist"),
+        # a missing folder is created (one policy for every output); a file in its way is not
+        (["tune", "tayebi-thm3", "--theorem", "ailc-3", "--out", "afile/b/t.toml"], "not a folder"),
         (["tune", "tayebi-thm3", "--theorem", "ailc-3", "--out", "/proc/t.toml"], "--out"),
     ],
 )
