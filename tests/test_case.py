@@ -239,3 +239,51 @@ def test_the_model_resolves_beside_the_case_from_any_folder(tmp_path, monkeypatc
     monkeypatch.chdir(elsewhere)
     case = load_case(path)
     assert case.model.path == folder / "arm.urdf" and case.model.n == 6
+
+
+def test_a_gain_file_replaces_the_gains_exactly_and_is_named(tmp_path):
+    from decimal import Decimal
+
+    from verify.case import with_gains
+    from verify.model.paths import file_sha256
+
+    case = load_case("tayebi-thm3")
+    toml = tmp_path / "g.toml"
+    toml.write_text("K_P = 10.1\nK_D = 2\ngamma = 3\n", encoding="utf-8")
+    swapped = with_gains(case, toml)
+    assert swapped.exact_gains["K_P"][()] == sp.Rational(101, 10)  # the decimal, not a double
+    assert float(swapped.gains["K_D"]) == 2.0 and float(swapped.gains["gamma"]) == 3.0
+    assert swapped.gains_file == (str(toml), file_sha256(toml))
+    assert case.gains_file is None and case.gains["K_P"] == 10
+    js = tmp_path / "g.json"
+    js.write_text('{"K_P": 0.1, "K_D": 10, "gamma": 10}', encoding="utf-8")
+    assert with_gains(case, js).exact_gains["K_P"][()] == sp.Rational(str(Decimal("0.1")))
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "reason"),
+    [
+        ("K_P = 10\nK_D = 10\ngamma = 10\nK_I = 1\n", "K_I", "did you mean K_P?"),
+        ("K_P = 10\ngamma = 10\n", "K_D", "missing: tayebi-thm3 has the gain K_D"),
+        ("K_P = [[1, 0], [0, 1]]\nK_D = 10\ngamma = 10\n", "K_P", "shape (2, 2) where"),
+        ("K_P = nan\nK_D = 10\ngamma = 10\n", "K_P", "not finite"),
+    ],
+)
+def test_a_gain_file_in_other_names_or_shapes_is_refused(tmp_path, text, field, reason):
+    from verify.case import with_gains
+
+    path = tmp_path / "g.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(InputError) as raised:
+        with_gains(load_case("tayebi-thm3"), path)
+    assert (raised.value.file, raised.value.field) == (str(path), field)
+    assert reason in raised.value.reason
+
+
+def test_a_json_gain_file_takes_no_nan(tmp_path):
+    from verify.case import with_gains
+
+    path = tmp_path / "g.json"
+    path.write_text('{"K_P": NaN, "K_D": 10, "gamma": 10}', encoding="utf-8")
+    with pytest.raises(InputError, match="NaN is not a number a gain may take"):
+        with_gains(load_case("tayebi-thm3"), path)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import errno
+import hashlib
 import json
 import sys
+import tomllib
 
 import pytest
 
@@ -285,3 +287,29 @@ def test_models_and_show_have_json(capsys):
     assert len(shown["dynamics"]["M"]) == 2 and "cos(q2)" in shown["dynamics"]["M"][0][0]
     code, out, _ = run(capsys, "show", "planar2", "--json", "--latex")
     assert "\\cos" in json.loads(out)["dynamics"]["M"][0][0]
+
+
+def test_a_gain_file_is_checked_tuned_into_and_marked(tmp_path, capsys, monkeypatch):
+    """check --gains names the file and its SHA-256; tune --gains-out writes one that check
+    and region --tuned read (issue 28)."""
+    monkeypatch.chdir(tmp_path)
+    tune = ["tune", "tayebi-thm3", "--theorem", "ailc-3", "--out", "t.toml"]
+    code, out, _ = run(capsys, *tune, "--gains-out", "g.toml")
+    assert code == 0 and "wrote g.toml (the tuned gains alone" in out
+    assert (
+        tomllib.loads((tmp_path / "g.toml").read_text(encoding="utf-8"))
+        == tomllib.loads((tmp_path / "t.toml").read_text(encoding="utf-8"))["gains"]
+    )
+    digest = hashlib.sha256((tmp_path / "g.toml").read_bytes()).hexdigest()
+    code, out, _ = run(capsys, "check", "tayebi-thm3", "--gains", "g.toml")
+    assert code == 0 and f"gains: from g.toml (SHA-256 {digest})" in out
+    code, out, _ = run(capsys, "check", "tayebi-thm3", "--gains", "g.toml", "--json")
+    assert json.loads(out)["gains_file"] == {"path": "g.toml", "sha256": digest}
+    code, out, _ = run(capsys, "check", "tayebi-thm3", "--json")
+    assert json.loads(out)["gains_file"] is None
+    code, out, _ = run(
+        capsys, "region", "tayebi-thm3", "--theorem", "ailc-3", "--size", "4", "--tuned", "g.toml"
+    )
+    assert code == 0 and "tuned gains at (10, 10): holds" in out
+    code, _, err = run(capsys, *tune, "--gains-out", "g.toml")  # a named file, never replaced
+    assert code == 2 and "exists; --force" in err

@@ -54,6 +54,13 @@ data (TOML), read through the whitelisting parser.  Layout::
                                     # elementwise), "remark7-vector" or
                                     # "remark7-elementwise" (Remark 7's saturation, width eps)
 
+A *gain file* holds only gains, as the ``[gains]`` table writes them, at its
+top level: TOML (``K_P = 10``) or JSON (``{"K_P": 10}``), read as the exact
+decimals it writes.  :func:`with_gains` puts its gains in place of the
+case's: the names and shapes must be the case's own (an unknown or missing
+name is refused with the nearest known one), and the case then names the
+gain file and its SHA-256 (:attr:`Case.gains_file`).
+
 Every field is validated here for its *form* (numbers finite, of at most
 :data:`MAX_DIGITS` digits and at most :data:`MAX_MAGNITUDE` in absolute value,
 matrices square and of the right size, names declared); whether the gains a theorem
@@ -64,6 +71,7 @@ catalogue, which knows what each theorem requires.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 from dataclasses import dataclass, field
@@ -230,6 +238,9 @@ class Case:
     notes : tuple of str
     sha256 : str
         Hash of the case file's bytes.
+    gains_file : tuple of (str, str) or None
+        The gain file the gains come from and its SHA-256 (:func:`with_gains`);
+        None when they are the case file's own.
     """
 
     name: str
@@ -255,6 +266,7 @@ class Case:
     law_parameters: Literal["nominal", "true"] = "nominal"
     initial_exact: dict[str, tuple[sp.Rational, ...]] = field(default_factory=dict)
     initial_stated: bool = True
+    gains_file: tuple[str, str] | None = None
 
     def exact_initial(self, label: Literal["q", "qd"]) -> tuple[sp.Rational, ...] | None:
         """``initial.q`` or ``initial.qd`` as exact rationals (None when the case gives none).
@@ -387,6 +399,65 @@ def resolve_case(name_or_path: str | os.PathLike[str]) -> Path:
     if os.path.lexists(text):
         return existing_file(text, "case")
     raise InputError(text, "case", f"unknown case (bundled: {', '.join(cases) or 'none'})")
+
+
+def with_gains(case: Case, path: str | os.PathLike[str]) -> Case:
+    """The case with the gains of a gain file in place of its own (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        For a missing or malformed file, a name the case's gains do not have
+        or lack (with the nearest known name), or a shape other than the
+        case's, naming the gain file and the field.
+    """
+    target = existing_file(os.fspath(path), "gains")
+    if target.suffix.lower() == ".json":
+        data = _json_gains(target)
+    else:
+        data = read_toml(target, parse_float=Decimal)
+    reader = _CaseReader(data, target)
+    gains, exact = reader.read_gains(data, prefix="")
+    # a name the case lacks first: a typo also leaves the name it meant missing
+    for name in [*sorted(set(gains) - set(case.gains)), *sorted(set(case.gains) - set(gains))]:
+        if name in gains:
+            nearest = difflib.get_close_matches(name, sorted(case.gains), n=1)
+            hint = f"; did you mean {nearest[0]}?" if nearest else ""
+            reason = f"not a gain of {case.name} (its gains: {', '.join(sorted(case.gains))}){hint}"
+        else:
+            reason = f"missing: {case.name} has the gain {name}, which the file must give"
+        raise reader.fail(name, reason)
+    for name, value in gains.items():
+        if np.shape(value) != np.shape(case.gains[name]):
+            raise reader.fail(
+                name,
+                f"shape {np.shape(value)} where {case.name} writes {np.shape(case.gains[name])}",
+            )
+    return dataclasses.replace(
+        case, gains=gains, exact_gains=exact, gains_file=(str(target), file_sha256(target))
+    )
+
+
+def _json_gains(path: Path) -> dict[str, Any]:
+    """A JSON gain file, its numbers as the exact decimals written; NaN and infinities refused."""
+    import json
+
+    def refuse(token: str) -> None:
+        raise InputError(str(path), "file", f"{token} is not a number a gain may take")
+
+    try:
+        data = json.loads(
+            path.read_bytes().decode("utf-8"), parse_float=Decimal, parse_constant=refuse
+        )
+    except UnicodeDecodeError:
+        raise InputError(str(path), "file", "not UTF-8 text") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(str(path), "file", f"malformed JSON: {exc}") from None
+    except OSError as exc:
+        raise InputError(str(path), "file", f"cannot read: {exc.strerror}") from None
+    if not isinstance(data, dict):
+        raise InputError(str(path), "file", "expected an object of gains by name")
+    return data
 
 
 def load_case(name_or_path: str | os.PathLike[str]) -> Case:
@@ -577,11 +648,15 @@ class _CaseReader(FileReader):
             return sp.Integer(value)
         return sp.Rational(*value.as_integer_ratio())
 
-    def read_gains(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-        table = self.table("gains", set())
+    def read_gains(
+        self, table: dict[str, Any] | None = None, prefix: str = "gains."
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """The gains (floats, and exact) of the ``[gains]`` table, or of ``table`` whose
+        fields are named ``prefix + key``."""
+        table = self.table("gains", set()) if table is None else table
         gains, exact = {}, {}
         for key, value in table.items():
-            field_name = f"gains.{key}"
+            field_name = f"{prefix}{key}"
             if isinstance(value, list) and value and all(isinstance(r, list) for r in value):
                 rows = [
                     [

@@ -217,6 +217,11 @@ class CheckReport:
         data = {
             "case": self.case.name,
             "model": self.case.model.name,
+            "gains_file": (
+                None
+                if self.case.gains_file is None
+                else dict(zip(("path", "sha256"), self.case.gains_file, strict=True))
+            ),
             "theorems": [t.to_json() for t in self.theorems],
             "constants": {k: v.to_json(timings) for k, v in self.constants.items()},
             "audit": {a.name: a.to_json() for a in self.audit},

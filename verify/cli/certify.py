@@ -11,7 +11,14 @@ from verify.cli.inputs import (
     require_corner_memory,
     show_progress,
 )
-from verify.cli.options import TOL_HELP, cache_option, case_command, positive_int, work_options
+from verify.cli.options import (
+    TOL_HELP,
+    cache_option,
+    case_command,
+    gains_option,
+    positive_int,
+    work_options,
+)
 from verify.cli.text import check_text, constants_table
 from verify.errors import InputError
 from verify.jsontext import dumps
@@ -94,7 +101,7 @@ def add_bounds(sub: argparse._SubParsersAction) -> None:
 def _cmd_check(args: argparse.Namespace) -> int:
     from verify.check import check_case
 
-    case = named_case(args.case)
+    case = named_case(args.case, args.gains)
     require_corner_memory(case.model, str(case.model.path))
     with show_progress(args) as progress:
         report = check_case(
@@ -116,6 +123,7 @@ def add_check(sub: argparse._SubParsersAction) -> None:
         epilog="exit codes: 0 every theorem holds, 1 a theorem fails or is undecided, 2 bad input",
     )
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
+    gains_option(p)
     work_options(p)
     cache_option(p)
     p.set_defaults(func=_cmd_check)

@@ -31,12 +31,15 @@ from verify.jsontext import dumps
 def _cmd_tune(args: argparse.Namespace) -> int:
     import tomllib
 
-    from verify.tune import check_destination, tune, write_case
+    from verify.tune import check_destination, tune, write_case, write_gains
 
     case = named_case(args.case)
     target, replace = output_target(
         args.out, f"{case.name}-{args.theorem}-tuned.toml", "--out", args.force
     )
+    gains_out = None
+    if args.gains_out is not None:
+        gains_out = output_target(args.gains_out, "", "--gains-out", args.force)[0]
     # the model path as the case file writes it (the loaded case holds it resolved)
     written_model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
     check_destination(written_model, case.path, target)
@@ -56,14 +59,19 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             free_lambda_p=args.free_lambda_p,
         )
     written = write_case(result, target, force=replace) if result.verified else None
+    if written and gains_out is not None:
+        gains_out = write_gains(result, gains_out, force=args.force)
     if args.json:
         data = result.to_json()
         data["written"] = str(written) if written else None
+        data["gains_written"] = str(gains_out) if written and gains_out else None
         print(dumps(data, indent=2, default=str))
     else:
         print(result.summary())
         if written:
             print(f"wrote {written} (re-checked: {args.theorem} holds)")
+            if gains_out is not None:
+                print(f"wrote {gains_out} (the tuned gains alone; verify check CASE --gains)")
         else:
             print(f"no case file written: {result.status}, not verified by a re-check")
     return 0 if result.verified else 1
@@ -107,6 +115,11 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
         help="tuned case file (default reports/CASE-THEOREM-tuned.toml; never replaced "
         "without --force)",
     )
+    p.add_argument(
+        "--gains-out",
+        metavar="FILE",
+        help="also write the tuned gains alone, TOML (or JSON for .json), for --gains",
+    )
     force_option(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     cache_option(p)
@@ -114,12 +127,11 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_region(args: argparse.Namespace) -> int:
-    from verify.case import load_case
     from verify.region import check_arguments, plot_region, region_map
 
     case = named_case(args.case)
     require_theorem_of(case, args.theorem, "--theorem")
-    tuned = load_case(args.tuned).gains if args.tuned else None
+    tuned = _tuned_gains(case, args.tuned) if args.tuned else None
     out, replace = None, False
     if args.out is not None or not args.json:
         if args.out is not None and Path(args.out).suffix not in (".svg", ".png"):
@@ -180,6 +192,17 @@ def _cmd_region(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tuned_gains(case, path: str):
+    """``--tuned``: the gains of a tuned case file, or of a gain file (``tune --gains-out``)."""
+    from verify.case import load_case, with_gains
+    from verify.model.paths import existing_file, read_toml
+
+    file = existing_file(path, "--tuned")
+    if file.suffix.lower() != ".json" and "case" in read_toml(file):
+        return load_case(file).gains
+    return with_gains(case, file).gains
+
+
 def add_region(sub: argparse._SubParsersAction) -> None:
     """``verify region CASE --theorem ID``."""
     p = case_command(
@@ -199,7 +222,11 @@ def add_region(sub: argparse._SubParsersAction) -> None:
         help="the map's extent (default: around the case's gains and the conditions' switches)",
     )
     p.add_argument("--size", type=positive_int, default=200, help="cells per axis (default 200)")
-    p.add_argument("--tuned", metavar="FILE", help="a tuned case file whose gains are marked")
+    p.add_argument(
+        "--tuned",
+        metavar="FILE",
+        help="a tuned case file, or a gain file (tune --gains-out), whose gains are marked",
+    )
     p.add_argument(
         "--out",
         metavar="FILE",

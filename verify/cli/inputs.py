@@ -78,13 +78,14 @@ def named_model(name: str):
     return load_model(path)
 
 
-def named_case(name: str):
-    """The case a command names, its theorems and gains validated before any work.
+def named_case(name: str, gains: str | None = None):
+    """The case a command names, with the gains of the gain file ``gains`` (``--gains``)
+    when given, its theorems and gains validated before any work.
 
     ``-`` (standard input) is refused: a case is read with its folder, against
     which the model path it names resolves.
     """
-    from verify.case import load_case, resolve_case
+    from verify.case import load_case, resolve_case, with_gains
     from verify.check import validate_case
 
     if name == "-":
@@ -97,6 +98,8 @@ def named_case(name: str):
     path = resolve_case(name)
     _note_shadowed(name, path)
     case = load_case(path)
+    if gains is not None:
+        case = with_gains(case, gains)
     validate_case(case)
     return case
 

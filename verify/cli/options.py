@@ -61,6 +61,16 @@ def force_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def gains_option(p: argparse.ArgumentParser) -> None:
+    """``--gains FILE``: the gains of a gain file in place of the case's own."""
+    p.add_argument(
+        "--gains",
+        metavar="FILE",
+        help="a TOML or JSON file of gains only, in the case's names and shapes, used in "
+        "place of the case's [gains] (named with its SHA-256 in the output)",
+    )
+
+
 def cache_option(p: argparse.ArgumentParser) -> None:
     """``--no-cache`` of the commands that bound constants."""
     p.add_argument(

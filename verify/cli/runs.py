@@ -14,7 +14,14 @@ from verify.cli.inputs import (
     require_theorem_of,
     show_progress,
 )
-from verify.cli.options import EXIT_CODES, cache_option, case_command, force_option, positive_int
+from verify.cli.options import (
+    EXIT_CODES,
+    cache_option,
+    case_command,
+    force_option,
+    gains_option,
+    positive_int,
+)
 from verify.cli.text import table_row
 from verify.errors import InputError
 
@@ -24,7 +31,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from verify.simulate import plot, simulate
     from verify.simulate.run import NON_INCREASING
 
-    case = named_case(args.case)
+    case = named_case(args.case, args.gains)
     if args.plots:
         check_folder(args.plots, field="--plots", parents=True)
     require_theorem_of(case, args.scheme, "--scheme")
@@ -122,6 +129,7 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
     p.add_argument("--json", action="store_true", help="print JSON")
+    gains_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_simulate)
 
@@ -137,9 +145,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     command = " ".join(["verify", *sys.argv[1:]]) if sys.argv else "verify report"
     if args.all:
-        if args.case or args.html or args.pdf or args.tune or args.force:
+        if args.case or args.html or args.pdf or args.tune or args.force or args.gains:
             raise InputError(
-                "<command line>", "--all", "takes no CASE, --html, --pdf, --tune or --force"
+                "<command line>",
+                "--all",
+                "takes no CASE, --html, --pdf, --tune, --force or --gains",
             )
         with show_progress(args) as progress:
             written = write_bundled_reports(
@@ -155,7 +165,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise InputError("<command line>", "--processes", "is for --all")
     if not args.case:
         raise InputError("<command line>", "CASE", "name a case, or give --all")
-    case = named_case(args.case)
+    case = named_case(args.case, args.gains)
     html, pdf = report_paths(case.name, args.html, args.pdf)
     named = args.html is not None or args.pdf is not None
     for path, option in ((html, "--html"), (pdf, "--pdf")):
@@ -214,5 +224,6 @@ def add_report(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="with --all: worker processes (default: one per core this process may use)",
     )
+    gains_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_report)

@@ -117,6 +117,9 @@ def check_text(report) -> str:
 
     case = report.case
     out = [f"{case.name}: {case.title}", f"model: {case.model.name}"]
+    if case.gains_file is not None:
+        path, digest = case.gains_file
+        out.append(f"gains: from {path} (SHA-256 {digest}), in place of the case's own")
     for t in report.theorems:
         out.append("")
         out.append(f"== {t.id}: {t.theorem.title} -> {t.verdict.upper()}")

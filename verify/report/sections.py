@@ -68,6 +68,9 @@ def _versions() -> list[tuple[str, str]]:
 def provenance(case: Case, command: str | None, simulated: str) -> dict[str, Any]:
     model = case.model
     files = [{"role": "case", "path": str(case.path), "sha256": case.sha256}]
+    if case.gains_file is not None:
+        path, digest = case.gains_file
+        files.append({"role": "gains (in place of the case's)", "path": path, "sha256": digest})
     if model.path is not None:
         files.append(
             {"role": "model", "path": str(model.path), "sha256": file_sha256(Path(model.path))}

@@ -12,14 +12,15 @@ re-check, not the program, has the final word.  The parts:
 :mod:`~verify.tune.optimise`
     the objectives and searches (the method, in its docstring): :func:`optimise`;
 :mod:`~verify.tune.result`, :mod:`~verify.tune.casefile`
-    what is returned, and the tuned case file: :func:`tune`, :func:`write_case`;
+    what is returned, and the tuned case file: :func:`tune`, :func:`write_case`
+(:func:`write_gains`: the tuned gains alone);
 :mod:`~verify.tune.tomltext`
     the TOML text of a gains table.
 
 This face only hands the public names on.
 """
 
-from verify.tune.casefile import case_text, check_destination, tune, write_case
+from verify.tune.casefile import case_text, check_destination, tune, write_case, write_gains
 from verify.tune.optimise import OBJECTIVES, optimise, tuning_constants
 from verify.tune.result import ConditionSummary, Solution, TuneResult
 
@@ -34,4 +35,5 @@ __all__ = [
     "tune",
     "tuning_constants",
     "write_case",
+    "write_gains",
 ]

@@ -21,12 +21,13 @@ from verify.atomic import SHARED, atomic_write, check_writable
 from verify.case import Case, case_from_data
 from verify.check import check_case
 from verify.errors import ArgumentError, InputError
+from verify.jsontext import dumps
 from verify.model.paths import resolve_beside
 from verify.tune.optimise import optimise, tuning_constants
 from verify.tune.result import ConditionSummary, TuneResult
-from verify.tune.tomltext import replace_table
+from verify.tune.tomltext import gains_text, replace_table
 
-__all__ = ["case_text", "check_destination", "tune", "write_case"]
+__all__ = ["case_text", "check_destination", "tune", "write_case", "write_gains"]
 
 
 def case_text(case: Case, gains: Mapping[str, np.ndarray], comment: str = "") -> str:
@@ -152,6 +153,29 @@ def check_destination(model: str, source: str | os.PathLike[str], target: Path) 
             f"the case names its model by the relative path {model!r}; write the tuned case "
             f"next to {source} so that it still resolves",
         )
+
+
+def write_gains(result: TuneResult, path: str | os.PathLike[str], *, force: bool = False) -> Path:
+    """Write the tuned gains alone as a gain file (:func:`verify.case.with_gains` reads it):
+    JSON for a ``.json`` path, else TOML; the numbers those of the tuned case file, exactly.
+
+    Raises as :func:`write_case` does.
+    """
+    if not result.verified or result.text is None:
+        raise ArgumentError(
+            "result",
+            f"refusing to write the tuned {result.case} gains: the re-check did not verify "
+            f"{result.theorem} (status {result.status})",
+        )
+    values = tomllib.loads(result.text)["gains"]
+    if Path(path).suffix.lower() == ".json":
+        text = dumps(values, indent=2) + "\n"
+    else:
+        comment = f"gains of {result.case} tuned by verify tune for {result.theorem}"
+        text = gains_text(values, comment)
+    return atomic_write(
+        path, text.encode("utf-8"), mode=SHARED, field="--gains-out", parents=True, replace=force
+    )
 
 
 def write_case(result: TuneResult, path: str | os.PathLike[str], *, force: bool = False) -> Path:

@@ -18,7 +18,7 @@ import numpy as np
 
 from verify.errors import ArgumentError
 
-__all__ = ["format_value", "replace_table"]
+__all__ = ["format_value", "gains_text", "replace_table"]
 
 _ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r"}
 _BARE = set("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-")
@@ -120,6 +120,18 @@ def _depth_after(line: str, depth: int) -> int:
             depth -= 1
         i += 1
     return depth
+
+
+def gains_text(values: Mapping[str, Any], comment: str = "") -> str:
+    """A gain file: the gains at the top level, as a case's ``[gains]`` table writes them.
+
+    Checked to read back to ``values`` (a mismatch is a bug of this writer: RuntimeError).
+    """
+    text = "".join(f"# {line}\n" for line in comment.splitlines() if line)
+    text += "".join(f"{_key(k)} = {format_value(v)}\n" for k, v in values.items())
+    if tomllib.loads(text) != {k: _plain(v) for k, v in values.items()}:
+        raise RuntimeError("the gain file does not round-trip through tomllib")
+    return text
 
 
 def replace_table(text: str, name: str, values: Mapping[str, Any], comment: str = "") -> str:
