@@ -12,6 +12,7 @@ from verify import bounds as bnd
 from verify.bounds.value import Value
 from verify.case import load_case
 from verify.check import case_constants, evaluate_case
+from verify.disturbance import NoDisturbance
 from verify.region import region_map
 from verify.theorems import Condition, get_theorem, register
 from verify.theorems import symbolic as sy
@@ -45,6 +46,18 @@ def doilc_map(puma, doilc_constants):
     # cell centres 1, 2, ..., 50 on both axes (sigma and k_v); the case: sigma 25, K_v 27,
     # eta 4, so mu = 4/27 and kv_sigma_eta reads k_v - sigma >= 2 k_v / 27, i.e. 27 sigma <= 25 k_v
     return region_map(puma, "doilc", doilc_constants, ranges="0.5,50.5,0.5,50.5", size=50)
+
+
+@pytest.fixture(scope="session")
+def still(puma):
+    """The PUMA case without its friction: d = 0 is repetitive, so A1 holds."""
+    return dataclasses.replace(puma, disturbance=NoDisturbance())
+
+
+@pytest.fixture(scope="session")
+def still_map(still, doilc_constants):
+    """:func:`doilc_map` on :func:`still`: every assumption holds."""
+    return region_map(still, "doilc", doilc_constants, ranges="0.5,50.5,0.5,50.5", size=50)
 
 
 @pytest.fixture(scope="session")

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
+from verify.case import load_case
+from verify.check import evaluate_case
 from verify.cli import main
 from verify.errors import ArgumentError
-from verify.region import FAILS, HOLDS, UNDECIDED, region_map
+from verify.region import FAILS, HOLDS, UNDECIDED, Mark, plot_region, region_map
 from verify.theorems import get_theorem
 
 
@@ -29,13 +32,16 @@ def test_doilc_boundaries_by_hand(doilc_map):
         HOLDS,
         np.where((line == FAILS) | (psi_line == FAILS), FAILS, UNDECIDED),
     )
-    assert (r.verdict == expected).all()
+    assert (r.conditions_verdict == expected).all()
+    # A1 fails on the friction case: every cell fails, whatever the conditions say
+    assert r.assumptions["A1"] == "fails" and (r.verdict == FAILS).all()
     assert r.depends["kv_sigma_eta"] == ("x", "y") and r.depends["sigma2_ge_2psi"] == ("x",)
-    assert r.ties == ("K_p = sigma K_v", "eta = mu K_v, mu = 4/27")
+    assert r.ties == ("K_p = sigma K_v", "eta = mu K_v, mu = 4/27 (the case's eta[1,1] / K_v[1,1])")
 
 
-def test_doilc_pixels_of_each_colour(doilc_map):
-    r = doilc_map
+def test_doilc_pixels_of_each_colour(still_map):
+    r = still_map
+    assert set(r.assumptions.values()) == {"holds"}
     assert r.verdict_at(5, 10) == "holds"
     assert r.verdict_at(5, 5) == "fails"  # 27 * 5 > 25 * 5
     assert r.verdict_at(4, 10) == "undecided"
@@ -43,19 +49,158 @@ def test_doilc_pixels_of_each_colour(doilc_map):
     # the case's own gains sit exactly on the line (27 - 25 = 4 / 2): equality holds, exactly
     assert r.verdict_at(25, 27, "kv_sigma_eta") == "holds"
     assert r.verdict_at(26, 27, "kv_sigma_eta") == "fails"
-    assert r.marks["case"] == (25.0, 27.0)
+    assert r.marks["case"] == Mark((25.0, 27.0), "holds")
 
 
-def test_tuned_gains_are_marked(puma, doilc_constants):
-    tuned = {"sigma": np.array(30.0), "K_v": np.array(40.0), "K_p": np.array(1200.0)}
-    r = region_map(puma, "doilc", doilc_constants, ranges="0,50,0,50", size=10, tuned=tuned)
-    assert r.marks == {"case": (25.0, 27.0), "tuned": (30.0, 40.0)}
-    assert r.to_json()["marks"]["tuned"] == [30.0, 40.0]
-
-
-def test_doilc_axes_swapped(puma, doilc_constants):
+def test_an_undecided_assumption_leaves_no_cell_holding(still, doilc_constants, monkeypatch):
+    checked = evaluate_case(still, doilc_constants, [get_theorem("doilc")])[0]
+    undecided = dataclasses.replace(checked.assumptions[0], verdict="undecided")
+    checked = dataclasses.replace(checked, assumptions=(undecided, *checked.assumptions[1:]))
     r = region_map(
-        puma, "doilc", doilc_constants, x="K_v", y="sigma", ranges="0.5,50.5,0.5,50.5", size=50
+        still, "doilc", doilc_constants, ranges="0.5,50.5,0.5,50.5", size=50, checked=checked
+    )
+    both = r.conditions_verdict
+    assert (both == HOLDS).any() and (r.verdict == np.minimum(both, UNDECIDED)).all()
+
+
+def test_tuned_gains_are_marked(still, doilc_constants):
+    # on the ties (K_p = 20 x 27, eta = 4/27 x 27): a point of the map, decided by the checker
+    tuned = {
+        "sigma": np.array(20.0),
+        "K_v": np.array(27.0),
+        "K_p": np.array(540.0),
+        "eta": np.array(4.0),
+    }
+    r = region_map(still, "doilc", doilc_constants, ranges="0,50,0,50", size=10, tuned=tuned)
+    assert r.marks["case"] == Mark((25.0, 27.0), "holds")
+    assert r.marks["tuned"] == Mark((20.0, 27.0), "holds")
+    assert r.to_json()["marks"]["tuned"] == {"at": [20.0, 27.0], "verdict": "holds", "off_map": []}
+    # eta = 6 at K_v = 40 is a law's controller (mu = 3/20) but not the map's (mu = 4/27)
+    tuned |= {"sigma": np.array(30.0), "K_v": np.array(40.0), "K_p": np.array(1200.0)}
+    tuned["eta"] = np.array(6.0)
+    r = region_map(still, "doilc", doilc_constants, ranges="0,50,0,50", size=10, tuned=tuned)
+    assert r.marks["tuned"] == Mark(
+        (30.0, 40.0),
+        "holds",
+        ("breaks the tie eta = mu K_v, mu = 4/27 (the case's eta[1,1] / K_v[1,1])",),
+    )
+
+
+UNTIED = """
+[case]
+name = "doilc-untied"
+title = "DO-ILC gains that break the law's ties (issue 25, item 2)"
+source = "test"
+model = "planar2"
+theorems = ["doilc"]
+
+[gains]
+sigma = 1
+K_v = 4
+K_p = 5
+eta = [2, 7]
+
+[trajectory]
+T = 1
+q_d = ["sin(2*pi*t)", "cos(2*pi*t)"]
+
+[initial]
+policy = "resetting"
+"""
+
+
+@pytest.fixture(scope="module")
+def untied(tmp_path_factory):
+    path = tmp_path_factory.mktemp("untied") / "untied.toml"
+    path.write_text(UNTIED, encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def untied_constants(given_bound):
+    # psi = g_m / beta1 = 1/4: sigma = 1 meets sigma^2 >= 2 psi, so the cell at the case's
+    # coordinates (the ties imposed: K_p = 4, eta = 2 I) holds; the case's own gains do not
+    values = {"beta1": 1.0, "beta2": 2.0, "g_m": 0.25, "l_m": 0.0, "l_d": 0.0, "l_g": 0.0}
+    return {k: given_bound(k, v) for k, v in values.items()}
+
+
+def test_case_breaking_the_ties_is_off_the_map(untied, untied_constants):
+    case = load_case(untied)
+    theorem = get_theorem("doilc")
+    checked = evaluate_case(case, untied_constants, [theorem])[0]
+    failing = {c.id for c in checked.conditions if c.verdict == "fails"}
+    assert failing == {"kv_sigma_eta", "kp_sigma_kv", "eta_mu_kv"}
+    r = region_map(case, "doilc", untied_constants, ranges="0.5,2.5,3.5,4.5", size=2)
+    assert r.verdict_at(1, 4) == "holds"  # the cell: K_p := sigma K_v, eta := mu K_v
+    mark = r.marks["case"]
+    assert mark.at == (1.0, 4.0) and mark.verdict == checked.verdict == "fails"
+    assert mark.off_map == (
+        "breaks the tie K_p = sigma K_v",
+        "breaks the tie eta = mu K_v, mu = 1/2 (the case's eta[1,1] / K_v[1,1])",
+    )
+    assert r.mark_text("case").startswith("fails (the checker's verdict at these gains); off")
+    data = r.to_json()
+    assert data["marks"]["case"]["verdict"] == "fails" and data["marks"]["case"]["off_map"]
+    assert data["ties"] == list(r.ties) and len(r.ties) == 2
+
+
+def test_figure_footnote_names_ties_and_the_case(untied, untied_constants):
+    r = region_map(load_case(untied), "doilc", untied_constants, size=4)
+    figure = plot_region(r)
+    note = figure.get_supxlabel()
+    assert "ties of the law imposed at every cell: K_p = sigma K_v; eta = mu K_v" in note
+    assert "case gains: fails (the checker's verdict at these gains); off the map" in note
+    # the case's marker is not drawn at the cell that is not its controller
+    labels = [t.get_text() for t in figure.axes[0].get_legend().get_texts()]
+    assert not any(label.startswith("case gains") for label in labels)
+
+
+def test_cli_region_decides_the_case_with_its_own_gains(untied, capsys, tmp_path):
+    code = main(
+        [
+            "region",
+            str(untied),
+            "--theorem",
+            "doilc",
+            "--size",
+            "4",
+            "--quiet",
+            "--out",
+            str(tmp_path / "r.svg"),
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "tie of the law the map imposes at every cell: K_p = sigma K_v" in out
+    assert (
+        "case gains at (1, 4): fails (the checker's verdict at these gains); off the map: "
+        "breaks the tie K_p = sigma K_v; breaks the tie eta = mu K_v" in out
+    )
+    assert "case gains at (1, 4): holds" not in out
+
+
+def test_cli_region_folds_a_failing_assumption(capsys, tmp_path):
+    code = main(
+        [
+            "region",
+            "bouakrif-puma560",
+            "--theorem",
+            "doilc",
+            "--size",
+            "6",
+            "--quiet",
+            "--out",
+            str(tmp_path / "r.svg"),
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0 and "cells: 0 holds, 0 undecided, 36 fails" in out
+    assert "A1 fails, in the verdict of every cell" in out
+
+
+def test_doilc_axes_swapped(still, doilc_constants):
+    r = region_map(
+        still, "doilc", doilc_constants, x="K_v", y="sigma", ranges="0.5,50.5,0.5,50.5", size=50
     )
     assert r.verdict_at(10, 5) == "holds" and r.verdict_at(5, 5) == "fails"
 

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import html
 import re
 
 import numpy as np
 
-from verify.region import region_map
+from verify.region import Mark, region_map
 from verify.report.sections import REGION_SIZE
 
 
@@ -28,8 +29,11 @@ def test_the_figure_counts_are_the_maps(reports, checked):
     counts = {w: int((region.verdict == c).sum()) for w, c in (("holds", 1), ("fails", -1))}
     text = " ".join(report.html.split())
     assert f"{counts['holds']} cells hold" in text and f"{counts['fails']} fail" in text
-    # the case itself fails (sigma^2 < 2 psi), and some gains on the map hold
-    assert region.verdict_at(25, 27) == "fails" and (region.verdict == 1).any()
+    # the case itself fails (sigma^2 < 2 psi), as the check decides it; some gains on the map
+    # meet every condition, but A1 fails (friction), so no cell holds
+    assert region.marks["case"].verdict == "fails" == report.check.theorems[0].verdict
+    assert "The case gains: fails (the checker's verdict at these gains)" in html.unescape(text)
+    assert (region.conditions_verdict == 1).any() and (region.verdict == -1).all()
     assert np.array_equal(
         region.conditions["kv_sigma_eta"] == 1, region.conditions["kv_sigma_eta"] != -1
     )
@@ -48,5 +52,5 @@ def test_a_region_figure_is_drawn_once_then_read_from_the_cache(checked, user_ca
     again = cached.cached_region_figure(dataclasses.replace(region, seconds=region.seconds + 1))
     assert len(drawn) == 1 and first == again and first.startswith("<?xml")
     # a map that draws differently is drawn
-    other = dataclasses.replace(region, marks={"case": (1.0, 1.0)})
+    other = dataclasses.replace(region, marks={"case": Mark((1.0, 1.0), "holds")})
     assert cached.cached_region_figure(other) != first and len(drawn) == 2

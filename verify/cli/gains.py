@@ -157,7 +157,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
         f"{y.gain} in [{y.lo:g}, {y.hi:g}], {len(x.values)} x {len(y.values)} cells"
     )
     for tie in region.ties:
-        print(f"  tied by the law: {tie}")
+        print(f"  tie of the law the map imposes at every cell: {tie}")
     counts = {
         w: int((region.verdict == c).sum())
         for w, c in (("holds", 1), ("undecided", 0), ("fails", -1))
@@ -167,16 +167,14 @@ def _cmd_region(args: argparse.Namespace) -> int:
         (cid, ",".join(region.depends[cid]) or "-", region.how[cid]) for cid in region.conditions
     ]
     print(text_table(("condition", "axes", "decided by"), rows))
-    for name, (mx, my) in region.marks.items():
-        verdict = (
-            region.verdict_at(mx, my)
-            if x.lo <= mx <= x.hi and y.lo <= my <= y.hi
-            else "off the map"
-        )
-        print(f"  {name} gains at ({mx:.6g}, {my:.6g}): {verdict}")
+    for name, mark in region.marks.items():
+        print(f"  {name} gains at ({mark.at[0]:.6g}, {mark.at[1]:.6g}): {region.mark_text(name)}")
     failing = [f"{a} {v}" for a, v in region.assumptions.items() if v != "holds"]
     if failing:
-        print(f"  assumptions (independent of the gains): {', '.join(failing)}")
+        print(
+            f"  assumptions (independent of the gains): {', '.join(failing)}, in the verdict "
+            "of every cell"
+        )
     print(f"  {region.seconds:.2f} s for the map; figure: {out}")
     return 0
 

@@ -20,7 +20,7 @@ This face only hands the public names on.
 """
 
 from verify.region.codes import FAILS, HOLDS, UNDECIDED
-from verify.region.map import Axis, RegionMap, check_arguments, region_map
+from verify.region.map import Axis, Mark, RegionMap, check_arguments, region_map
 from verify.region.plot import plot_region
 from verify.region.ties import case_at, default_axes
 
@@ -29,6 +29,7 @@ __all__ = [
     "HOLDS",
     "UNDECIDED",
     "Axis",
+    "Mark",
     "RegionMap",
     "case_at",
     "check_arguments",

@@ -14,9 +14,21 @@ digits) for the two axis gains, the case's exact gains elsewhere.  Its
 verdict for a condition is the checker's own (:class:`verify.theorems.TheoremInstance`):
 exact where the condition is exact,
 interval-decided where a certified constant enters.  The map covers the
-theorem's conditions (the gains' requirements and the paper's); the
-assumptions do not depend on the gains, and their verdicts are given beside
-the map (:attr:`RegionMap.assumptions`), not folded into its colours.
+theorem's conditions (the gains' requirements and the paper's), each with a
+grid of its own; the assumptions do not depend on the gains, so they are
+decided once (:attr:`RegionMap.assumptions`) and folded into the verdict of
+every cell: where one fails every cell fails, where one is undecided no cell
+holds.
+
+The marked points
+-----------------
+The case's gains (and tuned gains, if given) are decided as ``verify check``
+decides them, by the checker (:func:`verify.check.evaluate_case`) at their
+own exact values, never read off the cell they fall in (a cell is its
+centre, and a map over tied gains imposes the ties).  A point whose gains are
+no cell of the map (they break a tie the map imposes, or differ from the
+case's in a gain the map keeps) is marked off the map, with the reason
+(:attr:`Mark.off_map`).
 
 Axes
 ----
@@ -26,8 +38,9 @@ value x (the case's gain), so the case sits at 1.  Default axes: the
 theorem's ``axes`` (else its first two gains): DO-ILC sigma and k_v
 (K_v = k_v I), Tayebi K_P and K_D, Sadegh et al. F_v and sigma_n.  The
 law's ties (:attr:`verify.theorems.Theorem.ties`, DO-ILC's K_p = sigma K_v
-and eta = mu K_v at the case's mu) hold at every cell when the axes are the
-gains they tie, so every cell is a controller of the law.
+and eta = mu K_v, mu read from the case's eta[1,1] / K_v[1,1]) are imposed at
+every cell when the axes are the gains they tie, so every cell is a
+controller of the law; :attr:`RegionMap.ties` names them.
 
 Evaluation (the fast path)
 --------------------------
@@ -92,15 +105,14 @@ import sympy as sp
 
 from verify import bounds as bnd
 from verify.case import Case
-from verify.check import base_values
+from verify.check import TheoremResult, base_values, evaluate_case
 from verify.errors import ArgumentError
-from verify.region.codes import CODE, FAILS, HOLDS, WORD
+from verify.region.codes import CODE, FAILS, HOLDS, UNDECIDED, WORD
 from verify.region.decide import GridDecider, Plan, PointChecker, axes_of, switch_extent
 from verify.region.ties import GainLaw, default_axes
-from verify.theorems import Condition, Value, get_theorem
-from verify.theorems.evidence import Evidence
+from verify.theorems import Condition, get_theorem
 
-__all__ = ["Axis", "RegionMap", "check_arguments", "region_map"]
+__all__ = ["Axis", "Mark", "RegionMap", "check_arguments", "region_map"]
 
 _MAX_SIZE = 1000
 
@@ -152,6 +164,31 @@ class Axis:
 
 
 @dataclass(frozen=True)
+class Mark:
+    """A marked point of a map: gains decided by the checker at their own values.
+
+    Attributes
+    ----------
+    at : (float, float)
+        Where the gains sit on the two axes.
+    verdict : str
+        The theorem's verdict at these gains, the checker's (assumptions and conditions,
+        as ``verify check`` gives it).
+    off_map : tuple of str
+        Why these gains are no cell of the map (empty when they are one): a tie the map
+        imposes that they break, a gain the map keeps that they change.
+    """
+
+    at: tuple[float, float]
+    verdict: str
+    off_map: tuple[str, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form."""
+        return {"at": list(self.at), "verdict": self.verdict, "off_map": list(self.off_map)}
+
+
+@dataclass(frozen=True)
 class RegionMap:
     """A certified map of one theorem's conditions over two gains.
 
@@ -161,9 +198,10 @@ class RegionMap:
     x, y : Axis
     verdict : numpy.ndarray
         ``(len(y.values), len(x.values))`` codes: :data:`HOLDS` (1),
-        :data:`UNDECIDED` (0), :data:`FAILS` (-1); row j is ``y.values[j]``.
+        :data:`UNDECIDED` (0), :data:`FAILS` (-1); row j is ``y.values[j]``.  The
+        theorem's verdict at each cell: its conditions and its assumptions.
     conditions : dict of str to numpy.ndarray
-        The same codes per condition.
+        The codes of each condition alone.
     depends : dict of str to tuple of str
         The axes (``"x"``, ``"y"``) each condition depends on.
     how : dict of str to str
@@ -173,11 +211,12 @@ class RegionMap:
         exactly at the rational point, else by the checker), and the cells of two-axis
         conditions without an exact form (the checker's).
     assumptions : dict of str to str
-        Verdicts of the theorem's assumptions (independent of the gains).
+        Verdicts of the theorem's assumptions (independent of the gains, folded into
+        :attr:`verdict`).
     ties : tuple of str
-        Gains tied to the axes by the law.
-    marks : dict of str to (float, float)
-        ``"case"`` and, if given, ``"tuned"`` coordinates.
+        The law's ties the map imposes at every cell (gains tied to the axes).
+    marks : dict of str to Mark
+        ``"case"`` and, if given, ``"tuned"``: the gains decided by the checker.
     seconds : float
         Time of the map (not of the constants).
     """
@@ -193,8 +232,25 @@ class RegionMap:
     exact_cells: int
     assumptions: dict[str, str]
     ties: tuple[str, ...]
-    marks: dict[str, tuple[float, float]] = field(default_factory=dict)
+    marks: dict[str, Mark] = field(default_factory=dict)
     seconds: float = 0.0
+
+    def mark_text(self, name: str) -> str:
+        """A marked point's verdict in words, and where it sits (e.g. "fails (the checker's
+        verdict at these gains); off the map: breaks the tie K_p = sigma K_v")."""
+        mark = self.marks[name]
+        text = f"{mark.verdict} (the checker's verdict at these gains)"
+        if mark.off_map:
+            return f"{text}; off the map: {'; '.join(mark.off_map)}"
+        x, y = mark.at
+        if not (self.x.lo <= x <= self.x.hi and self.y.lo <= y <= self.y.hi):
+            return f"{text}; outside the map's range"
+        return f"{text}; its cell: {self.verdict_at(x, y)}"
+
+    @property
+    def conditions_verdict(self) -> np.ndarray:
+        """The conditions together, without the assumptions (codes as :attr:`verdict`)."""
+        return _all_of(self.conditions)
 
     def verdict_at(self, x: float, y: float, condition: str | None = None) -> str:
         """The verdict of the cell containing ``(x, y)`` (of one condition, or of all)."""
@@ -224,7 +280,7 @@ class RegionMap:
             },
             "assumptions": dict(self.assumptions),
             "ties": list(self.ties),
-            "marks": {k: list(v) for k, v in self.marks.items()},
+            "marks": {k: v.to_json() for k, v in self.marks.items()},
             "exact_cells": self.exact_cells,
             "seconds": self.seconds,
         }
@@ -290,7 +346,7 @@ def region_map(
     size: int = 200,
     tuned: Mapping[str, np.ndarray] | None = None,
     max_cells: int = 2500,
-    assumptions: Mapping[str, str] | None = None,
+    checked: TheoremResult | None = None,
 ) -> RegionMap:
     """The certified region map of one theorem of a case over two gains.
 
@@ -313,9 +369,10 @@ def region_map(
     max_cells : int
         Most cells the checker decides one by one for a two-axis condition without an
         exact form.
-    assumptions : mapping of str to str, optional
-        The verdicts of the theorem's assumptions when they are already decided on these
-        constants (a check's); default: decided here.  They do not depend on the gains.
+    checked : TheoremResult, optional
+        The check's result of this theorem on the case, on these constants, when there
+        is one: its assumptions' verdicts and its verdict of the case are taken from it;
+        default: decided here (:func:`verify.check.evaluate_case`).
 
     Returns
     -------
@@ -348,19 +405,24 @@ def region_map(
         size * size for c in layout.group({"x", "y"}) if decider.forms[c.id] is None
     )
     ordered = {c.id: grids[c.id] for c in layout.conditions}
+    if checked is None:
+        checked = evaluate_case(case, dict(constants), [theorem])[0]
+    elif checked.id != theorem.id:
+        raise ArgumentError("checked", f"a result of {checked.id}, not of {theorem.id}")
+    decided = {a.id: a.verdict for a in checked.assumptions}
     return RegionMap(
         case=case.name,
         theorem=theorem.id,
         x=_axis(law, law.xg, xs, given[0], given[1]),
         y=_axis(law, law.yg, ys, given[2], given[3]),
-        verdict=_all_of(ordered),
+        verdict=_with_assumptions(_all_of(ordered), decided),
         conditions=ordered,
         depends={k: tuple(sorted(v)) for k, v in layout.depends.items()},
         how=how,
         exact_cells=exact_cells,
-        assumptions=_assumption_verdicts(law, values, assumptions),
+        assumptions=decided,
         ties=tuple(law.ties),
-        marks=_marks(law, (cx, cy), tuned),
+        marks=_marks(law, constants, checked.verdict, tuned),
         seconds=time.perf_counter() - start,
     )
 
@@ -455,30 +517,37 @@ def _all_of(grids: Mapping[str, np.ndarray]) -> np.ndarray:
     ).astype(np.int8)
 
 
-def _assumption_verdicts(
-    law: GainLaw, values: Mapping[str, Value], given: Mapping[str, str] | None
-) -> dict[str, str]:
-    """The assumptions' verdicts: those given (all of them), else decided here."""
-    theorem = law.theorem
-    if given is None:
-        evidence = Evidence(law.case, values)
-        return {a.id: a.evaluate(evidence).verdict for a in theorem.assumptions}
-    missing = [a.id for a in theorem.assumptions if a.id not in given]
-    if missing:
-        raise ArgumentError("assumptions", f"no verdict of {', '.join(missing)}")
-    return {a.id: given[a.id] for a in theorem.assumptions}
+def _with_assumptions(verdict: np.ndarray, assumptions: Mapping[str, str]) -> np.ndarray:
+    """The conditions' verdict with the assumptions: every cell fails where one fails, and
+    none holds where one is undecided."""
+    found = set(assumptions.values())
+    if "fails" in found:
+        return np.full_like(verdict, FAILS)
+    if "undecided" in found:
+        return np.minimum(verdict, UNDECIDED).astype(np.int8)
+    return verdict
 
 
 def _marks(
-    law: GainLaw, case: tuple[sp.Rational, sp.Rational], tuned: Mapping[str, np.ndarray] | None
-) -> dict[str, tuple[float, float]]:
-    """The case's coordinates and, if given, the tuned gains'."""
-    marks = {"case": (float(case[0]), float(case[1]))}
+    law: GainLaw,
+    constants: Mapping[str, bnd.Bound],
+    verdict: str,
+    tuned: Mapping[str, np.ndarray] | None,
+) -> dict[str, Mark]:
+    """The case's gains and, if given, the tuned ones: where they sit, the checker's verdict,
+    and whether they are a cell of the map."""
+    case = law.case
+    points = {"case": (case, verdict)}
     if tuned is not None:
         missing = [g for g in (law.xg, law.yg) if g not in tuned]
         if missing:
             raise ArgumentError("tuned", f"the tuned gains lack {', '.join(missing)}")
-        marks["tuned"] = (_coordinate(law, law.xg, tuned), _coordinate(law, law.yg, tuned))
+        point = case.with_gains({**case.gains, **tuned})
+        points["tuned"] = (point, evaluate_case(point, dict(constants), [law.theorem])[0].verdict)
+    marks = {}
+    for name, (point, decided) in points.items():
+        x, y = law.coordinates(point)
+        marks[name] = Mark((float(x), float(y)), decided, tuple(law.off_map(point)))
     return marks
 
 
@@ -514,17 +583,3 @@ def _axis(law: GainLaw, gain: str, values, lo: float, hi: float) -> Axis:
     else:
         label = gain
     return Axis(gain, label, tuple(values), lo, hi, float(law.case_coordinate(gain)), scaled)
-
-
-def _coordinate(law: GainLaw, gain: str, gains: Mapping[str, np.ndarray]) -> float:
-    """Where a gain table sits on an axis (largest eigenvalue over the case's, when scaled)."""
-    value = np.asarray(gains[gain], dtype=float)
-
-    def top(a: np.ndarray) -> float:
-        if a.ndim == 0:
-            return float(a)
-        return float(np.max(a) if a.ndim == 1 else np.max(np.linalg.eigvalsh((a + a.T) / 2)))
-
-    if not law.scaled(gain):
-        return top(value)
-    return top(value) / top(np.asarray(law.case.gains[gain], dtype=float))

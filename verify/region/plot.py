@@ -74,9 +74,9 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
     # image, so the report's inline SVG fetches and embeds nothing
     ax.add_collection(_cell_patches(region))
     handles = [
-        Patch(color=_COLOURS[HOLDS], label="all conditions hold"),
+        Patch(color=_COLOURS[HOLDS], label="the theorem holds"),
         Patch(color=_COLOURS[UNDECIDED], label="undecided"),
-        Patch(color=_COLOURS[FAILS], label="a condition fails"),
+        Patch(color=_COLOURS[FAILS], label="a condition or assumption fails"),
     ]
     xx, yy = np.meshgrid(x.floats, y.floats)
     constant = []
@@ -89,27 +89,38 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
         lines = ax.contour(xx, yy, mask, levels=[0.5], colors=[colour], linewidths=1.4)
         ax.clabel(lines, fmt={0.5: cid}, fontsize=7, inline=True)
         handles.append(Line2D([], [], color=colour, label=f"boundary of {cid}"))
+    notes = []
     for name, marker in (("case", "X"), ("tuned", "*")):
-        if name in region.marks:
-            mx, my = region.marks[name]
-            ax.plot([mx], [my], marker=marker, color="black", markersize=10, linestyle="none")
-            handles.append(
-                Line2D(
-                    [], [], marker=marker, color="black", linestyle="none", label=f"{name} gains"
-                )
+        if name not in region.marks:
+            continue
+        mark = region.marks[name]
+        notes.append(f"{name} gains: {region.mark_text(name)}")
+        if mark.off_map:
+            continue  # the cell at their coordinates is not their controller
+        ax.plot(*([v] for v in mark.at), marker=marker, color="black", markersize=10, ls="none")
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker=marker,
+                color="black",
+                linestyle="none",
+                label=f"{name} gains ({mark.verdict})",
             )
+        )
     ax.set_xlim(x.lo, x.hi)
     ax.set_ylim(y.lo, y.hi)
     ax.set_xlabel(x.label)
     ax.set_ylabel(y.label)
-    title = f"{region.theorem} on {region.case}"
+    ax.set_title(f"{region.theorem} on {region.case}", fontsize=9)
+    failing = [f"{a} {v}" for a, v in region.assumptions.items() if v != "holds"]
     if region.ties:
-        title += f" ({'; '.join(region.ties)})"
-    ax.set_title(title, fontsize=9)
-    failing = [a for a, v in region.assumptions.items() if v != "holds"]
-    notes = []
+        notes.append(f"ties of the law imposed at every cell: {'; '.join(region.ties)}")
     if failing:
-        notes.append(f"assumptions not holding (independent of the gains): {', '.join(failing)}")
+        notes.append(
+            f"assumptions not holding (independent of the gains, in every cell's verdict): "
+            f"{', '.join(failing)}"
+        )
     if constant:
         notes.append("over the whole map: " + "; ".join(constant))
     if notes:

@@ -7,6 +7,11 @@ value x (the case's gain), so the case sits at 1.  The law's ties
 K_v at the case's mu) hold at every point when the axes are the gains they
 tie, so every point is a controller of the law.  Every gain is an exact
 rational (:class:`GainLaw` keeps the case's as written).
+
+The ties are imposed by the map, not read from the case: a case whose own
+gains break them (K_p != sigma K_v, or an eta that is no multiple of K_v,
+whose mu is then read from eta's first entry) is not a point of the map,
+and :meth:`GainLaw.broken_ties` names the ties it breaks.
 """
 
 from __future__ import annotations
@@ -90,7 +95,9 @@ class GainLaw:
                     written = case.exact_gain(gain, n, theorem=theorem.id)
                     ratio = written[0, 0] / case.exact_gain(base, n, theorem=theorem.id)[0, 0]
                     self.mu = ratio
-                    self.ties.append(f"{gain} = mu {base}, mu = {ratio}")
+                    self.ties.append(
+                        f"{gain} = mu {base}, mu = {ratio} (the case's {gain}[1,1] / {base}[1,1])"
+                    )
                 else:
                     self.ties.append(f"{gain} = {factor} {base}")
                 self.deps[gain] = self.deps[base] | (self.deps[factor] if factor else set())
@@ -117,6 +124,60 @@ class GainLaw:
         exact = self.gains_at(x, y)
         floats = {k: v.astype(float) for k, v in exact.items()}
         return dataclasses.replace(self.case, gains=floats, exact_gains=exact)
+
+    def coordinates(self, point: Case) -> tuple[sp.Rational, sp.Rational]:
+        """Where the gains of ``point`` sit on the two axes (the first nonzero entry's ratio
+        to the case's, for a scaled axis)."""
+        table = _exact_table(point)
+
+        def coordinate(gain: str) -> sp.Rational:
+            value = table[gain]
+            if not self.scaled(gain):
+                return _full(value, 1)[0, 0]
+            written = _full(self.base[gain], 1)
+            value = _full(value, written.rows)
+            k = next((k for k in range(len(written)) if written[k] != 0), None)
+            return sp.Integer(0) if k is None else value[k] / written[k]
+
+        return coordinate(self.xg), coordinate(self.yg)
+
+    def off_map(self, point: Case) -> list[str]:
+        """Why the gains of ``point`` are no point of the map (empty: they are one).
+
+        They are compared exactly with the gains the map gives at their own
+        coordinates (:meth:`coordinates`): a tied gain that differs breaks its
+        tie, an axis gain that differs is no multiple of the case's, any other
+        gain is not the case's.
+        """
+        table = _exact_table(point)
+        at = self.gains_at(*self.coordinates(point))
+        tied = dict(zip((t[0] for t in self.tied), self.ties, strict=True))
+        reasons = []
+        for gain in self.base:
+            if gain in table and _same(table[gain], at[gain]):
+                continue
+            if gain in tied:
+                reasons.append(f"breaks the tie {tied[gain]}")
+            elif gain in (self.xg, self.yg):
+                reasons.append(f"{gain} is no multiple of the case's {gain}")
+            else:
+                reasons.append(f"{gain} is not the case's {gain}")
+        return reasons
+
+
+def _full(value: np.ndarray, size: int) -> sp.Matrix:
+    """A gain as a matrix: a scalar a as a I (``size`` x ``size``), a list as its diagonal."""
+    if value.ndim == 0:
+        return value[()] * sp.eye(size)
+    if value.ndim == 1:
+        return sp.diag(*value.tolist())
+    return sp.Matrix(value.tolist())
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two gains are the same matrix, exactly (a scalar standing for a multiple of I)."""
+    size = max((1, *a.shape, *b.shape))
+    return _full(a, size) == _full(b, size)
 
 
 def case_at(case: Case, theorem_id: str, x: str, y: str, xv: Any, yv: Any) -> Case:

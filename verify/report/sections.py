@@ -342,13 +342,14 @@ def _region_view(
 ) -> dict[str, Any]:
     """The theorem's certified region map over its default gains, as inline SVG.
 
-    From the constants and the assumption verdicts the check certified (nothing
-    is recomputed: the assumptions do not depend on the gains); a map the region
-    stage refuses is named with the reason instead.
+    From the constants and the theorem's result the check certified (nothing
+    is recomputed: the assumptions do not depend on the gains, and the case's
+    gains are decided by the check); a map the region stage refuses is named
+    with the reason instead.
     """
     from verify.region import region_map
 
-    decided = {r.id: r.verdict for t in check.theorems if t.id == theorem for r in t.assumptions}
+    checked = next(t for t in check.theorems if t.id == theorem)
     try:
         region = region_map(
             check.case,
@@ -356,7 +357,7 @@ def _region_view(
             check.constants,
             size=REGION_SIZE,
             tuned=tuned,
-            assumptions=decided or None,
+            checked=checked,
         )
     except InputError as exc:
         return {"svg": None, "reason": exc.reason}
@@ -373,6 +374,7 @@ def _region_view(
         "cells": f"{REGION_SIZE} x {REGION_SIZE}",
         "counts": counts,
         "ties": list(region.ties),
+        "marks": {name: region.mark_text(name) for name in region.marks},
         "exact_cells": region.exact_cells,
         "seconds": f"{region.seconds:.2f}",
     }
