@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -207,3 +208,31 @@ def test_attach_number_lists_leaves_everything_else_as_written():
         "--json",
     ]
     assert attach_number_lists(["--q"]) == ["--q"]
+
+
+def _scara_23000(tmp_path):
+    text = (Path(__file__).parents[1] / "cases" / "sadegh-scara.toml").read_text(encoding="utf-8")
+    text = text.replace("F_v = 40\n", "F_v = 23000\n").replace("sigma_n = 10\n", "sigma_n = 15\n")
+    path = tmp_path / "scara-23000.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_check_reading_derived_is_named_and_json_has_both(capsys, tmp_path):
+    case = str(_scara_23000(tmp_path))
+    code = main(["check", case, "--quiet", "--reading", "derived"])
+    out = capsys.readouterr().out
+    assert code == 1  # dccl fails (the law's nominal parameters): w_d != 0
+    assert "reading of record: derived (--reading derived) (holds); the printed reading: " in out
+    assert "dcal: holds (derived reading; printed reading: undecided)" in out
+    code = main(["check", case, "--quiet", "--json", "--no-timings"])
+    data = {t["id"]: t for t in json.loads(capsys.readouterr().out)["theorems"]}
+    assert code == 1
+    for theorem in ("dcal", "rcl", "hrcl"):
+        t = data[theorem]
+        assert t["verdict"] == "undecided" and t["reading_of_record"] == "printed"
+        assert t["verdicts_by_reading"] == {"printed": "undecided", "derived": "holds"}
+    code = main(["check", case, "--quiet"])
+    out = capsys.readouterr().out
+    assert "dcal: undecided (printed reading; derived reading: holds)" in out
+    assert "printed: undecided, derived: holds (readings differ)" in out

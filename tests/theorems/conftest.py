@@ -12,6 +12,7 @@ import verify.case
 from verify.case import case_from_data, resolve_case
 from verify.check import case_constants, evaluate_case, validate_case
 from verify.model.files import read_toml
+from verify.theorems import PRINTED
 
 # the variants differ in gains and case fields only: their model is loaded once
 _load_model = functools.cache(verify.case.load_model)
@@ -35,9 +36,10 @@ class Rechecker:
         base = variant(name)
         self.constants, _, _ = case_constants(base)
 
-    def __call__(self, theorem: str, **tables):
+    def __call__(self, theorem: str, reading: str = PRINTED, **tables):
         case = variant(self.name, **tables)
-        (result,) = evaluate_case(case, self.constants, validate_case(case, [theorem]))
+        catalogue = validate_case(case, [theorem], reading=reading)
+        (result,) = evaluate_case(case, self.constants, catalogue)
         return result
 
 

@@ -12,7 +12,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from verify.theorems import symbolic as sy
-from verify.theorems.core import Condition, GainSpec, Quantities, Quantity, Theorem, Value
+from verify.theorems.core import (
+    Condition,
+    GainSpec,
+    Quantities,
+    Quantity,
+    Reading,
+    Theorem,
+    Value,
+)
 from verify.theorems.values import definiteness, eigen_value, exact_sign, verdict_of
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
@@ -177,3 +185,44 @@ def test_expressions_evaluate_exactly_on_exact_inputs():
 def test_value_rejects_non_integer_power():
     with pytest.raises(TypeError):
         Value.exact(2.0) ** 0.5
+
+
+def _two_readings(**kwargs) -> Quantity:
+    x = sy.scalar("x")
+    return Quantity(
+        "q",
+        "",
+        "test",
+        readings={
+            "printed": Reading(2 * x, "q = 2x", "as printed"),
+            "derived": Reading(x, "q = x", "re-derived"),
+        },
+        **kwargs,
+    )
+
+
+def test_a_quantity_with_readings_is_evaluated_under_one_at_a_time():
+    q = _two_readings()
+    assert q.read_as == "printed" and q.expr == 2 * sy.scalar("x") and q.latex == "q = 2x"
+    derived = q.under("derived")
+    assert derived.expr == sy.scalar("x") and derived.latex == "q = x"
+    # the memo keys a quantity by what it evaluates: the readings differ, so do the keys
+    assert derived != q and hash(derived) != hash(q)
+    env = Quantities({"x": Value.exact(3)})
+    assert q.evaluate(env).est == 6 and derived.evaluate(env).est == 3
+    theorem = Theorem(
+        "t", "t", "p", "s", "l", (), (q,), (), (Condition("c", "c", "s", sy.scalar("q"), 5),), ""
+    )
+    assert theorem.readings == {"printed": ("q: as printed",), "derived": ("q: re-derived",)}
+    under = theorem.under("derived")
+    assert under.read_as == "derived" and under.quantities[0].expr == sy.scalar("x")
+    with pytest.raises(ValueError, match="unknown reading"):
+        theorem.under("loose")
+
+
+def test_readings_must_include_the_printed_one():
+    x = sy.scalar("x")
+    with pytest.raises(ValueError, match="readings must include 'printed'"):
+        Quantity("q", "", "test", readings={"derived": Reading(x, "q = x", "re-derived")})
+    with pytest.raises(ValueError, match="readings must include"):
+        _two_readings(read_as="loose")

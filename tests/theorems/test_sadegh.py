@@ -50,8 +50,11 @@ def test_dccl_with_nominal_parameters_of_an_interval_fails_w_d(recheck_sadegh):
 
 @pytest.mark.parametrize("f_v", [22500, 30000, 43100])
 def test_certified_split_is_not_undecided(recheck_sadegh, f_v):
-    """The audit's sigma_n = 15, lambda_p = 2, F_v in 22 500 - 43 100: a split exists."""
-    r = recheck_sadegh("dccl", gains={"F_v": f_v, "sigma_n": 15}, case={"law_parameters": "true"})
+    """The audit's sigma_n = 15, lambda_p = 2, F_v in 22 500 - 43 100: a split of the derived
+    reading of Q12 exists (the printed reading's is the test below)."""
+    r = recheck_sadegh(
+        "dccl", "derived", gains={"F_v": f_v, "sigma_n": 15}, case={"law_parameters": "true"}
+    )
     assert r.verdict == "holds", r.verdicts
     q = r.quantities
     assert q["qbar_11"].lo > 0 and q["qbar_schur"].lo > 0 and q["rate"].lo > 0
@@ -179,3 +182,59 @@ def test_split_a_positive_fails_for_a_slow_position_loop(recheck_sadegh):
     r = recheck_sadegh("dccl", gains={"F_p": Decimal("1e-6"), "lambda_p": Decimal("0.01")})
     assert r.verdicts["split_a_positive"] == "fails"
     assert recheck_sadegh("dccl").verdicts["split_a_positive"] == "holds"
+
+
+def test_q12_is_declared_once_with_its_two_readings():
+    # (3.21) prints b2 / (2 sigmabar_p lambda_m) + lambda_m lambda_p^2 / (2 sigmabar_p)
+    # (lambdabar_m^2 / lambda_m^2 - 1): with lambda_m^2 = beta1, lambdabar_m^2 = beta2
+    import sympy as sp
+
+    from verify.theorems import get_theorem
+
+    b2, lam, beta1, beta2 = 3, 2, sp.Rational(1, 8), 7
+    sbp = sp.sqrt(35)
+    values = {"b2": b2, "lambda_p": lam, "beta1": beta1, "beta2": beta2, "sigma_bar_p2": 35}
+    printed = b2 / (2 * sbp * sp.sqrt(beta1)) + sp.sqrt(beta1) * lam**2 / (2 * sbp) * (
+        beta2 / beta1 - 1
+    )
+    half = (b2 + lam**2 * (beta2 - beta1) / 2) / (2 * sp.sqrt(beta1) * sbp)
+
+    def at(q):
+        return sp.nsimplify(q.expr.subs({s: values[s.name] for s in q.expr.free_symbols}))
+
+    for theorem in SADEGH:
+        t = get_theorem(theorem)
+        q12 = {r: next(q for q in t.under(r).quantities if q.id == "Q12") for r in t.readings}
+        assert set(q12) == {"printed", "derived"} and t.read_as == "printed"
+        assert sp.simplify(at(q12["printed"]) - printed) == 0
+        # the derived reading halves the lambda_p^2 (beta2 - beta1) term: weaker
+        assert sp.simplify(at(q12["derived"]) - half) == 0 and half < printed
+
+
+@pytest.mark.parametrize("theorem", ["dcal", "rcl", "hrcl"])
+def test_issue_example_in_both_readings(recheck_sadegh, theorem):
+    """sadegh-scara at F_v = 23 000 I, sigma_n = 15: the derived Q12 certifies a split; the
+    printed one does not (the low end of d - Q12^2 / a is negative at the constants' gaps)."""
+    gains = {"F_v": 23000, "sigma_n": 15}
+    printed = recheck_sadegh(theorem, gains=gains)
+    derived = recheck_sadegh(theorem, "derived", gains=gains)
+    assert printed.theorem.read_as == "printed" and derived.theorem.read_as == "derived"
+    assert printed.verdict == "undecided" and derived.verdict == "holds"
+    assert printed.readings == {"printed": "undecided", "derived": "holds"}
+    assert derived.readings == {"derived": "holds", "printed": "undecided"}
+    split = {c.id: c for c in printed.conditions}["split_exists"]
+    assert split.verdict == "undecided" and split.margin.lo < 0
+    assert split.readings == {"printed": "undecided", "derived": "holds"}
+    data = printed.to_json()
+    assert data["reading_of_record"] == "printed"
+    assert data["verdicts_by_reading"] == {"printed": "undecided", "derived": "holds"}
+    by_id = {c["id"]: c for c in data["conditions"]}
+    assert by_id["split_exists"]["readings"] == {"printed": "undecided", "derived": "holds"}
+    # a condition the readings agree on carries no readings
+    assert "readings" not in by_id["sigma_n"]
+
+
+def test_readings_that_agree_show_one_verdict(recheck_sadegh):
+    r = recheck_sadegh("dcal")
+    assert r.verdict == "fails" and r.readings == {}
+    assert r.to_json()["verdicts_by_reading"] == {}

@@ -40,10 +40,13 @@ class ConditionResult(Outcome):
     source: str
     note: str
     needs: tuple[str, ...] = ()
+    readings: dict[str, str] = field(default_factory=dict)
+    """The verdict under each reading of the theorem, where they differ (else empty)."""
 
     def to_json(self) -> dict[str, Any]:
-        """JSON form; ``lhs``/``rhs``/``margin`` at the unfavourable end, intervals beside."""
-        return {
+        """JSON form; ``lhs``/``rhs``/``margin`` at the unfavourable end, intervals beside;
+        ``readings`` (the verdict under each reading) where the readings differ."""
+        data = {
             "id": self.id,
             "latex": self.latex,
             "numbers": self.numbers,
@@ -63,6 +66,9 @@ class ConditionResult(Outcome):
                 "margin": self.margin.to_json(),
             },
         }
+        if self.readings:
+            data["readings"] = dict(self.readings)
+        return data
 
 
 def _relative(margin: float, lhs: Value, rhs: Value) -> float:
@@ -100,6 +106,9 @@ class TheoremResult:
     assumptions: tuple[AssumptionResult, ...]
     conditions: tuple[ConditionResult, ...]
     quantities: dict[str, Value]
+    readings: dict[str, str] = field(default_factory=dict)
+    """The theorem's verdict under each reading, where they differ (else empty); its
+    :attr:`verdict` is that of the reading of record, ``theorem.read_as``."""
 
     @property
     def id(self) -> str:
@@ -130,6 +139,15 @@ class TheoremResult:
             "verdict": self.verdict,
             "conclusion": t.conclusion,
             "reading": list(t.reading),
+            **(
+                {
+                    "reading_of_record": t.read_as,
+                    "readings": {name: list(notes) for name, notes in t.readings.items()},
+                    "verdicts_by_reading": dict(self.readings),
+                }
+                if t.readings
+                else {}
+            ),
             "assumptions": [a.to_json() for a in self.assumptions],
             "conditions": [c.to_json() for c in self.conditions],
             "quantities": {k: v.to_json() for k, v in self.quantities.items()},

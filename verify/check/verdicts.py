@@ -13,10 +13,17 @@ between, in which case its note names the constant whose collapse to its
 estimate narrows the margin most (:func:`_most_sensitive`).  A theorem holds
 when all its assumptions and conditions hold, fails when any fails, and is
 undecided otherwise.
+
+A theorem with readings (:attr:`verify.theorems.Theorem.readings`: Sadegh et
+al.'s Q12 as printed and as derived) is decided under the reading of record
+(the printed one unless another is asked for) and under each other reading;
+wherever the verdicts differ, the condition's and the theorem's result carry
+both (:attr:`ConditionResult.readings`, :attr:`TheoremResult.readings`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -26,7 +33,7 @@ from verify.case import Case
 from verify.check.constants import audit, base_values, case_constants
 from verify.check.results import AssumptionResult, CheckReport, ConditionResult, TheoremResult
 from verify.errors import ArgumentError, InputError
-from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems import PRINTED, Theorem, TheoremInstance, Value, get_theorem
 from verify.theorems.core import Quantities
 from verify.theorems.evidence import Evidence
 
@@ -53,6 +60,40 @@ def _most_sensitive(
         if width < best_width:
             best, best_width = name, width
     return best
+
+
+def _overall(verdicts: Sequence[str]) -> str:
+    """All hold: holds; one fails: fails; else undecided."""
+    if all(v == "holds" for v in verdicts):
+        return "holds"
+    return "fails" if "fails" in verdicts else "undecided"
+
+
+def _with_readings(result: TheoremResult, others: Sequence[TheoremInstance]) -> TheoremResult:
+    """The result of record with the verdicts of the other readings wherever they differ."""
+    theorem = result.theorem
+    if not theorem.readings:
+        return result
+    conditions = {c.id: {theorem.read_as: c.verdict} for c in result.conditions}
+    overall = {theorem.read_as: result.verdict}
+    assumed = [a.verdict for a in result.assumptions]
+    for instance in others:
+        name = instance.theorem.read_as
+        outcomes = instance.evaluate()
+        for cid, o in outcomes.items():
+            conditions[cid][name] = o.verdict
+        overall[name] = _overall([*assumed, *(o.verdict for o in outcomes.values())])
+    differ = [
+        dataclasses.replace(c, readings=conditions[c.id])
+        if len(set(conditions[c.id].values())) > 1
+        else c
+        for c in result.conditions
+    ]
+    return dataclasses.replace(
+        result,
+        conditions=tuple(differ),
+        readings=overall if len(set(overall.values())) > 1 else {},
+    )
 
 
 def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
@@ -91,19 +132,18 @@ def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
         assumptions.append(
             AssumptionResult(a.id, a.latex, a.source, outcome.verdict, outcome.detail)
         )
-    verdicts = [r.verdict for r in (*assumptions, *conditions)]
-    if all(v == "holds" for v in verdicts):
-        overall = "holds"
-    elif "fails" in verdicts:
-        overall = "fails"
-    else:
-        overall = "undecided"
+    overall = _overall([r.verdict for r in (*assumptions, *conditions)])
     derived = {q.id: env[q.id] for q in theorem.quantities}
     return TheoremResult(theorem, overall, tuple(assumptions), tuple(conditions), derived)
 
 
-def validate_case(case: Case, theorems: Sequence[str] | None = None) -> list[Theorem]:
+def validate_case(
+    case: Case, theorems: Sequence[str] | None = None, *, reading: str = PRINTED
+) -> list[Theorem]:
     """Resolve the theorems of a case and validate their gains, before any bound is computed.
+
+    ``reading`` is the reading of record (:data:`verify.theorems.READINGS`) the theorems
+    are resolved under.
 
     Raises
     ------
@@ -111,7 +151,9 @@ def validate_case(case: Case, theorems: Sequence[str] | None = None) -> list[The
         For an unknown theorem id or gains the theorems cannot take.
     """
     ids = tuple(theorems) if theorems else case.theorems
-    catalogue = [get_theorem(i, base_law=case.base_law, file=str(case.path)) for i in ids]
+    catalogue = [
+        get_theorem(i, base_law=case.base_law, file=str(case.path), reading=reading) for i in ids
+    ]
     for theorem in catalogue:
         TheoremInstance(theorem, case, {}).read_gains()
         # a learning update period (HRCL's dt) must fit in the period it samples
@@ -134,11 +176,18 @@ def evaluate_case(
     constants : dict of str to Bound
         As :func:`case_constants` returns them (over the case's envelope).
     catalogue : sequence of Theorem
-        As :func:`validate_case` returns them.
+        As :func:`validate_case` returns them, each under its reading of record; a theorem
+        with other readings is evaluated under those too (the module docstring).
     """
     values = base_values(constants, case)
     evidence = Evidence(case, values)
-    return tuple(_evaluate(TheoremInstance(t, case, values), evidence) for t in catalogue)
+    results = []
+    for t in catalogue:
+        others = [TheoremInstance(t.under(r), case, values) for r in t.readings if r != t.read_as]
+        results.append(
+            _with_readings(_evaluate(TheoremInstance(t, case, values), evidence), others)
+        )
+    return tuple(results)
 
 
 def check_case(
@@ -148,6 +197,7 @@ def check_case(
     budget: int | None = None,
     progress: Callable[[str, float, float], None] | None = None,
     theorems: Sequence[str] | None = None,
+    reading: str = PRINTED,
 ) -> CheckReport:
     """Check every theorem a case lists (or those in ``theorems``).
 
@@ -164,6 +214,9 @@ def check_case(
         ``progress(name, fraction, gap)`` while constants are computed.
     theorems : sequence of str, optional
         Theorem ids to check instead of the case's list.
+    reading : str
+        The reading of record (:data:`verify.theorems.READINGS`): the printed one by
+        default; the others are evaluated beside it and shown where they differ.
 
     Returns
     -------
@@ -177,7 +230,7 @@ def check_case(
     start = time.perf_counter()
     if not tol > 0 or not math.isfinite(tol):
         raise ArgumentError("tol", f"must be a positive number, got {tol}")
-    catalogue = validate_case(case, theorems)
+    catalogue = validate_case(case, theorems, reading=reading)
 
     needed = {c for t in catalogue for c in t.constants} | set(case.reported)
     if "g_m" in case.reported:

@@ -12,7 +12,14 @@ from verify.cli.inputs import (
     require_corner_memory,
     show_progress,
 )
-from verify.cli.options import TOL_HELP, cache_option, case_command, positive_int, work_options
+from verify.cli.options import (
+    TOL_HELP,
+    cache_option,
+    case_command,
+    positive_int,
+    reading_option,
+    work_options,
+)
 from verify.cli.text import check_text, constants_table
 from verify.errors import InputError
 
@@ -98,7 +105,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
     require_corner_memory(case.model, str(case.model.path))
     with show_progress(args) as progress:
         report = check_case(
-            case, tol=checked_tolerance(args.tol), budget=args.budget, progress=progress
+            case,
+            tol=checked_tolerance(args.tol),
+            budget=args.budget,
+            progress=progress,
+            reading=args.reading,
         )
     if args.json:
         print(json.dumps(report.to_json(timings=not args.no_timings), indent=2))
@@ -116,6 +127,7 @@ def add_check(sub: argparse._SubParsersAction) -> None:
         epilog="exit codes: 0 every theorem holds, 1 a theorem fails or is undecided, 2 bad input",
     )
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
+    reading_option(p)
     work_options(p)
     cache_option(p)
     p.set_defaults(func=_cmd_check)

@@ -54,6 +54,20 @@ def work_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def reading_option(p: argparse.ArgumentParser) -> None:
+    """``--reading`` of the commands that decide a theorem (check, tune, region, report)."""
+    from verify.theorems import PRINTED, READINGS
+
+    p.add_argument(
+        "--reading",
+        choices=READINGS,
+        default=PRINTED,
+        help="the reading of record of a formula the toolkit re-derives (Sadegh et al.'s "
+        "Q12 of (3.21)): printed, as the paper prints it (default), or derived, the "
+        "toolkit's weaker re-derivation; the other is shown wherever the verdicts differ",
+    )
+
+
 def cache_option(p: argparse.ArgumentParser) -> None:
     """``--no-cache`` of the commands that bound constants."""
     p.add_argument(

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from verify.errors import InputError
 from verify.theorems.bouakrif import DOILC
 from verify.theorems.core import (
+    PRINTED,
+    READINGS,
     Assumption,
     AssumptionOutcome,
     Condition,
@@ -42,6 +44,8 @@ from verify.theorems.tayebi import AILC1, AILC2, AILC3, alignment_variant
 from verify.theorems.values import verdict_of
 
 __all__ = [
+    "PRINTED",
+    "READINGS",
     "THEOREM_IDS",
     "Assumption",
     "AssumptionOutcome",
@@ -126,7 +130,11 @@ THEOREM_IDS = theorem_ids()
 
 
 def get_theorem(
-    theorem_id: str, *, base_law: str | None = None, file: str = "<arguments>"
+    theorem_id: str,
+    *,
+    base_law: str | None = None,
+    file: str = "<arguments>",
+    reading: str = PRINTED,
 ) -> Theorem:
     """The catalogue entry of a theorem.
 
@@ -138,7 +146,14 @@ def get_theorem(
         For a variant (``ailc-4``): the law it runs over (``ailc-1`` .. ``ailc-3``).
     file : str
         Reported in the error for an unknown id.
+    reading : str
+        The reading its quantities are evaluated under (:meth:`Theorem.under`): the
+        printed one, of record, by default.
     """
+    return _entry(theorem_id, base_law, file).under(reading)
+
+
+def _entry(theorem_id: str, base_law: str | None, file: str) -> Theorem:
     entry = _REGISTRY.get(theorem_id)
     if entry is None:
         raise InputError(
@@ -152,7 +167,7 @@ def get_theorem(
         raise InputError(
             file, "case.base_law", f"{theorem_id} needs base_law = {' or '.join(entry.bases)}"
         )
-    return entry.variant(get_theorem(base_law, file=file))
+    return entry.variant(_entry(base_law, None, file))
 
 
 def catalogue() -> list[Theorem]:

@@ -31,10 +31,22 @@ other condition, rather than being refused as input.
 The values the expressions are evaluated on are :class:`Value` intervals
 (:mod:`verify.theorems.values`: exact numbers where known, verdicts without
 tolerance).
+
+Readings
+--------
+Where the paper's printed formula and the toolkit's re-derivation of it
+differ, the quantity is declared once with both (:class:`Reading`,
+``Quantity(readings={"printed": ..., "derived": ...})``), each with its
+expression, its LaTeX and why it reads so.  A theorem is evaluated under one
+reading at a time (:meth:`Theorem.under`); the printed one is the reading of
+record (:data:`PRINTED`), since a verifier of a published theorem may not
+quietly be weaker than the paper; the check evaluates the others too and
+shows both wherever the verdicts differ.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import fnmatch
 import functools
 from collections.abc import Callable, Collection, Mapping
@@ -49,6 +61,8 @@ from verify.theorems import symbolic as sy
 from verify.theorems.values import UNDEFINED, Value, Verdict
 
 __all__ = [
+    "PRINTED",
+    "READINGS",
     "UNDEFINED",
     "Assumption",
     "AssumptionOutcome",
@@ -56,9 +70,16 @@ __all__ = [
     "GainSpec",
     "Quantities",
     "Quantity",
+    "Reading",
     "Theorem",
     "Value",
 ]
+
+PRINTED = "printed"
+"""The reading of record: the formula as the paper prints it."""
+
+READINGS = (PRINTED, "derived")
+"""The readings a theorem may declare: as printed, and as the toolkit re-derives it."""
 
 
 class Quantities(sy.NamedAccess, dict):
@@ -145,13 +166,33 @@ class GainSpec:
 
 
 @dataclass(frozen=True)
+class Reading:
+    """One reading of a quantity the paper prints: its expression and LaTeX under it.
+
+    Attributes
+    ----------
+    expr : sympy expression
+    latex : str
+    note : str
+        What the reading is and where it comes from (for a derived one: the derivation's
+        place).
+    """
+
+    expr: sp.Expr
+    latex: str
+    note: str
+
+
+@dataclass(frozen=True)
 class Quantity:
     """A quantity the paper defines from gains and constants, e.g. psi.
 
     Either ``expr``, a sympy expression over named symbols, or a declared
     numeric ``function`` of the :class:`verify.theorems.symbolic.Inputs` named
     by ``inputs`` (names or ``fnmatch`` patterns), for what cannot be an
-    expression.
+    expression, or ``readings``: the expression under each reading of the
+    paper (:data:`READINGS`, the printed one among them), of which ``read_as``
+    names the one evaluated (``expr`` and ``latex`` are then set from it).
 
     Attributes
     ----------
@@ -165,6 +206,10 @@ class Quantity:
     description : str
     symbol : str
         LaTeX of the quantity's own symbol in the derived formulas (default: sympy's).
+    readings : mapping of str to Reading
+        The quantity under each reading (empty: it has one).
+    read_as : str
+        The reading evaluated, one of ``readings`` (:data:`PRINTED` by default).
     """
 
     id: str
@@ -175,10 +220,31 @@ class Quantity:
     inputs: tuple[str, ...] = ()
     description: str = ""
     symbol: str = ""
+    # not part of the key (equality, hash, the memo's): the expression read is
+    readings: Mapping[str, Reading] = field(default_factory=dict, compare=False)
+    read_as: str = PRINTED
 
     def __post_init__(self) -> None:
+        if self.readings:
+            unknown = set(self.readings) - set(READINGS)
+            if PRINTED not in self.readings or unknown or self.read_as not in self.readings:
+                raise ValueError(
+                    f"quantity {self.id}: readings must include {PRINTED!r}, be among "
+                    f"{READINGS} and include read_as"
+                )
+            if self.function is not None:
+                raise ValueError(f"quantity {self.id}: give readings or a function")
+            chosen = self.readings[self.read_as]
+            object.__setattr__(self, "expr", chosen.expr)
+            object.__setattr__(self, "latex", chosen.latex)
         if (self.expr is None) == (self.function is None):
             raise ValueError(f"quantity {self.id}: give either an expression or a function")
+
+    def under(self, reading: str) -> Quantity:
+        """The quantity under ``reading`` (itself when it has one reading only)."""
+        if not self.readings:
+            return self
+        return dataclasses.replace(self, read_as=reading)
 
     @functools.cached_property
     def reads(self) -> tuple[str, ...]:
@@ -327,6 +393,8 @@ class Theorem:
         e_max``, ``|edot| <= edot_max`` (symbols ``e_max``, ``edot_max``), for
         the torque objective of tuning; None: the sum over the gains declared
         as ``feedback`` of lambda_max(gain) times the error it multiplies.
+    read_as : str
+        The reading its quantities are evaluated under (:meth:`under`).
     """
 
     id: str
@@ -347,9 +415,38 @@ class Theorem:
     axes: tuple[str, str] | None = None
     ties: tuple[tuple[str, str | None, str], ...] = ()
     torque: sp.Expr | None = None
+    read_as: str = PRINTED
 
     def __post_init__(self) -> None:
         self._order()  # refuse a cycle when the theorem is declared
+
+    @functools.cached_property
+    def readings(self) -> dict[str, tuple[str, ...]]:
+        """The readings its quantities declare (in :data:`READINGS` order), each with the
+        notes of the quantities it changes, ``"Q12: ..."``; empty when it has one reading."""
+        found: dict[str, list[str]] = {}
+        for q in self.quantities:
+            for name, reading in q.readings.items():
+                found.setdefault(name, []).append(f"{q.id}: {reading.note}")
+        return {name: tuple(found[name]) for name in READINGS if name in found}
+
+    def under(self, reading: str) -> Theorem:
+        """The theorem with every quantity that has readings evaluated under ``reading``.
+
+        A theorem with one reading is returned as it is.
+
+        Raises
+        ------
+        ValueError
+            For a reading not among :data:`READINGS`.
+        """
+        if reading not in READINGS:
+            raise ValueError(f"unknown reading {reading!r} (known: {', '.join(READINGS)})")
+        if not self.readings or reading == self.read_as:
+            return self
+        return dataclasses.replace(
+            self, quantities=tuple(q.under(reading) for q in self.quantities), read_as=reading
+        )
 
     # The derived structure below is computed once per theorem (a frozen dataclass: the
     # caches live in the instance's __dict__, and dataclasses.replace starts afresh).

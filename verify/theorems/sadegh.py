@@ -60,8 +60,12 @@ sigma_n >= (1 + lambda_p) b3 absorbs the quartic ones, leaving
     Q12 = -(b2 + lambda_p^2 (beta_2 - beta_1)/2) / (2 sqrt(beta_1) sigmabar_p).
 
 The paper's off-diagonal (3.21) has lambda_p^2 (beta_2 - beta_1) without the
-1/2 that its own bound |M - lambdahat_m^2 I| <= (beta_2 - beta_1)/2 gives; the
-smaller, still valid, entry is used.  With the split (3.22)
+1/2 that its own bound |M - lambdahat_m^2 I| <= (beta_2 - beta_1)/2 gives.
+Both are declared as readings of Q12 (:class:`verify.theorems.core.Reading`):
+the printed one is the reading of record, and the smaller entry derived
+here, which certifies gains the printed theorem does not, is evaluated
+beside it (and is of record only when asked for, ``--reading derived``).
+With the split (3.22)
 sigma_v = sigmabar_v + sigmatilde_v, lambda_p = lambdabar_p + lambdatilde_p,
 Q = diag(sigmabar_v, lambdabar_p) + Qbar and Qbar is Q with sigma_v,
 lambda_p replaced by sigmatilde_v, lambdatilde_p on the diagonal (the
@@ -142,11 +146,13 @@ import sympy as sp
 
 from verify.theorems.common import INERTIA_BOUNDS, SKEW_SYMMETRY, stated
 from verify.theorems.core import (
+    PRINTED,
     Assumption,
     AssumptionOutcome,
     Condition,
     GainSpec,
     Quantity,
+    Reading,
     Theorem,
 )
 from verify.theorems.sadegh_split import (
@@ -233,10 +239,30 @@ def _dccl_quantity_list() -> tuple[Quantity, ...]:
         ),
         Quantity(
             "Q12",
-            r"\bar Q_{12} = \frac{b_2 + \lambda_p^2 (\beta_2 - \beta_1)/2}{2 \sqrt{\beta_1}\,"
-            r"\bar\sigma_p}",
-            "(3.21), derived",
-            (b2 + lambda_p**2 * (beta2 - beta1) / 2) / (2 * sp.sqrt(beta1) * sp.sqrt(sigma_bar_p2)),
+            "",
+            "(3.21)",
+            readings={
+                PRINTED: Reading(
+                    (b2 + lambda_p**2 * (beta2 - beta1))
+                    / (2 * sp.sqrt(beta1) * sp.sqrt(sigma_bar_p2)),
+                    r"\bar Q_{12} = \frac{b_2}{2 \bar\sigma_p \underline\lambda_m} + "
+                    r"\frac{\underline\lambda_m \lambda_p^2}{2 \bar\sigma_p}\Big("
+                    r"\frac{\bar\lambda_m^2}{\underline\lambda_m^2} - 1\Big) = "
+                    r"\frac{b_2 + \lambda_p^2 (\beta_2 - \beta_1)}{2 \sqrt{\beta_1}\,"
+                    r"\bar\sigma_p}",
+                    "(3.21) as printed, lambda_p^2 (lambdabar_m^2 - lambda_m^2) / "
+                    "(2 sigmabar_p lambda_m)",
+                ),
+                "derived": Reading(
+                    (b2 + lambda_p**2 * (beta2 - beta1) / 2)
+                    / (2 * sp.sqrt(beta1) * sp.sqrt(sigma_bar_p2)),
+                    r"\bar Q_{12} = \frac{b_2 + \lambda_p^2 (\beta_2 - \beta_1)/2}"
+                    r"{2 \sqrt{\beta_1}\,\bar\sigma_p}",
+                    "half the printed lambda_p^2 term, re-derived from the paper's own bound "
+                    "|M - lambdahat_m^2 I| <= (lambdabar_m^2 - lambda_m^2)/2 (derivation in "
+                    "verify/theorems/sadegh.py); weaker than the printed condition",
+                ),
+            },
             symbol=r"\bar Q_{12}",
         ),
         Quantity(
@@ -395,6 +421,8 @@ _DCCL_READING = (
     "(3.15) reads M^2 e_v where (3.17) needs M^{1/2} e_v",
     "the diagonal of (3.21) carries sigmatilde_v, lambdatilde_p (bars and tildes exchanged)",
     "b1, b2, b3 derived here (module docstring); b2, b3 depend on lambda_p",
+    "Q12 of (3.21) has two readings: as printed (the verdict of record) and derived, with half "
+    "the printed lambda_p^2 (beta_2 - beta_1) term; where they differ both verdicts are shown",
     "the condition is the existence of a split (3.22), decided exactly by d - Q12^2 / a > 0; "
     "the split reported is chosen from the unfavourable ends of the constants",
 )
