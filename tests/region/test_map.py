@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from verify.case import load_case
-from verify.check import evaluate_case
+from verify.check import case_constants, evaluate_case
 from verify.cli import main
 from verify.errors import ArgumentError
 from verify.region import FAILS, HOLDS, UNDECIDED, Mark, plot_region, region_map
@@ -267,3 +267,50 @@ def test_cli_region(tmp_path, capsys):
     assert code == 0 and data["x"]["gain"] == "K_P" and len(data["verdict"]) == 4
     code = main(["region", "tayebi-thm3", "--theorem", "doilc", "--json"])
     assert code == 2 and "--theorem" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def scara_23000(tmp_path_factory):
+    """sadegh-scara at F_v = 23 000, sigma_n = 15 with its dcal constants."""
+    text = load_case("sadegh-scara").path.read_text(encoding="utf-8")
+    text = text.replace("F_v = 40\n", "F_v = 23000\n").replace("sigma_n = 10\n", "sigma_n = 15\n")
+    path = tmp_path_factory.mktemp("scara") / "scara-23000.toml"
+    path.write_text(text, encoding="utf-8")
+    case = load_case(path)
+    constants, _, _ = case_constants(case, set(get_theorem("dcal").constants))
+    return case, constants
+
+
+def test_region_decides_under_the_reading_of_record(scara_23000, capsys):
+    case, constants = scara_23000
+    # cells at F_v = 22 500, 23 500 and sigma_n = 14.5, 15.5 (sigma_n >= 14.34 holds)
+    grid = {"ranges": "22000,24000,14,16", "size": 2}
+    printed = region_map(case, "dcal", constants, **grid)
+    derived = region_map(case, "dcal", constants, **grid, reading="derived")
+    assert printed.reading == "printed" and derived.reading == "derived"
+    assert printed.marks["case"].verdict == "undecided"
+    assert derived.marks["case"].verdict == "holds"
+    assert (derived.verdict == HOLDS).all()
+    assert (printed.conditions["split_exists"] == UNDECIDED).all()
+    assert (printed.verdict == UNDECIDED).all()
+    assert derived.to_json()["reading"] == "derived"
+    assert "reading of record: derived" in plot_region(derived).get_supxlabel()
+    with pytest.raises(ArgumentError, match="reading"):
+        region_map(case, "dcal", constants, size=8, reading="loose")
+    code = main(
+        [
+            "region",
+            str(case.path),
+            "--theorem",
+            "dcal",
+            "--size",
+            "4",
+            "--quiet",
+            "--reading",
+            "derived",
+            "--json",
+        ]
+    )
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["reading"] == "derived"
+    assert data["marks"]["case"]["verdict"] == "holds"

@@ -209,3 +209,31 @@ def test_the_parent_imports_weasyprint_while_the_simulations_run_only_when_print
         [sys.executable, "-c", program], capture_output=True, text=True, check=True
     )
     assert done.stdout.split() == [str(printing)]
+
+
+def test_the_report_shows_both_readings_where_they_differ(tmp_path):
+    """sadegh-scara at F_v = 23 000, sigma_n = 15: the printed Q12 leaves dcal undecided, the
+    derived one certifies it; the report gives the verdict of record and the other."""
+    import html as markup
+
+    from verify.case import load_case
+
+    text = load_case("sadegh-scara").path.read_text(encoding="utf-8")
+    text = text.replace("F_v = 40\n", "F_v = 23000\n").replace("sigma_n = 10\n", "sigma_n = 15\n")
+    text = text.replace('theorems = ["dccl", "dcal", "rcl", "hrcl"]', 'theorems = ["dcal"]')
+    path = tmp_path / "scara-23000.toml"
+    path.write_text(text, encoding="utf-8")
+    report = build_report(path, simulate=False)
+    page = " ".join(markup.unescape(report.html).split())
+    section = _section(page, "theorem-dcal")
+    assert "reading of record: printed (undecided); the derived reading: holds" in section
+    assert 'data-readings="split_exists">readings differ: printed: undecided, derived: holds' in (
+        section
+    )
+    assert "undecided (printed reading; derived reading: holds)" in _section(page, "summary")
+    (dcal,) = report.data["check"]["theorems"]
+    assert dcal["verdicts_by_reading"] == {"printed": "undecided", "derived": "holds"}
+    derived = build_report(path, simulate=False, reading="derived")
+    page = " ".join(markup.unescape(derived.html).split())
+    assert "reading of record: derived (--reading derived) (holds)" in page
+    assert derived.check.theorems[0].verdict == "holds"

@@ -363,3 +363,22 @@ def test_write_case_keeps_a_relative_model_path_resolvable(tmp_path):
         write_case(result, elsewhere / "tuned.toml")
     assert not (elsewhere / "tuned.toml").exists()
     assert check_case(load_case(write_case(result, folder / "tuned.toml"))).holds
+
+
+def test_tune_meets_the_reading_of_record(tmp_path):
+    """sadegh-scara at F_v = 23 000, sigma_n = 15: the derived Q12 certifies the case's gains,
+    the printed one (of record) does not, so tune moves F_v only under the printed reading."""
+    gains = {"F_v": 23000, "F_p": 20, "sigma_n": 15, "lambda_p": 2, "K_L": 40, "Gamma": 1}
+    case = _variant(tmp_path, "sadegh-scara", "gains", gains | {"dt": 0.01, "delta": 0.1})
+    constants = tuning_constants(case, "dcal")
+    printed = tune(case, "dcal", constants=constants)
+    derived = tune(case, "dcal", constants=constants, reading="derived")
+    assert printed.verified and derived.verified
+    assert float(derived.gains["F_v"]) == 23000 < float(printed.gains["F_v"])
+    (of_printed,) = printed.recheck.theorems
+    (of_derived,) = derived.recheck.theorems
+    assert of_printed.theorem.read_as == "printed" and of_printed.readings == {}
+    assert of_derived.theorem.read_as == "derived"
+    assert of_derived.readings == {"derived": "holds", "printed": "undecided"}
+    assert "reading of record: derived (--reading derived) (holds)" in derived.summary()
+    assert "--reading derived" in derived.text and "--reading" not in printed.text

@@ -19,7 +19,7 @@ from typing import Any
 
 from verify import bounds as bnd
 from verify.case import Case
-from verify.theorems import Outcome, Theorem, Value
+from verify.theorems import PRINTED, Outcome, Theorem, Value
 
 __all__ = [
     "AssumptionResult",
@@ -119,6 +119,37 @@ class TheoremResult:
     def verdicts(self) -> dict[str, str]:
         """Verdict of each assumption and condition by id."""
         return {r.id: r.verdict for r in (*self.assumptions, *self.conditions)}
+
+    def reading_text(self) -> str | None:
+        """The reading of record and what the others give, in words (None: one reading).
+
+        E.g. "reading of record: printed (undecided); the derived reading: holds (readings
+        differ on split_exists)".
+        """
+        theorem = self.theorem
+        if not theorem.readings:
+            return None
+        others = [r for r in theorem.readings if r != theorem.read_as]
+        record = f"reading of record: {theorem.read_as}"
+        if theorem.read_as != PRINTED:
+            record += f" (--reading {theorem.read_as})"
+        differ = [c.id for c in self.conditions if c.readings]
+        if not self.readings:
+            same = f"{record}; the {', '.join(others)} reading gives the same"
+            if differ:
+                return f"{same} theorem verdict, but differs on {', '.join(differ)}"
+            return f"{same} verdicts"
+        gives = ", ".join(f"the {r} reading: {self.readings[r]}" for r in others)
+        return f"{record} ({self.verdict}); {gives} (readings differ on {', '.join(differ)})"
+
+    def verdict_text(self) -> str:
+        """The verdict, with the other readings' where they differ ("undecided (printed
+        reading; derived reading: holds)")."""
+        if not self.readings:
+            return self.verdict
+        others = [r for r in self.theorem.readings if r != self.theorem.read_as]
+        gives = ", ".join(f"{r} reading: {self.readings[r]}" for r in others)
+        return f"{self.verdict} ({self.theorem.read_as} reading; {gives})"
 
     @property
     def tightest(self) -> ConditionResult | None:

@@ -84,7 +84,7 @@ def add_show(sub: argparse._SubParsersAction) -> None:
 
 def _cmd_theorems(args: argparse.Namespace) -> int:
     from verify.textmath import to_unicode
-    from verify.theorems import catalogue
+    from verify.theorems import PRINTED, catalogue
 
     if args.json:
         data = [
@@ -102,6 +102,7 @@ def _cmd_theorems(args: argparse.Namespace) -> int:
                     for c in t.all_conditions
                 ],
                 "conclusion": t.conclusion,
+                "readings": {name: list(notes) for name, notes in t.readings.items()},
             }
             for t in catalogue()
         ]
@@ -115,6 +116,9 @@ def _cmd_theorems(args: argparse.Namespace) -> int:
         for c in theorem.all_conditions:
             print(f"  condition {c.id} ({c.source}): {to_unicode(c.latex)}")
         print(f"  then: {to_unicode(theorem.conclusion)}")
+        for name, notes in theorem.readings.items():
+            record = " (of record by default)" if name == PRINTED else f" (--reading {name})"
+            print(f"  reading {name}{record}: {'; '.join(notes)}")
     return 0
 
 

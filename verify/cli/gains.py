@@ -15,7 +15,14 @@ from verify.cli.inputs import (
     show_progress,
     theorem_constants,
 )
-from verify.cli.options import EXIT_CODES, TOL_HELP, cache_option, case_command, positive_int
+from verify.cli.options import (
+    EXIT_CODES,
+    TOL_HELP,
+    cache_option,
+    case_command,
+    positive_int,
+    reading_option,
+)
 from verify.cli.text import text_table
 from verify.errors import InputError
 
@@ -48,6 +55,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             tol=checked_tolerance(args.tol),
             constants=constants,
             free_lambda_p=args.free_lambda_p,
+            reading=args.reading,
         )
     written = None
     if result.verified:
@@ -109,6 +117,7 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--json", action="store_true", help="print JSON")
+    reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_tune)
 
@@ -128,7 +137,15 @@ def _cmd_region(args: argparse.Namespace) -> int:
         if Path(out).suffix not in (".svg", ".png"):
             raise InputError("<command line>", "--out", "the figure must be a .svg or .png file")
         check_writable(out, field="--out")  # before the work, not after it
-    check_arguments(case, args.theorem, x=args.x, y=args.y, ranges=args.range, size=args.size)
+    check_arguments(
+        case,
+        args.theorem,
+        x=args.x,
+        y=args.y,
+        ranges=args.range,
+        size=args.size,
+        reading=args.reading,
+    )
     with show_progress(args) as progress:
         constants = theorem_constants(case, args.theorem, args.tol, progress)
         progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
@@ -142,6 +159,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
             size=args.size,
             tuned=tuned,
             max_cells=args.max_cells,
+            reading=args.reading,
         )
         if out is not None:
             progress.stage(f"draw {out}")
@@ -156,6 +174,8 @@ def _cmd_region(args: argparse.Namespace) -> int:
         f"{case.name} / {region.theorem}: {x.gain} in [{x.lo:g}, {x.hi:g}], "
         f"{y.gain} in [{y.lo:g}, {y.hi:g}], {len(x.values)} x {len(y.values)} cells"
     )
+    if region.reading:
+        print(f"  reading of record: {region.reading} (every cell and the marked gains)")
     for tie in region.ties:
         print(f"  tie of the law the map imposes at every cell: {tie}")
     counts = {
@@ -212,5 +232,6 @@ def add_region(sub: argparse._SubParsersAction) -> None:
         help="most cells decided one by one for a condition on both gains (default 2500)",
     )
     p.add_argument("--json", action="store_true", help="print the grid as JSON")
+    reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_region)

@@ -8,7 +8,13 @@ import sys
 from pathlib import Path
 
 from verify.cli.inputs import named_case, require_corner_memory, require_theorem_of, show_progress
-from verify.cli.options import EXIT_CODES, cache_option, case_command, positive_int
+from verify.cli.options import (
+    EXIT_CODES,
+    cache_option,
+    case_command,
+    positive_int,
+    reading_option,
+)
 from verify.cli.text import table_row
 from verify.errors import InputError
 
@@ -106,11 +112,14 @@ def _cmd_report(args: argparse.Namespace) -> int:
         write_html,
         write_pdf,
     )
+    from verify.theorems import PRINTED
 
     command = " ".join(["verify", *sys.argv[1:]]) if sys.argv else "verify report"
     if args.all:
-        if args.case or args.html or args.pdf or args.tune:
-            raise InputError("<command line>", "--all", "takes no CASE, --html, --pdf or --tune")
+        if args.case or args.html or args.pdf or args.tune or args.reading != PRINTED:
+            raise InputError(
+                "<command line>", "--all", "takes no CASE, --html, --pdf, --tune or --reading"
+            )
         with show_progress(args) as progress:
             written = write_bundled_reports(
                 simulate=args.simulate,
@@ -142,6 +151,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
             command=command,
             progress=progress,
             printing=pdf is not None,
+            reading=args.reading,
         )
         written = []
         for path, write, what in ((html, write_html, "write"), (pdf, write_pdf, "print")):
@@ -150,7 +160,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 written.append(write(report, path))
     for path in written:
         print(f"wrote {path}")
-    verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.check.theorems)
+    verdicts = ", ".join(f"{t.id}: {t.verdict_text()}" for t in report.check.theorems)
     print(f"{case.name}: {verdicts} ({report.seconds:.1f} s)")
     return 0
 
@@ -179,5 +189,6 @@ def add_report(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="with --all: worker processes (default: one per core this process may use)",
     )
+    reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_report)

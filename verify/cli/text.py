@@ -116,36 +116,6 @@ def condition_rows(result) -> list[tuple[str, ...]]:
     return rows
 
 
-def reading_line(result) -> str | None:
-    """The reading a theorem was decided under and what the others give (None: it has one)."""
-    from verify.theorems import PRINTED
-
-    theorem = result.theorem
-    if not theorem.readings:
-        return None
-    others = [r for r in theorem.readings if r != theorem.read_as]
-    record = f"reading of record: {theorem.read_as}"
-    if theorem.read_as != PRINTED:
-        record += f" (--reading {theorem.read_as})"
-    differ = [c.id for c in result.conditions if c.readings]
-    if not result.readings:
-        same = f"{record}; the {', '.join(others)} reading gives the same"
-        if differ:
-            return f"{same} theorem verdict, but differs on {', '.join(differ)}"
-        return f"{same} verdicts"
-    gives = ", ".join(f"the {r} reading: {result.readings[r]}" for r in others)
-    return f"{record} ({result.verdict}); {gives} (readings differ on {', '.join(differ)})"
-
-
-def verdict_text(result) -> str:
-    """A theorem's verdict, with the other readings' where they differ."""
-    if not result.readings:
-        return result.verdict
-    others = [r for r in result.theorem.readings if r != result.theorem.read_as]
-    gives = ", ".join(f"{r} reading: {result.readings[r]}" for r in others)
-    return f"{result.verdict} ({result.theorem.read_as} reading; {gives})"
-
-
 def check_text(report) -> str:
     from verify.check import number_text
 
@@ -155,7 +125,7 @@ def check_text(report) -> str:
         out.append("")
         out.append(f"== {t.id}: {t.theorem.title} -> {t.verdict.upper()}")
         out.append(f"   {t.theorem.paper}; {t.theorem.source}")
-        line = reading_line(t)
+        line = t.reading_text()
         if line:
             out.append(f"   {line}")
         rows = [(a.id, a.verdict, a.detail) for a in t.assumptions]
@@ -175,7 +145,7 @@ def check_text(report) -> str:
     out.append("")
     out.append("assumptions made about the case:")
     out.extend(f"  - {a}" for a in report.assumptions_made)
-    verdicts = ", ".join(f"{t.id}: {verdict_text(t)}" for t in report.theorems)
+    verdicts = ", ".join(f"{t.id}: {t.verdict_text()}" for t in report.theorems)
     out.append("")
     out.append(f"verdict: {verdicts} ({report.seconds:.1f} s, tol {report.tol:g})")
     return "\n".join(out)

@@ -110,7 +110,7 @@ from verify.errors import ArgumentError
 from verify.region.codes import CODE, FAILS, HOLDS, UNDECIDED, WORD
 from verify.region.decide import GridDecider, Plan, PointChecker, axes_of, switch_extent
 from verify.region.ties import GainLaw, default_axes
-from verify.theorems import Condition, get_theorem
+from verify.theorems import PRINTED, READINGS, Condition, get_theorem
 
 __all__ = ["Axis", "Mark", "RegionMap", "check_arguments", "region_map"]
 
@@ -215,6 +215,9 @@ class RegionMap:
         :attr:`verdict`).
     ties : tuple of str
         The law's ties the map imposes at every cell (gains tied to the axes).
+    reading : str
+        The reading of record the cells are decided under, for a theorem with readings
+        (:attr:`verify.theorems.Theorem.readings`); empty for one without.
     marks : dict of str to Mark
         ``"case"`` and, if given, ``"tuned"``: the gains decided by the checker.
     seconds : float
@@ -232,6 +235,7 @@ class RegionMap:
     exact_cells: int
     assumptions: dict[str, str]
     ties: tuple[str, ...]
+    reading: str = ""
     marks: dict[str, Mark] = field(default_factory=dict)
     seconds: float = 0.0
 
@@ -280,6 +284,7 @@ class RegionMap:
             },
             "assumptions": dict(self.assumptions),
             "ties": list(self.ties),
+            "reading": self.reading,
             "marks": {k: v.to_json() for k, v in self.marks.items()},
             "exact_cells": self.exact_cells,
             "seconds": self.seconds,
@@ -307,10 +312,14 @@ def _parse_range(text: str | Sequence[float] | None) -> tuple[float, float, floa
     return values[0], values[1], values[2], values[3]
 
 
-def _arguments(case: Case, theorem_id: str, x, y, ranges, size) -> tuple[GainLaw, Any]:
+def _arguments(
+    case: Case, theorem_id: str, x, y, ranges, size, reading: str
+) -> tuple[GainLaw, Any]:
     if not (isinstance(size, int) and 2 <= size <= _MAX_SIZE):
         raise ArgumentError("size", f"must be an integer in [2, {_MAX_SIZE}]")
-    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    if reading not in READINGS:
+        raise ArgumentError("reading", f"expected one of {', '.join(READINGS)}, got {reading!r}")
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path), reading=reading)
     dx, dy = default_axes(theorem)
     return GainLaw(case, theorem, x or dx, y or dy), _parse_range(ranges)
 
@@ -323,16 +332,17 @@ def check_arguments(
     y: str | None = None,
     ranges: str | Sequence[float] | None = None,
     size: int = 200,
+    reading: str = PRINTED,
 ) -> None:
     """Refuse the arguments :func:`region_map` would refuse before any work is done (the
     constants), with the same :class:`ArgumentError`.
 
     Parameters
     ----------
-    case, theorem_id, x, y, ranges, size
+    case, theorem_id, x, y, ranges, size, reading
         As for :func:`region_map`.
     """
-    _arguments(case, theorem_id, x, y, ranges, size)
+    _arguments(case, theorem_id, x, y, ranges, size, reading)
 
 
 def region_map(
@@ -347,6 +357,7 @@ def region_map(
     tuned: Mapping[str, np.ndarray] | None = None,
     max_cells: int = 2500,
     checked: TheoremResult | None = None,
+    reading: str = PRINTED,
 ) -> RegionMap:
     """The certified region map of one theorem of a case over two gains.
 
@@ -373,6 +384,9 @@ def region_map(
         The check's result of this theorem on the case, on these constants, when there
         is one: its assumptions' verdicts and its verdict of the case are taken from it;
         default: decided here (:func:`verify.check.evaluate_case`).
+    reading : str
+        The reading of record of the theorem (:data:`verify.theorems.READINGS`): every cell
+        and marked point is decided under it (the printed one by default).
 
     Returns
     -------
@@ -385,7 +399,7 @@ def region_map(
         without the axes (``tuned``), or more cells one by one than ``max_cells``.
     """
     start = time.perf_counter()
-    law, given = _arguments(case, theorem_id, x, y, ranges, size)
+    law, given = _arguments(case, theorem_id, x, y, ranges, size, reading)
     theorem = law.theorem
     values = base_values(dict(constants), case)
     ev = PointChecker(law, values)
@@ -407,8 +421,12 @@ def region_map(
     ordered = {c.id: grids[c.id] for c in layout.conditions}
     if checked is None:
         checked = evaluate_case(case, dict(constants), [theorem])[0]
-    elif checked.id != theorem.id:
-        raise ArgumentError("checked", f"a result of {checked.id}, not of {theorem.id}")
+    elif checked.id != theorem.id or checked.theorem.read_as != theorem.read_as:
+        raise ArgumentError(
+            "checked",
+            f"a result of {checked.id} ({checked.theorem.read_as} reading), not of "
+            f"{theorem.id} ({theorem.read_as} reading)",
+        )
     decided = {a.id: a.verdict for a in checked.assumptions}
     return RegionMap(
         case=case.name,
@@ -422,6 +440,7 @@ def region_map(
         exact_cells=exact_cells,
         assumptions=decided,
         ties=tuple(law.ties),
+        reading=theorem.read_as if theorem.readings else "",
         marks=_marks(law, constants, checked.verdict, tuned),
         seconds=time.perf_counter() - start,
     )

@@ -116,6 +116,8 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
     failing = [f"{a} {v}" for a, v in region.assumptions.items() if v != "holds"]
     if region.ties:
         notes.append(f"ties of the law imposed at every cell: {'; '.join(region.ties)}")
+    if region.reading:
+        notes.append(f"reading of record: {region.reading}")
     if failing:
         notes.append(
             f"assumptions not holding (independent of the gains, in every cell's verdict): "

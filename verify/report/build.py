@@ -49,6 +49,7 @@ from verify.report.cached import cached_equation, cached_properties
 from verify.report.equations import MathRenderer
 from verify.report.formatting import num
 from verify.report.simulation_process import SimulationProcess, start_simulation
+from verify.theorems import PRINTED
 
 if TYPE_CHECKING:
     from verify.simulate import SimulationResult
@@ -115,6 +116,7 @@ def _checked(
     properties_cached: bool,
     tol: float,
     progress: Progress,
+    reading: str,
 ) -> tuple[CheckReport, PropertyReport, bool]:
     """The check and the property checks of the case: those given (of this case), else made.
 
@@ -125,7 +127,7 @@ def _checked(
     """
     if check is None:
         progress.stage(f"{case.name}: check")
-        check = check_case(case, tol=tol, progress=progress)
+        check = check_case(case, tol=tol, progress=progress, reading=reading)
     elif check.case is not case:
         raise ArgumentError("check", "was computed for another case")
     if properties is None:
@@ -171,6 +173,7 @@ def build_report(
     properties_cached: bool = False,
     parallel: bool | None = None,
     printing: bool = False,
+    reading: str = PRINTED,
 ) -> Report:
     """Check a case and build its report.
 
@@ -208,6 +211,10 @@ def build_report(
     printing : bool
         The caller will print the report's PDF (:func:`verify.report.write_pdf`):
         WeasyPrint is imported while the simulations finish, rather than after.
+    reading : str
+        The reading of record when ``check`` is computed here
+        (:data:`verify.theorems.READINGS`, the printed one by default); the tuning and the
+        region maps follow the check's.
 
     Returns
     -------
@@ -239,7 +246,7 @@ def build_report(
     )
     try:
         check, properties, properties_cached = _checked(
-            case, check, properties, properties_cached, tol, progress
+            case, check, properties, properties_cached, tol, progress, reading
         )
         if tune:
             progress.stage(f"{case.name}: tune {tune}")

@@ -92,6 +92,7 @@ def summary(check: CheckReport, advice: list[Advice]) -> dict[str, Any]:
                 "id": t.id,
                 "title": t.theorem.title,
                 "verdict": t.verdict,
+                "readings": t.verdict_text() if t.readings else "",
                 "tightest": None
                 if tight is None
                 else {
@@ -358,6 +359,7 @@ def _region_view(
             size=REGION_SIZE,
             tuned=tuned,
             checked=checked,
+            reading=checked.theorem.read_as,
         )
     except InputError as exc:
         return {"svg": None, "reason": exc.reason}
@@ -439,6 +441,7 @@ def theorem_views(
                     "verdict": c.verdict,
                     "tight": c.tight,
                     "note": c.note,
+                    "readings": ", ".join(f"{r}: {v}" for r, v in c.readings.items()),
                 }
             )
         views.append(
@@ -456,6 +459,10 @@ def theorem_views(
                 "assumptions": assumptions,
                 "conditions": conditions,
                 "reading": list(theorem.reading),
+                "readings": t.reading_text(),
+                "reading_notes": [
+                    {"name": name, "notes": list(notes)} for name, notes in theorem.readings.items()
+                ],
                 "region": _region_view(check, t.id, index, tuned),
             }
         )
@@ -466,8 +473,10 @@ def tuning_view(case: Case, theorem: str, check: CheckReport) -> dict[str, Any]:
     """Gains tuned for one theorem of the case, side by side with the case's, and the re-check."""
     from verify.tune import tune
 
-    # the check certified them already (the theorem's and the case's, e.g. sup_qd)
-    result = tune(case, theorem, tol=check.tol, constants=dict(check.constants))
+    # the check certified them already (the theorem's and the case's, e.g. sup_qd); tuned for
+    # the check's reading of record
+    reading = next(t.theorem.read_as for t in check.theorems if t.id == theorem)
+    result = tune(case, theorem, tol=check.tol, constants=dict(check.constants), reading=reading)
     rows = []
     for name in result.tuned:
         given = case.gains.get(name)

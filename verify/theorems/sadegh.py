@@ -245,9 +245,9 @@ def _dccl_quantity_list() -> tuple[Quantity, ...]:
                 PRINTED: Reading(
                     (b2 + lambda_p**2 * (beta2 - beta1))
                     / (2 * sp.sqrt(beta1) * sp.sqrt(sigma_bar_p2)),
-                    r"\bar Q_{12} = \frac{b_2}{2 \bar\sigma_p \underline\lambda_m} + "
-                    r"\frac{\underline\lambda_m \lambda_p^2}{2 \bar\sigma_p}\Big("
-                    r"\frac{\bar\lambda_m^2}{\underline\lambda_m^2} - 1\Big) = "
+                    r"\bar Q_{12} = \frac{b_2}{2 \bar\sigma_p \underline{\lambda}_m} + "
+                    r"\frac{\underline{\lambda}_m \lambda_p^2}{2 \bar\sigma_p}\Big("
+                    r"\frac{\bar\lambda_m^2}{\underline{\lambda}_m^2} - 1\Big) = "
                     r"\frac{b_2 + \lambda_p^2 (\beta_2 - \beta_1)}{2 \sqrt{\beta_1}\,"
                     r"\bar\sigma_p}",
                     "(3.21) as printed, lambda_p^2 (lambdabar_m^2 - lambda_m^2) / "

@@ -21,6 +21,7 @@ from verify.atomic import SHARED, atomic_write, check_writable
 from verify.case import Case, case_from_data
 from verify.check import check_case
 from verify.errors import ArgumentError, InputError
+from verify.theorems import PRINTED
 from verify.tune.optimise import optimise, tuning_constants
 from verify.tune.result import ConditionSummary, TuneResult
 from verify.tune.tomltext import replace_table
@@ -44,6 +45,7 @@ def tune(
     constants: Mapping[str, bnd.Bound] | None = None,
     errors: tuple[float, float] | None = None,
     free_lambda_p: bool = False,
+    reading: str = PRINTED,
 ) -> TuneResult:
     """Gains for one theorem that the checker certifies, with the case file that carries them.
 
@@ -65,6 +67,9 @@ def tune(
         Error envelope of the torque objective.
     free_lambda_p : bool
         Sadegh laws: search lambda_p too instead of keeping the case's.
+    reading : str
+        The reading of record (:data:`verify.theorems.READINGS`) of the program and of the
+        re-check: the printed one by default.
 
     Returns
     -------
@@ -84,18 +89,20 @@ def tune(
         errors=errors,
         tol=tol,
         free_lambda_p=free_lambda_p,
+        reading=reading,
     )
     text, report, conditions, failing = None, None, (), ()
     verified = False
     if sol.found:
         comment = (
-            f"tuned by verify tune for {theorem_id} (objective {objective}, margin {margin:g}); "
-            f"tuned: {', '.join(sol.tuned)}"
+            f"tuned by verify tune for {theorem_id} (objective {objective}, margin {margin:g}"
+            + (f", --reading {reading}" if reading != PRINTED else "")
+            + f"); tuned: {', '.join(sol.tuned)}"
         )
         text = case_text(case, sol.gains, comment)
         # decimals read exactly, as load_case reads the written file
         tuned_case = case_from_data(tomllib.loads(text, parse_float=Decimal), case.path)
-        report = check_case(tuned_case, tol=tol, theorems=[theorem_id])
+        report = check_case(tuned_case, tol=tol, theorems=[theorem_id], reading=reading)
         result = report.theorems[0]
         verified = result.verdict == "holds"
         conditions = tuple(

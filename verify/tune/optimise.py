@@ -106,7 +106,7 @@ from verify import bounds as bnd
 from verify.case import Case
 from verify.check import base_values, case_constants
 from verify.errors import ArgumentError
-from verify.theorems import Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems import PRINTED, Theorem, TheoremInstance, Value, get_theorem
 from verify.tune.programs import Context
 from verify.tune.result import Solution, nearest
 from verify.tune.solve import Setup, finish, golden, ok, run
@@ -142,6 +142,7 @@ def optimise(
     errors: tuple[float, float] | None = None,
     tol: float = 1e-3,
     free_lambda_p: bool = False,
+    reading: str = PRINTED,
 ) -> Solution:
     """Solve the tuning program of one theorem on given constants (no file, no re-check).
 
@@ -163,6 +164,9 @@ def optimise(
     free_lambda_p : bool
         Sadegh laws: search lambda_p as well (:func:`_search_lambda_p`) instead of
         keeping the case's.
+    reading : str
+        The reading of record of the theorem (:data:`verify.theorems.READINGS`) whose
+        conditions the gains must meet.
 
     Returns
     -------
@@ -183,7 +187,7 @@ def optimise(
     caps = {k: float(v) for k, v in (caps or {}).items()}
     if objective == "margin" and not caps:
         raise ArgumentError("caps", "the margin objective needs caps on the gains")
-    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
+    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path), reading=reading)
     if theorem.parameter_count is not None:
         # the size m may take a symbolic regressor to find (dcal): find it once, not per oracle call
         count = theorem.parameter_count(case)

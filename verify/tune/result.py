@@ -154,6 +154,10 @@ class TuneResult:
             )
         for aid, detail in self.failing_assumptions:
             lines.append(f"  assumption {aid} does not hold (no gains can mend it): {detail}")
+        if self.recheck is not None:
+            line = next(t for t in self.recheck.theorems if t.id == self.theorem).reading_text()
+            if line:
+                lines.append(f"  re-check: {line}")
         if self.conflicts:
             lines.append(f"  conflicting conditions: {', '.join(self.conflicts)}")
         lines.extend(f"  note: {n}" for n in self.notes)
