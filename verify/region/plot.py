@@ -6,6 +6,7 @@ embedded image, so the report's inline SVG fetches and embeds nothing.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,8 @@ from verify.region.map import RegionMap
 __all__ = ["plot_region"]
 
 _COLOURS = {HOLDS: "#b8e0b0", UNDECIDED: "#f5d58a", FAILS: "#f2b5b0"}
+_NOTE_WIDTH = 140
+"""Characters per line of the footnote (6.5 pt on the 7 in wide figure)."""
 _LINES = ("#1b5e20", "#0d47a1", "#6a1b9a", "#b71c1c", "#e65100", "#004d40", "#37474f")
 
 
@@ -126,7 +129,9 @@ def plot_region(region: RegionMap, path: str | Path | None = None, *, dpi: int =
     if constant:
         notes.append("over the whole map: " + "; ".join(constant))
     if notes:
-        figure.supxlabel("\n".join(notes), fontsize=6.5, x=0.01, ha="left")
+        # wrapped: a line the figure's width cuts is lost (the off-map reasons are long)
+        lines = [textwrap.fill(n, _NOTE_WIDTH, subsequent_indent="  ") for n in notes]
+        figure.supxlabel("\n".join(lines), fontsize=6.5, x=0.01, ha="left")
     ax.legend(handles=handles, fontsize=7, loc="upper left", framealpha=0.85)
     if path is not None:
         target = Path(path)
