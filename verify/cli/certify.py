@@ -17,6 +17,7 @@ from verify.cli.options import (
     case_command,
     gains_option,
     positive_int,
+    reading_option,
     work_options,
 )
 from verify.cli.text import check_text, constants_table
@@ -105,7 +106,11 @@ def _cmd_check(args: argparse.Namespace) -> int:
     require_corner_memory(case.model, str(case.model.path))
     with show_progress(args) as progress:
         report = check_case(
-            case, tol=checked_tolerance(args.tol), budget=args.budget, progress=progress
+            case,
+            tol=checked_tolerance(args.tol),
+            budget=args.budget,
+            progress=progress,
+            reading=args.reading,
         )
     if args.json:
         print(dumps(report.to_json(timings=not args.no_timings), indent=2))
@@ -124,6 +129,7 @@ def add_check(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     gains_option(p)
+    reading_option(p)
     work_options(p)
     cache_option(p)
     p.set_defaults(func=_cmd_check)

@@ -22,6 +22,7 @@ from verify.cli.options import (
     case_command,
     force_option,
     positive_int,
+    reading_option,
 )
 from verify.cli.text import text_table
 from verify.errors import InputError
@@ -57,6 +58,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             tol=checked_tolerance(args.tol),
             constants=constants,
             free_lambda_p=args.free_lambda_p,
+            reading=args.reading,
         )
     written = write_case(result, target, force=replace) if result.verified else None
     if written and gains_out is not None:
@@ -122,6 +124,7 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
     )
     force_option(p)
     p.add_argument("--json", action="store_true", help="print JSON")
+    reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_tune)
 
@@ -139,7 +142,15 @@ def _cmd_region(args: argparse.Namespace) -> int:
         out, replace = output_target(
             args.out, f"{case.name}-{args.theorem}-region.svg", "--out", args.force
         )
-    check_arguments(case, args.theorem, x=args.x, y=args.y, ranges=args.range, size=args.size)
+    check_arguments(
+        case,
+        args.theorem,
+        x=args.x,
+        y=args.y,
+        ranges=args.range,
+        size=args.size,
+        reading=args.reading,
+    )
     with show_progress(args) as progress:
         constants = theorem_constants(case, args.theorem, args.tol, progress)
         progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
@@ -153,6 +164,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
             size=args.size,
             tuned=tuned,
             max_cells=args.max_cells,
+            reading=args.reading,
         )
         if out is not None:
             progress.stage(f"draw {out}")
@@ -167,8 +179,10 @@ def _cmd_region(args: argparse.Namespace) -> int:
         f"{case.name} / {region.theorem}: {x.gain} in [{x.lo:g}, {x.hi:g}], "
         f"{y.gain} in [{y.lo:g}, {y.hi:g}], {len(x.values)} x {len(y.values)} cells"
     )
+    if region.reading:
+        print(f"  reading of record: {region.reading} (every cell and the marked gains)")
     for tie in region.ties:
-        print(f"  tied by the law: {tie}")
+        print(f"  tie of the law the map imposes at every cell: {tie}")
     counts = {
         w: int((region.verdict == c).sum())
         for w, c in (("holds", 1), ("undecided", 0), ("fails", -1))
@@ -178,16 +192,14 @@ def _cmd_region(args: argparse.Namespace) -> int:
         (cid, ",".join(region.depends[cid]) or "-", region.how[cid]) for cid in region.conditions
     ]
     print(text_table(("condition", "axes", "decided by"), rows))
-    for name, (mx, my) in region.marks.items():
-        verdict = (
-            region.verdict_at(mx, my)
-            if x.lo <= mx <= x.hi and y.lo <= my <= y.hi
-            else "off the map"
-        )
-        print(f"  {name} gains at ({mx:.6g}, {my:.6g}): {verdict}")
+    for name, mark in region.marks.items():
+        print(f"  {name} gains at ({mark.at[0]:.6g}, {mark.at[1]:.6g}): {region.mark_text(name)}")
     failing = [f"{a} {v}" for a, v in region.assumptions.items() if v != "holds"]
     if failing:
-        print(f"  assumptions (independent of the gains): {', '.join(failing)}")
+        print(
+            f"  assumptions (independent of the gains): {', '.join(failing)}, in the verdict "
+            "of every cell"
+        )
     print(f"  {region.seconds:.2f} s for the map; figure: {out}")
     return 0
 
@@ -242,5 +254,6 @@ def add_region(sub: argparse._SubParsersAction) -> None:
         help="most cells decided one by one for a condition on both gains (default 2500)",
     )
     p.add_argument("--json", action="store_true", help="print the grid as JSON")
+    reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_region)

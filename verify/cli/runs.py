@@ -21,6 +21,7 @@ from verify.cli.options import (
     force_option,
     gains_option,
     positive_int,
+    reading_option,
 )
 from verify.cli.text import table_row
 from verify.errors import InputError
@@ -142,14 +143,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
         write_html,
         write_pdf,
     )
+    from verify.theorems import PRINTED
 
     command = " ".join(["verify", *sys.argv[1:]]) if sys.argv else "verify report"
     if args.all:
-        if args.case or args.html or args.pdf or args.tune or args.force or args.gains:
+        per_case = (args.case, args.html, args.pdf, args.tune, args.force, args.gains)
+        if any(per_case) or args.reading != PRINTED:
             raise InputError(
                 "<command line>",
                 "--all",
-                "takes no CASE, --html, --pdf, --tune, --force or --gains",
+                "takes none of CASE, --html, --pdf, --tune, --force, --gains, --reading",
             )
         with show_progress(args) as progress:
             written = write_bundled_reports(
@@ -182,6 +185,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
             command=command,
             progress=progress,
             printing=pdf is not None,
+            reading=args.reading,
         )
         written = []
         for path, write, what in ((html, write_html, "write"), (pdf, write_pdf, "print")):
@@ -190,7 +194,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 written.append(write(report, path, replace=replace))
     for path in written:
         print(f"wrote {path}")
-    verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.check.theorems)
+    verdicts = ", ".join(f"{t.id}: {t.verdict_text()}" for t in report.check.theorems)
     print(f"{case.name}: {verdicts} ({report.seconds:.1f} s)")
     return 0
 
@@ -225,5 +229,6 @@ def add_report(sub: argparse._SubParsersAction) -> None:
         help="with --all: worker processes (default: one per core this process may use)",
     )
     gains_option(p)
+    reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_report)

@@ -97,6 +97,10 @@ def condition_rows(result) -> list[tuple[str, ...]]:
         else:
             margin = number_text(c.margin.lo)
             interval = f"[{number_text(c.margin.lo)}, {number_text(c.margin.hi)}]"
+        note = c.note
+        if c.readings:
+            both = ", ".join(f"{name}: {v}" for name, v in c.readings.items())
+            note = f"{both} (readings differ)" + (f"; {note}" if note else "")
         rows.append(
             (
                 c.id,
@@ -106,7 +110,7 @@ def condition_rows(result) -> list[tuple[str, ...]]:
                 margin,
                 interval,
                 c.verdict,
-                c.note,
+                note,
             )
         )
     return rows
@@ -124,6 +128,9 @@ def check_text(report) -> str:
         out.append("")
         out.append(f"== {t.id}: {t.theorem.title} -> {t.verdict.upper()}")
         out.append(f"   {t.theorem.paper}; {t.theorem.source}")
+        line = t.reading_text()
+        if line:
+            out.append(f"   {line}")
         rows = [(a.id, a.verdict, a.detail) for a in t.assumptions]
         out.append(text_table(("assumption", "verdict", "detail"), rows))
         out.append(text_table(CONDITION_HEADER, condition_rows(t)))
@@ -141,7 +148,7 @@ def check_text(report) -> str:
     out.append("")
     out.append("assumptions made about the case:")
     out.extend(f"  - {a}" for a in report.assumptions_made)
-    verdicts = ", ".join(f"{t.id}: {t.verdict}" for t in report.theorems)
+    verdicts = ", ".join(f"{t.id}: {t.verdict_text()}" for t in report.theorems)
     out.append("")
     out.append(f"verdict: {verdicts} ({report.seconds:.1f} s, tol {report.tol:g})")
     return "\n".join(out)

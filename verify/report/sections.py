@@ -95,6 +95,7 @@ def summary(check: CheckReport, advice: list[Advice]) -> dict[str, Any]:
                 "id": t.id,
                 "title": t.theorem.title,
                 "verdict": t.verdict,
+                "readings": t.verdict_text() if t.readings else "",
                 "tightest": None
                 if tight is None
                 else {
@@ -353,13 +354,14 @@ def _region_view(
 ) -> dict[str, Any]:
     """The theorem's certified region map over its default gains, as inline SVG.
 
-    From the constants and the assumption verdicts the check certified (nothing
-    is recomputed: the assumptions do not depend on the gains); a map the region
-    stage refuses is named with the reason instead.
+    From the constants and the theorem's result the check certified (nothing
+    is recomputed: the assumptions do not depend on the gains, and the case's
+    gains are decided by the check); a map the region stage refuses is named
+    with the reason instead.
     """
     from verify.region import region_map
 
-    decided = {r.id: r.verdict for t in check.theorems if t.id == theorem for r in t.assumptions}
+    checked = next(t for t in check.theorems if t.id == theorem)
     try:
         region = region_map(
             check.case,
@@ -367,7 +369,8 @@ def _region_view(
             check.constants,
             size=REGION_SIZE,
             tuned=tuned,
-            assumptions=decided or None,
+            checked=checked,
+            reading=checked.theorem.read_as,
         )
     except InputError as exc:
         return {"svg": None, "reason": exc.reason}
@@ -384,6 +387,7 @@ def _region_view(
         "cells": f"{REGION_SIZE} x {REGION_SIZE}",
         "counts": counts,
         "ties": list(region.ties),
+        "marks": {name: region.mark_text(name) for name in region.marks},
         "exact_cells": region.exact_cells,
         "seconds": f"{region.seconds:.2f}",
     }
@@ -448,6 +452,7 @@ def theorem_views(
                     "verdict": c.verdict,
                     "tight": c.tight,
                     "note": c.note,
+                    "readings": ", ".join(f"{r}: {v}" for r, v in c.readings.items()),
                 }
             )
         views.append(
@@ -465,6 +470,10 @@ def theorem_views(
                 "assumptions": assumptions,
                 "conditions": conditions,
                 "reading": list(theorem.reading),
+                "readings": t.reading_text(),
+                "reading_notes": [
+                    {"name": name, "notes": list(notes)} for name, notes in theorem.readings.items()
+                ],
                 "region": _region_view(check, t.id, index, tuned),
             }
         )
@@ -475,8 +484,10 @@ def tuning_view(case: Case, theorem: str, check: CheckReport) -> dict[str, Any]:
     """Gains tuned for one theorem of the case, side by side with the case's, and the re-check."""
     from verify.tune import tune
 
-    # the check certified them already (the theorem's and the case's, e.g. sup_qd)
-    result = tune(case, theorem, tol=check.tol, constants=dict(check.constants))
+    # the check certified them already (the theorem's and the case's, e.g. sup_qd); tuned for
+    # the check's reading of record
+    reading = next(t.theorem.read_as for t in check.theorems if t.id == theorem)
+    result = tune(case, theorem, tol=check.tol, constants=dict(check.constants), reading=reading)
     rows = []
     for name in result.tuned:
         given = case.gains.get(name)

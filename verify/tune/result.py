@@ -163,6 +163,10 @@ class TuneResult:
                     f"  assumption {aid} is {verdict} (it does not depend on the gains: the case "
                     f"or a larger --budget must decide it): {detail}"
                 )
+        if self.recheck is not None:
+            line = next(t for t in self.recheck.theorems if t.id == self.theorem).reading_text()
+            if line:
+                lines.append(f"  re-check: {line}")
         if self.conflicts:
             lines.append(f"  conflicting conditions: {', '.join(self.conflicts)}")
         lines.extend(f"  note: {n}" for n in self.notes)
