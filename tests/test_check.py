@@ -293,3 +293,40 @@ def test_a_case_constant_without_the_gain_it_declares_is_an_input_error():
     assert "dt" not in case.gains
     with pytest.raises(InputError, match=r"gains\.dt.*dw_d needs it"):
         case_constants(case, {"dw_d"})
+
+
+def test_quantities_of_a_split_that_is_not_certified_are_na_with_the_reason():
+    """sadegh-scara printed lambda_p_tilde, rate, rho ... as nan (issue 28)."""
+    from verify.cli.text import check_text
+
+    report = check_case(load_case("sadegh-scara"))
+    hrcl = next(t for t in report.theorems if t.id == "hrcl")
+    undefined = hrcl.undefined()
+    assert {"lambda_p_tilde", "rate", "rho", "ultimate_bound"} <= set(undefined)
+    assert set(undefined.values()) == {
+        "no split is certified at these numbers (split_exists is not proved)"
+    }
+    assert "x_star" not in undefined and "N" not in undefined
+    text = check_text(report)
+    assert "nan" not in text
+    assert "   n/a: lambda_p_tilde, sigma_v_tilde, qbar_11, qbar_schur, rate" in text
+
+
+def test_a_gain_that_is_not_symmetric_says_so(tmp_path):
+    """K_P = [[10, 1], [0, 10]] failed K_P_pd with margin -1 and an empty note (issue 28)."""
+    from verify.model.paths import cases_dir
+
+    text = (cases_dir() / "tayebi-thm3.toml").read_text(encoding="utf-8")
+    path = tmp_path / "asymmetric.toml"
+    path.write_text(text.replace("K_P = 10\n", "K_P = [[10, 1], [0, 10]]\n"), encoding="utf-8")
+    (theorem,) = check_case(load_case(path)).theorems
+    condition = next(c for c in theorem.conditions if c.id == "K_P_pd")
+    assert condition.verdict == "fails"
+    assert condition.note == "K_P is not symmetric: entry (1, 2) = 1, entry (2, 1) = 0"
+
+
+def test_an_assumptions_reason_does_not_repeat_its_statement():
+    """'Mdot - 2C skew-symmetric: N = Mdot - 2C skew-symmetric ...' (issue 28)."""
+    (theorem,) = check_case(load_case("tayebi-thm2")).theorems
+    p2 = next(a for a in theorem.assumptions if a.id == "P2")
+    assert p2.verdict == "holds" and p2.detail.count("Mdot - 2C skew-symmetric") == 1

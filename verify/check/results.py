@@ -14,7 +14,9 @@ hold and render.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from fnmatch import fnmatch
 from typing import Any
 
 from verify import bounds as bnd
@@ -150,6 +152,22 @@ class TheoremResult:
         others = [r for r in self.theorem.readings if r != self.theorem.read_as]
         gives = ", ".join(f"{r} reading: {self.readings[r]}" for r in others)
         return f"{self.verdict} ({self.theorem.read_as} reading; {gives})"
+
+    def undefined(self) -> dict[str, str]:
+        """The quantities with no value, each with why: its own reason (e.g. "no split
+        exists"), or that of the first undefined quantity it reads, in definition order."""
+        reasons: dict[str, str] = {}
+        for quantity in self.theorem.quantities:
+            value = self.quantities.get(quantity.id)
+            if value is None or not math.isnan(value.est):
+                continue
+            if quantity.expr is not None:
+                read = sorted(str(s) for s in quantity.expr.free_symbols)
+            else:
+                read = [n for n in reasons if any(fnmatch(n, p) for p in quantity.inputs)]
+            inherited = next((reasons[n] for n in read if n in reasons), "")
+            reasons[quantity.id] = quantity.undefined or inherited or "not defined at these numbers"
+        return reasons
 
     @property
     def tightest(self) -> ConditionResult | None:

@@ -107,6 +107,8 @@ def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
         o = instance.evaluate(conditions=(c.id,), env=env)[c.id]
         needs = theorem.needs(c.id)
         note = "met with equality (exact)" if o.tight else ""
+        if o.verdict == "fails":
+            note = _asymmetry(theorem, c.id, env) or note
         if o.verdict == "undecided":
             constants = [n for n in needs if n in instance.values]
             refine = _most_sensitive(instance, c.id, env, constants)
@@ -165,6 +167,26 @@ def validate_case(
         ):
             raise InputError(str(case.path), "gains.dt", "must be shorter than the period T")
     return catalogue
+
+
+def _asymmetry(theorem: Theorem, condition_id: str, env) -> str:
+    """Why a gain's definiteness fails when the reason is that the gain is not symmetric
+    (its margin, -max|A - A^T|, says so only as a number); "" otherwise."""
+    for spec in theorem.gains:
+        requirement = spec.condition(theorem.law)
+        if spec.size == "scalar" or requirement is None or requirement.id != condition_id:
+            continue
+        matrix = env.matrices.get(spec.name)
+        if matrix is None:
+            return ""
+        for i in range(matrix.rows):
+            for j in range(i + 1, matrix.cols):
+                if matrix[i, j] != matrix[j, i]:
+                    return (
+                        f"{spec.name} is not symmetric: entry ({i + 1}, {j + 1}) = {matrix[i, j]}, "
+                        f"entry ({j + 1}, {i + 1}) = {matrix[j, i]}"
+                    )
+    return ""
 
 
 def _refuse_unknown_gains(case: Case) -> None:

@@ -135,8 +135,14 @@ def check_text(report) -> str:
         out.append(text_table(("assumption", "verdict", "detail"), rows))
         out.append(text_table(CONDITION_HEADER, condition_rows(t)))
         if t.quantities:
-            text = ", ".join(f"{k} = {number_text(v.est)}" for k, v in t.quantities.items())
+            undefined = t.undefined()
+            text = ", ".join(
+                f"{k} = {number_text(v.est)}" for k, v in t.quantities.items() if k not in undefined
+            )
             out.append(f"   quantities: {text}")
+            for reason in dict.fromkeys(undefined.values()):
+                names = ", ".join(k for k, r in undefined.items() if r == reason)
+                out.append(f"   n/a: {names}: {reason}")
     if report.audit:
         out.append("")
         out.append("reported constants (audit):")

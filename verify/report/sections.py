@@ -414,13 +414,22 @@ def theorem_views(
                     "value": gain_text(value) if value is not None else "-",
                 }
             )
+        undefined = t.undefined()
         quantities = [
             {
                 "id": quantity.id,
                 "math": render(quantity.latex),
                 "source": quantity.source,
-                "interval": interval(t.quantities[quantity.id].lo, t.quantities[quantity.id].hi),
-                "estimate": num(t.quantities[quantity.id].est),
+                "interval": (
+                    "n/a"
+                    if quantity.id in undefined
+                    else interval(t.quantities[quantity.id].lo, t.quantities[quantity.id].hi)
+                ),
+                "estimate": (
+                    f"n/a: {undefined[quantity.id]}"
+                    if quantity.id in undefined
+                    else num(t.quantities[quantity.id].est)
+                ),
             }
             for quantity in theorem.quantities
             if quantity.id in t.quantities

@@ -215,6 +215,10 @@ class Quantity:
         The quantity under each reading (empty: it has one).
     read_as : str
         The reading evaluated, one of ``readings`` (:data:`PRINTED` by default).
+    undefined : str
+        What it means that the quantity has no value (a construction the numbers
+        do not admit, as "no split exists"); a quantity without one that reads
+        an undefined quantity is undefined for that one's reason.
     """
 
     id: str
@@ -228,6 +232,7 @@ class Quantity:
     # not part of the key (equality, hash, the memo's): the expression read is
     readings: Mapping[str, Reading] = field(default_factory=dict, compare=False)
     read_as: str = PRINTED
+    undefined: str = ""
 
     def __post_init__(self) -> None:
         if self.readings:

@@ -80,10 +80,12 @@ class Evidence:
     # -- decisions shared by several theorems ---------------------------------
 
     def exact_property(self, pid: str, meaning: str) -> AssumptionOutcome:
-        """An exact structural property as an assumption."""
+        """An exact structural property as an assumption (``meaning`` leads its reason,
+        unless the property's own detail states it already)."""
         result = self.property(pid)
+        stated = result.detail if meaning in result.detail else f"{meaning}: {result.detail}"
         if result.holds is None and not result.exact:
-            return AssumptionOutcome("undecided", f"{meaning}: {result.detail}")
+            return AssumptionOutcome("undecided", stated)
         if result.holds is None:
             return AssumptionOutcome("undecided", f"{pid} does not apply: {result.detail}")
         if not result.exact:
@@ -91,9 +93,7 @@ class Evidence:
             return AssumptionOutcome(
                 verdict, f"{meaning}: decided only numerically: {result.detail}"
             )
-        return AssumptionOutcome(
-            "holds" if result.holds else "fails", f"{meaning}: {result.detail}"
-        )
+        return AssumptionOutcome("holds" if result.holds else "fails", stated)
 
     def inertia_bounded(self) -> AssumptionOutcome:
         """P1: M symmetric, and certified 0 < beta1 <= lambda(M) <= beta2 < inf.

@@ -117,6 +117,7 @@ def _split_quantities(choose, where: str) -> tuple[Quantity, ...]:
             function=lambda q: choose(q)[name],
             inputs=_SPLIT_INPUTS,
             symbol=symbol,
+            undefined="no split is certified at these numbers (split_exists is not proved)",
         )
 
     with sp.evaluate(False):
