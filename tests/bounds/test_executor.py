@@ -184,13 +184,14 @@ def test_urdf_constants_as_tasks_and_as_batches_are_those_of_serial(cluster):
     from verify.model import load_model
 
     model = load_model("puma560-6")
-    names = ["g_m", "l_g", "beta1", "g_m_paper"]  # g_m_paper's witness names an entry
+    names = ["g_m", "l_g", "beta1", "beta2", "g_m_paper"]  # g_m_paper's witness names an entry
     serial = compute_constants(model, None, names, budget=600)
     seen = []
     tasks = compute_constants(
         model, None, names, budget=600, executor=cluster, progress=lambda *a: seen.append(a)
     )
     batches = compute_constants(model, None, ["g_m"], budget=600, executor=cluster)
+    pivots = compute_constants(model, None, ["beta2"], budget=600, executor=cluster)
 
     def text(bounds):
         return json.dumps({k: b.to_json(timings=False) for k, b in bounds.items()})
@@ -198,3 +199,4 @@ def test_urdf_constants_as_tasks_and_as_batches_are_those_of_serial(cluster):
     assert list(tasks) == names and text(tasks) == text(serial)
     assert [a[0] for a in seen] == names and all(a[1] == 1.0 for a in seen)
     assert text(batches) == text({"g_m": serial["g_m"]})
+    assert text(pivots) == text({"beta2": serial["beta2"]})  # the pivots' boxes, shared

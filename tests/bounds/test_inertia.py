@@ -3,7 +3,8 @@
 Pinocchio's ``crba`` (with the overlay's armatures, tests/bounds/test_scale_referee.py)
 gives M at sampled states; the reverse LDL^T factorisation of ``M - beta I``
 (Cholesky of the matrix with rows and columns reversed) gives the pivots the
-recursion must enclose.  Random physical chains (hypothesis) check the same
+recursion must enclose, and that of ``t I - M``, negated, the pivots of ``M -
+t I`` that prove ``lambda_max(M) < t``.  Random physical chains (hypothesis) check the same
 against the chain's own float M, and :func:`verify.bounds.inertia.harmonic`
 against sampled angles.  Allowance: the referee's own rounding, relative
 1e-9 of the largest pivot (entries of M up to 10 kg m^2, a few hundred
@@ -18,7 +19,9 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from verify.bounds import Envelope, compute_constants
 from verify.bounds import interval as ia
+from verify.bounds.graph_problems import GraphSetup, constant_problem
 from verify.bounds.inertia import ArticulatedChain, harmonic
 from verify.model.chain import Body, ChainDynamics, ChainJoint, ChainModel, rpy_matrix
 
@@ -235,3 +238,120 @@ def test_interval_primitives_stay_sound_at_the_tip():
     low = ia.div(ia.mul((x[0], x[0]), shift), ia.add((x[0], x[0]), shift))[0]
     high = ia.div(ia.mul((x[1], x[1]), shift), ia.add((x[1], x[1]), shift))[1]
     assert low[0] <= min(exact) and max(exact) <= high[0]
+
+
+def _largest(matrices: np.ndarray) -> np.ndarray:
+    return np.linalg.eigvalsh(matrices)[..., -1]
+
+
+def test_pivots_above_at_points_are_pinocchios(robot):
+    """``M - t I`` for t just above and well above lambda_max: every pivot enclosed, negative."""
+    model, chain, ref = robot
+    lo, hi = _box(model)
+    rng = np.random.default_rng(4)
+    q = lo + rng.random((20, model.n)) * (hi - lo)
+    matrices = np.array([ref.M(x) for x in q])
+    for factor in (1.001, 2.0):
+        t = factor * _largest(matrices)
+        expected = -_reverse_pivots(t[:, None, None] * np.eye(model.n) - matrices)
+        found = chain.pivots_above(q, q, t)
+        for step, (low, high) in enumerate(found):
+            slack = ROUNDING * np.abs(expected).max(axis=1)
+            assert np.all(low - slack <= expected[:, step]), step
+            assert np.all(expected[:, step] <= high + slack), step
+            # at t = 1.001 lambda_max the last pivots are small differences of terms of size t,
+            # divided by one another: rounding of t's size, amplified (5e-9 t seen on the UR5)
+            assert np.all(high - low <= 1e-7 * t)
+        assert np.all(chain.proves_above(q, q, t))
+    # just below lambda_max the matrix t I - M is indefinite: nothing may be proved
+    assert not chain.proves_above(q, q, 0.999 * _largest(matrices)).any()
+
+
+def test_ceiling_boxes_contain_pinocchio_states(robot):
+    """1,000 Pinocchio states in 50 boxes: lambda_max below every proved t, pivots inside.
+
+    Half-widths up to 0.4 rad, t from 1.01 to 1.5 times the centre's lambda_max.
+    """
+    model, chain, ref = robot
+    lo, hi = _box(model)
+    rng = np.random.default_rng(5)
+    centre = lo + rng.random((50, model.n)) * (hi - lo)
+    half = rng.uniform(0.0, 0.4, (50, model.n))
+    box_lo, box_hi = np.maximum(centre - half, lo), np.minimum(centre + half, hi)
+    t = rng.uniform(1.01, 1.5, 50) * _largest(np.array([ref.M(x) for x in centre]))
+    pivots = chain.pivots_above(box_lo, box_hi, t)
+    proved = chain.proves_above(box_lo, box_hi, t)
+    assert proved.any() and not proved.all()  # the boxes test both outcomes
+    for k in range(50):
+        states = box_lo[k] + rng.random((20, model.n)) * (box_hi[k] - box_lo[k])
+        matrices = np.array([ref.M(x) for x in states])
+        largest = _largest(matrices)
+        if proved[k]:
+            assert largest.max() <= t[k] * (1.0 + ROUNDING), k
+        if largest.max() < t[k]:
+            expected = -_reverse_pivots(t[k] * np.eye(model.n) - matrices)
+            for step, (low, high) in enumerate(pivots):
+                if np.isfinite(low[k]) and np.isfinite(high[k]):
+                    slack = ROUNDING * np.abs(expected).max()
+                    assert low[k] - slack <= expected[:, step].min(), (k, step)
+                    assert expected[:, step].max() <= high[k] + slack, (k, step)
+
+
+def test_certified_beta2_contains_pinocchio_samples(robot):
+    """The engine's beta2 (small budget) is above lambda_max at 1,000 states of the envelope.
+
+    The states are drawn from the joint limits themselves, not from the 2 pi
+    window the search is cut to, so the periodicity it relies on is tested
+    too; the witness attains the certified lower end.
+    """
+    model, _, ref = robot
+    envelope = Envelope.from_model(model)
+    bound = compute_constants(model, envelope, ["beta2"], budget=256)["beta2"]
+    assert bound.certified and "articulated-body pivots of M - t I" in bound.method
+    box = np.array([envelope.joints[j.name] for j in model.joints])
+    rng = np.random.default_rng(6)
+    states = box[:, 0] + rng.random((1000, model.n)) * (box[:, 1] - box[:, 0])
+    largest = _largest(np.array([ref.M(x) for x in states]))
+    assert largest.max() <= bound.upper * (1.0 + ROUNDING)
+    witness = np.array([bound.witness.get(str(q), 0.0) for q in model.q])
+    at_witness = _largest(ref.M(witness))
+    assert bound.lower * (1.0 - ROUNDING) <= at_witness
+
+
+def test_beta2_is_searched_over_one_period(bundled):
+    """Joint ranges wider than 2 pi (the UR5's +-2 pi) are cut to one period for beta2 only."""
+    model = bundled("ur5")
+    setup = GraphSetup(model)
+    beta2 = constant_problem("beta2", setup)
+    beta1 = constant_problem("beta1", setup)
+    assert np.all(beta2.lo == beta1.lo)
+    wide = beta1.hi - beta1.lo > 2.0 * np.pi + 1.0
+    assert wide.sum() == 4  # all but the elbow's +-pi
+    width = beta2.hi - beta2.lo
+    assert np.all((width[wide] >= 2.0 * np.pi) & (width[wide] <= 2.0 * np.pi + 1e-12))
+    assert np.all(beta2.hi[~wide] == beta1.hi[~wide])
+
+
+@settings(max_examples=25, deadline=None)
+@given(physical_chains(), st.integers(0, 2**31 - 1))
+def test_random_chains_above_lambda_max(model, seed):
+    """Exact at points above lambda_max; a box's proved t is above every sampled lambda_max."""
+    chain = ArticulatedChain.from_chain(model)
+    dynamics = ChainDynamics(model)
+    rng = np.random.default_rng(seed)
+    n = model.n
+    q = rng.uniform(-3.0, 3.0, (8, n))
+    matrices = dynamics.evaluate("M", q)
+    t = 1.5 * _largest(matrices)
+    expected = -_reverse_pivots(t[:, None, None] * np.eye(n) - matrices)
+    for step, (low, high) in enumerate(chain.pivots_above(q, q, t)):
+        slack = ROUNDING * np.abs(expected).max(axis=1)
+        assert np.all(low - slack <= expected[:, step])
+        assert np.all(expected[:, step] <= high + slack)
+    half = rng.uniform(0.0, 0.5, (8, n))
+    level = 1.05 * _largest(matrices)
+    proved = chain.proves_above(q - half, q + half, level)
+    for k in np.flatnonzero(proved):
+        states = q[k] + rng.uniform(-1.0, 1.0, (50, n)) * half[k]
+        inside = _largest(dynamics.evaluate("M", states))
+        assert inside.max() <= level[k] * (1.0 + ROUNDING)

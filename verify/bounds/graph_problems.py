@@ -51,6 +51,16 @@ the branch and bound alone still had ``beta1 >= -8.47`` after 23,552 boxes
 the small wrist eigenvalue); with the cap ``beta1 in [0.170706, 0.171343]``
 (gap 3.7e-3), which the remainder of the search cannot close at that rate.
 
+*Pivots of M - t I.*  For a chain of revolute joints about coordinate axes
+with fixed parameters, beta2's boxes are bounded by the articulated-body
+recursion of ``M - t I`` (:class:`verify.bounds.inertia.CeilingObjective`:
+every pivot negative proves ``lambda_max(M) < t`` on the box), capped by the
+same proof over the whole envelope, and searched over one period ``2 pi``
+of each joint (``M`` is periodic in them).  Measured at the default budget
+(``benchmarks/bench_arms.py``): the PUMA-6's gap 0.678 -> 3.1e-3, the
+UR5's 0.984 -> 0.126, the Panda's 0.994 -> 0.594; the inertia module
+says what bounds the last two.
+
 *Positive-definite shift.*  Eigenvalue boxes also get ``lambda_max(S(X)) <
 mu`` from an interval LDL^T proof that ``mu I - S(X)`` is positive definite,
 ``mu`` by bisection (:data:`SHIFT_STEPS`); it respects the scaling of M's
@@ -110,7 +120,12 @@ from verify.bounds import interval as ia
 from verify.bounds import registry
 from verify.bounds.compile import Tape
 from verify.bounds.envelope import Envelope
-from verify.bounds.inertia import ArticulatedChain, PivotObjective
+from verify.bounds.inertia import (
+    ArticulatedChain,
+    CeilingObjective,
+    PivotObjective,
+    eigenvalue_ceiling,
+)
 from verify.bounds.objective import EigenObjective, ScalarObjective
 from verify.bounds.problem import Problem, is_symmetric, is_zero_matrix, unit_vector
 from verify.bounds.problem import shown_zero as sympy_shown_zero
@@ -548,7 +563,32 @@ def _beta1(setup: GraphSetup) -> Problem:
 
 
 def _beta2(setup: GraphSetup) -> Problem:
-    return _eigen(setup, "beta2", _symmetric_part(setup), largest=True)
+    problem = _eigen(setup, "beta2", _symmetric_part(setup), largest=True)
+    chain = setup.model.dynamics
+    articulated = None if chain is None else ArticulatedChain.from_chain(chain.chain)
+    joints = list(setup.model.q)
+    if articulated is None or not all(v in joints for v in problem.variables):
+        return problem
+    index = [joints.index(v) for v in problem.variables]
+    # M is 2 pi periodic in every joint of the chain (all revolute): any window of 2 pi
+    # of a wider range reaches every value
+    hi = np.minimum(problem.hi, ia.up(problem.lo + 2.0 * ia.PI_HI))
+    problem = dataclasses.replace(problem, hi=hi)
+    q_lo, q_hi = np.zeros(articulated.n), np.zeros(articulated.n)
+    q_lo[index], q_hi[index] = problem.lo, problem.hi
+    centre = problem.objective.values((0.5 * problem.lo + 0.5 * problem.hi)[None, :])[0]
+    ceiling = eigenvalue_ceiling(articulated, q_lo, q_hi, max(float(centre), 1.0))
+    if ceiling is None:
+        return problem
+    return dataclasses.replace(
+        problem,
+        method=f"{_METHOD}branch and bound on lambda_max: t I - M proved positive definite "
+        "by the interval articulated-body pivots of M - t I (reverse LDL^T, one joint per "
+        f"step, verify.bounds.inertia), t by bisection; lambda_max(M) <= {ceiling:.6g} on "
+        "the whole envelope by the same pivots",
+        objective=CeilingObjective(articulated, problem.objective, index, ceiling),
+        cap=ceiling,
+    )
 
 
 def _relaxed(setup: GraphSetup, problem: Problem, parts: list[tuple[int, ca.SX]]) -> Problem:

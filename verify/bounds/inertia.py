@@ -1,4 +1,5 @@
-"""Certified lower bounds of lambda_min(M) by the articulated-body (reverse LDL^T) recursion.
+"""Certified bounds of lambda_min(M) and lambda_max(M) by the articulated-body (reverse LDL^T)
+recursion.
 
 Why this recursion
 ------------------
@@ -79,19 +80,80 @@ transfer ``X R(q) A R(q)^T X^T`` as one trigonometric polynomial of ``q``
 0.01 at twice the cost: the loss is in the elimination's interval rank-one
 updates, not in a single rotation.
 
-Not built: the preconditioned test (a box's interval M congruent to the
-inverse Cholesky factor of its midpoint, then an interval Cholesky test,
-Sylvester's law of inertia).  It needs the entries of M in base coordinates
-first, where the wrist entries carry the shoulder's wrapping, and the
-issue's Pinocchio measure of its spread (0.84 on the UR5 at half-width 0.1
-rad, against the 4 % the recursion loses there) made it the weaker start.
+Not built for ``lambda_min``: the preconditioned test (a box's interval M
+congruent to the inverse Cholesky factor of its midpoint, then an interval
+Cholesky test, Sylvester's law of inertia).  It needs the entries of M in
+base coordinates first, where the wrist entries carry the shoulder's
+wrapping, and the issue's Pinocchio measure of its spread (0.84 on the UR5
+at half-width 0.1 rad, against the 4 % the recursion loses there) made it
+the weaker start; for ``lambda_max`` it was built and measured (below).
+
+The largest eigenvalue
+----------------------
+The same recursion with armatures ``a_i - t`` factorises ``M - t I``, which
+is negative definite, i.e. ``t I - M`` positive definite and ``lambda_max(M)
+< t``, exactly when every pivot is negative (Sylvester's law of inertia; the
+elimination is Gaussian elimination of ``M - t I`` whatever the sign of its
+pivots, and the rank-one update's forms stay enclosures where ``D < 0``).
+So ``beta2`` gets box bounds from :meth:`ArticulatedChain.proves_above`, ``t``
+by bisection (:class:`CeilingObjective`), and the whole envelope a certified
+ceiling the same way (:func:`eigenvalue_ceiling`).  No dropping is needed or
+used: for ``t`` near ``lambda_max`` the wrist pivots are about ``-t``, so the
+rank-one updates ``U U^T / |D|`` of the wrist are small and the elimination
+passes on little more than the composite inertia; bodies need not be
+physical.
+
+Chosen by measurement against the alternatives the issue names (upper bound
+proved by bisection on ``t`` at 40 steps; the box centred at the best of
+20,000 samples; half-width in every joint / the shoulder and elbow at 0.05
+and the three wrist joints at the half-width given):
+
+======================  ========  =======  =======  =========  =========
+PUMA-6 (sampled 5.556)  all 0.05  all 0.2  all 0.8  wrist 0.8  wrist 3.2
+======================  ========  =======  =======  =========  =========
+pivots of M - t I       5.5582    5.5719   5.6567   5.5619     5.5657
+interval LDL^T of M(X)  5.5664    5.7516   27.449   5.9616     -
+preconditioned LDL^T    5.5664    5.7516   27.462   5.9616     -
+preconditioned Gersh.   5.5705    5.8307   37.807   6.1424     -
+tape (Taylor, shift)    5.5664    5.7517   27.45    5.9621     6.4939
+======================  ========  =======  =======  =========  =========
+
+On the UR5 (sampled 4.286) the same columns read 4.2896, 4.3198, 5.0828,
+4.359 for the pivots against 4.303, 8.15, 260.8, 8.00 for the tape, and
+4.303, 8.15, 260.8, 8.00 for the (preconditioned or not) interval LDL^T of
+the entrywise enclosure ``M(X)`` of the CasADi graph (the preconditioner
+``P = L^-1`` of ``t I - mid M(X)``, computed in floats, any nonsingular ``P``
+being sound).  Preconditioning changes nothing: what the entrywise enclosure
+loses is the wrapping of the CRBA graph in base coordinates (every shoulder
+entry reads every wrist angle), which no congruence of ``M(X)`` recovers;
+the recursion reads one joint per step, and the entries that decide
+``lambda_max`` (the shoulder's composite inertia) stay sharp over wide
+wrist boxes, where ``lambda_max`` hardly varies and which the branch and bound
+must otherwise cover with small boxes.  Only on small boxes of the Panda is
+the tape sharper (half-width 0.01: 3.864 against 3.943, sampled 3.858);
+taking the smaller of both bounds per box changed no gap at the default
+budget (UR5 0.126, Panda 0.594: the budget ends among wide boxes), at 1.7x
+the time, so the tape's bound is not computed.
+
+``M`` is ``2 pi`` periodic in every revolute joint, so the search of
+``beta2`` is cut to one period of a wider range (the UR5's and the PUMA's
+wrist ranges of ``+-2 pi``, ``+-4.64``): UR5 gap 0.224 -> 0.126 at the
+default budget.  What bounds the rest (UR5, Panda): the last two pivots of
+``M - t I`` for ``t`` near ``lambda_max`` are small differences (their
+product with the others is ``det(M - t I)``), and over a box they are
+enclosed from the wrapped composite inertia of the whole arm, which varies
+truly over wide shoulder and elbow boxes (the UR5's yaw inertia ``M_11``
+with ``q2``, the Panda's nearly double top eigenvalue, 3.27 and 3.86): the
+Panda's pivots lose 2 % at a half-width of 0.01 rad.  Ten search steps
+instead of :data:`SEARCH_STEPS` gave 0.115 on the UR5 at 1.45x the time;
+bisecting the widest variable instead of the pivots' sensitivity 0.224.
 
 Scope
 -----
 Revolute joints about a coordinate axis (``+-x``, ``+-y``, ``+-z``, which
 every bundled URDF arm has after the URDF reader) with bodies of fixed
-parameters, proved physical by the caller (the armature floor of
-:mod:`verify.bounds.graph_problems`); any other chain gets ``None`` from
+parameters, for ``lambda_min`` proved physical by the caller (the armature
+floor of :mod:`verify.bounds.graph_problems`); any other chain gets ``None`` from
 :meth:`ArticulatedChain.from_chain` and keeps the eigenvalue formulation.
 Joints ``M`` does not depend on (structurally, by the graph) are held at 0:
 the pivots are functions of ``M`` alone.
@@ -107,7 +169,14 @@ import sympy as sp
 from verify.bounds import interval as ia
 from verify.bounds.objective import BoxBounds, centre_radius
 
-__all__ = ["ArticulatedChain", "harmonic", "positive_definite_margin"]
+__all__ = [
+    "ArticulatedChain",
+    "CeilingObjective",
+    "PivotObjective",
+    "eigenvalue_ceiling",
+    "harmonic",
+    "positive_definite_margin",
+]
 
 Interval = ia.Interval
 
@@ -339,6 +408,18 @@ class ArticulatedChain:
             np.broadcast_to(inertia[1], (count, 6, 6)).copy(),
         )
 
+    def pivots_above(self, q_lo: np.ndarray, q_hi: np.ndarray, t: np.ndarray) -> list[Interval]:
+        """Interval pivots of ``M - t I`` over the boxes ``[q_lo, q_hi]`` (N, n), tip first.
+
+        The plain recursion with armatures ``a_i - t`` (``t`` (N,) exact):
+        all pivots negative proves ``M - t I`` negative definite on the box,
+        i.e. ``lambda_max(M) < t`` (module docstring, "The largest
+        eigenvalue").  A pivot whose interval is not negative makes the rest
+        meaningless; callers test ``all(hi < 0)``.
+        """
+        with np.errstate(all="ignore"):
+            return self._pivots(q_lo, q_hi, t, 0, negative=True)
+
     def pivots(
         self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray, dropped: int = 0
     ) -> list[Interval]:
@@ -354,9 +435,10 @@ class ArticulatedChain:
         infinite passed matrices) so that callers test ``all(lo > 0)``.
         """
         with np.errstate(all="ignore"):  # unbounded ends after a failed pivot: 0 * inf
-            return self._pivots(q_lo, q_hi, beta, dropped)
+            return self._pivots(q_lo, q_hi, beta, dropped, negative=False)
 
-    def _pivots(self, q_lo, q_hi, beta, dropped: int) -> list[Interval]:
+    def _pivots(self, q_lo, q_hi, beta, dropped: int, negative: bool) -> list[Interval]:
+        """The recursion; ``negative``: the pivots are to be proved negative, else positive."""
         count = q_lo.shape[0]
         passed: Interval | None = None
         found = []
@@ -371,8 +453,9 @@ class ArticulatedChain:
             found.append(pivot)
             if i == 0:
                 break
-            positive = pivot[0] > 0.0
-            safe = (np.where(positive, pivot[0], 1.0), np.where(positive, pivot[1], 1.0))
+            decided = pivot[1] < 0.0 if negative else pivot[0] > 0.0
+            fill = -1.0 if negative else 1.0
+            safe = (np.where(decided, pivot[0], fill), np.where(decided, pivot[1], fill))
             if i >= self.n - dropped:
                 own = ia.add((body[0][:, p, p], body[1][:, p, p]), a)
                 ratio = ia.div(
@@ -383,7 +466,7 @@ class ArticulatedChain:
                 eliminated = self._defect(defect, p, own, ratio, change, safe)
             else:
                 eliminated = self._eliminate((lo, hi), p, x, shift, safe)
-            keep = positive[:, None, None]
+            keep = decided[:, None, None]
             eliminated = (
                 np.where(keep, eliminated[0], -np.inf),
                 np.where(keep, eliminated[1], np.inf),
@@ -445,7 +528,8 @@ class ArticulatedChain:
         col = ia.mul(column, (ratio[0][:, None], ratio[1][:, None]))
         out_lo[:, :, p], out_hi[:, :, p] = col
         out_lo[:, p, :], out_hi[:, p, :] = col
-        # entry pp: x shift / (x + shift), increasing in x and in shift where x + shift > 0
+        # entry pp: x shift / (x + shift), increasing in x and in shift (partial derivatives
+        # shift^2 / D^2 and x^2 / D^2) on the box, where D = x + shift keeps its sign
         low = ia.div(
             ia.mul((x[0], x[0]), (shift[0], shift[0])), ia.add((x[0], x[0]), (shift[0], shift[0]))
         )
@@ -481,6 +565,17 @@ class ArticulatedChain:
             ok &= pivot[0] > 0.0
         return ok
 
+    def proves_above(self, q_lo: np.ndarray, q_hi: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """True where ``t I - M(q)`` is proved positive definite on the whole box.
+
+        That is ``lambda_max(M(q)) < t`` for every ``q`` of the box: every
+        pivot of :meth:`pivots_above` is negative.
+        """
+        ok = np.ones(q_lo.shape[0], dtype=bool)
+        for pivot in self.pivots_above(q_lo, q_hi, t):
+            ok &= pivot[1] < 0.0
+        return ok
+
 
 def positive_definite_margin(
     chain: ArticulatedChain,
@@ -503,14 +598,132 @@ def positive_definite_margin(
 
 
 SEARCH_STEPS = 7
-"""Bisection steps of a box's ``beta``, on a logarithmic scale (see :class:`PivotObjective`)."""
+"""Bisection steps of a box's ``beta`` (or ``t``), on a logarithmic scale (see
+:class:`PivotObjective`)."""
 
 SEARCH_EXPONENT = 20.0
 """``beta`` is searched from ``2^-21`` of the way above the floor to ``2^-21`` below the
-centre's value."""
+centre's value (``t`` from ``2^-21`` above the centre's value to ``2^-21`` below the
+ceiling)."""
+
+CEILING_STEPS = 40
+"""Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`)."""
+
+_DOUBLINGS = 64
+"""At most this many doublings of a trial ``t`` before the ceiling is given up."""
 
 
-class PivotObjective:
+def _fraction(s: np.ndarray) -> np.ndarray:
+    """``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``, ``2^(u-1)`` below: in (0, 1), logarithmic."""
+    return np.where(s >= 0.0, 1.0 - np.exp2(-s - 1.0), np.exp2(s - 1.0))
+
+
+def eigenvalue_ceiling(
+    chain: ArticulatedChain, q_lo: np.ndarray, q_hi: np.ndarray, start: float
+) -> float | None:
+    """A certified upper bound of ``lambda_max(M(q))`` over one box ``[q_lo, q_hi]`` (n,).
+
+    The smallest ``t`` proved by :meth:`ArticulatedChain.proves_above`,
+    found by doubling ``start`` (a positive guess, e.g. the value at the
+    centre) until one is proved, then :data:`CEILING_STEPS` bisections;
+    None when no ``t`` below ``2^64 start`` is proved.
+    """
+    lo, hi = q_lo[None, :], q_hi[None, :]
+
+    def proved(t: float) -> bool:
+        return bool(chain.proves_above(lo, hi, np.array([t]))[0])
+
+    high = float(start)
+    for _ in range(_DOUBLINGS):
+        if proved(high):
+            break
+        high *= 2.0
+    else:
+        return None
+    low = 0.5 * high
+    for _ in range(CEILING_STEPS):
+        t = 0.5 * low + 0.5 * high
+        if proved(t):
+            high = t
+        else:
+            low = t
+    return high
+
+
+class _PivotSearch:
+    """What both pivot objectives share: box variables, sensitivity, point values.
+
+    Subclasses say which pivots prove a level (:meth:`_margins`: positive
+    entries are proved).
+    """
+
+    def __init__(self, chain: ArticulatedChain, eigen, joints) -> None:
+        self.chain = chain
+        self.eigen = eigen
+        self.joints = np.asarray(joints, dtype=int)
+
+    @property
+    def dim(self) -> int:
+        """Number of variables."""
+        return self.eigen.dim
+
+    def _joint_boxes(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q_lo = np.zeros((lo.shape[0], self.chain.n))
+        q_hi = np.zeros((lo.shape[0], self.chain.n))
+        q_lo[:, self.joints] = lo
+        q_hi[:, self.joints] = hi
+        return q_lo, q_hi
+
+    def _margins(self, q_lo: np.ndarray, q_hi: np.ndarray, level: np.ndarray) -> np.ndarray:
+        """Per pivot (tip first) and box, a number that is positive where the pivot is proved."""
+        raise NotImplementedError
+
+    def _sensitivity(self, lo: np.ndarray, hi: np.ndarray, refused: np.ndarray) -> np.ndarray:
+        """What each variable's width costs the first pivot that failed, per unit width.
+
+        At the level refused closest to the one proved (finite where a test
+        failed), the recursion is run again with each variable in turn held
+        at its centre (one batch of N d boxes); the rise of the failing
+        pivot's margin over its width is the variable's weight.  Boxes where
+        every test passed weigh their variables alike.
+        """
+        count, d = lo.shape
+        sensitivity = np.ones((count, d))
+        failing = np.flatnonzero(np.isfinite(refused))
+        if failing.size == 0 or d == 0:
+            return sensitivity
+        lo_f, hi_f, level = lo[failing], hi[failing], refused[failing]
+        q_lo, q_hi = self._joint_boxes(lo_f, hi_f)
+        lowest = self._margins(q_lo, q_hi, level)  # (n, F), tip first
+        step = np.argmax(~(lowest > 0.0), axis=0)  # the first pivot not proved
+        rows = np.arange(failing.size)
+        base = lowest[step, rows]
+        held_lo = np.repeat(lo_f[:, None, :], d, axis=1)
+        held_hi = np.repeat(hi_f[:, None, :], d, axis=1)
+        centre = 0.5 * lo_f + 0.5 * hi_f
+        index = np.arange(d)
+        held_lo[:, index, index] = centre
+        held_hi[:, index, index] = centre
+        q_lo, q_hi = self._joint_boxes(held_lo.reshape(-1, d), held_hi.reshape(-1, d))
+        held = self._margins(q_lo, q_hi, np.repeat(level, d))
+        held_lowest = held.reshape(len(held), failing.size, d)
+        rise = held_lowest[step, rows, :] - base[:, None]
+        rise = np.where(np.isfinite(rise), np.maximum(rise, 0.0), 0.0)
+        width = hi_f - lo_f
+        weight = np.where(width > 0.0, rise / np.where(width > 0.0, width, 1.0), 0.0)
+        sensitivity[failing] = weight + 1e-9 * (weight.max(axis=1, keepdims=True) + 1e-300)
+        return sensitivity
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """Float values of the objective at points ``x`` (N, d)."""
+        return self.eigen.values(x)
+
+    def lower_at(self, x: np.ndarray) -> np.ndarray:
+        """Certified lower bounds of the objective at points ``x`` (N, d)."""
+        return self.eigen.lower_at(x)
+
+
+class PivotObjective(_PivotSearch):
     """``phi(x) = -lambda_min(M(x))`` with box bounds from the pivot recursion.
 
     Point values and certified point bounds are those of the eigenvalue
@@ -537,22 +750,11 @@ class PivotObjective:
     """
 
     def __init__(self, chain: ArticulatedChain, eigen, joints, floor: float) -> None:
-        self.chain = chain
-        self.eigen = eigen
-        self.joints = np.asarray(joints, dtype=int)
+        super().__init__(chain, eigen, joints)
         self.floor = float(floor)
 
-    @property
-    def dim(self) -> int:
-        """Number of variables."""
-        return self.eigen.dim
-
-    def _joint_boxes(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q_lo = np.zeros((lo.shape[0], self.chain.n))
-        q_hi = np.zeros((lo.shape[0], self.chain.n))
-        q_lo[:, self.joints] = lo
-        q_hi[:, self.joints] = hi
-        return q_lo, q_hi
+    def _margins(self, q_lo, q_hi, level):
+        return np.array([p[0] for p in self.chain.pivots(q_lo, q_hi, level)])
 
     def proved_minimum(self, lo: np.ndarray, hi: np.ndarray, centre_value: np.ndarray):
         """Certified lower bounds of ``lambda_min(M)`` over the boxes (class docstring).
@@ -569,50 +771,13 @@ class PivotObjective:
         refused = np.full(lo.shape[0], np.inf)
         for _ in range(SEARCH_STEPS):
             s = 0.5 * low + 0.5 * high
-            t = np.where(s >= 0.0, 1.0 - np.exp2(-s - 1.0), np.exp2(s - 1.0))
-            beta = floor + (ceiling - floor) * t
+            beta = floor + (ceiling - floor) * _fraction(s)
             proved = self.chain.proves(q_lo, q_hi, beta) & (beta > best)
             refused = np.where(proved, refused, np.minimum(refused, beta))
             best = np.where(proved, beta, best)
             low = np.where(proved, s, low)
             high = np.where(proved, high, s)
         return best, refused
-
-    def _sensitivity(self, lo: np.ndarray, hi: np.ndarray, refused: np.ndarray) -> np.ndarray:
-        """What each variable's width costs the first pivot that failed, per unit width.
-
-        At the smallest ``beta`` refused, the recursion is run again with each
-        variable in turn held at its centre (one batch of N d boxes); the rise
-        of the failing pivot's lower end over its width is the variable's
-        weight.  Boxes where every test passed weigh their variables alike.
-        """
-        count, d = lo.shape
-        sensitivity = np.ones((count, d))
-        failing = np.flatnonzero(np.isfinite(refused))
-        if failing.size == 0 or d == 0:
-            return sensitivity
-        lo_f, hi_f, beta = lo[failing], hi[failing], refused[failing]
-        q_lo, q_hi = self._joint_boxes(lo_f, hi_f)
-        full = self.chain.pivots(q_lo, q_hi, beta)
-        lowest = np.array([p[0] for p in full])  # (n, F), tip first
-        step = np.argmax(~(lowest > 0.0), axis=0)  # the first pivot not proved positive
-        rows = np.arange(failing.size)
-        base = lowest[step, rows]
-        held_lo = np.repeat(lo_f[:, None, :], d, axis=1)
-        held_hi = np.repeat(hi_f[:, None, :], d, axis=1)
-        centre = 0.5 * lo_f + 0.5 * hi_f
-        index = np.arange(d)
-        held_lo[:, index, index] = centre
-        held_hi[:, index, index] = centre
-        q_lo, q_hi = self._joint_boxes(held_lo.reshape(-1, d), held_hi.reshape(-1, d))
-        held = self.chain.pivots(q_lo, q_hi, np.repeat(beta, d))
-        held_lowest = np.array([p[0] for p in held]).reshape(len(held), failing.size, d)
-        rise = held_lowest[step, rows, :] - base[:, None]
-        rise = np.where(np.isfinite(rise), np.maximum(rise, 0.0), 0.0)
-        width = hi_f - lo_f
-        weight = np.where(width > 0.0, rise / np.where(width > 0.0, width, 1.0), 0.0)
-        sensitivity[failing] = weight + 1e-9 * (weight.max(axis=1, keepdims=True) + 1e-300)
-        return sensitivity
 
     def bounds(self, lo: np.ndarray, hi: np.ndarray):
         """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
@@ -626,10 +791,68 @@ class PivotObjective:
             sensitivity=self._sensitivity(lo, hi, refused),
         )
 
-    def values(self, x: np.ndarray) -> np.ndarray:
-        """Float values of ``-lambda_min(M)`` at points ``x`` (N, d)."""
-        return self.eigen.values(x)
 
-    def lower_at(self, x: np.ndarray) -> np.ndarray:
-        """Certified lower bounds of ``-lambda_min(M)`` at points ``x`` (N, d)."""
-        return self.eigen.lower_at(x)
+class CeilingObjective(_PivotSearch):
+    """``phi(x) = lambda_max(M(x))`` with box bounds from the pivots of ``M - t I``.
+
+    Point values and certified point bounds are those of the eigenvalue
+    objective of ``M`` (``eigen``).  A box's upper bound is the smallest
+    ``t`` proved by :meth:`ArticulatedChain.proves_above`, searched as ``t =
+    lambda_c + (ceiling - lambda_c) t(u)`` (``lambda_c`` the float
+    ``lambda_max`` at the box's centre, ``t(u)`` as in
+    :class:`PivotObjective`, :data:`SEARCH_STEPS` tests): the excess over the
+    centre value is found to within a factor ``2^(40/128)``.  ``ceiling`` is
+    a certified upper bound of ``lambda_max`` on the whole envelope
+    (:func:`eigenvalue_ceiling`), returned where nothing smaller is proved.
+
+    Parameters
+    ----------
+    chain : ArticulatedChain
+    eigen : EigenObjective
+        ``lambda_max(M(x))`` on the box variables.
+    joints : sequence of int
+        The chain joint of each box variable; the other joints are held at 0.
+    ceiling : float
+    """
+
+    def __init__(self, chain: ArticulatedChain, eigen, joints, ceiling: float) -> None:
+        super().__init__(chain, eigen, joints)
+        self.ceiling = float(ceiling)
+
+    def _margins(self, q_lo, q_hi, level):
+        return np.array([-p[1] for p in self.chain.pivots_above(q_lo, q_hi, level)])
+
+    def proved_maximum(self, lo: np.ndarray, hi: np.ndarray, centre_value: np.ndarray):
+        """Certified upper bounds of ``lambda_max(M)`` over the boxes (class docstring).
+
+        Also returns, per box, the largest ``t`` not proved (``-inf`` where
+        every test passed).
+        """
+        q_lo, q_hi = self._joint_boxes(lo, hi)
+        ceiling = np.full(lo.shape[0], self.ceiling)
+        floor = np.where(np.isfinite(centre_value), np.minimum(centre_value, ceiling), ceiling)
+        low = np.full(lo.shape[0], -SEARCH_EXPONENT)
+        high = np.full(lo.shape[0], SEARCH_EXPONENT)
+        best = ceiling.copy()
+        refused = np.full(lo.shape[0], -np.inf)
+        for _ in range(SEARCH_STEPS):
+            s = 0.5 * low + 0.5 * high
+            t = floor + (ceiling - floor) * _fraction(s)
+            proved = self.chain.proves_above(q_lo, q_hi, t) & (t < best)
+            refused = np.where(proved, refused, np.maximum(refused, t))
+            best = np.where(proved, t, best)
+            low = np.where(proved, low, s)
+            high = np.where(proved, s, high)
+        return best, refused
+
+    def bounds(self, lo: np.ndarray, hi: np.ndarray):
+        """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
+        c, _ = centre_radius(lo, hi)
+        lower, value = self.eigen.lower_at(c), self.eigen.values(c)
+        maximum, refused = self.proved_maximum(lo, hi, value)
+        return BoxBounds(
+            upper=maximum,
+            lower=lower,
+            value=value,
+            sensitivity=self._sensitivity(lo, hi, refused),
+        )
