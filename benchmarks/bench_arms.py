@@ -9,7 +9,8 @@ given box budget (default: the URDF default, ``GRAPH_BUDGET``) on this tree
 and on the baseline tree, each robot in a fresh process per tree
 (:mod:`benchmarks._tree`), serially, in the same run; the table gives the
 certified interval, the relative gap (``(upper - lower) / upper``), the
-boxes and the seconds of each.
+boxes, and the wall-clock and CPU seconds of each (the CPU seconds of the
+process, which the load of a shared machine disturbs less).
 """
 
 from __future__ import annotations
@@ -31,11 +32,14 @@ name, names, budget = sys.argv[1], sys.argv[2].split(","), int(sys.argv[3])
 model = load_model(name)
 found = {}
 for constant in names:
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     bound = compute_constants(
         model, Envelope.from_model(model), [constant], budget=budget or GRAPH_BUDGET
     )[constant]
-    found[constant] = [bound.lower, bound.upper, bound.boxes, time.perf_counter() - start]
+    found[constant] = [
+        bound.lower, bound.upper, bound.boxes, time.perf_counter() - start,
+        time.process_time() - cpu,
+    ]
 print(json.dumps(found))
 """
 
@@ -52,7 +56,7 @@ def main() -> None:
     parser.add_argument("--robots", default=",".join(ROBOTS))
     args = parser.parse_args()
     header = f"{'robot':10} {'constant':9} {'tree':8} {'certified interval':>30} {'gap':>9}"
-    print(f"{header} {'boxes':>7} {'s':>7}")
+    print(f"{header} {'boxes':>7} {'s':>7} {'cpu s':>7}")
     for robot in args.robots.split(","):
         runs = {
             "baseline": run_json(PROGRAM, robot, args.only, str(args.budget), tree=args.baseline),
@@ -60,11 +64,11 @@ def main() -> None:
         }
         for name in args.only.split(","):
             for tree, found in runs.items():
-                lower, upper, boxes, seconds = found[name]
+                lower, upper, boxes, seconds, cpu = found[name]
                 interval = f"[{lower:.6g}, {upper:.6g}]"
                 print(
                     f"{robot:10} {name:9} {tree:8} {interval:>30} {_gap(lower, upper):9.3g} "
-                    f"{boxes:7d} {seconds:7.1f}",
+                    f"{boxes:7d} {seconds:7.1f} {cpu:7.1f}",
                     flush=True,
                 )
 
