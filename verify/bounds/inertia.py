@@ -175,7 +175,6 @@ __all__ = [
     "PivotObjective",
     "eigenvalue_ceiling",
     "harmonic",
-    "positive_definite_margin",
 ]
 
 Interval = ia.Interval
@@ -575,26 +574,6 @@ class ArticulatedChain:
         for pivot in self.pivots_above(q_lo, q_hi, t):
             ok &= pivot[1] < 0.0
         return ok
-
-
-def positive_definite_margin(
-    chain: ArticulatedChain,
-    q_lo: np.ndarray,
-    q_hi: np.ndarray,
-    floor: np.ndarray,
-    ceiling: np.ndarray,
-    steps: int,
-) -> np.ndarray:
-    """The largest ``beta`` found by bisection in ``[floor, ceiling]`` with ``M - beta I`` proved
-    positive definite on each box; ``floor`` where none is (``floor`` must itself be certified).
-    """
-    low, high = floor.astype(float).copy(), ceiling.astype(float).copy()
-    for _ in range(steps):
-        beta = 0.5 * low + 0.5 * high
-        proved = chain.proves(q_lo, q_hi, beta)
-        low = np.where(proved, beta, low)
-        high = np.where(proved, high, beta)
-    return low
 
 
 SEARCH_STEPS = 7
