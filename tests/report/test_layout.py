@@ -1,0 +1,74 @@
+"""The printed pages: no table, picture or line of text runs past its page's content box.
+
+A defect of this kind is seen only on the page (the UR5 PDF's trials table ran off the right
+edge, its velocity, Lyapunov and rise columns missing; the constants table's last heading
+stood 12 pt into the margin on every report).  WeasyPrint's layout tree gives every box's
+place, so each printed page is checked box by box: the reports of one case of each
+theorem family, with the simulation where the tables are widest.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from verify.report.write import _picture_fetcher, printable_document
+
+SLACK = 0.5
+"""Points a box may pass its page's content edge by: below the rounding of the layout."""
+
+
+def overflows(html: str) -> list[str]:
+    """Each main-flow table, picture or text line that leaves its page's content box."""
+    import weasyprint
+
+    printable, pictures = printable_document(html)
+    document = weasyprint.HTML(string=printable, url_fetcher=_picture_fetcher(pictures)).render()
+    found = []
+    for number, page in enumerate(document.pages, 1):
+        box = page._page_box
+        right = box.content_box_x() + box.width
+        bottom = box.content_box_y() + box.height
+        for root in box.children:
+            if type(root).__name__ == "MarginBox":  # the footer's own lines
+                continue
+            for child in root.descendants():
+                if type(child).__name__ not in (
+                    "TableBox",
+                    "LineBox",
+                    "InlineReplacedBox",
+                    "BlockReplacedBox",
+                ):
+                    continue
+                past_right = child.position_x + child.margin_width() - right
+                past_bottom = child.position_y + child.margin_height() - bottom
+                if past_right > SLACK or past_bottom > SLACK:
+                    text = " ".join(d.text for d in child.descendants() if getattr(d, "text", None))
+                    found.append(
+                        f"page {number}: {type(child).__name__} {text[:50]!r} passes the right "
+                        f"edge by {past_right:.1f} pt, the foot by {past_bottom:.1f} pt"
+                    )
+    return found
+
+
+@pytest.mark.parametrize(
+    ("name", "simulate"),
+    [("tayebi-thm2", None), ("bouakrif-puma560", False), ("sadegh-scara", False)],
+)
+def test_every_printed_box_stays_on_its_page(pdf_tools, report_of, name, simulate):
+    assert overflows(report_of(name, simulate=simulate).html) == []
+
+
+def test_a_seven_joint_trials_table_fits_the_page(pdf_tools, report_of):
+    """The trials table of a seven-joint arm: per-joint sups of 7 numbers in two columns."""
+    html = report_of("tayebi-thm2", simulate=None).html
+    seven = ", ".join(["1.23457e-05"] * 7)
+    widened, count = re.subn(
+        r'(<tr class="trial[^"]*"><td class="num">\d+</td>)<td class="num">[^<]*</td>'
+        r'<td class="num">[^<]*</td>',
+        rf'\1<td class="num">{seven}</td><td class="num">{seven}</td>',
+        html,
+    )
+    assert count >= 2
+    assert overflows(widened) == []
