@@ -117,3 +117,12 @@ register(COUPLED, replace=True)
 def coupled():
     """The id of DO-ILC with a two-axis condition that has no exact form."""
     return COUPLED.id
+
+
+@pytest.fixture(scope="session")
+def sadegh_hrcl_map():
+    """HRCL on sadegh-scara over its default extent: several boundaries coincide."""
+    case = load_case("sadegh-scara")
+    theorem = get_theorem("hrcl")
+    constants = case_constants(case, set(theorem.constants))[0]
+    return region_map(case, "hrcl", constants, size=60)

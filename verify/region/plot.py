@@ -21,7 +21,27 @@ __all__ = ["plot_region"]
 _COLOURS = {HOLDS: "#b8e0b0", UNDECIDED: "#f5d58a", FAILS: "#f2b5b0"}
 _NOTE_WIDTH = 140
 """Characters per line of the footnote (6.5 pt on the 7 in wide figure)."""
-_LINES = ("#1b5e20", "#0d47a1", "#6a1b9a", "#b71c1c", "#e65100", "#004d40", "#37474f")
+_LINES = (
+    "#1b5e20",
+    "#0d47a1",
+    "#6a1b9a",
+    "#b71c1c",
+    "#e65100",
+    "#004d40",
+    "#37474f",
+    "#827717",
+    "#880e4f",
+    "#01579b",
+    "#3e2723",
+    "#33691e",
+)
+"""A colour per drawn boundary (HRCL draws up to 9); more boundaries than colours are
+told apart by their dash pattern."""
+
+_DASHES = ("solid", "dashed", "dotted")
+
+_WHOLE = {HOLDS: "holds", FAILS: "fails", UNDECIDED: "is undecided"}
+"""How a condition constant over the whole map is said, by its one verdict."""
 
 
 def _cell_patches(region: RegionMap):
@@ -49,6 +69,30 @@ def _cell_patches(region: RegionMap):
             colours.append(_COLOURS[code])
         j = k
     return PatchCollection(patches, facecolors=colours, edgecolors=colours, linewidths=0.3)
+
+
+def _drop_overprinted(figure, texts) -> None:
+    """Remove each boundary label that would print over an earlier one or over a marker.
+
+    Boundaries of several conditions often coincide (HRCL's split_exists, F_v1_positive and
+    lambda_v_positive switch together) and their inline labels then overprint; the legend
+    names every boundary by its colour, so a label that cannot be read is dropped instead.
+    """
+    figure.canvas.draw()  # the constrained layout settles the axes first
+    renderer = figure.canvas.get_renderer()
+    markers = [
+        line.get_window_extent(renderer)
+        for ax in figure.axes
+        for line in ax.get_lines()
+        if line.get_marker() not in (None, "None", "")
+    ]
+    kept = []
+    for text in texts:
+        box = text.get_window_extent(renderer)
+        if any(box.overlaps(other) for other in [*kept, *markers]):
+            text.remove()
+        else:
+            kept.append(box)
 
 
 def plot_region(
@@ -89,15 +133,21 @@ def plot_region(
     ]
     xx, yy = np.meshgrid(x.floats, y.floats)
     constant = []
-    for k, (cid, grid) in enumerate(region.conditions.items()):
+    labels = []
+    for cid, grid in region.conditions.items():
         mask = (grid == HOLDS).astype(float)
         if mask.min() == mask.max():
-            constant.append(f"{cid} {'holds' if mask[0, 0] else 'does not hold'}")
+            verdicts = set(np.unique(grid).tolist())
+            said = _WHOLE[verdicts.pop()] if len(verdicts) == 1 else "fails or is undecided"
+            constant.append(f"{cid} {said}")
             continue
-        colour = _LINES[k % len(_LINES)]
-        lines = ax.contour(xx, yy, mask, levels=[0.5], colors=[colour], linewidths=1.4)
-        ax.clabel(lines, fmt={0.5: cid}, fontsize=7, inline=True)
-        handles.append(Line2D([], [], color=colour, label=f"boundary of {cid}"))
+        k = len(labels)
+        colour, dash = _LINES[k % len(_LINES)], _DASHES[k // len(_LINES) % len(_DASHES)]
+        lines = ax.contour(
+            xx, yy, mask, levels=[0.5], colors=[colour], linewidths=1.4, linestyles=[dash]
+        )
+        labels.append(ax.clabel(lines, fmt={0.5: cid}, fontsize=7, inline=True))
+        handles.append(Line2D([], [], color=colour, ls=dash, label=f"boundary of {cid}"))
     notes = []
     for name, marker in (("case", "X"), ("tuned", "*")):
         if name not in region.marks:
@@ -139,6 +189,7 @@ def plot_region(
         lines = [textwrap.fill(n, _NOTE_WIDTH, subsequent_indent="  ") for n in notes]
         figure.supxlabel("\n".join(lines), fontsize=6.5, x=0.01, ha="left")
     ax.legend(handles=handles, fontsize=7, loc="upper left", framealpha=0.85)
+    _drop_overprinted(figure, [t for texts in labels for t in texts])
     if path is not None:
         target = Path(path)
         if target.suffix not in (".svg", ".png"):
