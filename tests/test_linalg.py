@@ -2,17 +2,38 @@
 
 from __future__ import annotations
 
+import mpmath
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from verify.linalg import eigh, largest_singular
 
+
+def _eigenvalues(a: np.ndarray) -> np.ndarray:
+    """The eigenvalues of each symmetric matrix, ascending, rounded from 60 digits."""
+    with mpmath.workdps(60):
+        return np.array(
+            [
+                sorted(float(e) for e in mpmath.eigsy(mpmath.matrix(m.tolist()), eigvals_only=True))
+                for m in a
+            ]
+        )
+
+
 _ENTRIES = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, allow_subnormal=False)
 
 
+def _lapack_misses() -> np.ndarray:
+    """The matrix of the docstring, in the batch of three the strategy draws."""
+    b = np.zeros((3, 8, 8))
+    b[2, 1, 4], b[2, 4, 5] = 2.76595182e-157, 3.0
+    return b
+
+
 @settings(max_examples=200, deadline=None)
+@example(b=_lapack_misses())
 @given(st.integers(1, 8).flatmap(lambda n: hnp.arrays(np.float64, (3, n, n), elements=_ENTRIES)))
 def test_jacobi_diagonalises_to_the_accuracy_of_a_backward_stable_method(b: np.ndarray) -> None:
     """A V = V diag(w), V^T V = I and the eigenvalues LAPACK's, to 64 n^2 eps ||A||.
@@ -22,7 +43,11 @@ def test_jacobi_diagonalises_to_the_accuracy_of_a_backward_stable_method(b: np.n
     scales e^-5 to e^5 (``||A|| <= n max |a_ij|``): at most 0.41 n^2 eps ||A|| for the
     residual, 0.89 n^2 eps for the orthogonality, 0.55 n^2 eps ||A|| from LAPACK's
     eigenvalues (Weyl: both are exact for matrices that close to A).  Degenerate inputs
-    (zeros, equal entries, tiny and huge entries) come from hypothesis."""
+    (zeros, equal entries, tiny and huge entries) come from hypothesis.
+
+    The referee is mpmath at 60 digits, not LAPACK: hypothesis found a matrix (3 at (5, 6),
+    2.8e-157 at (2, 5), zeros elsewhere) whose largest eigenvalue, exactly 3, numpy's
+    eigvalsh gives as 3 - 1.9e-10, 3e5 eps off, while Jacobi gives 3 exactly."""
     a = np.triu(b) + np.swapaxes(np.triu(b, 1), 1, 2)
     n = a.shape[-1]
     w, v = eigh(a)
@@ -31,7 +56,7 @@ def test_jacobi_diagonalises_to_the_accuracy_of_a_backward_stable_method(b: np.n
     assert np.all(np.diff(w, axis=1) >= 0)
     assert np.all(np.abs(np.einsum("kij,kjl->kil", a, v) - v * w[:, None, :]) <= bound)
     assert np.all(np.abs(np.einsum("kji,kjl->kil", v, v) - np.eye(n)) <= 64 * n * n * 2.0**-52)
-    assert np.all(np.abs(w - np.linalg.eigvalsh(a)) <= bound[:, :, 0])
+    assert np.all(np.abs(w - _eigenvalues(a)) <= bound[:, :, 0])
     # each matrix's floats depend on it alone, not on the rest of its batch
     for k in range(3):
         alone, vectors = eigh(a[k : k + 1])

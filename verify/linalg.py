@@ -95,8 +95,11 @@ def eigh(a: np.ndarray, vectors: bool = True) -> tuple[np.ndarray, np.ndarray | 
             apq, app, aqq = m[:, p, q], m[:, p, p], m[:, q, q]
             turn = np.abs(apq) > _EPS * np.sqrt(np.abs(app * aqq))
             rotated |= turn.any(axis=1)
-            theta = (aqq - app) / (2.0 * np.where(turn, apq, 1.0))
-            t = np.where(theta >= 0.0, 1.0, -1.0) / (np.abs(theta) + np.hypot(theta, 1.0))
+            # a_pq tiny beside a_qq - a_pp overflows theta to +-inf, and t is then 0: no
+            # rotation, which is the right one (the angle is below every float's)
+            with np.errstate(over="ignore"):
+                theta = (aqq - app) / (2.0 * np.where(turn, apq, 1.0))
+                t = np.where(theta >= 0.0, 1.0, -1.0) / (np.abs(theta) + np.hypot(theta, 1.0))
             cosine = 1.0 / np.sqrt(1.0 + t * t)
             c = np.where(turn, cosine, 1.0)[:, None, :]
             s = np.where(turn, t * cosine, 0.0)[:, None, :]

@@ -34,7 +34,7 @@ from verify.case import Case
 from verify.check.constants import audit, base_values, case_constants
 from verify.check.results import AssumptionResult, CheckReport, ConditionResult, TheoremResult
 from verify.errors import ArgumentError, InputError
-from verify.theorems import PRINTED, Theorem, TheoremInstance, Value, get_theorem
+from verify.theorems import PRINTED, Theorem, TheoremInstance, Value, catalogue, get_theorem
 from verify.theorems.core import Quantities
 from verify.theorems.evidence import Evidence
 
@@ -190,18 +190,27 @@ def _asymmetry(theorem: Theorem, condition_id: str, env) -> str:
 
 
 def _refuse_unknown_gains(case: Case) -> None:
-    """A gain no theorem of the case takes is a typo until shown otherwise: never ignored."""
-    known: set[str] = set()
+    """A gain no theorem takes is a typo until shown otherwise: never ignored.
+
+    A gain of another theorem than the case's (HRCL's K_L in a case that lists DCAL alone)
+    is a name of the catalogue, kept for when that theorem is listed again, unless a gain
+    the case's theorems need is missing and spelt nearly as it is (K_p for K_P).
+    """
+    taken: set[str] = set()
     for theorem_id in case.theorems:
-        known |= set(get_theorem(theorem_id, base_law=case.base_law).gain_names)
-    unknown = sorted(set(case.gains) - known)
-    if unknown:
-        nearest = difflib.get_close_matches(unknown[0], sorted(known), n=1)
+        taken |= set(get_theorem(theorem_id, base_law=case.base_law).gain_names)
+    known = taken.union(*(t.gain_names for t in catalogue()))
+    missing = sorted(taken - set(case.gains))
+    for name in sorted(set(case.gains) - taken):
+        meant = difflib.get_close_matches(name, missing, n=1)
+        if name in known and not meant:
+            continue
+        nearest = meant or difflib.get_close_matches(name, sorted(taken), n=1)
         hint = f"; did you mean {nearest[0]}?" if nearest else ""
         raise InputError(
             str(case.path),
-            f"gains.{unknown[0]}",
-            f"no theorem of the case takes this gain (theirs: {', '.join(sorted(known))}){hint}",
+            f"gains.{name}",
+            f"no theorem of the case takes this gain (theirs: {', '.join(sorted(taken))}){hint}",
         )
 
 

@@ -181,7 +181,8 @@ class TrialEnvelope:
 def _velocity_hypothesis(case: Case) -> str | None:
     """Why the trials' velocities must stay in the velocity box, or None where nothing needs it."""
     spec = case.envelope
-    if spec.velocity is not None or spec.velocity_margin is not None:
+    # the default margin is the reader's, not the case's: it binds only where a constant reads it
+    if spec.velocity is not None or (spec.velocity_margin is not None and not spec.margin_default):
         return "the case states a velocity envelope"
     n = case.model.n
     qd = ca.SX.sym("qd", n)
