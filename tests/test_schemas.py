@@ -40,18 +40,23 @@ def strict_loads(text: str) -> Any:
 RUNS = [
     ("check", ("tayebi-thm1", "--budget", "50"), {0}),
     ("check", ("tayebi-thm2", "--budget", "50", "--no-timings"), {0}),
-    ("check", ("tayebi-thm3", "--budget", "50"), {0}),
+    ("check", ("tayebi-thm3", "--budget", "50", "--gains", "{dir}/gains.toml"), {0}),
     ("check", ("tayebi-thm4", "--budget", "50"), {0}),
     ("check", ("bouakrif-puma560", "--budget", "50"), {1}),
     ("check", ("sadegh-scara", "--budget", "50"), {1}),
     ("bounds", ("planar2", "--budget", "50"), {0}),
     ("bounds", ("sadegh-scara", "--budget", "50", "--no-timings"), {0}),
-    ("region", ("tayebi-thm3", "--theorem", "ailc-3", "--size", "4"), {0}),
+    (
+        "region",
+        ("tayebi-thm3", "--theorem", "ailc-3", "--size", "4", "--tuned", "{dir}/gains.toml"),
+        {0},
+    ),
     ("region", ("bouakrif-puma560", "--theorem", "doilc", "--size", "4"), {0}),
-    ("tune", ("tayebi-thm3", "--theorem", "ailc-3"), {0}),
+    ("tune", ("tayebi-thm3", "--theorem", "ailc-3", "--out", "{dir}/tuned.toml"), {0}),
     ("simulate", ("tayebi-thm1", "--iterations", "2"), {0}),
     ("simulate", ("sadegh-scara", "--iterations", "2"), {1}),
     ("properties", ("planar2", "--samples", "100"), {0}),
+    ("properties", ("puma560-3", "--samples", "50"), {1}),
     ("dynamics", ("planar2", "--q", "0.1,-0.2", "--qd", "1,2"), {0}),
     ("theorems", (), {0}),
     ("models", (), {0}),
@@ -66,18 +71,18 @@ def output(tmp_path_factory) -> Callable[..., Any]:
     giving its output as strictly parsed JSON (kept for the negative samples).
 
     stdout is redirected here rather than read with capsys, which a module-scoped
-    fixture cannot use; ``tune`` writes its files into a temporary folder.
+    fixture cannot use.  ``{dir}`` in an argument is a temporary folder holding
+    ``gains.toml``, tayebi-thm3's own gains as a gain file.
     """
     folder: Path = tmp_path_factory.mktemp("schemas")
+    (folder / "gains.toml").write_text("K_P = 10\nK_D = 10\ngamma = 10\n", encoding="utf-8")
 
     @functools.cache
     def run(command: str, args: tuple[str, ...], codes: frozenset[int]) -> Any:
-        extra: tuple[str, ...] = ()
-        if command == "tune":
-            extra = ("--out", str(folder / "tuned.toml"), "--gains-out", str(folder / "g.json"))
+        argv = [a.replace("{dir}", str(folder)) for a in args]
         text = io.StringIO()
         with contextlib.redirect_stdout(text):
-            code = main(["--quiet", command, *args, *extra, "--json"])
+            code = main(["--quiet", command, *argv, "--json"])
         assert code in codes, (command, args, code)
         return strict_loads(text.getvalue())
 
@@ -106,6 +111,16 @@ def test_non_finite_numbers_are_exercised(output):
     check = json.dumps(output(*RUNS[5]))
     assert '"nan"' in check
     assert output(*RUNS[12])["envelope"]["joints"][0] == ["-inf", "inf"]
+
+
+def test_the_optional_shapes_are_exercised(output):
+    """The branches a plain run leaves out are met by real output too: a gain file, a
+    tuned mark, a failed identity's largest entries, a URDF model without formulae."""
+    assert set(output(*RUNS[2])["gains_file"]) == {"path", "sha256"}
+    assert "tuned" in output(*RUNS[8])["marks"]
+    assert output(*RUNS[10])["written"] is not None
+    assert "largest" in output(*RUNS[14])["properties"]["skew_symmetric"]
+    assert output(*RUNS[19])["dynamics"] is None
 
 
 def test_the_package_holds_one_valid_draft_2020_12_schema_per_command():
@@ -160,13 +175,15 @@ BROKEN = [
     (0, _drop(("theorems", 0, "conditions", 0, "margin"))),
     (0, _set(("surprise",), 1)),
     (0, _set(("constants", "beta1", "stopped_by"), "time")),
-    (0, _set(("gains_file",), {"path": "g.toml", "sha256": "abc"})),
+    (2, _set(("gains_file", "sha256"), "abc")),
+    (2, _drop(("gains_file", "path"))),
     (5, _set(("theorems", 0, "verdicts_by_reading", "printed"), "unknown")),
     (5, _set(("audit", "x"), {"reported": 1.0, "kind": "upper", "verdict": "holds", "detail": ""})),
     (6, _drop(("constants", "beta1", "source"))),
     (8, _set(("verdict", 0, 0), "maybe")),
     (8, _set(("conditions", "K_P_pd", "axes"), ["z"])),
     (8, _set(("marks", "case", "verdict"), "nan")),
+    (8, _set(("marks", "tuned", "off_map"), "none")),
     (10, _set(("recheck", "conditions", 0, "verdict"), "maybe")),
     (10, _set(("failing_assumptions",), [{"id": "P1", "verdict": "holds", "detail": ""}])),
     (11, _set(("lyapunov",), "decreasing")),
@@ -174,10 +191,11 @@ BROKEN = [
     (11, _drop(("envelope", "exit"))),
     (13, _set(("properties", "inertia_symmetric", "verdict"), "maybe")),
     (13, _drop(("properties", "skew_symmetric"))),
-    (14, _set(("M", 0, 0), "0.5")),
-    (15, _set((0, "conditions", 0, "relation"), "<")),
-    (16, _drop(("cases",))),
-    (17, _set(("dynamics", "M", 0, 0), 1.0)),
+    (14, _set(("properties", "skew_symmetric", "largest", 0, "magnitude"), "6.6")),
+    (15, _set(("M", 0, 0), "0.5")),
+    (16, _set((0, "conditions", 0, "relation"), "<")),
+    (17, _drop(("cases",))),
+    (18, _set(("dynamics", "M", 0, 0), 1.0)),
 ]
 
 
