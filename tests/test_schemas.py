@@ -62,6 +62,7 @@ RUNS = [
     ("models", (), {0}),
     ("show", ("planar2", "--latex"), {0}),
     ("show", ("ur5.urdf",), {0}),
+    ("simulate", ("tayebi-thm3", "--iterations", "2", "--gains", "{dir}/weak.toml"), {1}),
 ]
 
 
@@ -72,10 +73,12 @@ def output(tmp_path_factory) -> Callable[..., Any]:
 
     stdout is redirected here rather than read with capsys, which a module-scoped
     fixture cannot use.  ``{dir}`` in an argument is a temporary folder holding
-    ``gains.toml``, tayebi-thm3's own gains as a gain file.
+    ``gains.toml``, tayebi-thm3's own gains as a gain file, and ``weak.toml``, gains
+    so weak that its first trial leaves the certified envelope.
     """
     folder: Path = tmp_path_factory.mktemp("schemas")
     (folder / "gains.toml").write_text("K_P = 10\nK_D = 10\ngamma = 10\n", encoding="utf-8")
+    (folder / "weak.toml").write_text("K_P = 0.1\nK_D = 0.1\ngamma = 0.1\n", encoding="utf-8")
 
     @functools.cache
     def run(command: str, args: tuple[str, ...], codes: frozenset[int]) -> Any:
@@ -115,12 +118,14 @@ def test_non_finite_numbers_are_exercised(output):
 
 def test_the_optional_shapes_are_exercised(output):
     """The branches a plain run leaves out are met by real output too: a gain file, a
-    tuned mark, a failed identity's largest entries, a URDF model without formulae."""
+    tuned mark, a failed identity's largest entries, a URDF model without formulae, a
+    trial leaving the envelope."""
     assert set(output(*RUNS[2])["gains_file"]) == {"path", "sha256"}
     assert "tuned" in output(*RUNS[8])["marks"]
     assert output(*RUNS[10])["written"] is not None
     assert "largest" in output(*RUNS[14])["properties"]["skew_symmetric"]
     assert output(*RUNS[19])["dynamics"] is None
+    assert output(*RUNS[20])["envelope"]["exit"]["quantity"] == "velocity"
 
 
 def test_the_package_holds_one_valid_draft_2020_12_schema_per_command():
@@ -189,6 +194,7 @@ BROKEN = [
     (11, _set(("lyapunov",), "decreasing")),
     (11, _set(("iterations", 0, "lyapunov"), "Infinity")),
     (11, _drop(("envelope", "exit"))),
+    (20, _set(("envelope", "exit", "bound"), "above")),
     (13, _set(("properties", "inertia_symmetric", "verdict"), "maybe")),
     (13, _drop(("properties", "skew_symmetric"))),
     (14, _set(("properties", "skew_symmetric", "largest", 0, "magnitude"), "6.6")),
