@@ -24,6 +24,7 @@ from jsonschema import Draft202012Validator
 
 from verify.cli import main
 from verify.errors import ArgumentError
+from verify.model.paths import cases_dir
 from verify.schemas import COMMANDS, schema
 
 
@@ -62,7 +63,7 @@ RUNS = [
     ("models", (), {0}),
     ("show", ("planar2", "--latex"), {0}),
     ("show", ("ur5.urdf",), {0}),
-    ("simulate", ("tayebi-thm3", "--iterations", "2", "--gains", "{dir}/weak.toml"), {1}),
+    ("simulate", ("{dir}/stated.toml", "--iterations", "2", "--gains", "{dir}/weak.toml"), {1}),
 ]
 
 
@@ -73,10 +74,14 @@ def output(tmp_path_factory) -> Callable[..., Any]:
 
     stdout is redirected here rather than read with capsys, which a module-scoped
     fixture cannot use.  ``{dir}`` in an argument is a temporary folder holding
-    ``gains.toml``, tayebi-thm3's own gains as a gain file, and ``weak.toml``, gains
-    so weak that its first trial leaves the certified envelope.
+    ``gains.toml``, tayebi-thm3's own gains as a gain file, ``weak.toml``, gains so weak
+    that its first trial leaves the velocity envelope of ``stated.toml``, tayebi-thm3
+    stating the margin the reader would otherwise assume (a stated envelope binds the
+    trials; the default one only where a constant reads velocities).
     """
     folder: Path = tmp_path_factory.mktemp("schemas")
+    case = (cases_dir() / "tayebi-thm3.toml").read_text(encoding="utf-8")
+    (folder / "stated.toml").write_text(f"{case}\n[envelope]\nvelocity_margin = 1.0\n", "utf-8")
     (folder / "gains.toml").write_text("K_P = 10\nK_D = 10\ngamma = 10\n", encoding="utf-8")
     (folder / "weak.toml").write_text("K_P = 0.1\nK_D = 0.1\ngamma = 0.1\n", encoding="utf-8")
 
