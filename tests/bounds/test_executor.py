@@ -200,3 +200,14 @@ def test_urdf_constants_as_tasks_and_as_batches_are_those_of_serial(cluster):
     assert [a[0] for a in seen] == names and all(a[1] == 1.0 for a in seen)
     assert text(batches) == text({"g_m": serial["g_m"]})
     assert text(pivots) == text({"beta2": serial["beta2"]})  # the pivots' boxes, shared
+
+
+def test_constant_cut_to_one_period_on_two_workers_is_that_of_serial(cluster, bundled):
+    """The UR5's l_m, searched over one period of five joints, as batches on two workers."""
+    model = bundled("ur5")
+    serial = compute_constants(model, None, ["l_m"], budget=300)
+    shared = compute_constants(model, None, ["l_m"], budget=300, executor=cluster)
+    assert serial["l_m"].boxes > 0
+    assert json.dumps(shared["l_m"].to_json(timings=False)) == json.dumps(
+        serial["l_m"].to_json(timings=False)
+    )

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import pickle
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -21,11 +22,17 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from verify.bounds import CONSTANT_NAMES, compute_constants
+from verify.bounds import CONSTANT_NAMES, Envelope, compute_constants
+from verify.bounds import interval as ia
 from verify.bounds.branch import evaluate_batch
 from verify.bounds.constants import graph_constants
 from verify.bounds.executor import SerialExecutor
-from verify.bounds.graph_problems import GraphSetup, constant_problem, first_joint_free
+from verify.bounds.graph_problems import (
+    GraphSetup,
+    constant_problem,
+    first_joint_free,
+    one_period,
+)
 from verify.bounds.problem import solve
 from verify.model.files import load_model
 
@@ -237,3 +244,137 @@ def test_the_brackets_do_not_depend_on_the_batch_size(puma6, monkeypatch):
     whole = bracket()
     monkeypatch.setattr(branch, "BATCH_BOXES", 100)
     assert bracket() == whole
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-20.0, 20.0), st.floats(0.0, 30.0), st.booleans()),
+        min_size=1,
+        max_size=8,
+    )
+)
+def test_one_period_cuts_only_periodic_ranges_wider_than_a_period(ranges):
+    """A cut range holds a whole period (exactly, against pi's upper float), never more than
+    its rounding; a range not periodic or not wider than 2 pi is left as it is."""
+    lo = np.array([a for a, _, _ in ranges])
+    hi = lo + np.array([w for _, w, _ in ranges])
+    periodic = np.array([p for _, _, p in ranges], dtype=bool)
+    cut = one_period(lo, hi, periodic)
+    period = 2 * Fraction(ia.PI_HI)  # above 2 pi
+    for k in range(len(lo)):
+        if periodic[k] and Fraction(hi[k]) - Fraction(lo[k]) > period + Fraction(1, 10**9):
+            assert period <= Fraction(cut[k]) - Fraction(lo[k]) <= period + Fraction(1, 10**9)
+            assert cut[k] < hi[k]
+        elif not periodic[k]:
+            assert cut[k] == hi[k]
+        else:
+            assert cut[k] == hi[k] or Fraction(cut[k]) - Fraction(lo[k]) >= period
+
+
+def _wide_joints(model) -> set[str]:
+    envelope = Envelope.from_model(model)
+    return {
+        str(q)
+        for q, joint in zip(model.q, model.joints, strict=True)
+        if envelope.joints[joint.name][1] - envelope.joints[joint.name][0] > 2 * np.pi
+    }
+
+
+@pytest.mark.parametrize("robot", ["ur5", "puma560-6"])
+def test_every_constant_is_searched_over_one_period(robot, bundled):
+    """Every constant's (and relaxation's) box has a period of each joint wider than 2 pi
+    (UR5: all but the elbow's +-pi; the PUMA's joints 4 and 6); other variables keep their range."""
+    model = bundled(robot)
+    envelope = Envelope.from_model(model)
+    ranges = {str(q): envelope.joints[j.name] for q, j in zip(model.q, model.joints, strict=True)}
+    wide = _wide_joints(model)
+    assert len(wide) == (5 if robot == "ur5" else 2)
+    setup = GraphSetup(model)
+    for name in ("beta1", "beta2", "l_m", "k_c", "g_m", "g_m_paper", "l_g"):
+        problem = constant_problem(name, setup)
+        for box in (problem, problem.relaxation):
+            if box is None:
+                continue
+            for v, a, b in zip(box.variables, box.lo, box.hi, strict=True):
+                if str(v) in wide:
+                    assert a == ranges[str(v)][0] and 2 * np.pi < b - a < 2 * np.pi + 1e-12
+                elif str(v) in ranges:
+                    assert (a, b) == tuple(ranges[str(v)]), (name, v)
+                else:  # a unit vector's angle: its own range, never cut
+                    assert a == 0.0 and b in (ia.PI_HI, 2.0 * ia.PI_HI), (name, v)
+        assert {str(v) for v in problem.variables} & wide, name  # the cut is in effect
+
+
+_SLIDE = """<robot name="slide">
+  <link name="base"/>
+  <link name="a"><inertial><mass value="1"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="b"><inertial><mass value="1"/><origin xyz="0 0 0.1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="turn" type="revolute"><parent link="base"/><child link="a"/>
+    <axis xyz="0 1 0"/><limit lower="-5" upper="5" effort="1" velocity="1"/></joint>
+  <joint name="slide" type="prismatic"><parent link="a"/><child link="b"/>
+    <axis xyz="1 0 0"/><limit lower="-5" upper="5" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_a_prismatic_joint_is_never_cut(tmp_path):
+    """A slide on a horizontal pivot: M and G read the slide's position itself (not a sine),
+    so its range of 10 stays whole while the pivot's range of 10 is cut to one period."""
+    path = tmp_path / "slide.urdf"
+    path.write_text(_SLIDE)
+    model = load_model(path)
+    setup = GraphSetup(model)
+    turn, slide = (str(q) for q in model.q)
+    for name, joints in (("l_g", {turn, slide}), ("g_m", {turn, slide}), ("beta2", {slide})):
+        problem = constant_problem(name, setup)
+        box = {
+            str(v): (a, b)
+            for v, a, b in zip(problem.variables, problem.lo, problem.hi, strict=True)
+        }
+        assert joints <= set(box), name
+        assert box[slide] == (-5.0, 5.0), name
+        if turn in box:
+            assert box[turn][0] == -5.0 and 2 * np.pi < box[turn][1] + 5.0 < 2 * np.pi + 1e-12
+
+
+@pytest.mark.parametrize("robot", ["ur5", "puma560-6"])
+def test_cut_constants_contain_pinocchio_over_the_whole_ranges(robot, bundled):
+    """Every constant, searched over one period at a small budget, holds Pinocchio's values at
+    1,000 states drawn from the full joint ranges (unit vectors at random): the periodicity
+    the cut relies on is tested, not assumed.  Allowance: the referee's rounding, 1e-9."""
+    from .test_scale_referee import Dynamics, _referee
+
+    model = bundled(robot)
+    ref = Dynamics(_referee(model))
+    envelope = Envelope.from_model(model)
+    names = ["beta1", "beta2", "l_m", "k_c", "g_m", "g_m_paper", "l_g"]
+    bounds = compute_constants(model, envelope, names, budget=64)
+    box = np.array([envelope.joints[j.name] for j in model.joints])
+    assert _wide_joints(model)
+    rng = np.random.default_rng(27)
+    n = model.n
+    q = box[:, 0] + rng.random((1000, n)) * (box[:, 1] - box[:, 0])
+    units = rng.normal(size=(1000, 2, n))
+    units /= np.linalg.norm(units, axis=2, keepdims=True)
+    found = {name: [] for name in names}
+    for x, (u, v) in zip(q, units, strict=True):
+        eig = np.linalg.eigvalsh(ref.M(x))
+        found["beta1"].append(-eig[0])  # beta1 is an infimum: compared negated
+        found["beta2"].append(eig[-1])
+        found["l_m"].append(np.linalg.norm(np.einsum("j,jab->ab", u, ref.dM(x)), 2))
+        found["k_c"].append(np.linalg.norm(ref.C(x, v), 2))
+        dG = ref.dG(x)
+        found["g_m"].append(np.linalg.norm(dG, 2))
+        found["g_m_paper"].append(n * np.abs(dG).max())
+        found["l_g"].append(np.linalg.norm(ref.G(x)))
+    for name in names:
+        bound, values = bounds[name], np.array(found[name])
+        assert bound.certified, name
+        slack = 1e-9 * max(np.abs(values).max(), 1.0)
+        if name == "beta1":
+            assert -values.max() >= bound.lower - slack, name
+        else:
+            assert values.max() <= bound.upper + slack, name

@@ -21,7 +21,6 @@ from hypothesis import strategies as st
 
 from verify.bounds import Envelope, compute_constants
 from verify.bounds import interval as ia
-from verify.bounds.graph_problems import GraphSetup, constant_problem
 from verify.bounds.inertia import ArticulatedChain, harmonic
 from verify.model.chain import Body, ChainDynamics, ChainJoint, ChainModel, rpy_matrix
 
@@ -316,20 +315,6 @@ def test_certified_beta2_contains_pinocchio_samples(robot):
     witness = np.array([bound.witness.get(str(q), 0.0) for q in model.q])
     at_witness = _largest(ref.M(witness))
     assert bound.lower * (1.0 - ROUNDING) <= at_witness
-
-
-def test_beta2_is_searched_over_one_period(bundled):
-    """Joint ranges wider than 2 pi (the UR5's +-2 pi) are cut to one period for beta2 only."""
-    model = bundled("ur5")
-    setup = GraphSetup(model)
-    beta2 = constant_problem("beta2", setup)
-    beta1 = constant_problem("beta1", setup)
-    assert np.all(beta2.lo == beta1.lo)
-    wide = beta1.hi - beta1.lo > 2.0 * np.pi + 1.0
-    assert wide.sum() == 4  # all but the elbow's +-pi
-    width = beta2.hi - beta2.lo
-    assert np.all((width[wide] >= 2.0 * np.pi) & (width[wide] <= 2.0 * np.pi + 1e-12))
-    assert np.all(beta2.hi[~wide] == beta1.hi[~wide])
 
 
 @settings(max_examples=25, deadline=None)

@@ -55,11 +55,19 @@ the small wrist eigenvalue); with the cap ``beta1 in [0.170706, 0.171343]``
 with fixed parameters, beta2's boxes are bounded by the articulated-body
 recursion of ``M - t I`` (:class:`verify.bounds.inertia.CeilingObjective`:
 every pivot negative proves ``lambda_max(M) < t`` on the box), capped by the
-same proof over the whole envelope, and searched over one period ``2 pi``
-of each joint (``M`` is periodic in them).  Measured at the default budget
+same proof over the whole envelope.  Measured at the default budget
 (``benchmarks/bench_arms.py``): the PUMA-6's gap 0.678 -> 3.1e-3, the
 UR5's 0.984 -> 0.126, the Panda's 0.994 -> 0.594; the inertia module
 says what bounds the last two.
+
+*One period of a revolute joint.*  A chain reads a revolute angle only
+through the sine and cosine of its rotation, so every objective here (made
+of ``M``, ``C``, ``G`` and their derivatives) is ``2 pi`` periodic in it, and
+every constant's box holds one period of a joint whose range is wider
+(:func:`one_period`, applied by :meth:`GraphSetup.tape` to every tape, the
+relaxations' and the pivots' included): the UR5's five joints of ``+-2 pi``
+and the PUMA-6's wrist joints 4 and 6 of ``+-4.64``; no Panda joint is that
+wide.  Prismatic joints, velocities and unit vectors keep their ranges.
 
 *Positive-definite shift.*  Eigenvalue boxes also get ``lambda_max(S(X)) <
 mu`` from an interval LDL^T proof that ``mu I - S(X)`` is positive definite,
@@ -140,6 +148,7 @@ __all__ = [
     "dynamics_graph",
     "enclosure",
     "first_joint_free",
+    "one_period",
     "sympy_to_casadi",
     "upper_triangle",
 ]
@@ -346,6 +355,12 @@ class GraphSetup:
                 lo, hi = ia.const(Fraction(a))[0], ia.const(Fraction(b))[1]
                 name = sp.Symbol(parameter.name, real=True)
                 self.candidates.append((graph.p[k], name, float(lo), float(hi)))
+        # the joints every tape of this setup is 2 pi periodic in (see one_period)
+        self.periodic = frozenset(
+            symbol
+            for symbol, joint in zip(model.q, model.joints, strict=True)
+            if model.dynamics is not None and joint.kind == "revolute"
+        )
         self.data = ca.vertcat(graph.data, *fixed)
         self.enclosures = [enclosure(v) for v in graph.data_values] + fixed_values
         first = graph.q[0]
@@ -364,7 +379,10 @@ class GraphSetup:
         ``extra`` are further box variables (the angles of a unit vector, the
         time), ``data`` the data inputs and their enclosures when ``expr`` has
         more than the model's (a trajectory's constants).  Returns the tape,
-        its variables and their box.
+        its variables and their box, cut to one period in the revolute joints
+        of a chain (:func:`one_period`): ``expr`` is made of ``M, C, G`` of the
+        graph, their derivatives and the extra variables, never of a joint
+        angle itself.
         """
         inputs, enclosures = (self.data, self.enclosures) if data is None else data
         used = [c for c in [*self.candidates, *extra] if ca.depends_on(expr, c[0])]
@@ -374,6 +392,7 @@ class GraphSetup:
         tape = Tape.from_casadi(function, names, enclosures)
         lo = np.array([c[2] for c in used], dtype=float)
         hi = np.array([c[3] for c in used], dtype=float)
+        hi = one_period(lo, hi, np.array([name in self.periodic for name in names], dtype=bool))
         return tape, names, lo, hi
 
     def derivatives(self, matrix: ca.SX, wrt: ca.SX) -> list[tuple[int, ca.SX]]:
@@ -385,6 +404,35 @@ class GraphSetup:
             if not shown_zero_sx(part):
                 found.append((j, part))
         return found
+
+
+def one_period(lo: np.ndarray, hi: np.ndarray, periodic: np.ndarray) -> np.ndarray:
+    """Upper ends of a box cut to one period ``2 pi`` in its ``periodic`` variables.
+
+    Where ``periodic`` and ``hi - lo`` exceeds ``2 pi``, ``hi`` becomes
+    ``lo + 2 pi`` rounded up; elsewhere it is unchanged.  Sound for the
+    supremum (or infimum) of any ``f`` that is ``2 pi`` periodic in those
+    variables: every ``x`` of the range ``[lo, hi]`` has ``x - 2 pi k`` (an
+    integer ``k``) in ``[lo, lo + 2 pi]``, where ``f`` takes the same value, so
+    ``f`` takes the same values on the cut box as on the whole one, and a
+    certified bound on the cut box is one on the whole; every point of the
+    cut box (a witness) lies in the range.  A chain
+    (:mod:`verify.model.chain`) reads a revolute joint's angle only through
+    the ``cos`` and ``sin`` of its rotation, so ``M``, ``C`` (at any
+    velocity) and ``G``, and every derivative of them, are ``2 pi`` periodic
+    in each revolute angle; not in a prismatic joint, a velocity or a unit
+    vector's angle, and a closed-form model's sympy terms are not assumed to
+    be (a spring term may read the angle itself).
+
+    Parameters
+    ----------
+    lo, hi : numpy.ndarray
+        The box, shape (k,).
+    periodic : numpy.ndarray of bool
+        Which variables ``f`` is ``2 pi`` periodic in, shape (k,).
+    """
+    window = ia.up(lo + 2.0 * ia.PI_HI)
+    return np.where(periodic & (hi > window), window, hi)
 
 
 def upper_triangle(matrix: ca.SX) -> ca.SX:
@@ -570,10 +618,6 @@ def _beta2(setup: GraphSetup) -> Problem:
     if articulated is None or not all(v in joints for v in problem.variables):
         return problem
     index = [joints.index(v) for v in problem.variables]
-    # M is 2 pi periodic in every joint of the chain (all revolute): any window of 2 pi
-    # of a wider range reaches every value
-    hi = np.minimum(problem.hi, ia.up(problem.lo + 2.0 * ia.PI_HI))
-    problem = dataclasses.replace(problem, hi=hi)
     q_lo, q_hi = np.zeros(articulated.n), np.zeros(articulated.n)
     q_lo[index], q_hi[index] = problem.lo, problem.hi
     centre = problem.objective.values((0.5 * problem.lo + 0.5 * problem.hi)[None, :])[0]

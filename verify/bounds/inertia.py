@@ -135,12 +135,13 @@ taking the smaller of both bounds per box changed no gap at the default
 budget (UR5 0.126, Panda 0.594: the budget ends among wide boxes), at 1.7x
 the time, so the tape's bound is not computed.
 
-``M`` is ``2 pi`` periodic in every revolute joint, so the search of
-``beta2`` is cut to one period of a wider range (the UR5's and the PUMA's
-wrist ranges of ``+-2 pi``, ``+-4.64``): UR5 gap 0.224 -> 0.126 at the
-default budget.  What bounds the rest (UR5, Panda): the last two pivots of
-``M - t I`` for ``t`` near ``lambda_max`` are small differences (their
-product with the others is ``det(M - t I)``), and over a box they are
+``M`` is ``2 pi`` periodic in every revolute joint, so the search is cut
+to one period of a wider range (the UR5's ``+-2 pi``, the PUMA's wrist
+``+-4.64``; :func:`verify.bounds.graph_problems.one_period`, for every
+constant): beta2's UR5 gap 0.224 -> 0.126 at the default budget.  What
+bounds the rest (UR5, Panda): the last two pivots of ``M - t I`` for ``t``
+near ``lambda_max`` are small differences (their product with the others is
+``det(M - t I)``), and over a box they are
 enclosed from the wrapped composite inertia of the whole arm, which varies
 truly over wide shoulder and elbow boxes (the UR5's yaw inertia ``M_11``
 with ``q2``, the Panda's nearly double top eigenvalue, 3.27 and 3.86): the
