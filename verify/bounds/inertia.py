@@ -593,6 +593,36 @@ _DOUBLINGS = 64
 """At most this many doublings of a trial ``t`` before the ceiling is given up."""
 
 
+def _search(
+    floor: np.ndarray, ceiling: np.ndarray, proves, upward: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The bisection of :data:`SEARCH_STEPS` steps shared by beta1 and beta2, per box.
+
+    Levels ``floor + (ceiling - floor) t(s)`` (:func:`_fraction`) are tried; ``upward``
+    (beta1) keeps the largest proved level, starting from ``floor``, and moves up when one
+    is proved; otherwise (beta2) the smallest, from ``ceiling``, moving down.  Returns the
+    best proved level and the closest level refused beyond it (``+-inf`` where none was).
+    """
+    low = np.full(floor.shape, -SEARCH_EXPONENT)
+    high = np.full(floor.shape, SEARCH_EXPONENT)
+    best = (floor if upward else ceiling).copy()
+    refused = np.full(floor.shape, np.inf if upward else -np.inf)
+    for _ in range(SEARCH_STEPS):
+        s = 0.5 * low + 0.5 * high
+        level = floor + (ceiling - floor) * _fraction(s)
+        proved = proves(level) & ((level > best) if upward else (level < best))
+        closer = np.minimum(refused, level) if upward else np.maximum(refused, level)
+        refused = np.where(proved, refused, closer)
+        best = np.where(proved, level, best)
+        # proved: the next level lies beyond it; refused: between the best and it
+        low, high = (
+            (np.where(proved, s, low), np.where(proved, high, s))
+            if upward
+            else (np.where(proved, low, s), np.where(proved, s, high))
+        )
+    return best, refused
+
+
 def _fraction(s: np.ndarray) -> np.ndarray:
     """``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``, ``2^(u-1)`` below: in (0, 1), logarithmic."""
     return np.where(s >= 0.0, 1.0 - np.exp2(-s - 1.0), np.exp2(s - 1.0))
@@ -745,19 +775,7 @@ class PivotObjective(_PivotSearch):
         q_lo, q_hi = self._joint_boxes(lo, hi)
         floor = np.full(lo.shape[0], self.floor)
         ceiling = np.where(np.isfinite(centre_value), np.maximum(centre_value, floor), floor)
-        low = np.full(lo.shape[0], -SEARCH_EXPONENT)
-        high = np.full(lo.shape[0], SEARCH_EXPONENT)
-        best = floor.copy()
-        refused = np.full(lo.shape[0], np.inf)
-        for _ in range(SEARCH_STEPS):
-            s = 0.5 * low + 0.5 * high
-            beta = floor + (ceiling - floor) * _fraction(s)
-            proved = self.chain.proves(q_lo, q_hi, beta) & (beta > best)
-            refused = np.where(proved, refused, np.minimum(refused, beta))
-            best = np.where(proved, beta, best)
-            low = np.where(proved, s, low)
-            high = np.where(proved, high, s)
-        return best, refused
+        return _search(floor, ceiling, lambda beta: self.chain.proves(q_lo, q_hi, beta), True)
 
     def bounds(self, lo: np.ndarray, hi: np.ndarray):
         """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
@@ -811,19 +829,7 @@ class CeilingObjective(_PivotSearch):
         q_lo, q_hi = self._joint_boxes(lo, hi)
         ceiling = np.full(lo.shape[0], self.ceiling)
         floor = np.where(np.isfinite(centre_value), np.minimum(centre_value, ceiling), ceiling)
-        low = np.full(lo.shape[0], -SEARCH_EXPONENT)
-        high = np.full(lo.shape[0], SEARCH_EXPONENT)
-        best = ceiling.copy()
-        refused = np.full(lo.shape[0], -np.inf)
-        for _ in range(SEARCH_STEPS):
-            s = 0.5 * low + 0.5 * high
-            t = floor + (ceiling - floor) * _fraction(s)
-            proved = self.chain.proves_above(q_lo, q_hi, t) & (t < best)
-            refused = np.where(proved, refused, np.maximum(refused, t))
-            best = np.where(proved, t, best)
-            low = np.where(proved, low, s)
-            high = np.where(proved, s, high)
-        return best, refused
+        return _search(floor, ceiling, lambda t: self.chain.proves_above(q_lo, q_hi, t), False)
 
     def bounds(self, lo: np.ndarray, hi: np.ndarray):
         """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
