@@ -5,8 +5,7 @@ gives M at sampled states; the reverse LDL^T factorisation of ``M - beta I``
 (Cholesky of the matrix with rows and columns reversed) gives the pivots the
 recursion must enclose, and that of ``t I - M``, negated, the pivots of ``M -
 t I`` that prove ``lambda_max(M) < t``.  Random physical chains (hypothesis) check the same
-against the chain's own float M, and :func:`verify.bounds.inertia.harmonic`
-against sampled angles.  Allowance: the referee's own rounding, relative
+against the chain's own float M.  Allowance: the referee's own rounding, relative
 1e-9 of the largest pivot (entries of M up to 10 kg m^2, a few hundred
 operations).
 """
@@ -21,7 +20,7 @@ from hypothesis import strategies as st
 
 from verify.bounds import Envelope, compute_constants
 from verify.bounds import interval as ia
-from verify.bounds.inertia import ArticulatedChain, harmonic
+from verify.bounds.inertia import ArticulatedChain
 from verify.model.chain import Body, ChainDynamics, ChainJoint, ChainModel, rpy_matrix
 
 from .test_scale_referee import Dynamics, _referee
@@ -134,33 +133,6 @@ def test_every_dropping_depth_proves_only_the_truth(robot):
         states = box_lo[k] + rng.random((20, model.n)) * (box_hi[k] - box_lo[k])
         lowest = np.linalg.eigvalsh(np.array([ref.M(x) for x in states]))[:, 0]
         assert lowest.min() >= beta[k] * (1.0 - ROUNDING), k
-
-
-@settings(max_examples=200, deadline=None)
-@given(
-    st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3),
-    st.floats(-4.0, 4.0),
-    st.floats(0.0, 2.0),
-)
-def test_harmonic_contains_samples(coefficients, start, width):
-    a0, a1, a2 = coefficients
-    radius = 0.1 * abs(a1)
-    phi = (np.array([start]), np.array([start + width]))
-    low, high = harmonic(
-        (np.array([a0]), np.array([a0])),
-        (np.array([a1 - radius]), np.array([a1 + radius])),
-        (np.array([a2]), np.array([a2])),
-        phi,
-    )
-    angles = np.linspace(start, start + width, 257)
-    for b1 in (a1 - radius, a1, a1 + radius):
-        values = a0 + b1 * np.cos(angles) + a2 * np.sin(angles)
-        slack = 1e-12 * (1 + abs(a0) + abs(b1) + abs(a2))
-        assert low[0] <= values.min() + slack
-        assert values.max() - slack <= high[0]
-    # exact for point coefficients: the enclosure reaches the sampled range
-    if radius == 0.0 and width > 0.0:
-        assert high[0] - low[0] <= (values.max() - values.min()) + 1e-6 * (1 + abs(a1) + abs(a2))
 
 
 _QUARTER = [0, sp.pi / 2, sp.pi, -sp.pi / 2]

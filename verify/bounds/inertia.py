@@ -27,8 +27,8 @@ Each step reads one joint: ``X_i`` is the fixed URDF origin (exact data
 enclosed) times the rotation by ``q_i`` about a coordinate axis.  The
 rotated entries are harmonic in ``q_i`` (``a0 + a1 cos phi + a2 sin phi``,
 ``phi = q_i`` or ``2 q_i``), each enclosed by its exact range for the
-midpoint coefficients plus the coefficients' radii (:func:`harmonic`), so a
-point matrix rotated over an interval angle loses nothing but rounding.
+midpoint coefficients plus the coefficients' radii (:mod:`verify.bounds.harmonic`),
+so a point matrix rotated over an interval angle loses nothing but rounding.
 The rank-one update uses forms without repeated operands where it matters
 (``I^A_pp (a - beta) / D``, increasing in both operands).  At points the
 pivots are Pinocchio's to 1e-12 (tests/bounds/test_inertia.py); the wrist
@@ -168,6 +168,7 @@ import numpy as np
 import sympy as sp
 
 from verify.bounds import interval as ia
+from verify.bounds.harmonic import rotate
 from verify.bounds.objective import BoxBounds, centre_radius
 
 __all__ = [
@@ -175,13 +176,9 @@ __all__ = [
     "CeilingObjective",
     "PivotObjective",
     "eigenvalue_ceiling",
-    "harmonic",
 ]
 
 Interval = ia.Interval
-
-_HARMONIC_WIDTH = 3.0
-"""Angle intervals narrower than this (below pi) get the exact harmonic range."""
 
 
 def _point(value: sp.Expr) -> tuple[float, float]:
@@ -206,108 +203,6 @@ def _numbers(joint) -> list[sp.Expr]:
 
 def _skew(v: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-
-
-def _radius(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    m = ia.mid((lo, hi))
-    return m, np.maximum(ia.up(hi - m), ia.up(m - lo))
-
-
-def harmonic(a0: Interval, a1: Interval, a2: Interval, phi: Interval) -> Interval:
-    """Enclosure of ``a0 + a1 cos(phi) + a2 sin(phi)`` over interval coefficients and angle.
-
-    The midpoint coefficients ``m1, m2`` give ``h(phi) = m1 cos phi + m2 sin phi``,
-    a sinusoid of amplitude ``rho = |(m1, m2)|``.  Over an angle interval
-    narrower than pi its derivative has at most one zero, so ``h`` is monotone
-    unless the derivative's enclosures at the two ends allow a sign change,
-    and then the extremum is ``+-rho``; on wider angles ``|h| <= rho``.  The
-    coefficients' radii add ``r1 |cos phi| + r2 |sin phi|``, and the natural
-    enclosure ``a1 cos(phi) + a2 sin(phi)`` is intersected with the result.
-    """
-    lo, hi = phi
-    cos, sin = ia.cos(phi), ia.sin(phi)
-    natural = ia.add(ia.mul(a1, cos), ia.mul(a2, sin))
-    m1, r1 = _radius(*a1)
-    m2, r2 = _radius(*a2)
-    m1i, m2i = (m1, m1), (m2, m2)
-    ends = []
-    for angle in (lo, hi):
-        c, s = ia.cos((angle, angle)), ia.sin((angle, angle))
-        value = ia.add(ia.mul(m1i, c), ia.mul(m2i, s))
-        slope = ia.sub(ia.mul(m2i, c), ia.mul(m1i, s))
-        ends.append((value, slope))
-    (v0, d0), (v1, d1) = ends
-    rho = ia.up(np.sqrt(ia.up(ia.up(m1 * m1) + ia.up(m2 * m2))))
-    low = np.minimum(v0[0], v1[0])
-    high = np.maximum(v0[1], v1[1])
-    high = np.where((d0[1] >= 0.0) & (d1[0] <= 0.0), rho, high)
-    low = np.where((d0[0] <= 0.0) & (d1[1] >= 0.0), -rho, low)
-    spread = ia.up(ia.up(r1 * ia.mag(cos)) + ia.up(r2 * ia.mag(sin)))
-    spread = np.where((r1 == 0.0) & (r2 == 0.0), 0.0, spread)
-    narrow = hi - lo < _HARMONIC_WIDTH
-    low, high = np.where(narrow, low, -rho), np.where(narrow, high, rho)
-    sharp = (ia.down(low - spread), ia.up(high + spread))
-    return ia.add(a0, ia.intersect(natural, sharp))
-
-
-def _half(a: Interval) -> Interval:
-    return 0.5 * a[0], 0.5 * a[1]  # exact (no underflow at these magnitudes)
-
-
-_BLOCKS = ((0, 0), (0, 3), (3, 0), (3, 3))
-
-
-def _rotate(spatial: Interval, k: int, theta: Interval) -> Interval:
-    """``diag(R, R) P diag(R, R)^T`` for the rotation ``R`` by ``theta`` (N,) about axis ``k``.
-
-    With ``(k, i, j)`` cyclic, each 3 x 3 block ``B`` of ``P`` becomes
-    ``B_kk``; ``B_ik cos - B_jk sin`` and its three like entries (harmonic in
-    ``theta``); ``(B_ii + B_jj)/2 + (B_ii - B_jj)/2 cos 2theta - (B_ij +
-    B_ji)/2 sin 2theta`` and its three like entries (harmonic in ``2 theta``),
-    all blocks' entries enclosed by two calls of :func:`harmonic`.
-    """
-    lo, hi = spatial
-    i, j = (k + 1) % 3, (k + 2) % 3
-
-    def e(a: int, b: int) -> Interval:
-        rows = np.array([r + a for r, _ in _BLOCKS])
-        cols = np.array([c + b for _, c in _BLOCKS])
-        return lo[:, rows, cols], hi[:, rows, cols]
-
-    def cat(*parts: Interval) -> Interval:
-        return np.concatenate([p[0] for p in parts], axis=1), np.concatenate(
-            [p[1] for p in parts], axis=1
-        )
-
-    ik, jk, ki, kj = e(i, k), e(j, k), e(k, i), e(k, j)
-    zero = np.zeros((lo.shape[0], 16))
-    single = harmonic(
-        (zero, zero),
-        cat(ik, jk, ki, kj),
-        cat(ia.neg(jk), ik, ia.neg(kj), ki),
-        (theta[0][:, None], theta[1][:, None]),
-    )
-    ii, jj, ij, ji = e(i, i), e(j, j), e(i, j), e(j, i)
-    mean = _half(ia.add(ii, jj))
-    diff = _half(ia.sub(ii, jj))
-    cross = _half(ia.add(ij, ji))
-    skew = _half(ia.sub(ij, ji))
-    double = harmonic(
-        cat(mean, mean, skew, ia.neg(skew)),
-        cat(diff, ia.neg(diff), cross, cross),
-        cat(ia.neg(cross), cross, diff, diff),
-        (2.0 * theta[0][:, None], 2.0 * theta[1][:, None]),
-    )
-    out_lo, out_hi = lo.copy(), hi.copy()  # the kk entries stay
-    for n, (a, b) in enumerate(((i, k), (j, k), (k, i), (k, j))):
-        for m, (r, c) in enumerate(_BLOCKS):
-            out_lo[:, r + a, c + b] = single[0][:, 4 * n + m]
-            out_hi[:, r + a, c + b] = single[1][:, 4 * n + m]
-    for n, (a, b) in enumerate(((i, i), (j, j), (i, j), (j, i))):
-        for m, (r, c) in enumerate(_BLOCKS):
-            out_lo[:, r + a, c + b] = double[0][:, 4 * n + m]
-            out_hi[:, r + a, c + b] = double[1][:, 4 * n + m]
-    return out_lo, out_hi
 
 
 def _matmul(a: Interval, b: Interval) -> Interval:
@@ -397,7 +292,7 @@ class ArticulatedChain:
         """A matrix of joint ``i``'s frame seen in its parent's frame, over the joint's range."""
         link = self.links[i]
         theta = (q_lo[:, i], q_hi[:, i]) if link.sign > 0 else (-q_hi[:, i], -q_lo[:, i])
-        rotated = _rotate(matrix, link.axis, theta)
+        rotated = rotate(matrix, link.axis, theta)
         t = link.transform
         return self._symmetric(_matmul(_matmul(t, rotated), _transpose(t)))
 
@@ -661,10 +556,11 @@ def eigenvalue_ceiling(
 
 
 class _PivotSearch:
-    """What both pivot objectives share: box variables, sensitivity, point values.
+    """What both pivot objectives share: box variables, box bounds, sensitivity, point values.
 
     Subclasses say which pivots prove a level (:meth:`_margins`: positive
-    entries are proved).
+    entries are proved) and what the boxes' proved levels bound
+    (:meth:`_proved_upper`).
     """
 
     def __init__(self, chain: ArticulatedChain, eigen, joints) -> None:
@@ -687,6 +583,28 @@ class _PivotSearch:
     def _margins(self, q_lo: np.ndarray, q_hi: np.ndarray, level: np.ndarray) -> np.ndarray:
         """Per pivot (tip first) and box, a number that is positive where the pivot is proved."""
         raise NotImplementedError
+
+    def _proved_upper(
+        self, q_lo: np.ndarray, q_hi: np.ndarray, value: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Certified upper bounds of the objective over the joint boxes, by :func:`_search`.
+
+        ``value`` is the objective's float value at each box's centre; also
+        returns the levels refused closest to the ones proved.
+        """
+        raise NotImplementedError
+
+    def bounds(self, lo: np.ndarray, hi: np.ndarray) -> BoxBounds:
+        """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
+        c, _ = centre_radius(lo, hi)
+        lower, value = self.eigen.lower_at(c), self.eigen.values(c)
+        upper, refused = self._proved_upper(*self._joint_boxes(lo, hi), value)
+        return BoxBounds(
+            upper=upper,
+            lower=lower,
+            value=value,
+            sensitivity=self._sensitivity(lo, hi, refused),
+        )
 
     def _sensitivity(self, lo: np.ndarray, hi: np.ndarray, refused: np.ndarray) -> np.ndarray:
         """What each variable's width costs the first pivot that failed, per unit width.
@@ -766,28 +684,18 @@ class PivotObjective(_PivotSearch):
     def _margins(self, q_lo, q_hi, level):
         return np.array([p[0] for p in self.chain.pivots(q_lo, q_hi, level)])
 
-    def proved_minimum(self, lo: np.ndarray, hi: np.ndarray, centre_value: np.ndarray):
-        """Certified lower bounds of ``lambda_min(M)`` over the boxes (class docstring).
+    def _proved_upper(self, q_lo, q_hi, value):
+        """``-beta``, ``beta`` searched up from the floor to the centre's ``lambda_min = -value``.
 
-        Also returns, per box, the smallest ``beta`` not proved (``inf`` where
-        every test passed).
+        The levels refused are the smallest ``beta`` not proved (``inf`` where every test passed).
         """
-        q_lo, q_hi = self._joint_boxes(lo, hi)
-        floor = np.full(lo.shape[0], self.floor)
-        ceiling = np.where(np.isfinite(centre_value), np.maximum(centre_value, floor), floor)
-        return _search(floor, ceiling, lambda beta: self.chain.proves(q_lo, q_hi, beta), True)
-
-    def bounds(self, lo: np.ndarray, hi: np.ndarray):
-        """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
-        c, _ = centre_radius(lo, hi)
-        lower, value = self.eigen.lower_at(c), self.eigen.values(c)
-        minimum, refused = self.proved_minimum(lo, hi, -value)
-        return BoxBounds(
-            upper=-minimum,
-            lower=lower,
-            value=value,
-            sensitivity=self._sensitivity(lo, hi, refused),
+        floor = np.full(q_lo.shape[0], self.floor)
+        centre = -value
+        ceiling = np.where(np.isfinite(centre), np.maximum(centre, floor), floor)
+        minimum, refused = _search(
+            floor, ceiling, lambda beta: self.chain.proves(q_lo, q_hi, beta), True
         )
+        return -minimum, refused
 
 
 class CeilingObjective(_PivotSearch):
@@ -820,25 +728,11 @@ class CeilingObjective(_PivotSearch):
     def _margins(self, q_lo, q_hi, level):
         return np.array([-p[1] for p in self.chain.pivots_above(q_lo, q_hi, level)])
 
-    def proved_maximum(self, lo: np.ndarray, hi: np.ndarray, centre_value: np.ndarray):
-        """Certified upper bounds of ``lambda_max(M)`` over the boxes (class docstring).
+    def _proved_upper(self, q_lo, q_hi, value):
+        """``t`` searched down from the ceiling to the centre's ``lambda_max = value``.
 
-        Also returns, per box, the largest ``t`` not proved (``-inf`` where
-        every test passed).
+        The levels refused are the largest ``t`` not proved (``-inf`` where every test passed).
         """
-        q_lo, q_hi = self._joint_boxes(lo, hi)
-        ceiling = np.full(lo.shape[0], self.ceiling)
-        floor = np.where(np.isfinite(centre_value), np.minimum(centre_value, ceiling), ceiling)
+        ceiling = np.full(q_lo.shape[0], self.ceiling)
+        floor = np.where(np.isfinite(value), np.minimum(value, ceiling), ceiling)
         return _search(floor, ceiling, lambda t: self.chain.proves_above(q_lo, q_hi, t), False)
-
-    def bounds(self, lo: np.ndarray, hi: np.ndarray):
-        """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
-        c, _ = centre_radius(lo, hi)
-        lower, value = self.eigen.lower_at(c), self.eigen.values(c)
-        maximum, refused = self.proved_maximum(lo, hi, value)
-        return BoxBounds(
-            upper=maximum,
-            lower=lower,
-            value=value,
-            sensitivity=self._sensitivity(lo, hi, refused),
-        )
