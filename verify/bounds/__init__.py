@@ -32,20 +32,9 @@ Layers, bottom up:
     where independent pieces run: serially, or on a Dask cluster.
 """
 
+from verify.bounds import constants
 from verify.bounds.branch import GRAPH_BUDGET
-from verify.bounds.constants import (
-    CONSTANT_NAMES,
-    beta1,
-    beta2,
-    compute_constants,
-    constant_problem,
-    default_budget,
-    g_m,
-    g_m_paper,
-    k_c,
-    l_g,
-    l_m,
-)
+from verify.bounds.constants import *  # noqa: F403 - its __all__ is part of the package's
 from verify.bounds.disturbance import coulomb_viscous, random_sine, revised_friction
 from verify.bounds.envelope import DEFAULT_VELOCITY, Envelope
 from verify.bounds.executor import DaskExecutor, Executor, SerialExecutor, open_executor
@@ -62,7 +51,6 @@ from verify.bounds.problem import (
 from verify.bounds.result import Bound
 
 __all__ = [
-    "CONSTANT_NAMES",
     "DEFAULT_BUDGET",
     "DEFAULT_VELOCITY",
     "GRAPH_BUDGET",
@@ -73,17 +61,7 @@ __all__ = [
     "Problem",
     "ProgressCallback",
     "SerialExecutor",
-    "beta1",
-    "beta2",
-    "compute_constants",
-    "constant_problem",
     "coulomb_viscous",
-    "default_budget",
-    "g_m",
-    "g_m_paper",
-    "k_c",
-    "l_g",
-    "l_m",
     "max_eigenvalue",
     "maximize_expression",
     "min_eigenvalue",
@@ -93,3 +71,4 @@ __all__ = [
     "solve",
     "unit_combination_norm",
 ]
+__all__ += constants.__all__  # the constants' names, listed once, in their module
