@@ -164,17 +164,13 @@ def _mapped(
     factor: float = 1.0,
     witness: Callable[[np.ndarray], dict[str, float]] | None = None,
 ) -> Problem:
-    """The constant ``name``: the supremum ``base`` bounds, mapped by ``transform``."""
-    return Problem(
-        name=name,
-        method=method,
-        objective=base.objective,
-        variables=base.variables,
-        lo=base.lo,
-        hi=base.hi,
-        transform=transform,
-        factor=factor,
-        witness=witness,
+    """The constant ``name``: the supremum ``base`` bounds, mapped by ``transform``.
+
+    ``base`` is a builder's problem (no guards, cap or relaxation yet): its
+    objective and box are kept, its witness replaced.
+    """
+    return dataclasses.replace(
+        base, name=name, method=method, transform=transform, factor=factor, witness=witness
     )
 
 
