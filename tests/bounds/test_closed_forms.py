@@ -114,3 +114,32 @@ def test_planar_coriolis_norm_against_a_fine_grid(planar) -> None:
     )
     exact = 0.125 * max(grid, -best.fun)
     assert bound.lower <= exact <= bound.upper and bound.gap <= 1e-6
+
+
+def test_one_call_forms_are_their_builders_solved() -> None:
+    """Each one-call form is :func:`solve` of its builder's problem, with solve's defaults."""
+    from verify.bounds.problem import (
+        eigenvalue_problem,
+        expression_problem,
+        solve,
+        unit_combination_problem,
+    )
+
+    family = sp.Matrix([[2 + sp.cos(q), p * sp.sin(q)], [p * sp.sin(q), 2 - sp.cos(q)]])
+    box = {q: FULL, p: (1.0, 2.0)}
+    parts = [family.diff(q), family.diff(p)]
+    pairs = [
+        (maximize_expression(p * sp.cos(q), box), expression_problem(p * sp.cos(q), box)),
+        (max_eigenvalue(family, box), eigenvalue_problem(family, box, largest=True)),
+        (min_eigenvalue(family, box), eigenvalue_problem(family, box, largest=False)),
+        (unit_combination_norm(parts, box), unit_combination_problem(parts, box)),
+    ]
+    for bound, problem in pairs:
+        unnamed = dict(bound.to_json(timings=False), name=problem.name)
+        assert unnamed == solve(problem).to_json(timings=False)
+    assert pairs[1][0].name == "lambda_max" and pairs[2][0].name == "lambda_min"
+    # the options reach solve: they change the bound, as they change solve's
+    tight = maximize_expression(p * sp.cos(q), box, tol=1e-9, budget=50)
+    alone = solve(expression_problem(p * sp.cos(q), box), tol=1e-9, budget=50)
+    assert tight.to_json(timings=False) == alone.to_json(timings=False)
+    assert tight.to_json(timings=False) != pairs[0][0].to_json(timings=False)

@@ -135,7 +135,14 @@ from verify.bounds.inertia import (
     eigenvalue_ceiling,
 )
 from verify.bounds.objective import EigenObjective, ScalarObjective
-from verify.bounds.problem import Problem, is_symmetric, is_zero_matrix, unit_vector
+from verify.bounds.problem import (
+    Problem,
+    Transform,
+    is_symmetric,
+    is_zero_matrix,
+    unit_combination_form,
+    unit_combination_witness,
+)
 from verify.bounds.problem import shown_zero as sympy_shown_zero
 from verify.errors import ComputationError
 from verify.model.symbolic import RobotModel
@@ -457,19 +464,37 @@ mean-value form, 1 the mean-value form alone (see the measurements above)."""
 
 def _eigen(setup: GraphSetup, name: str, matrix: ca.SX, largest: bool) -> Problem:
     sign = 1 if largest else -1
-    tape, variables, lo, hi = setup.tape(upper_triangle(sign * matrix))
+    taped = setup.tape(upper_triangle(sign * matrix))
     kind = "lambda_max" if largest else "lambda_min"
-    objective = EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER)
+    return _largest_eigenvalue(
+        name, kind, taped, matrix.shape[0], "identity" if largest else "negate"
+    )
+
+
+def _largest_eigenvalue(
+    name: str,
+    form: str,
+    taped: tuple[Tape, tuple[sp.Symbol, ...], np.ndarray, np.ndarray],
+    size: int,
+    transform: Transform,
+) -> Problem:
+    """``sup lambda_max`` of the ``size`` x ``size`` matrix whose upper triangle is taped.
+
+    ``taped`` is what :meth:`GraphSetup.tape` returns; ``form`` says what the
+    eigenvalue is of, in the method.
+    """
+    tape, variables, lo, hi = taped
+    objective = EigenObjective.from_tape(tape, size, order=JET_ORDER)
     objective.shift_steps = SHIFT_STEPS
     return Problem(
         name=name,
-        method=f"{_METHOD}branch and bound on {kind}: vertex-linearised Taylor form, "
+        method=f"{_METHOD}branch and bound on {form}: vertex-linearised Taylor form, "
         "verified eigenvalues, positive-definite shift",
         objective=objective,
         variables=variables,
         lo=lo,
         hi=hi,
-        transform="identity" if largest else "negate",
+        transform=transform,
     )
 
 
@@ -500,36 +525,12 @@ def _unit_combination(
     extra, vector = _sphere(len(parts), hemisphere=not full)
     combination = sum((u * a for u, (_, a) in zip(vector, parts, strict=True)), ca.SX(0))
     matrix = combination if full else combination.T @ combination
-    tape, variables, lo, hi = setup.tape(upper_triangle(matrix), extra)
-    objective = EigenObjective.from_tape(tape, matrix.shape[0], order=JET_ORDER)
-    objective.shift_steps = SHIFT_STEPS
-    angle_names = [e[1] for e in extra]
-    nonzero = [j for j, _ in parts]
-
-    def witness(point: np.ndarray) -> dict[str, float]:
-        values = dict(zip(variables, point, strict=True))
-        found = {str(v): float(x) for v, x in values.items() if v not in angle_names}
-        u = unit_vector([float(values.get(theta, 0.0)) for theta in angle_names])
-        for j in range(setup.n):
-            found[f"{label}[{j + 1}]"] = float(u[nonzero.index(j)]) if j in nonzero else 0.0
-        return found
-
-    form = (
-        "lambda_max of the symmetric combination over the sphere"
-        if full
-        else "sqrt of lambda_max of A(u)^T A(u) over the hemisphere"
-    )
-    return Problem(
-        name=name,
-        method=f"{_METHOD}branch and bound on {form}: vertex-linearised Taylor form, "
-        "verified eigenvalues, positive-definite shift",
-        objective=objective,
-        variables=variables,
-        lo=lo,
-        hi=hi,
-        transform="identity" if full else "sqrt",
-        witness=witness,
-    )
+    taped = setup.tape(upper_triangle(matrix), extra)
+    form, transform = unit_combination_form(full)
+    problem = _largest_eigenvalue(name, form, taped, matrix.shape[0], transform)
+    angles, nonzero = [e[1] for e in extra], [j for j, _ in parts]
+    witness = unit_combination_witness(problem.variables, angles, nonzero, setup.n, label)
+    return dataclasses.replace(problem, witness=witness)
 
 
 def _symmetric(setup: GraphSetup) -> bool:

@@ -33,7 +33,7 @@ import math
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, TypedDict, Unpack
 
 import numpy as np
 import sympy as sp
@@ -52,14 +52,17 @@ __all__ = [
     "Box",
     "Problem",
     "ProgressCallback",
+    "SolveOptions",
     "eigenvalue_problem",
     "expression_problem",
     "max_eigenvalue",
     "maximize_expression",
     "min_eigenvalue",
     "solve",
+    "unit_combination_form",
     "unit_combination_norm",
     "unit_combination_problem",
+    "unit_combination_witness",
 ]
 
 ProgressCallback = Callable[[str, float, float], None]
@@ -411,14 +414,8 @@ def expression_problem(
     exprs = [sp.sympify(exprs)] if isinstance(exprs, sp.Basic) else [sp.sympify(e) for e in exprs]
     variables = _variables(exprs, box)
     objective = ScalarObjective(exprs, variables, absolute=absolute)
-    problem = Problem(
-        name=name,
-        method="branch and bound, natural, mean-value and Taylor interval forms",
-        objective=objective,
-        variables=variables,
-        lo=np.array([box[v][0] for v in variables], dtype=float),
-        hi=np.array([box[v][1] for v in variables], dtype=float),
-    )
+    method = "branch and bound, natural, mean-value and Taylor interval forms"
+    problem = _on_box(name, method, objective, variables, box)
     if len(exprs) == 1:
         return problem
 
@@ -437,20 +434,46 @@ def eigenvalue_problem(
 
     Only the upper triangle of the symmetric matrix ``S`` is read.
     """
-    entries = _upper_triangle(matrix)
-    variables = _variables(entries, box)
     sign = 1 if largest else -1
-    objective = EigenObjective(sign * sp.ImmutableMatrix(matrix), variables)
     kind = "lambda_max" if largest else "lambda_min"
+    return _largest_eigenvalue(
+        name, kind, sign * sp.ImmutableMatrix(matrix), box, "identity" if largest else "negate"
+    )
+
+
+def _on_box(
+    name: str,
+    method: str,
+    objective: ScalarObjective | EigenObjective,
+    variables: tuple[sp.Symbol, ...],
+    box: Box,
+    transform: Transform = "identity",
+) -> Problem:
+    """The problem over the ranges ``box`` gives ``variables``."""
+    lo = np.array([box[v][0] for v in variables], dtype=float)
+    hi = np.array([box[v][1] for v in variables], dtype=float)
     return Problem(
         name=name,
-        method=f"branch and bound on {kind}: vertex-linearised Taylor form, verified eigenvalues",
+        method=method,
         objective=objective,
         variables=variables,
-        lo=np.array([box[v][0] for v in variables], dtype=float),
-        hi=np.array([box[v][1] for v in variables], dtype=float),
-        transform="identity" if largest else "negate",
+        lo=lo,
+        hi=hi,
+        transform=transform,
     )
+
+
+def _largest_eigenvalue(
+    name: str, form: str, matrix: sp.MatrixBase, box: Box, transform: Transform
+) -> Problem:
+    """``sup lambda_max(matrix)`` over a box, on the upper triangle's variables.
+
+    ``form`` says what the eigenvalue is of, in the method.
+    """
+    variables = _variables(_upper_triangle(matrix), box)
+    objective = EigenObjective(sp.ImmutableMatrix(matrix), variables)
+    method = f"branch and bound on {form}: vertex-linearised Taylor form, verified eigenvalues"
+    return _on_box(name, method, objective, variables, box, transform)
 
 
 def _sphere(k: int, hemisphere: bool):
@@ -496,36 +519,65 @@ def unit_combination_problem(
     for u, a in zip(vector, parts, strict=True):
         combination += u * a
     matrix = combination if symmetric else combination.T * combination
-    full_box = {**box, **angle_ranges}
-    variables = _variables(_upper_triangle(matrix), full_box)
-    objective = EigenObjective(sp.ImmutableMatrix(matrix), variables)
+    form, transform = unit_combination_form(symmetric)
+    problem = _largest_eigenvalue(name, form, matrix, {**box, **angle_ranges}, transform)
+    witness = unit_combination_witness(problem.variables, angles, nonzero, len(matrices), label)
+    return dataclasses.replace(problem, witness=witness)
+
+
+def unit_combination_form(symmetric: bool) -> tuple[str, Transform]:
+    """What a unit-combination problem maximises (for its method) and its transform.
+
+    The combination itself over the whole sphere when ``symmetric`` (all
+    ``A_j`` symmetric, at least two), else ``A(u)^T A(u)`` over the
+    hemisphere, whose supremum is the square of the constant (module docstring).
+    """
+    if symmetric:
+        return "lambda_max of the symmetric combination over the sphere", "identity"
+    return "sqrt of lambda_max of A(u)^T A(u) over the hemisphere", "sqrt"
+
+
+def unit_combination_witness(
+    variables: Sequence[sp.Symbol],
+    angles: Sequence[sp.Symbol],
+    nonzero: Sequence[int],
+    count: int,
+    label: str,
+) -> Callable[[np.ndarray], dict[str, float]]:
+    """The witness of a unit-combination problem over ``variables``.
+
+    The variables other than the sphere's ``angles`` by name, and the unit
+    vector of all ``count`` matrices as ``"{label}[1]"``, ...: the components
+    of the ``nonzero`` ones from the angles (:func:`unit_vector`), 0 for the
+    others.
+    """
 
     def witness(point: np.ndarray) -> dict[str, float]:
         values = dict(zip(variables, point, strict=True))
-        found = {str(v): float(x) for v, x in values.items() if v not in angle_ranges}
+        found = {str(v): float(x) for v, x in values.items() if v not in angles}
         u = unit_vector([float(values.get(theta, 0.0)) for theta in angles])
-        for j in range(len(matrices)):
+        for j in range(count):
             found[f"{label}[{j + 1}]"] = float(u[nonzero.index(j)]) if j in nonzero else 0.0
         return found
 
-    form = (
-        "lambda_max of the symmetric combination over the sphere"
-        if symmetric
-        else "sqrt of lambda_max of A(u)^T A(u) over the hemisphere"
-    )
-    return Problem(
-        name=name,
-        method=f"branch and bound on {form}: vertex-linearised Taylor form, verified eigenvalues",
-        objective=objective,
-        variables=variables,
-        lo=np.array([full_box[v][0] for v in variables], dtype=float),
-        hi=np.array([full_box[v][1] for v in variables], dtype=float),
-        transform="identity" if symmetric else "sqrt",
-        witness=witness,
-    )
+    return witness
 
 
 # -- one-call forms ------------------------------------------------------------------------
+
+
+class SolveOptions(TypedDict, total=False):
+    """What the one-call forms hand on to :func:`solve` (its defaults where absent)."""
+
+    tol: float
+    budget: int
+    progress: ProgressCallback | None
+
+
+def _solved(build: Callable[[], Problem], options: SolveOptions) -> Bound:
+    """:func:`solve` of the problem ``build`` makes, the building counted in ``seconds``."""
+    start = time.perf_counter()
+    return solve(build(), started=start, **options)
 
 
 def maximize_expression(
@@ -534,9 +586,7 @@ def maximize_expression(
     *,
     absolute: bool = False,
     name: str = "sup",
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
+    **options: Unpack[SolveOptions],
 ) -> Bound:
     """Certified ``sup_x max_k f_k(x)`` (or of ``|f_k|``) over a box.
 
@@ -548,42 +598,26 @@ def maximize_expression(
         Range of every symbol the functions use.
     absolute : bool
         Maximise ``|f_k|``.
-    name, tol, budget, progress
-        As for :func:`solve`.
+    name : str
+        The bound's name.
+    **options
+        ``tol``, ``budget``, ``progress`` (:class:`SolveOptions`).
     """
-    start = time.perf_counter()
-    problem = expression_problem(exprs, box, absolute=absolute, name=name)
-    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+    return _solved(lambda: expression_problem(exprs, box, absolute=absolute, name=name), options)
 
 
 def max_eigenvalue(
-    matrix: sp.MatrixBase,
-    box: Box,
-    *,
-    name: str = "lambda_max",
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
+    matrix: sp.MatrixBase, box: Box, *, name: str = "lambda_max", **options: Unpack[SolveOptions]
 ) -> Bound:
     """Certified ``sup_x lambda_max(S(x))`` of a symmetric matrix function over a box."""
-    start = time.perf_counter()
-    problem = eigenvalue_problem(matrix, box, largest=True, name=name)
-    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+    return _solved(lambda: eigenvalue_problem(matrix, box, largest=True, name=name), options)
 
 
 def min_eigenvalue(
-    matrix: sp.MatrixBase,
-    box: Box,
-    *,
-    name: str = "lambda_min",
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
+    matrix: sp.MatrixBase, box: Box, *, name: str = "lambda_min", **options: Unpack[SolveOptions]
 ) -> Bound:
     """Certified ``inf_x lambda_min(S(x))`` of a symmetric matrix function over a box."""
-    start = time.perf_counter()
-    problem = eigenvalue_problem(matrix, box, largest=False, name=name)
-    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+    return _solved(lambda: eigenvalue_problem(matrix, box, largest=False, name=name), options)
 
 
 def unit_combination_norm(
@@ -592,9 +626,7 @@ def unit_combination_norm(
     *,
     name: str = "norm",
     label: str = "u",
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: ProgressCallback | None = None,
+    **options: Unpack[SolveOptions],
 ) -> Bound:
     """Certified ``sup_{x, |u|=1} || sum_j u_j A_j(x) ||_2`` over a box.
 
@@ -604,11 +636,11 @@ def unit_combination_norm(
         The ``A_j``, all of one shape.
     box : mapping of sympy.Symbol to (float, float)
         Range of every symbol the matrices use.
+    name : str
+        The bound's name.
     label : str
         Name of the unit vector in the witness.
-    name, tol, budget, progress
-        As for :func:`solve`.
+    **options
+        ``tol``, ``budget``, ``progress`` (:class:`SolveOptions`).
     """
-    start = time.perf_counter()
-    problem = unit_combination_problem(matrices, box, name=name, label=label)
-    return solve(problem, tol=tol, budget=budget, progress=progress, started=start)
+    return _solved(lambda: unit_combination_problem(matrices, box, name=name, label=label), options)
