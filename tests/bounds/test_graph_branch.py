@@ -157,8 +157,8 @@ def test_graph_repetitive_signal_agrees_with_sympy():
 
     case = load_case("bouakrif-puma560")
     envelope, _ = envelope_of(case, 1e-3, 10_000)
-    graph = trajectory.graph_repetitive_signal_bounds(
-        case.model, case.trajectory, envelope, 1e-3, 10_000
+    graph = trajectory.repetitive_signal_bounds(
+        case.model, case.trajectory, envelope, 1e-3, 10_000, graph=True
     )
     closed = trajectory.repetitive_signal_bounds(
         case.model, case.trajectory, envelope, 1e-3, 10_000
@@ -214,7 +214,7 @@ def test_graph_discretisation_error_agrees_with_sympy():
     case = load_case("bouakrif-puma560")
     envelope, _ = envelope_of(case, 1e-3, 10_000)
     args = (case.model, case.trajectory, envelope, 0.01, 1e-3)
-    graph = trajectory.graph_discretisation_error(*args, budget=10_000)
+    graph = trajectory.discretisation_error(*args, budget=10_000, graph=True)
     closed = trajectory.discretisation_error(*args, budget=10_000)
     assert graph.certified and closed.certified
     assert 0.0 < graph.lower <= graph.upper and 0.0 < closed.lower <= closed.upper

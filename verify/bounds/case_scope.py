@@ -14,14 +14,12 @@ parts to it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from verify.bounds import trajectory
 from verify.bounds.cached import Payload
 from verify.bounds.envelope import Envelope
-from verify.bounds.result import Bound
 
 __all__ = [
     "CaseInputs",
@@ -94,47 +92,59 @@ def l_d(inputs: CaseInputs) -> Payload:
 
 def l_c_tape(inputs: CaseInputs) -> Payload:
     """l_c on the closed forms (:func:`verify.bounds.trajectory.coriolis_lipschitz`)."""
-    return _l_c(inputs, trajectory.coriolis_lipschitz)
+    return _l_c(inputs, graph=False)
 
 
 def l_c_graph(inputs: CaseInputs) -> Payload:
-    """l_c on the graph (:func:`verify.bounds.trajectory.graph_coriolis_lipschitz`)."""
-    return _l_c(inputs, trajectory.graph_coriolis_lipschitz)
+    """l_c on the graph (:func:`verify.bounds.trajectory.coriolis_lipschitz`)."""
+    return _l_c(inputs, graph=True)
 
 
-def _l_c(inputs: CaseInputs, bound: Callable[..., Bound]) -> Payload:
+def _l_c(inputs: CaseInputs, graph: bool) -> Payload:
     model, envelope = inputs.case.model, inputs.envelope
-    return {"l_c": bound(model, envelope, inputs.tol, budget=inputs.budget)}, []
+    found = trajectory.coriolis_lipschitz(
+        model, envelope, inputs.tol, budget=inputs.budget, graph=graph
+    )
+    return {"l_c": found}, []
 
 
 def w_r_tape(inputs: CaseInputs) -> Payload:
     """w_r's pieces on the closed forms (:func:`.trajectory.repetitive_signal_bounds`)."""
-    return _w_r(inputs, trajectory.repetitive_signal_bounds)
+    return _w_r(inputs, graph=False)
 
 
 def w_r_graph(inputs: CaseInputs) -> Payload:
-    """w_r's pieces on the graph (:func:`.trajectory.graph_repetitive_signal_bounds`)."""
-    return _w_r(inputs, trajectory.graph_repetitive_signal_bounds)
+    """w_r's pieces on the graph (:func:`.trajectory.repetitive_signal_bounds`)."""
+    return _w_r(inputs, graph=True)
 
 
-def _w_r(inputs: CaseInputs, bounds: Callable[..., dict[str, Bound]]) -> Payload:
+def _w_r(inputs: CaseInputs, graph: bool) -> Payload:
     case = inputs.case
-    return bounds(case.model, case.trajectory, inputs.envelope, inputs.tol, inputs.budget), []
+    found = trajectory.repetitive_signal_bounds(
+        case.model, case.trajectory, inputs.envelope, inputs.tol, inputs.budget, graph=graph
+    )
+    return found, []
 
 
 def dw_d_tape(inputs: CaseInputs) -> Payload:
     """dw_d on the closed forms (:func:`verify.bounds.trajectory.discretisation_error`)."""
-    return _dw_d(inputs, trajectory.discretisation_error)
+    return _dw_d(inputs, graph=False)
 
 
 def dw_d_graph(inputs: CaseInputs) -> Payload:
-    """dw_d on the graph (:func:`verify.bounds.trajectory.graph_discretisation_error`)."""
-    return _dw_d(inputs, trajectory.graph_discretisation_error)
+    """dw_d on the graph (:func:`verify.bounds.trajectory.discretisation_error`)."""
+    return _dw_d(inputs, graph=True)
 
 
-def _dw_d(inputs: CaseInputs, bound: Callable[..., Bound]) -> Payload:
+def _dw_d(inputs: CaseInputs, graph: bool) -> Payload:
     case, dt = inputs.case, float(inputs.case.gains["dt"])
-    found = bound(
-        case.model, case.trajectory, inputs.envelope, dt, inputs.tol, budget=inputs.budget
+    found = trajectory.discretisation_error(
+        case.model,
+        case.trajectory,
+        inputs.envelope,
+        dt,
+        inputs.tol,
+        budget=inputs.budget,
+        graph=graph,
     )
     return {"dw_d": found}, []

@@ -15,12 +15,14 @@
 
 The trajectory's suprema are taken on its own sympy expressions in ``t``,
 for every model.  The three constants of the dynamics along it (w_r, dw_d,
-l_c) have two formulations each, side by side below: on the sympy closed
-forms of M, C, G (:func:`repetitive_signal_bounds`,
-:func:`discretisation_error`, :func:`coriolis_lipschitz`), and on the CasADi
-graph of a URDF model, which has no closed forms to print
-(:func:`graph_repetitive_signal_bounds`, :func:`graph_discretisation_error`,
-:func:`graph_coriolis_lipschitz`).  Which one a case's constant takes is the
+l_c) have two formulations each, one function per constant
+(:func:`repetitive_signal_bounds`, :func:`discretisation_error`,
+:func:`coriolis_lipschitz`): on the sympy closed forms of M, C, G, and, with
+``graph=True``, on the CasADi graph of a URDF model, which has no closed
+forms to print.  Where both formulations do the same steps they share them
+(dw_d's skeleton reads the signal through :class:`_ClosedSignal` or
+:class:`_Composed`; l_c's through :class:`_ClosedLipschitz` or
+:class:`_GraphLipschitz`).  Which one a case's constant takes is the
 registry's (:mod:`verify.bounds.registry`, through
 :mod:`verify.bounds.case_scope`).  On the graph the trajectory's sympy
 expressions in ``t`` are converted to SX, their constants as enclosed data
@@ -54,6 +56,7 @@ one whose branch and bound ran out of boxes says ``"budget"``.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Sequence
 
@@ -81,9 +84,6 @@ __all__ = [
     "component_range",
     "coriolis_lipschitz",
     "discretisation_error",
-    "graph_coriolis_lipschitz",
-    "graph_discretisation_error",
-    "graph_repetitive_signal_bounds",
     "norm_sup",
     "repetitive_signal",
     "repetitive_signal_bounds",
@@ -189,13 +189,26 @@ def _nominal(expr: sp.Expr, envelope: Envelope) -> sp.Expr:
 
 
 def repetitive_signal_bounds(
-    model, trajectory, envelope: Envelope, tol: float = 1e-3, budget: int = DEFAULT_BUDGET
+    model,
+    trajectory,
+    envelope: Envelope,
+    tol: float = 1e-3,
+    budget: int = DEFAULT_BUDGET,
+    *,
+    graph: bool = False,
+    executor: Executor | None = None,
 ) -> dict[str, Bound]:
     """Certified bounds of each component of w_r(t) over [0, T] and the parameter box.
 
     Returns ``w_r_max_i`` (sup of component i) and ``w_r_min_i`` (inf of it),
-    for i = 1 .. n; ``budget`` boxes each.
+    for i = 1 .. n; ``budget`` boxes each, on the closed forms or, with
+    ``graph``, on the graph (:meth:`_Composed.signal_bounds`; ``executor``
+    runs its branch and bound).
     """
+    if graph:
+        return _Composed(GraphSetup(model, envelope), trajectory).signal_bounds(
+            tol, budget, executor
+        )
     box = _box(trajectory, envelope)
     result = {}
     for i, entry in enumerate(repetitive_signal(model, trajectory)):
@@ -248,6 +261,66 @@ class _Composed:
         centre = {c[1]: 0.5 * c[2] + 0.5 * c[3] for c in self.setup.candidates}
         return np.array([t if v is self.time[1] else centre[v] for v in variables], dtype=float)
 
+    def signal_bounds(self, tol: float, budget: int, executor: Executor | None) -> dict[str, Bound]:
+        """``w_r_max_i``, ``w_r_min_i`` of each component (:func:`repetitive_signal_bounds`)."""
+        result = {}
+        for i in range(self.setup.n):
+            tape, variables, lo, hi = self.tape(self.w[i])
+            objective = ScalarObjective.from_tape(tape)
+            top = _sup(f"w_r_max_{i + 1}", objective, variables, lo, hi, tol, budget, executor)
+            tape, variables, lo, hi = self.tape(-self.w[i])
+            bottom = _sup(
+                f"w_r_min_{i + 1}",
+                ScalarObjective.from_tape(tape),
+                variables,
+                lo,
+                hi,
+                tol,
+                budget,
+                executor,
+                transform="negate",
+            )
+            result[top.name], result[bottom.name] = top, bottom
+        return result
+
+    # dw_d's view of the signal (:func:`discretisation_error`), as in :class:`_ClosedSignal`
+
+    where = " on graph tapes"
+    sampled_at = ""
+
+    def rate(self, tol: float, budget: int, executor: Executor | None) -> Bound:
+        """Certified sup |wdot_r| from the tape of |dw_r/dt|^2 (``budget`` boxes)."""
+        rate = ca.jacobian(self.w, self.t)
+        tape, variables, lo, hi = self.tape(ca.dot(rate, rate))
+        return _sup(
+            "wdot_r",
+            ScalarObjective.from_tape(tape),
+            variables,
+            lo,
+            hi,
+            2 * tol,
+            budget,
+            executor,
+            transform="sqrt",
+        )
+
+    @functools.cached_property
+    def _w_tape(self) -> tuple[Tape, tuple[sp.Symbol, ...]]:
+        tape, variables, _, _ = self.tape(self.w)
+        return tape, variables
+
+    def floats(self, times: np.ndarray) -> np.ndarray:
+        """Float w_r at the times (free parameters at their centres), shape (N, n)."""
+        tape, variables = self._w_tape
+        return tape.floats(np.stack([self.point(variables, t) for t in times]))
+
+    def enclose(self, t: float) -> ia.Interval:
+        """The interval enclosure of w_r at time ``t``: two arrays of shape (n,)."""
+        tape, variables = self._w_tape
+        at = self.point(variables, t)[None, :]
+        value = tape.enclose(at, at).value
+        return value[0][0], value[1][0]
+
 
 def _sup(
     name: str, objective, variables, lo, hi, tol, budget, executor, transform="identity"
@@ -264,40 +337,6 @@ def _sup(
     return solve(problem, tol=tol, budget=budget, executor=executor)
 
 
-def graph_repetitive_signal_bounds(
-    model,
-    trajectory,
-    envelope: Envelope,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    executor: Executor | None = None,
-) -> dict[str, Bound]:
-    """Certified ``w_r_max_i``, ``w_r_min_i`` of each component of w_r over [0, T] and p.
-
-    As :func:`repetitive_signal_bounds`, on the graph; ``budget`` boxes each.
-    """
-    composed = _Composed(GraphSetup(model, envelope), trajectory)
-    result = {}
-    for i in range(model.n):
-        tape, variables, lo, hi = composed.tape(composed.w[i])
-        objective = ScalarObjective.from_tape(tape)
-        top = _sup(f"w_r_max_{i + 1}", objective, variables, lo, hi, tol, budget, executor)
-        tape, variables, lo, hi = composed.tape(-composed.w[i])
-        bottom = _sup(
-            f"w_r_min_{i + 1}",
-            ScalarObjective.from_tape(tape),
-            variables,
-            lo,
-            hi,
-            tol,
-            budget,
-            executor,
-            transform="negate",
-        )
-        result[top.name], result[bottom.name] = top, bottom
-    return result
-
-
 # -- dw_d: the discretisation error of the learned signal -------------------------
 
 
@@ -309,6 +348,45 @@ def _point_enclosure(exprs: Sequence[sp.Expr], variables, point: np.ndarray) -> 
     return value[0][0], value[1][0]
 
 
+class _ClosedSignal:
+    """w_r on the closed forms, as :func:`discretisation_error` reads it."""
+
+    # what dw_d's method says of the rate's tapes and of the samples' parameters
+    where = ""
+    sampled_at = " (nominal parameters)"
+
+    def __init__(self, model, trajectory, envelope: Envelope) -> None:
+        self.model, self.trajectory, self.envelope = model, trajectory, envelope
+        self.T = float(trajectory.T)
+        self.w = repetitive_signal(model, trajectory)
+
+    def rate(self, tol: float, budget: int, executor: Executor | None) -> Bound:
+        """Certified sup |wdot_r| (``budget`` boxes; the closed forms' run serially)."""
+        return norm_sup(
+            [_nominal(e, self.envelope).diff(self.trajectory.t) for e in self.w],
+            _box(self.trajectory, self.envelope),
+            "wdot_r",
+            tol,
+            budget=budget,
+        )
+
+    @functools.cached_property
+    def _at_nominal(self) -> sp.ImmutableMatrix:
+        return self.w.xreplace(self.model.nominal_values())
+
+    @functools.cached_property
+    def _funcs(self) -> list:
+        return [sp.lambdify(self.trajectory.t, e, modules="numpy") for e in self._at_nominal]
+
+    def floats(self, times: np.ndarray) -> np.ndarray:
+        """Float w_r at the times, nominal parameters, shape (N, n)."""
+        return np.stack([np.broadcast_to(f(times), times.shape) for f in self._funcs], axis=-1)
+
+    def enclose(self, t: float) -> ia.Interval:
+        """The interval enclosure of w_r at time ``t``, nominal parameters."""
+        return _point_enclosure(list(self._at_nominal), [self.trajectory.t], np.array([t]))
+
+
 def discretisation_error(
     model,
     trajectory,
@@ -317,92 +395,38 @@ def discretisation_error(
     tol: float = 1e-3,
     samples: int = 20,
     budget: int = DEFAULT_BUDGET,
+    *,
+    graph: bool = False,
+    executor: Executor | None = None,
 ) -> Bound:
     """Bound of (6.10): max_t |w_r(t) - w_r(t_jk)| for a sample-and-hold of period dt.
 
     The certified upper end is dt sup |wdot_r| (``budget`` boxes); the
     estimate is the largest error found at ``samples`` points inside every
-    period of the hold, at the nominal parameters, and the lower end is that
-    error at the best point evaluated in interval arithmetic.
+    period of the hold, and the lower end that error at the worst sample
+    evaluated in interval arithmetic.  On the closed forms the samples take
+    the nominal parameters; with ``graph`` on the graph, whose free
+    parameters are at the centres of their box (``executor`` runs its branch
+    and bound).
     """
     start = time.perf_counter()
-    w = repetitive_signal(model, trajectory)
-    rate = norm_sup(
-        [_nominal(e, envelope).diff(trajectory.t) for e in w],
-        _box(trajectory, envelope),
-        "wdot_r",
-        tol,
-        budget=budget,
-    )
-    upper = float(
-        ia.mul((np.asarray(rate.upper), np.asarray(rate.upper)), (np.asarray(dt), np.asarray(dt)))[
-            1
-        ]
-    )
-    nominal = w.xreplace(model.nominal_values())
-    funcs = [sp.lambdify(trajectory.t, e, modules="numpy") for e in nominal]
-    times, held = _hold_samples(float(trajectory.T), dt, samples)
-
-    def evaluate(ts):
-        return np.stack([np.broadcast_to(f(ts), ts.shape) for f in funcs], axis=-1)
-
-    errors = np.linalg.norm(evaluate(times) - evaluate(held), axis=-1)
-    k = int(np.argmax(errors))
-    estimate = min(float(errors[k]), upper)
-    now = _point_enclosure(list(nominal), [trajectory.t], np.array([times[k]]))
-    then = _point_enclosure(list(nominal), [trajectory.t], np.array([held[k]]))
-    method = (
-        f"upper: dt * certified sup |wdot_r| ({rate.upper:.6g}); lower: the largest of "
-        f"{len(times)} sampled errors (nominal parameters), in interval arithmetic"
-    )
-    difference = ia.sub(now, then)
-    return _dw_d_bound(difference, upper, estimate, float(times[k]), method, start, tol, rate)
-
-
-def graph_discretisation_error(
-    model,
-    trajectory,
-    envelope: Envelope,
-    dt: float,
-    tol: float = 1e-3,
-    samples: int = 20,
-    budget: int = DEFAULT_BUDGET,
-    executor: Executor | None = None,
-) -> Bound:
-    """Bound of (6.10), ``max_t |w_r(t) - w_r(t_jk)|`` for a hold of period dt (module doc)."""
-    start = time.perf_counter()
-    composed = _Composed(GraphSetup(model, envelope), trajectory)
-    rate = ca.jacobian(composed.w, composed.t)
-    tape, variables, lo, hi = composed.tape(ca.dot(rate, rate))
-    square = _sup(
-        "wdot_r",
-        ScalarObjective.from_tape(tape),
-        variables,
-        lo,
-        hi,
-        2 * tol,
-        budget,
-        executor,
-        transform="sqrt",
-    )
+    if graph:
+        signal = _Composed(GraphSetup(model, envelope), trajectory)
+    else:
+        signal = _ClosedSignal(model, trajectory, envelope)
+    rate = signal.rate(tol, budget, executor)
     step = (np.float64(dt), np.float64(dt))
-    upper = float(ia.mul((np.float64(square.upper),) * 2, step)[1])
-    w_tape, w_variables, _, _ = composed.tape(composed.w)
-    times, held = _hold_samples(composed.T, dt, samples)
-    now = np.stack([composed.point(w_variables, t) for t in times])
-    then = np.stack([composed.point(w_variables, t) for t in held])
-    errors = np.linalg.norm(w_tape.floats(now) - w_tape.floats(then), axis=1)
+    upper = float(ia.mul((np.float64(rate.upper),) * 2, step)[1])
+    times, held = _hold_samples(signal.T, dt, samples)
+    errors = np.linalg.norm(signal.floats(times) - signal.floats(held), axis=-1)
     k = int(np.argmax(errors))
-    a = w_tape.enclose(now[k : k + 1], now[k : k + 1]).value
-    b = w_tape.enclose(then[k : k + 1], then[k : k + 1]).value
+    difference = ia.sub(signal.enclose(times[k]), signal.enclose(held[k]))
     method = (
-        f"upper: dt * certified sup |wdot_r| ({square.upper:.6g}) on graph tapes; lower: the "
-        f"largest of {len(times)} sampled errors, in interval arithmetic"
+        f"upper: dt * certified sup |wdot_r| ({rate.upper:.6g}){signal.where}; lower: the "
+        f"largest of {len(times)} sampled errors{signal.sampled_at}, in interval arithmetic"
     )
-    difference = ia.sub((a[0][0], a[1][0]), (b[0][0], b[1][0]))
-    return _dw_d_bound(
-        difference, upper, float(errors[k]), float(times[k]), method, start, tol, square
-    )
+    estimate = min(float(errors[k]), upper)
+    return _dw_d_bound(difference, upper, estimate, float(times[k]), method, start, tol, rate)
 
 
 def _hold_samples(T: float, dt: float, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -448,79 +472,118 @@ def coriolis_lipschitz(
     samples: int = 4000,
     seed: int = 0,
     budget: int = DEFAULT_BUDGET,
+    *,
+    graph: bool = False,
+    executor: Executor | None = None,
 ) -> Bound:
-    """l_c = sup_{q,|u|=|v|=1} |sum_j u_j dC(q, v)/dq_j|: certified upper end (Cauchy-Schwarz).
+    """l_c = sup_{q,|u|=|v|=1} |sum_j u_j dC(q, v)/dq_j|: certified upper end.
 
-    Each ``sup_q |dC_k/dq_j|_F^2`` gets ``budget`` boxes.  The estimate is the
-    largest value at ``samples`` seeded random (q, u, v) at the nominal
-    parameters, and the lower end that value in interval arithmetic.
+    On the closed forms by Cauchy-Schwarz (:class:`_ClosedLipschitz`), with
+    ``graph`` on the Hessian jets of M's tape (:class:`_GraphLipschitz`;
+    ``executor`` runs its branch and bound).  The estimate is the largest
+    value at ``samples`` seeded random (q, u, v), and the lower end that
+    value in interval arithmetic.
     """
     start = time.perf_counter()
-    fixed = {sp.Symbol(k, real=True): lo for k, (lo, hi) in envelope.parameters.items() if lo == hi}
-    C = model.C.xreplace(fixed)
-    box = {sp.Symbol(k, real=True): v for k, v in envelope.joints.items()}
-    box |= {
-        sp.Symbol(k, real=True): (float(ia.const(lo)[0]), float(ia.const(hi)[1]))
-        for k, (lo, hi) in envelope.parameters.items()
-        if lo != hi
-    }
-    total = (np.asarray(0.0), np.asarray(0.0))
-    parts = []
-    for vk in model.qd:
-        Ck = C.diff(vk)
-        for qj in model.q:
-            entries = [e for e in Ck.diff(qj) if e != 0]
-            if not entries:
-                continue
-            part = maximize_expression(
-                sp.expand(sum(e**2 for e in entries)), box, tol=tol, budget=budget
-            )
-            parts.append(part)
-            total = ia.add(total, (np.asarray(part.lower), np.asarray(part.upper)))
-    upper = float(ia.sqrt(ia.sanitize(total))[1])
-    rng = np.random.default_rng(seed)
-    values = model.nominal_values()
-    derivatives = [C.diff(qj).xreplace(values) for qj in model.q]
-    dC = [sp.lambdify([*model.q, *model.qd], d, modules="numpy") for d in derivatives]
-    lows = np.array([envelope.joints[str(s)][0] for s in model.q])
-    highs = np.array([envelope.joints[str(s)][1] for s in model.q])
-    best, witness, best_point = 0.0, {}, None
-    for _ in range(samples):
-        q = rng.uniform(lows, highs)
-        u = rng.normal(size=model.n)
-        v = rng.normal(size=model.n)
-        u, v = u / np.sqrt((u * u).sum()), v / np.sqrt((v * v).sum())  # not BLAS ddot
-        a = sum(uj * np.asarray(f(*q, *v), dtype=float) for uj, f in zip(u, dC, strict=True))
-        value = float(largest_singular(a)[0])
-        if value > best:
-            best, best_point = value, (q, u, v, a)
-            witness = {str(s): float(x) for s, x in zip(model.q, q, strict=True)}
-            witness |= {f"u[{i + 1}]": float(x) for i, x in enumerate(u)}
-            witness |= {f"v[{i + 1}]": float(x) for i, x in enumerate(v)}
-    lower = 0.0
-    if best_point is not None:
-        q, u, v, a = best_point
-        n = model.n
-        matrix = (np.zeros((n, n)), np.zeros((n, n)))
-        for uj, d in zip(u, derivatives, strict=True):
-            lo, hi = _point_enclosure(list(d), [*model.q, *model.qd], np.concatenate([q, v]))
-            term = ia.mul((lo.reshape(n, n), hi.reshape(n, n)), (uj, uj))
-            matrix = ia.add(matrix, term)
-        x = largest_singular(a)[1]
-        lower = min(_norm_lower(matrix, x), upper)
+    lipschitz = (_GraphLipschitz if graph else _ClosedLipschitz)(model, envelope)
+    if lipschitz.zero:
+        return Bound("l_c", Value(0.0, 0.0, 0.0), {}, lipschitz.zero)
+    upper, parts = lipschitz.upper(tol, budget, executor)
+    lower, estimate, witness = lipschitz.sample(samples, seed, upper)
     gap = (upper - lower) / max(abs(upper), 1e-300)
     return Bound(
         "l_c",
-        Value(lower, upper, min(max(best, lower), upper)),
+        Value(lower, upper, min(max(estimate, lower), upper)),
         witness,
-        "upper: Cauchy-Schwarz over the unit vectors with certified sup |dC_k/dq_j|_F; "
-        f"lower: largest of {samples} seeded samples (nominal parameters), in interval "
-        "arithmetic",
+        lipschitz.method(samples),
         time.perf_counter() - start,
         _status(gap, tol, parts),
         sum(p.boxes for p in parts),
         "; ".join(p.reason for p in parts if p.reason),
     )
+
+
+class _ClosedLipschitz:
+    """l_c on the closed forms: Cauchy-Schwarz (module docstring).
+
+    Each ``sup_q |dC_k/dq_j|_F^2`` gets ``budget`` boxes; the samples take
+    the nominal parameters.
+    """
+
+    zero = ""
+
+    def __init__(self, model, envelope: Envelope) -> None:
+        self.model, self.envelope, self.C = model, envelope, _nominal(model.C, envelope)
+
+    def upper(
+        self, tol: float, budget: int, executor: Executor | None
+    ) -> tuple[float, list[Bound]]:
+        """The certified upper end and the branch-and-bound parts it is summed from."""
+        model, envelope, C = self.model, self.envelope, self.C
+        box = {sp.Symbol(k, real=True): v for k, v in envelope.joints.items()}
+        box |= {
+            sp.Symbol(k, real=True): (float(ia.const(lo)[0]), float(ia.const(hi)[1]))
+            for k, (lo, hi) in envelope.parameters.items()
+            if lo != hi
+        }
+        total = (np.asarray(0.0), np.asarray(0.0))
+        parts = []
+        for vk in model.qd:
+            Ck = C.diff(vk)
+            for qj in model.q:
+                entries = [e for e in Ck.diff(qj) if e != 0]
+                if not entries:
+                    continue
+                part = maximize_expression(
+                    sp.expand(sum(e**2 for e in entries)), box, tol=tol, budget=budget
+                )
+                parts.append(part)
+                total = ia.add(total, (np.asarray(part.lower), np.asarray(part.upper)))
+        upper = float(ia.sqrt(ia.sanitize(total))[1])
+        return upper, parts
+
+    def sample(self, samples: int, seed: int, upper: float) -> tuple[float, float, dict]:
+        """Certified lower end, estimate and witness at seeded (q, u, v)."""
+        model, envelope, C = self.model, self.envelope, self.C
+        rng = np.random.default_rng(seed)
+        values = model.nominal_values()
+        derivatives = [C.diff(qj).xreplace(values) for qj in model.q]
+        dC = [sp.lambdify([*model.q, *model.qd], d, modules="numpy") for d in derivatives]
+        lows = np.array([envelope.joints[str(s)][0] for s in model.q])
+        highs = np.array([envelope.joints[str(s)][1] for s in model.q])
+        best, witness, best_point = 0.0, {}, None
+        for _ in range(samples):
+            q = rng.uniform(lows, highs)
+            u = rng.normal(size=model.n)
+            v = rng.normal(size=model.n)
+            u, v = u / np.sqrt((u * u).sum()), v / np.sqrt((v * v).sum())  # not BLAS ddot
+            a = sum(uj * np.asarray(f(*q, *v), dtype=float) for uj, f in zip(u, dC, strict=True))
+            value = float(largest_singular(a)[0])
+            if value > best:
+                best, best_point = value, (q, u, v, a)
+                witness = {str(s): float(x) for s, x in zip(model.q, q, strict=True)}
+                witness |= {f"u[{i + 1}]": float(x) for i, x in enumerate(u)}
+                witness |= {f"v[{i + 1}]": float(x) for i, x in enumerate(v)}
+        lower = 0.0
+        if best_point is not None:
+            q, u, v, a = best_point
+            n = model.n
+            matrix = (np.zeros((n, n)), np.zeros((n, n)))
+            for uj, d in zip(u, derivatives, strict=True):
+                lo, hi = _point_enclosure(list(d), [*model.q, *model.qd], np.concatenate([q, v]))
+                term = ia.mul((lo.reshape(n, n), hi.reshape(n, n)), (uj, uj))
+                matrix = ia.add(matrix, term)
+            x = largest_singular(a)[1]
+            lower = min(_norm_lower(matrix, x), upper)
+        return lower, best, witness
+
+    @staticmethod
+    def method(samples: int) -> str:
+        return (
+            "upper: Cauchy-Schwarz over the unit vectors with certified sup |dC_k/dq_j|_F; "
+            f"lower: largest of {samples} seeded samples (nominal parameters), in interval "
+            "arithmetic"
+        )
 
 
 class SecondDerivativeNorm:
@@ -585,16 +648,8 @@ class SecondDerivativeNorm:
         return self._sum(self.tape.enclose(x, x, order=2).hessian, lower=True)
 
 
-def graph_coriolis_lipschitz(
-    model,
-    envelope: Envelope,
-    tol: float = 1e-3,
-    samples: int = 4000,
-    seed: int = 0,
-    budget: int = DEFAULT_BUDGET,
-    executor: Executor | None = None,
-) -> Bound:
-    """``l_c = sup_{q,|u|=|v|=1} |sum_j u_j dC(q, v)/dq_j|``: certified upper end.
+class _GraphLipschitz:
+    """l_c on the graph: the Hessian jets of M's tape.
 
     With ``H_{ab,kj} = d^2 M_ab / dq_k dq_j`` and the Christoffel symbols,
     ``(sum_j u_j dC(q, v)/dq_j)_ka = sum_ij u_j v_i T_ikaj``, ``T_ikaj = (H_{ka,ij}
@@ -604,44 +659,49 @@ def graph_coriolis_lipschitz(
     M's tape; the tape of ``sum_jk |dC_k/dq_j|_F^2`` itself has 158,000
     operations for the six-joint PUMA, against M's 1,174.  The lower end is
     the norm at the best of ``samples`` seeded ``(q, u, v)``, in interval
-    arithmetic.  Valid for the Christoffel C of a graph (chain) model.
+    arithmetic (:func:`_coriolis_sample`).  Valid for the Christoffel C of a
+    graph (chain) model.
     """
-    if model.dynamics is None:
-        raise ComputationError(
-            f"{model.name}: the l_c bound of the graph needs the Christoffel C of a chain model"
+
+    def __init__(self, model, envelope: Envelope) -> None:
+        if model.dynamics is None:
+            raise ComputationError(
+                f"{model.name}: the l_c bound of the graph needs the Christoffel C of a chain model"
+            )
+        self.setup = GraphSetup(model, envelope)
+        # free parameters are tape variables too: their second derivatives only raise the sum
+        self.taped = self.setup.tape(_upper(self.setup.M))
+        self.zero = "M is constant: dC/dq is identically zero" if self.taped[0].dim == 0 else ""
+
+    def upper(
+        self, tol: float, budget: int, executor: Executor | None
+    ) -> tuple[float, list[Bound]]:
+        """The certified upper end and its one branch and bound."""
+        tape, variables, lo, hi = self.taped
+        problem = Problem(
+            name="l_c",
+            method="sqrt of sup sum (d^2 M / dq^2)^2 on the Hessian jets of M's graph tape",
+            objective=SecondDerivativeNorm(tape, self.setup.n),
+            variables=variables,
+            lo=lo,
+            hi=hi,
+            transform="sqrt",
+            search=False,
         )
-    start = time.perf_counter()
-    setup = GraphSetup(model, envelope)
-    n = setup.n
-    # free parameters are tape variables too: their second derivatives only raise the sum
-    tape, variables, lo, hi = setup.tape(_upper(setup.M))
-    if tape.dim == 0:
-        return Bound("l_c", Value(0.0, 0.0, 0.0), {}, "M is constant: dC/dq is identically zero")
-    problem = Problem(
-        name="l_c",
-        method="sqrt of sup sum (d^2 M / dq^2)^2 on the Hessian jets of M's graph tape",
-        objective=SecondDerivativeNorm(tape, n),
-        variables=variables,
-        lo=lo,
-        hi=hi,
-        transform="sqrt",
-        search=False,
-    )
-    square = solve(problem, tol=2 * tol, budget=budget, executor=executor)
-    upper = float(ia.mul((np.float64(square.upper),) * 2, (np.float64(1.5),) * 2)[1])
-    lower, estimate, witness = _coriolis_sample(setup, samples, seed, upper)
-    gap = (upper - lower) / max(abs(upper), 1e-300)
-    return Bound(
-        "l_c",
-        Value(lower, upper, min(max(estimate, lower), upper)),
-        witness,
-        "upper: Cauchy-Schwarz, 3/2 sqrt of a certified sup of sum (d^2 M_ab/dq_k dq_j)^2 on "
-        f"graph tapes; lower: largest of {samples} seeded samples, in interval arithmetic",
-        time.perf_counter() - start,
-        _status(gap, tol, [square]),
-        square.boxes,
-        square.reason,
-    )
+        square = solve(problem, tol=2 * tol, budget=budget, executor=executor)
+        upper = float(ia.mul((np.float64(square.upper),) * 2, (np.float64(1.5),) * 2)[1])
+        return upper, [square]
+
+    def sample(self, samples: int, seed: int, upper: float) -> tuple[float, float, dict]:
+        """Certified lower end, estimate and witness at seeded (q, u, v)."""
+        return _coriolis_sample(self.setup, samples, seed, upper)
+
+    @staticmethod
+    def method(samples: int) -> str:
+        return (
+            "upper: Cauchy-Schwarz, 3/2 sqrt of a certified sup of sum (d^2 M_ab/dq_k dq_j)^2 on "
+            f"graph tapes; lower: largest of {samples} seeded samples, in interval arithmetic"
+        )
 
 
 def _coriolis_sample(setup: GraphSetup, samples: int, seed: int, upper: float):
