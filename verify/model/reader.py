@@ -1,7 +1,8 @@
 """What every reader of an input file shares: errors naming the file, checked tables, exact numbers.
 
 :class:`FileReader` holds one file's parsed data and names the file and the
-field in every error; the case reader (:mod:`verify.case`) derives from it.
+field in every error; the reader of a case file's values
+(:mod:`verify.case_values`) derives from it.
 The TOML model reader (:mod:`verify.model.files`) and the reader of a URDF
 overlay (:mod:`verify.model.urdf`) both derive from :class:`ModelFileReader`,
 which adds a model file's tables and exact numbers; it lives in a module of
