@@ -133,11 +133,9 @@ def resolve_path(name_or_path: str | os.PathLike[str], kind: str = "model") -> P
     if spelled_as_path(text) or isinstance(name_or_path, os.PathLike):
         return existing_file(text, kind)
     bundled = bundled_models()
-    if text in bundled:
-        return bundled[text]
-    other = cases_dir() / f"{text}.toml"
-    if other.is_file():
-        return other
+    found = _bundled_file(text, bundled)
+    if found is not None:
+        return found
     if os.path.lexists(text):
         return existing_file(text, kind)
     names = ", ".join(bundled) or "none"
@@ -173,15 +171,22 @@ def resolve_beside(text: str, folder: Path, field: str = "model") -> Path:
             f"{local.resolve()}, and for a bundled file of that name)",
         )
     models = bundled_models()
-    if text in models:
-        return models[text]
-    other = cases_dir() / f"{text}.toml"
-    if other.is_file():
-        return other
+    found = _bundled_file(text, models)
+    if found is not None:
+        return found
     names = ", ".join(models) or "none"
     raise InputError(
         text, field, f"unknown model {text!r} (bundled models: {names}; write a path for a file)"
     )
+
+
+def _bundled_file(text: str, models: dict[str, Path]) -> Path | None:
+    """The bundled model of :func:`bundled_models` (``models``) named ``text``, else the
+    bundled case of that name (whose reader then says that it is not a model file), else None."""
+    if text in models:
+        return models[text]
+    case = cases_dir() / f"{text}.toml"
+    return case if case.is_file() else None
 
 
 def file_sha256(path: Path) -> str:
