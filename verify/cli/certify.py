@@ -12,9 +12,11 @@ from verify.cli.inputs import (
     show_progress,
 )
 from verify.cli.options import (
+    EXIT_CODES,
     TOL_HELP,
     cache_option,
     case_command,
+    exit_codes,
     gains_option,
     positive_int,
     reading_option,
@@ -75,9 +77,8 @@ def add_bounds(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "bounds",
         help="certified bounds of the dynamics constants",
-        epilog="exit codes: 0 done, 2 bad input (one line on stderr; --debug for the traceback), "
-        "also for --workers or --scheduler without Dask installed (pip install 'verify[dask]') "
-        "or a scheduler that cannot be reached",
+        epilog=f"{EXIT_CODES}, also for --workers or --scheduler without Dask installed "
+        "(pip install 'verify[dask]') or a scheduler that cannot be reached",
     )
     p.add_argument("target", metavar="MODEL_OR_CASE", help="bundled name or path")
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
@@ -125,7 +126,7 @@ def add_check(sub: argparse._SubParsersAction) -> None:
         sub,
         "check",
         help="check a case against its theorems",
-        epilog="exit codes: 0 every theorem holds, 1 a theorem fails or is undecided, 2 bad input",
+        epilog=exit_codes("every theorem holds", "a theorem fails or is undecided"),
     )
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     gains_option(p)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from verify.cli.inputs import named_model, parse_numbers
-from verify.cli.options import EXIT_CODES, model_command, positive_int
+from verify.cli.options import EXIT_CODES, exit_codes, json_option, model_command, positive_int
 from verify.cli.text import text_table
 from verify.jsontext import dumps
 
@@ -92,7 +92,7 @@ def _model_json(model, render) -> dict:
 def add_models(sub: argparse._SubParsersAction) -> None:
     """``verify models``."""
     p = sub.add_parser("models", help="list the bundled models", epilog=EXIT_CODES)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     p.set_defaults(func=_cmd_models)
 
 
@@ -143,9 +143,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 def add_show(sub: argparse._SubParsersAction) -> None:
     """``verify show MODEL``."""
-    p = model_command(sub, "show", help="print a model's M, C, G", epilog=EXIT_CODES)
+    p = model_command(sub, "show", help="print a model's M, C, G")
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of ASCII art")
-    p.add_argument("--json", action="store_true", help="print JSON (entries as --latex chooses)")
+    json_option(p, "print JSON (entries as --latex chooses)")
     p.set_defaults(func=_cmd_show)
 
 
@@ -204,7 +204,7 @@ def _cited(source: str) -> str:
 def add_theorems(sub: argparse._SubParsersAction) -> None:
     """``verify theorems``."""
     p = sub.add_parser("theorems", help="list the theorem catalogue", epilog=EXIT_CODES)
-    p.add_argument("--json", action="store_true", help="print JSON (statements in LaTeX)")
+    json_option(p, "print JSON (statements in LaTeX)")
     p.set_defaults(func=_cmd_theorems)
 
 
@@ -265,12 +265,10 @@ def _readable(values) -> list[list[str]]:
 
 def add_dynamics(sub: argparse._SubParsersAction) -> None:
     """``verify dynamics MODEL --q ...``."""
-    p = model_command(
-        sub, "dynamics", help="M, C, G and C qdot of a model at one state", epilog=EXIT_CODES
-    )
+    p = model_command(sub, "dynamics", help="M, C, G and C qdot of a model at one state")
     p.add_argument("--q", required=True, help="joint positions Q1,Q2,...")
     p.add_argument("--qd", help="joint velocities V1,V2,... (default 0)")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     p.set_defaults(func=_cmd_dynamics)
 
 
@@ -309,9 +307,9 @@ def add_properties(sub: argparse._SubParsersAction) -> None:
         sub,
         "properties",
         help="check the structural properties of a model",
-        epilog="exit codes: 0 no property fails, 1 a property fails, 2 bad input",
+        epilog=exit_codes("no property fails", "a property fails"),
     )
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     p.add_argument(
         "--samples",
         type=positive_int,

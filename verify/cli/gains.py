@@ -16,11 +16,12 @@ from verify.cli.inputs import (
     theorem_constants,
 )
 from verify.cli.options import (
-    EXIT_CODES,
     TOL_HELP,
     cache_option,
     case_command,
+    exit_codes,
     force_option,
+    json_option,
     positive_int,
     reading_option,
 )
@@ -85,8 +86,9 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
         sub,
         "tune",
         help="find gains the checker certifies (convex programs)",
-        epilog="exit codes: 0 a tuned case was written and its re-check holds, 1 no verified "
-        "gains (nothing written), 2 bad input",
+        epilog=exit_codes(
+            "a tuned case was written and its re-check holds", "no verified gains (nothing written)"
+        ),
     )
     p.add_argument("--theorem", required=True, help="theorem id of the case to tune for")
     p.add_argument(
@@ -123,7 +125,7 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
         help="also write the tuned gains alone, TOML (or JSON for .json), for --gains",
     )
     force_option(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_tune)
@@ -223,7 +225,6 @@ def add_region(sub: argparse._SubParsersAction) -> None:
         help="map where a theorem's conditions hold over two gains",
         description="Colour a grid over two gains holds / fails / undecided from the certified "
         "constants, with each condition's boundary and the case's (and tuned) gains marked.",
-        epilog=EXIT_CODES,
     )
     p.add_argument("--theorem", required=True, help="theorem id of the case to map")
     p.add_argument("--x", metavar="GAIN", help="gain on the x axis (default per theorem family)")
@@ -253,7 +254,7 @@ def add_region(sub: argparse._SubParsersAction) -> None:
         default=2500,
         help="most cells decided one by one for a condition on both gains (default 2500)",
     )
-    p.add_argument("--json", action="store_true", help="print the grid as JSON")
+    json_option(p, "print the grid as JSON")
     reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_region)

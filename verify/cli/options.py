@@ -11,16 +11,25 @@ TOL_HELP = "relative gap to which the constants are bounded (default 1e-3)"
 EXIT_CODES = "exit codes: 0 done, 2 bad input (one line on stderr; --debug for the traceback)"
 
 
-def case_command(sub: argparse._SubParsersAction, name: str, **kwargs) -> argparse.ArgumentParser:
+def exit_codes(holds: str, fails: str) -> str:
+    """The epilog of a command whose exit code 1 means something: what 0 and 1 say, then 2."""
+    return f"exit codes: 0 {holds}, 1 {fails}, 2 bad input"
+
+
+def case_command(
+    sub: argparse._SubParsersAction, name: str, epilog: str = EXIT_CODES, **kwargs
+) -> argparse.ArgumentParser:
     """The subcommand ``name`` (``add_parser``'s ``kwargs``) whose first argument is a case."""
-    p = sub.add_parser(name, **kwargs)
+    p = sub.add_parser(name, epilog=epilog, **kwargs)
     p.add_argument("case", help="bundled case name or path to a case file")
     return p
 
 
-def model_command(sub: argparse._SubParsersAction, name: str, **kwargs) -> argparse.ArgumentParser:
+def model_command(
+    sub: argparse._SubParsersAction, name: str, epilog: str = EXIT_CODES, **kwargs
+) -> argparse.ArgumentParser:
     """The subcommand ``name`` (``add_parser``'s ``kwargs``) whose first argument is a model."""
-    p = sub.add_parser(name, **kwargs)
+    p = sub.add_parser(name, epilog=epilog, **kwargs)
     p.add_argument("model", help="bundled model name or path to a model file")
     return p
 
@@ -46,12 +55,17 @@ def work_options(p: argparse.ArgumentParser) -> None:
         f"{DEFAULT_BUDGET} for a closed-form model, {GRAPH_BUDGET} for a URDF one; a "
         "constant stopped by it is flagged 'budget (gap > tol)')",
     )
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     p.add_argument(
         "--no-timings",
         action="store_true",
         help="leave the seconds out of the JSON (the rest depends only on the inputs)",
     )
+
+
+def json_option(p: argparse.ArgumentParser, help: str = "print JSON") -> None:
+    """``--json``: the result as JSON in place of the text."""
+    p.add_argument("--json", action="store_true", help=help)
 
 
 def force_option(parser: argparse.ArgumentParser) -> None:

@@ -7,7 +7,7 @@ import re
 from typing import NoReturn
 
 from verify.cli import certify, describe, gains, runs
-from verify.cli.options import memory_option, quiet_option
+from verify.cli.options import exit_codes, memory_option, quiet_option
 
 COMMANDS = (
     describe.add_models,
@@ -41,9 +41,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="verify",
         description="Certify the convergence conditions of learning controllers for robots.",
-        epilog="exit codes: 0 done (a check: every theorem holds), 1 a theorem fails or is "
-        "undecided, a simulation diverges or a tuned case is not verified, 2 bad input; "
-        "'verify COMMAND --help' gives each command's own.",
+        epilog=exit_codes(
+            "done (a check: every theorem holds)",
+            "a theorem fails or is undecided, a simulation diverges or a tuned case is not "
+            "verified",
+        )
+        + "; 'verify COMMAND --help' gives each command's own.",
     )
     from verify import __version__
 

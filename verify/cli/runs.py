@@ -18,8 +18,10 @@ from verify.cli.options import (
     EXIT_CODES,
     cache_option,
     case_command,
+    exit_codes,
     force_option,
     gains_option,
+    json_option,
     positive_int,
     reading_option,
 )
@@ -115,9 +117,11 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
         sub,
         "simulate",
         help="simulate a case's closed loop over the trials",
-        epilog="exit codes: 0 every trial finished inside the certified envelope with a "
-        "Lyapunov-like sequence resolved as non-increasing, 1 otherwise (it rises or is not "
-        "resolved), 2 bad input",
+        epilog=exit_codes(
+            "every trial finished inside the certified envelope with a Lyapunov-like sequence "
+            "resolved as non-increasing",
+            "otherwise (it rises or is not resolved)",
+        ),
     )
     p.add_argument("--iterations", type=positive_int, help="trials or periods to run")
     p.add_argument("--scheme", help="which of the case's theorems to simulate (default its first)")
@@ -129,7 +133,7 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
         "(Remark 7's saturation of width simulation.eps, whose promise is a neighbourhood)",
     )
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     gains_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_simulate)
