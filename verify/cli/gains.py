@@ -7,13 +7,12 @@ from pathlib import Path
 
 from verify.cli.inputs import (
     checked_tolerance,
+    constants_then,
     named_case,
     output_target,
     parse_caps,
     require_corner_memory,
     require_theorem_of,
-    show_progress,
-    theorem_constants,
 )
 from verify.cli.options import (
     TOL_HELP,
@@ -46,10 +45,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     written_model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
     check_destination(written_model, case.path, target)
     require_corner_memory(case.model, str(case.model.path))
-    with show_progress(args) as progress:
-        # the constants first, with their bars; tune reuses them
-        constants = theorem_constants(case, args.theorem, args.tol, progress)
-        progress.stage(f"tune {args.theorem} ({args.objective})")
+    with constants_then(args, case, f"tune {args.theorem} ({args.objective})") as (_, constants):
         result = tune(
             case,
             args.theorem,
@@ -144,29 +140,19 @@ def _cmd_region(args: argparse.Namespace) -> int:
         out, replace = output_target(
             args.out, f"{case.name}-{args.theorem}-region.svg", "--out", args.force
         )
-    check_arguments(
-        case,
-        args.theorem,
-        x=args.x,
-        y=args.y,
-        ranges=args.range,
-        size=args.size,
-        reading=args.reading,
-    )
-    with show_progress(args) as progress:
-        constants = theorem_constants(case, args.theorem, args.tol, progress)
-        progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
+    # the grid the map is drawn on, checked before its constants are bounded
+    grid = {
+        "x": args.x,
+        "y": args.y,
+        "ranges": args.range,
+        "size": args.size,
+        "reading": args.reading,
+    }
+    check_arguments(case, args.theorem, **grid)
+    stage = f"map {args.theorem} ({args.size} x {args.size} cells)"
+    with constants_then(args, case, stage) as (progress, constants):
         region = region_map(
-            case,
-            args.theorem,
-            constants,
-            x=args.x,
-            y=args.y,
-            ranges=args.range,
-            size=args.size,
-            tuned=tuned,
-            max_cells=args.max_cells,
-            reading=args.reading,
+            case, args.theorem, constants, tuned=tuned, max_cells=args.max_cells, **grid
         )
         if out is not None:
             progress.stage(f"draw {out}")

@@ -7,6 +7,7 @@ import math
 import os
 import sys
 from collections.abc import Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 from verify.errors import InputError
@@ -44,15 +45,22 @@ def show_progress(args: argparse.Namespace):
     return Progress(quiet=getattr(args, "quiet", False))
 
 
-def theorem_constants(case, theorem_id: str, tol: float, progress):
-    """The certified constants one theorem of the case uses, with their progress shown."""
+@contextmanager
+def constants_then(args: argparse.Namespace, case, stage: str):
+    """The progress (:func:`show_progress`) of a command that works on one theorem's gains
+    (tune, region): the certified constants the theorem ``args.theorem`` of the case uses,
+    bounded first with their bars (the command reuses them), then its ``stage``; yields the
+    progress and the constants."""
     from verify.check import case_constants
     from verify.theorems import get_theorem
 
-    theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path))
-    return case_constants(
-        case, set(theorem.constants), tol=checked_tolerance(tol), progress=progress
-    )[0]
+    with show_progress(args) as progress:
+        theorem = get_theorem(args.theorem, base_law=case.base_law, file=str(case.path))
+        constants = case_constants(
+            case, set(theorem.constants), tol=checked_tolerance(args.tol), progress=progress
+        )[0]
+        progress.stage(stage)
+        yield progress, constants
 
 
 def _note_shadowed(name: str, used: Path) -> None:
