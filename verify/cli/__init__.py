@@ -17,7 +17,8 @@ Modules, in the order a command passes through them:
     :func:`main`: parses, runs the subcommand, turns errors into exit codes.
 ``parser``
     The global options, and the subcommands in the order ``verify --help``
-    lists them, each added by the module that runs it.
+    lists them, each with its line of help and its exit codes; its
+    arguments are added by the module that runs it.
 ``describe``, ``certify``, ``gains``, ``runs``
     The subcommands by stage: ``models``, ``show``, ``dynamics``,
     ``properties``, ``theorems``; ``bounds``, ``check``; ``tune``,

@@ -12,11 +12,8 @@ from verify.cli.inputs import (
     show_progress,
 )
 from verify.cli.options import (
-    EXIT_CODES,
     TOL_HELP,
     cache_option,
-    case_command,
-    exit_codes,
     gains_option,
     positive_int,
     reading_option,
@@ -72,14 +69,8 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_bounds(sub: argparse._SubParsersAction) -> None:
-    """``verify bounds MODEL_OR_CASE``."""
-    p = sub.add_parser(
-        "bounds",
-        help="certified bounds of the dynamics constants",
-        epilog=f"{EXIT_CODES}, also for --workers or --scheduler without Dask installed "
-        "(pip install 'verify[dask]') or a scheduler that cannot be reached",
-    )
+def add_bounds(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify bounds MODEL_OR_CASE``."""
     p.add_argument("target", metavar="MODEL_OR_CASE", help="bundled name or path")
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     p.add_argument("--only", help="comma-separated constant names")
@@ -120,14 +111,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.holds else 1
 
 
-def add_check(sub: argparse._SubParsersAction) -> None:
-    """``verify check CASE``."""
-    p = case_command(
-        sub,
-        "check",
-        help="check a case against its theorems",
-        epilog=exit_codes("every theorem holds", "a theorem fails or is undecided"),
-    )
+def add_check(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify check CASE``."""
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     gains_option(p)
     reading_option(p)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from verify.cli.inputs import named_model, parse_numbers
-from verify.cli.options import EXIT_CODES, exit_codes, json_option, model_command, positive_int
+from verify.cli.options import json_option, positive_int
 from verify.cli.text import text_table
 from verify.jsontext import dumps
 
@@ -89,9 +89,8 @@ def _model_json(model, render) -> dict:
     }
 
 
-def add_models(sub: argparse._SubParsersAction) -> None:
-    """``verify models``."""
-    p = sub.add_parser("models", help="list the bundled models", epilog=EXIT_CODES)
+def add_models(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify models``."""
     json_option(p)
     p.set_defaults(func=_cmd_models)
 
@@ -141,9 +140,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_show(sub: argparse._SubParsersAction) -> None:
-    """``verify show MODEL``."""
-    p = model_command(sub, "show", help="print a model's M, C, G")
+def add_show(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify show MODEL``."""
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of ASCII art")
     json_option(p, "print JSON (entries as --latex chooses)")
     p.set_defaults(func=_cmd_show)
@@ -201,9 +199,8 @@ def _cited(source: str) -> str:
     return f" ({source})"
 
 
-def add_theorems(sub: argparse._SubParsersAction) -> None:
-    """``verify theorems``."""
-    p = sub.add_parser("theorems", help="list the theorem catalogue", epilog=EXIT_CODES)
+def add_theorems(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify theorems``."""
     json_option(p, "print JSON (statements in LaTeX)")
     p.set_defaults(func=_cmd_theorems)
 
@@ -263,9 +260,8 @@ def _readable(values) -> list[list[str]]:
     return [[t.rjust(width) for t in row] for row in text]
 
 
-def add_dynamics(sub: argparse._SubParsersAction) -> None:
-    """``verify dynamics MODEL --q ...``."""
-    p = model_command(sub, "dynamics", help="M, C, G and C qdot of a model at one state")
+def add_dynamics(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify dynamics MODEL --q ...``."""
     p.add_argument("--q", required=True, help="joint positions Q1,Q2,...")
     p.add_argument("--qd", help="joint velocities V1,V2,... (default 0)")
     json_option(p)
@@ -301,14 +297,8 @@ def _cmd_properties(args: argparse.Namespace) -> int:
     return code
 
 
-def add_properties(sub: argparse._SubParsersAction) -> None:
-    """``verify properties MODEL``."""
-    p = model_command(
-        sub,
-        "properties",
-        help="check the structural properties of a model",
-        epilog=exit_codes("no property fails", "a property fails"),
-    )
+def add_properties(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify properties MODEL``."""
     json_option(p)
     p.add_argument(
         "--samples",

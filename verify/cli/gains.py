@@ -17,8 +17,6 @@ from verify.cli.inputs import (
 from verify.cli.options import (
     TOL_HELP,
     cache_option,
-    case_command,
-    exit_codes,
     force_option,
     json_option,
     positive_int,
@@ -76,16 +74,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     return 0 if result.verified else 1
 
 
-def add_tune(sub: argparse._SubParsersAction) -> None:
-    """``verify tune CASE --theorem ID``."""
-    p = case_command(
-        sub,
-        "tune",
-        help="find gains the checker certifies (convex programs)",
-        epilog=exit_codes(
-            "a tuned case was written and its re-check holds", "no verified gains (nothing written)"
-        ),
-    )
+def add_tune(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify tune CASE --theorem ID``."""
     p.add_argument("--theorem", required=True, help="theorem id of the case to tune for")
     p.add_argument(
         "--objective",
@@ -203,15 +193,8 @@ def _tuned_gains(case, path: str):
     return with_gains(case, file).gains
 
 
-def add_region(sub: argparse._SubParsersAction) -> None:
-    """``verify region CASE --theorem ID``."""
-    p = case_command(
-        sub,
-        "region",
-        help="map where a theorem's conditions hold over two gains",
-        description="Colour a grid over two gains holds / fails / undecided from the certified "
-        "constants, with each condition's boundary and the case's (and tuned) gains marked.",
-    )
+def add_region(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify region CASE --theorem ID``."""
     p.add_argument("--theorem", required=True, help="theorem id of the case to map")
     p.add_argument("--x", metavar="GAIN", help="gain on the x axis (default per theorem family)")
     p.add_argument("--y", metavar="GAIN", help="gain on the y axis (default per theorem family)")

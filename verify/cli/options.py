@@ -1,4 +1,4 @@
-"""Options and argument types shared by several subcommands, and the subcommands' first argument."""
+"""Options and argument types shared by several subcommands, and their exit codes."""
 
 from __future__ import annotations
 
@@ -14,24 +14,6 @@ EXIT_CODES = "exit codes: 0 done, 2 bad input (one line on stderr; --debug for t
 def exit_codes(holds: str, fails: str) -> str:
     """The epilog of a command whose exit code 1 means something: what 0 and 1 say, then 2."""
     return f"exit codes: 0 {holds}, 1 {fails}, 2 bad input"
-
-
-def case_command(
-    sub: argparse._SubParsersAction, name: str, epilog: str = EXIT_CODES, **kwargs
-) -> argparse.ArgumentParser:
-    """The subcommand ``name`` (``add_parser``'s ``kwargs``) whose first argument is a case."""
-    p = sub.add_parser(name, epilog=epilog, **kwargs)
-    p.add_argument("case", help="bundled case name or path to a case file")
-    return p
-
-
-def model_command(
-    sub: argparse._SubParsersAction, name: str, epilog: str = EXIT_CODES, **kwargs
-) -> argparse.ArgumentParser:
-    """The subcommand ``name`` (``add_parser``'s ``kwargs``) whose first argument is a model."""
-    p = sub.add_parser(name, epilog=epilog, **kwargs)
-    p.add_argument("model", help="bundled model name or path to a model file")
-    return p
 
 
 def quiet_option(parser: argparse.ArgumentParser, default) -> None:

@@ -15,10 +15,7 @@ from verify.cli.inputs import (
     show_progress,
 )
 from verify.cli.options import (
-    EXIT_CODES,
     cache_option,
-    case_command,
-    exit_codes,
     force_option,
     gains_option,
     json_option,
@@ -111,18 +108,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if result.verdict == NON_INCREASING else 1
 
 
-def add_simulate(sub: argparse._SubParsersAction) -> None:
-    """``verify simulate CASE``."""
-    p = case_command(
-        sub,
-        "simulate",
-        help="simulate a case's closed loop over the trials",
-        epilog=exit_codes(
-            "every trial finished inside the certified envelope with a Lyapunov-like sequence "
-            "resolved as non-increasing",
-            "otherwise (it rises or is not resolved)",
-        ),
-    )
+def add_simulate(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify simulate CASE``."""
     p.add_argument("--iterations", type=positive_int, help="trials or periods to run")
     p.add_argument("--scheme", help="which of the case's theorems to simulate (default its first)")
     p.add_argument(
@@ -203,9 +190,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_report(sub: argparse._SubParsersAction) -> None:
-    """``verify report CASE`` and ``verify report --all``."""
-    p = sub.add_parser("report", help="write the HTML and PDF report of a case", epilog=EXIT_CODES)
+def add_report(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify report CASE`` and ``verify report --all``."""
     p.add_argument("case", nargs="?", help="bundled case name or path to a case file")
     p.add_argument(
         "--html", metavar="FILE", help="write the HTML here (never replaced without --force)"
