@@ -109,6 +109,11 @@ BAD = [
         "ailc-4 needs base_law",
     ),
     (CASE.replace('["ailc-2"]', '["ailc-2"]\nbase_law = 2'), "case.base_law", "a theorem id"),
+    (
+        CASE.replace('["ailc-2"]', '["ailc-2"]\nlaw_parameters = "exact"'),
+        "case.law_parameters",
+        "expected 'nominal' or 'true' (the robot's own), got 'exact'",
+    ),
     (CASE + '\n[simulation]\nsign = "sign"\n', "simulation.sign", "expected one of sgn, "),
     (CASE + "\n[simulation]\nsign = 1\n", "simulation.sign", "remark7-elementwise, got 1"),
     # exact numbers are held to a size their arithmetic answers in (MAX_DIGITS, bits)

@@ -501,12 +501,6 @@ class _CaseReader(CaseValueReader):
             raise self.fail("case.theorems", f"{repeated[0]!r} is listed twice")
         gains, exact_gains = self.read_gains()
         trajectory = self.read_trajectory(n)
-        law_parameters = meta.get("law_parameters", "nominal")
-        if law_parameters not in ("nominal", "true"):
-            raise self.fail(
-                "case.law_parameters",
-                f"expected 'nominal' or 'true' (the robot's own), got {law_parameters!r}",
-            )
         return Case(
             name=name,
             title=str(meta.get("title", name)),
@@ -516,7 +510,7 @@ class _CaseReader(CaseValueReader):
             theorems=theorems,
             gains=gains,
             exact_gains=exact_gains,
-            law_parameters=law_parameters,
+            law_parameters=self.read_law_parameters(meta),
             trajectory=trajectory,
             envelope=self.read_envelope(n),
             disturbance=self.read_disturbance(n),
@@ -528,6 +522,15 @@ class _CaseReader(CaseValueReader):
             notes=self.strings(meta.get("notes", []), "case.notes"),
             sha256=file_sha256(self.path),
         )
+
+    def read_law_parameters(self, meta: dict[str, Any]) -> str:
+        law_parameters = meta.get("law_parameters", "nominal")
+        if law_parameters not in ("nominal", "true"):
+            raise self.fail(
+                "case.law_parameters",
+                f"expected 'nominal' or 'true' (the robot's own), got {law_parameters!r}",
+            )
+        return law_parameters
 
     def read_base_law(self, meta: dict[str, Any]) -> str | None:
         # Only its form: which theorems run over a base law, and over which, is the theorem
