@@ -14,7 +14,6 @@ from verify.cli.inputs import (
 from verify.cli.options import (
     TOL_HELP,
     cache_option,
-    case_command,
     gains_option,
     positive_int,
     reading_option,
@@ -70,15 +69,8 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_bounds(sub: argparse._SubParsersAction) -> None:
-    """``verify bounds MODEL_OR_CASE``."""
-    p = sub.add_parser(
-        "bounds",
-        help="certified bounds of the dynamics constants",
-        epilog="exit codes: 0 done, 2 bad input (one line on stderr; --debug for the traceback), "
-        "also for --workers or --scheduler without Dask installed (pip install 'verify[dask]') "
-        "or a scheduler that cannot be reached",
-    )
+def add_bounds(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify bounds MODEL_OR_CASE``."""
     p.add_argument("target", metavar="MODEL_OR_CASE", help="bundled name or path")
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     p.add_argument("--only", help="comma-separated constant names")
@@ -119,14 +111,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.holds else 1
 
 
-def add_check(sub: argparse._SubParsersAction) -> None:
-    """``verify check CASE``."""
-    p = case_command(
-        sub,
-        "check",
-        help="check a case against its theorems",
-        epilog="exit codes: 0 every theorem holds, 1 a theorem fails or is undecided, 2 bad input",
-    )
+def add_check(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify check CASE``."""
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     gains_option(p)
     reading_option(p)

@@ -7,20 +7,18 @@ from pathlib import Path
 
 from verify.cli.inputs import (
     checked_tolerance,
+    constants_then,
     named_case,
     output_target,
     parse_caps,
     require_corner_memory,
     require_theorem_of,
-    show_progress,
-    theorem_constants,
 )
 from verify.cli.options import (
-    EXIT_CODES,
     TOL_HELP,
     cache_option,
-    case_command,
     force_option,
+    json_option,
     positive_int,
     reading_option,
 )
@@ -45,10 +43,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     written_model = tomllib.loads(Path(case.path).read_text(encoding="utf-8"))["case"]["model"]
     check_destination(written_model, case.path, target)
     require_corner_memory(case.model, str(case.model.path))
-    with show_progress(args) as progress:
-        # the constants first, with their bars; tune reuses them
-        constants = theorem_constants(case, args.theorem, args.tol, progress)
-        progress.stage(f"tune {args.theorem} ({args.objective})")
+    with constants_then(args, case, f"tune {args.theorem} ({args.objective})") as (_, constants):
         result = tune(
             case,
             args.theorem,
@@ -79,15 +74,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     return 0 if result.verified else 1
 
 
-def add_tune(sub: argparse._SubParsersAction) -> None:
-    """``verify tune CASE --theorem ID``."""
-    p = case_command(
-        sub,
-        "tune",
-        help="find gains the checker certifies (convex programs)",
-        epilog="exit codes: 0 a tuned case was written and its re-check holds, 1 no verified "
-        "gains (nothing written), 2 bad input",
-    )
+def add_tune(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify tune CASE --theorem ID``."""
     p.add_argument("--theorem", required=True, help="theorem id of the case to tune for")
     p.add_argument(
         "--objective",
@@ -123,7 +111,7 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
         help="also write the tuned gains alone, TOML (or JSON for .json), for --gains",
     )
     force_option(p)
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_tune)
@@ -142,29 +130,19 @@ def _cmd_region(args: argparse.Namespace) -> int:
         out, replace = output_target(
             args.out, f"{case.name}-{args.theorem}-region.svg", "--out", args.force
         )
-    check_arguments(
-        case,
-        args.theorem,
-        x=args.x,
-        y=args.y,
-        ranges=args.range,
-        size=args.size,
-        reading=args.reading,
-    )
-    with show_progress(args) as progress:
-        constants = theorem_constants(case, args.theorem, args.tol, progress)
-        progress.stage(f"map {args.theorem} ({args.size} x {args.size} cells)")
+    # the grid the map is drawn on, checked before its constants are bounded
+    grid = {
+        "x": args.x,
+        "y": args.y,
+        "ranges": args.range,
+        "size": args.size,
+        "reading": args.reading,
+    }
+    check_arguments(case, args.theorem, **grid)
+    stage = f"map {args.theorem} ({args.size} x {args.size} cells)"
+    with constants_then(args, case, stage) as (progress, constants):
         region = region_map(
-            case,
-            args.theorem,
-            constants,
-            x=args.x,
-            y=args.y,
-            ranges=args.range,
-            size=args.size,
-            tuned=tuned,
-            max_cells=args.max_cells,
-            reading=args.reading,
+            case, args.theorem, constants, tuned=tuned, max_cells=args.max_cells, **grid
         )
         if out is not None:
             progress.stage(f"draw {out}")
@@ -215,16 +193,8 @@ def _tuned_gains(case, path: str):
     return with_gains(case, file).gains
 
 
-def add_region(sub: argparse._SubParsersAction) -> None:
-    """``verify region CASE --theorem ID``."""
-    p = case_command(
-        sub,
-        "region",
-        help="map where a theorem's conditions hold over two gains",
-        description="Colour a grid over two gains holds / fails / undecided from the certified "
-        "constants, with each condition's boundary and the case's (and tuned) gains marked.",
-        epilog=EXIT_CODES,
-    )
+def add_region(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify region CASE --theorem ID``."""
     p.add_argument("--theorem", required=True, help="theorem id of the case to map")
     p.add_argument("--x", metavar="GAIN", help="gain on the x axis (default per theorem family)")
     p.add_argument("--y", metavar="GAIN", help="gain on the y axis (default per theorem family)")
@@ -253,7 +223,7 @@ def add_region(sub: argparse._SubParsersAction) -> None:
         default=2500,
         help="most cells decided one by one for a condition on both gains (default 2500)",
     )
-    p.add_argument("--json", action="store_true", help="print the grid as JSON")
+    json_option(p, "print the grid as JSON")
     reading_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_region)

@@ -15,11 +15,10 @@ from verify.cli.inputs import (
     show_progress,
 )
 from verify.cli.options import (
-    EXIT_CODES,
     cache_option,
-    case_command,
     force_option,
     gains_option,
+    json_option,
     positive_int,
     reading_option,
 )
@@ -109,16 +108,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if result.verdict == NON_INCREASING else 1
 
 
-def add_simulate(sub: argparse._SubParsersAction) -> None:
-    """``verify simulate CASE``."""
-    p = case_command(
-        sub,
-        "simulate",
-        help="simulate a case's closed loop over the trials",
-        epilog="exit codes: 0 every trial finished inside the certified envelope with a "
-        "Lyapunov-like sequence resolved as non-increasing, 1 otherwise (it rises or is not "
-        "resolved), 2 bad input",
-    )
+def add_simulate(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify simulate CASE``."""
     p.add_argument("--iterations", type=positive_int, help="trials or periods to run")
     p.add_argument("--scheme", help="which of the case's theorems to simulate (default its first)")
     p.add_argument(
@@ -129,7 +120,7 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
         "(Remark 7's saturation of width simulation.eps, whose promise is a neighbourhood)",
     )
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    json_option(p)
     gains_option(p)
     cache_option(p)
     p.set_defaults(func=_cmd_simulate)
@@ -199,9 +190,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_report(sub: argparse._SubParsersAction) -> None:
-    """``verify report CASE`` and ``verify report --all``."""
-    p = sub.add_parser("report", help="write the HTML and PDF report of a case", epilog=EXIT_CODES)
+def add_report(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``verify report CASE`` and ``verify report --all``."""
     p.add_argument("case", nargs="?", help="bundled case name or path to a case file")
     p.add_argument(
         "--html", metavar="FILE", help="write the HTML here (never replaced without --force)"
