@@ -5,10 +5,12 @@ from __future__ import annotations
 from decimal import Decimal
 
 import pytest
+import sympy as sp
 
 from verify.case import case_from_data, resolve_case
 from verify.model.files import read_toml
-from verify.theorems.evidence import Evidence
+from verify.theorems.core import AssumptionOutcome
+from verify.theorems.evidence import Evidence, _all_zero
 
 from .conftest import variant
 
@@ -44,6 +46,24 @@ def test_resetting_not_stated_is_undecided():
     outcome = Evidence(_without("tayebi-thm2", "initial"), {}).resetting()
     assert outcome.verdict == "undecided"
     assert "not stated in the case (add [initial] policy = " in outcome.detail
+
+
+def test_resetting_names_each_start_off_the_trajectory_with_its_difference():
+    case = variant("tayebi-thm2", initial={"q": [Decimal("0.5"), 1], "qd": [2, 0]})
+    outcome = Evidence(case, {}).resetting()
+    assert outcome == AssumptionOutcome(
+        "fails",
+        "the initial state is not on the trajectory: initial.q[1] = 0.5 against q_d[1](0) = 0 "
+        "(difference -0.500000); initial.qd[1] = 2 against qdot_d[1](0) = 2*pi "
+        "(difference 4.28319)",
+    )
+
+
+def test_all_zero_fails_on_any_nonzero_gap_and_holds_on_none():
+    gaps = [("a", sp.Integer(0)), ("b", sp.Rational(1, 3)), ("c", sp.sin(sp.pi))]
+    words = {"nonzero": "{text} = {gap}", "fails": "off: ", "undecided": "open: ", "holds": "ok"}
+    assert _all_zero(gaps, **words) == AssumptionOutcome("fails", "off: b = 0.333333")
+    assert _all_zero(gaps[::2], **words) == AssumptionOutcome("holds", "ok")
 
 
 def test_alignment_uses_the_written_horizon():

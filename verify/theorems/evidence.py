@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import math
 import weakref
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,6 +42,37 @@ def _decimal(value: sp.Rational) -> str:
     digits = str(abs(int(value * 10**places))).rjust(places + 1, "0")
     whole, frac = digits[: len(digits) - places], digits[len(digits) - places :].rstrip("0")
     return ("-" if value < 0 else "") + whole + ("." + frac if frac else "")
+
+
+def _all_zero(
+    gaps: Iterable[tuple[str, sp.Expr]], *, nonzero: str, fails: str, undecided: str, holds: str
+) -> AssumptionOutcome:
+    """Whether every gap is exactly zero: fails naming each one that is not, else undecided
+    naming each one no exact method settles (with the method tried), else holds.
+
+    Parameters
+    ----------
+    gaps : iterable of (str, sympy expression)
+        Each difference that must vanish, with the text that names it.
+    nonzero : str
+        How a nonzero gap is named: a format of ``text`` and ``gap`` (its value to 6 digits).
+    fails, undecided : str
+        The start of the detail of that verdict, before the gaps it names.
+    holds : str
+        The detail when every gap is zero.
+    """
+    bad, open_ = [], []
+    for text, gap in gaps:
+        test = is_zero(gap, [])
+        if test.zero is False:
+            bad.append(nonzero.format(text=text, gap=sp.N(gap, 6)))
+        elif test.zero is None:
+            open_.append(f"{text} ({test.method})")
+    if bad:
+        return AssumptionOutcome("fails", fails + "; ".join(bad))
+    if open_:
+        return AssumptionOutcome("undecided", undecided + "; ".join(open_))
+    return AssumptionOutcome("holds", holds)
 
 
 # the properties depend on the model alone: id(model) -> (a weak reference to it, pid -> result)
@@ -232,38 +264,29 @@ class Evidence:
                 "fails", f"the case uses the {case.initial_policy} policy, not resetting"
             )
         traj = case.trajectory
-        bad, open_ = [], []
+        gaps = []
         for label, desired, name in (("q", traj.q, "q_d"), ("qd", traj.qd, "qdot_d")):
             given = case.exact_initial(label)
             if given is None:
                 continue
             for i, (value, expr) in enumerate(zip(given, desired, strict=True)):
                 start = expr.subs(traj.t, 0)
-                test = is_zero(start - value, [])
                 text = (
                     f"initial.{label}[{i + 1}] = {_decimal(value)} against "
                     f"{name}[{i + 1}](0) = {start}"
                 )
-                if test.zero is False:
-                    bad.append(f"{text} (difference {sp.N(start - value, 6)})")
-                elif test.zero is None:
-                    open_.append(f"{text} ({test.method})")
-        if bad:
-            return AssumptionOutcome(
-                "fails", "the initial state is not on the trajectory: " + "; ".join(bad)
-            )
-        if open_:
-            return AssumptionOutcome(
-                "undecided", "resetting not decided exactly: " + "; ".join(open_)
-            )
-        given = (
+                gaps.append((text, start - value))
+        stated = (
             " (the given initial state equals them exactly)"
             if case.initial_q is not None or case.initial_qd is not None
             else ""
         )
-        return AssumptionOutcome(
-            "holds",
-            f"resetting: each trial starts at q_d(0), qdot_d(0) (stated in the case){given}",
+        return _all_zero(
+            gaps,
+            nonzero="{text} (difference {gap})",
+            fails="the initial state is not on the trajectory: ",
+            undecided="resetting not decided exactly: ",
+            holds=f"resetting: each trial starts at q_d(0), qdot_d(0) (stated in the case){stated}",
         )
 
     def alignment(self) -> AssumptionOutcome:
@@ -284,25 +307,20 @@ class Evidence:
         traj = case.trajectory
         horizon = traj.T_exact
         written = _decimal(horizon)
-        bad, open_ = [], []
-        for label, matrix in (("q_d", traj.q), ("qdot_d", traj.qd)):
-            for i, e in enumerate(matrix):
-                gap = e.subs(traj.t, horizon) - e.subs(traj.t, 0)
-                test = is_zero(gap, [])
-                if test.zero is False:
-                    bad.append(f"{label}[{i + 1}](T) - {label}[{i + 1}](0) = {sp.N(gap, 6)}")
-                elif test.zero is None:
-                    open_.append(f"{label}[{i + 1}](T) - {label}[{i + 1}](0) ({test.method})")
-        if bad:
-            return AssumptionOutcome(
-                "fails", f"the trajectory is not aligned (T = {written}): " + "; ".join(bad)
+        gaps = [
+            (
+                f"{label}[{i + 1}](T) - {label}[{i + 1}](0)",
+                e.subs(traj.t, horizon) - e.subs(traj.t, 0),
             )
-        if open_:
-            return AssumptionOutcome(
-                "undecided", f"alignment not decided exactly (T = {written}): " + "; ".join(open_)
-            )
-        return AssumptionOutcome(
-            "holds", f"q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T) exactly (T = {written})"
+            for label, matrix in (("q_d", traj.q), ("qdot_d", traj.qd))
+            for i, e in enumerate(matrix)
+        ]
+        return _all_zero(
+            gaps,
+            nonzero="{text} = {gap}",
+            fails=f"the trajectory is not aligned (T = {written}): ",
+            undecided=f"alignment not decided exactly (T = {written}): ",
+            holds=f"q_d(0) = q_d(T) and qdot_d(0) = qdot_d(T) exactly (T = {written})",
         )
 
     def bounded_trajectory(self) -> AssumptionOutcome:
