@@ -14,10 +14,11 @@ hold and render.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from fnmatch import fnmatch
-from typing import Any
+from typing import Any, ClassVar
 
 from verify import bounds as bnd
 from verify.case import Case
@@ -78,8 +79,18 @@ def _relative(margin: float, lhs: Value, rhs: Value) -> float:
     return margin / scale
 
 
+class _Record:
+    """A result whose JSON form is its fields, in their order, but the ``unlisted`` ones."""
+
+    unlisted: ClassVar[tuple[str, ...]] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON form: the fields, but the ``unlisted`` ones."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if k not in self.unlisted}
+
+
 @dataclass(frozen=True)
-class AssumptionResult:
+class AssumptionResult(_Record):
     """One decided assumption."""
 
     id: str
@@ -87,16 +98,6 @@ class AssumptionResult:
     source: str
     verdict: str
     detail: str
-
-    def to_json(self) -> dict[str, Any]:
-        """JSON form."""
-        return {
-            "id": self.id,
-            "latex": self.latex,
-            "source": self.source,
-            "verdict": self.verdict,
-            "detail": self.detail,
-        }
 
 
 @dataclass(frozen=True)
@@ -229,7 +230,7 @@ class TheoremResult:
 
 
 @dataclass(frozen=True)
-class AuditResult:
+class AuditResult(_Record):
     """Whether a constant reported by a paper is a valid bound of the right kind."""
 
     name: str
@@ -238,14 +239,8 @@ class AuditResult:
     verdict: str
     detail: str
 
-    def to_json(self) -> dict[str, Any]:
-        """JSON form."""
-        return {
-            "reported": self.reported,
-            "kind": self.kind,
-            "verdict": self.verdict,
-            "detail": self.detail,
-        }
+    # the name keys the audit in CheckReport.to_json
+    unlisted = ("name",)
 
 
 @dataclass(frozen=True)
