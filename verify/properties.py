@@ -74,17 +74,6 @@ __all__ = [
     "stored_regressor",
 ]
 
-PROPERTY_IDS = (
-    "inertia_symmetric",
-    "inertia_positive_definite_sampled",
-    "inertia_positive_by_structure",
-    "skew_symmetric",
-    "christoffel_consistent",
-    "gravity_is_gradient",
-    "coriolis_symmetric",
-    "linear_parametrization",
-)
-
 
 @dataclass(frozen=True)
 class ResidualEntry:
@@ -665,6 +654,9 @@ _CHECKS = {
     "coriolis_symmetric": coriolis_symmetric,
     "linear_parametrization": linear_parametrization,
 }
+
+PROPERTY_IDS = tuple(_CHECKS)
+"""The ids of the property checks, in the order they run."""
 
 
 def check_properties(
