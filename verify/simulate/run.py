@@ -589,6 +589,15 @@ def _with_checks(
     return tolerances
 
 
+def _by_cvodes(path: CvodesPath) -> Integrate:
+    """A trial's integration by CVODES on ``path`` (no fixed steps, no sampled stiffness)."""
+
+    def integrate(k, x0, U, draw, m):
+        return path.run(x0, U, draw), Stepping("CVODES", 0), float("nan")
+
+    return integrate
+
+
 def _resolved(
     case: Case,
     setup: Setup,
@@ -620,16 +629,9 @@ def _resolved(
         for tol in tolerances
     ]
     outcomes: list[dict[str, SimulationDiverged | None]] = [{}, {}]
-
-    def integrator_of(path: CvodesPath) -> Integrate:
-        def integrate(k, x0, U, draw, m):
-            return path.run(x0, U, draw), Stepping("CVODES", 0), float("nan")
-
-        return integrate
-
     tight, loose = (
         make_runner(setup, case, fast).trials(
-            integrator_of(path), setup.trials, progress if n == 0 else None, outcomes[n]
+            _by_cvodes(path), setup.trials, progress if n == 0 else None, outcomes[n]
         )
         for n, path in enumerate(paths)
     )
@@ -713,24 +715,17 @@ def simulate_reference(
     clock = time.perf_counter()
     setup = make_setup(case, scheme, iterations, constants, eps, dead_zone, sign)
     steps = len(setup.times) - 1
-    functions = Functions(
-        setup.loop, steps, len(sample_indices(steps)), f"{case.name}-{setup.scheme_id}"
-    )
+    stem = f"{case.name}-{setup.scheme_id}"
+    functions = Functions(setup.loop, steps, len(sample_indices(steps)), stem)
     runner = make_runner(setup, case, FastPath(setup.loop, setup.times, functions))
-    reference = CvodesPath(
-        setup.loop, setup.times, tolerance, setup.law.restart, f"{case.name}-{setup.scheme_id}"
-    )
+    reference = CvodesPath(setup.loop, setup.times, tolerance, setup.law.restart, stem)
     timings = {"build": time.perf_counter() - clock}
-
-    def integrate(k, x0, U, draw, m):
-        return reference.run(x0, U, draw), Stepping("CVODES", 0), float("nan")
-
     envelope = TrialEnvelope(case)
     mark = time.perf_counter()
     done = make_collector(setup, set())
     outcome: dict[str, SimulationDiverged | None] = {}
     left: EnvelopeExit | None = None
-    for trial in runner.trials(integrate, setup.trials, progress, outcome):
+    for trial in runner.trials(_by_cvodes(reference), setup.trials, progress, outcome):
         done.add(trial)
         left = left or envelope.exit(trial.k, setup.times, trial.Y["q"], trial.Y["qd"])
     timings["cvodes"] = time.perf_counter() - mark
