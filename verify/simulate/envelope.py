@@ -17,6 +17,7 @@ on it (``k_c`` is per unit velocity) and the velocities are not bounded.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -67,16 +68,8 @@ class EnvelopeExit:
         )
 
     def to_json(self) -> dict[str, Any]:
-        """Plain dict."""
-        return {
-            "trial": self.trial,
-            "time": self.time,
-            "joint": self.joint,
-            "quantity": self.quantity,
-            "bound": self.bound,
-            "value": self.value,
-            "limit": self.limit,
-        }
+        """Plain dict, the fields in their order."""
+        return dataclasses.asdict(self)
 
 
 class TrialEnvelope:
