@@ -8,6 +8,7 @@ verbatim), then its re-check by :func:`verify.check.check_case`, which has the f
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tomllib
 from collections.abc import Mapping
@@ -93,44 +94,38 @@ def tune(
         free_lambda_p=free_lambda_p,
         reading=reading,
     )
-    text, report, conditions, failing = None, None, (), ()
-    verified = False
-    if sol.found:
-        comment = (
-            f"tuned by verify tune for {theorem_id} (objective {objective}, margin {margin:g}"
-            + (f", --reading {reading}" if reading != PRINTED else "")
-            + f"); tuned: {', '.join(sol.tuned)}"
-        )
-        text = case_text(case, sol.gains, comment)
-        # decimals read exactly, as load_case reads the written file
-        tuned_case = case_from_data(tomllib.loads(text, parse_float=Decimal), case.path)
-        report = check_case(tuned_case, tol=tol, theorems=[theorem_id], reading=reading)
-        result = report.theorems[0]
-        verified = result.verdict == "holds"
-        conditions = tuple(
-            ConditionSummary(c.id, c.verdict, c.lhs.lo, c.rhs.hi, c.margin.lo, c.relation)
-            for c in result.conditions
-        )
-        failing = tuple(
-            (a.id, a.verdict, a.detail) for a in result.assumptions if a.verdict != "holds"
-        )
-    return TuneResult(
+    # the programs' solution whole; the re-check of its case, if any, is added below
+    result = TuneResult(
         case=case.name,
         theorem=theorem_id,
         objective=objective,
-        status=sol.status,
-        gains=sol.gains,
-        tuned=sol.tuned,
+        source=case.path,
+        **{field.name: getattr(sol, field.name) for field in dataclasses.fields(sol)},
+    )
+    if not sol.found:
+        return result
+    comment = (
+        f"tuned by verify tune for {theorem_id} (objective {objective}, margin {margin:g}"
+        + (f", --reading {reading}" if reading != PRINTED else "")
+        + f"); tuned: {', '.join(sol.tuned)}"
+    )
+    text = case_text(case, sol.gains, comment)
+    # decimals read exactly, as load_case reads the written file
+    tuned_case = case_from_data(tomllib.loads(text, parse_float=Decimal), case.path)
+    report = check_case(tuned_case, tol=tol, theorems=[theorem_id], reading=reading)
+    checked = report.theorems[0]
+    return dataclasses.replace(
+        result,
         text=text,
         recheck=report,
-        verified=verified,
-        conditions=conditions,
-        failing_assumptions=failing,
-        conflicts=sol.conflicts,
-        notes=sol.notes,
-        objective_value=sol.objective_value,
-        seconds=sol.seconds,
-        source=case.path,
+        verified=checked.verdict == "holds",
+        conditions=tuple(
+            ConditionSummary(c.id, c.verdict, c.lhs.lo, c.rhs.hi, c.margin.lo, c.relation)
+            for c in checked.conditions
+        ),
+        failing_assumptions=tuple(
+            (a.id, a.verdict, a.detail) for a in checked.assumptions if a.verdict != "holds"
+        ),
     )
 
 

@@ -71,18 +71,20 @@ class Solution:
 
 
 @dataclass(frozen=True)
-class TuneResult:
+class TuneResult(Solution):
     """Tuned gains, the case file that carries them and its re-check.
+
+    The programs' :class:`Solution` (its ``gains`` the whole ``[gains]`` table of the
+    new case, its ``seconds`` the time of the programs and searches, not of the
+    constants nor of the re-check) with the case it was found for and that case's
+    re-check.  Where the programs found no gains there is no new case: ``text`` to
+    ``failing_assumptions`` keep their defaults.
 
     Attributes
     ----------
     case, theorem, objective : str
-    status : str
-        See :class:`Solution`.
-    gains : dict of str to numpy.ndarray
-        The whole ``[gains]`` table of the new case.
-    tuned : tuple of str
-        The gains the tuner chose (the others are kept from the case).
+    source : pathlib.Path
+        The original case file (base of a relative model path).
     text : str or None
         TOML of the new case (the original with ``[gains]`` replaced).
     recheck : verify.check.CheckReport or None
@@ -93,31 +95,17 @@ class TuneResult:
         Assumptions the re-check does not find to hold: id, verdict ("fails"
         or "undecided") and the reason.  No gains can mend these: they do
         not depend on the gains.
-    conflicts : tuple of str
-    notes : tuple of str
-    objective_value : float or None
-    seconds : float
-        Time of the programs and searches (not the constants, not the re-check).
-    source : pathlib.Path
-        The original case file (base of a relative model path).
     """
 
     case: str
     theorem: str
     objective: str
-    status: str
-    gains: dict[str, np.ndarray]
-    tuned: tuple[str, ...]
-    text: str | None
-    recheck: CheckReport | None
-    verified: bool
-    conditions: tuple[ConditionSummary, ...]
-    failing_assumptions: tuple[tuple[str, str, str], ...]
-    conflicts: tuple[str, ...]
-    notes: tuple[str, ...]
-    objective_value: float | None
-    seconds: float
     source: Path
+    text: str | None = None
+    recheck: CheckReport | None = None
+    verified: bool = False
+    conditions: tuple[ConditionSummary, ...] = ()
+    failing_assumptions: tuple[tuple[str, str, str], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """JSON form (gains as nested lists, the re-check's theorem result in full)."""
