@@ -230,14 +230,15 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
         start += value.numel()
     y = ca.cse(ca.vertcat(*(ca.vec(v) for v in named.values())))
     s = signals.symbol
-    switched = selection = reference = None
+    # a law without set-valued signs leaves the three of them at their defaults (None)
+    sliding: dict[str, ca.Function] = {}
     if plant.switches:
         sigma = ca.vertcat(*(v for v, _, _ in plant.switches))
         argument = ca.vertcat(*(e for _, e, _ in plant.switches))
-        switched = ca.Function("switched", [t, x, u, p, s, sigma], [rhs])
-        selection = _selection(plant, t, x, u, p, s, rhs, sigma, argument)
+        sliding["switched"] = ca.Function("switched", [t, x, u, p, s, sigma], [rhs])
+        sliding["selection"] = _selection(plant, t, x, u, p, s, rhs, sigma, argument)
         narrow = ca.substitute(rhs, sigma, smooth_sign(argument, REFERENCE_WIDTH))
-        reference = ca.Function("reference", [t, x, u, p, s], [ca.cse(narrow)])
+        sliding["reference"] = ca.Function("reference", [t, x, u, p, s], [ca.cse(narrow)])
         literal = ca.sign(argument)
         rhs = ca.cse(ca.substitute(rhs, sigma, literal))
         y = ca.cse(ca.substitute(y, sigma, literal))
@@ -259,9 +260,7 @@ def closed_loop(plant: Plant, scheme) -> ClosedLoop:
         n_extra=scheme.n_extra,
         n_quad=scheme.n_quad,
         hold=scheme.hold,
-        switched=switched,
-        selection=selection,
-        reference=reference,
+        **sliding,
     )
 
 
