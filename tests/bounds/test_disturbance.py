@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from verify.bounds import coulomb_viscous, random_sine, revised_friction
+from verify.bounds import coulomb_viscous, elementary, random_sine, revised_friction
 from verify.bounds.disturbance import scaled
 from verify.errors import InputError
 
@@ -50,15 +50,19 @@ def test_revised_friction_bracket_contains_samples() -> None:
     assert bound.lower <= bound.estimate <= bound.upper
     # 0 lies in both ranges, where exp = 1 and |d_r| reaches K; joint 2 reaches |d| near 2.
     # the lower end is a hypot of two certified per-joint lower ends: at most 16 outward
-    # roundings of relative 2^-49 (exp's allowance, the largest) below the exact value
-    assert bound.lower >= math.hypot(K, 4.0 * (1 - math.exp(-100))) * (1 - 16 * 2.0**-49)
+    # roundings of relative 2 EXP_ERROR (exp's allowance, the largest) below the exact value
+    allowance = 2 * elementary.EXP_ERROR
+    assert bound.lower >= math.hypot(K, 4.0 * (1 - math.exp(-100))) * (1 - 16 * allowance)
 
 
 def test_random_sine() -> None:
     assert random_sine(3, 10.0).lower <= math.sqrt(3) <= random_sine(3, 10.0).upper
     short = random_sine(2, 0.5)
     assert short.lower <= math.sqrt(2) * math.sin(0.5) <= short.upper
-    assert short.gap < 1e-14 and short.witness["t"] == 0.5
+    # each end of sin(0.5) is widened by 2 TRIG_ERROR; sqrt(2) and the product round each
+    # end outward twice more, by 2^-51 relative each (verify.bounds.interval, Rounding)
+    assert short.gap < 4 * elementary.TRIG_ERROR / math.sin(0.5) + 4 * 2 * 2.0**-51
+    assert short.witness["t"] == 0.5
     at_zero = random_sine(1, 0.0)
     assert at_zero.lower == 0.0 and at_zero.upper < 1e-14  # sin widened by 2^-49
 

@@ -8,6 +8,7 @@ import flint
 import numpy as np
 import pytest
 
+from verify.bounds import elementary
 from verify.bounds import interval as ia
 
 flint.ctx.prec = 200
@@ -130,34 +131,12 @@ def test_wide_trig_intervals_are_the_full_range() -> None:
 
 
 def test_trig_enclosures_are_tight() -> None:
-    """Away from extrema the width is the exact width plus a few units of 2^-50."""
+    """Away from extrema the width exceeds the exact one by at most twice the widening
+    (2 TRIG_ERROR each side) plus the two values' errors (TRIG_ERROR each)."""
     lo = np.linspace(0.1, 1.4, 50)
     result = ia.sin((lo, lo + 0.01))
-    exact = np.sin(lo + 0.01) - np.sin(lo)
-    assert np.all(result[1] - result[0] - exact < 8 * 2.0**-50)
-
-
-def test_numpy_trig_error_is_within_the_documented_assumption() -> None:
-    """numpy's sin/cos/exp errors, measured against flint, stay below 2^-50 (the assumption)."""
-    rng = np.random.default_rng(6)
-    x = np.concatenate([rng.uniform(-50, 50, 3000), np.arange(-40, 41) * np.pi / 2])
-    for ours, theirs in ((np.sin, "sin"), (np.cos, "cos")):
-        worst = max(
-            abs(float(getattr(flint.arb(float(xi)), theirs)() - flint.arb(float(ours(xi)))))
-            for xi in x
-        )
-        assert worst <= 2.0**-50
-    y = rng.uniform(-30, 30, 2000)
-    worst_rel = max(
-        abs(
-            float(
-                (flint.arb(float(np.exp(v))) - flint.arb(float(v)).exp())
-                / flint.arb(float(v)).exp()
-            )
-        )
-        for v in y
-    )
-    assert worst_rel <= 2.0**-50
+    exact = np.array([float((flint.arb(x + 0.01)).sin() - flint.arb(x).sin()) for x in lo])
+    assert np.all(result[1] - result[0] - exact <= 6 * elementary.TRIG_ERROR)
 
 
 def test_constants_enclose_exact_rationals() -> None:

@@ -21,6 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from verify.bounds import elementary
 from verify.bounds import interval as ia
 
 flint.ctx.prec = 300
@@ -140,8 +141,9 @@ def test_unary_primitives_enclose_and_are_never_nan(name, data) -> None:
 def test_exp_overflow_keeps_a_finite_lower_end() -> None:
     """Issue 10: exp([710, 710]) was (inf, inf); exp(710) = 2.2e308 is a finite real."""
     lo, hi = ia.exp(_pair((710.0, 710.0)))
-    # the overflow is read as "at least the largest float", then widened by exp's 2^-49
-    assert math.isfinite(lo[0]) and lo[0] >= MAX * (1 - 2.0**-48) and hi[0] == math.inf
+    # the overflow is read as "at least the largest float", then widened by twice exp's error
+    widened = MAX * (1 - 4 * elementary.EXP_ERROR)
+    assert math.isfinite(lo[0]) and lo[0] >= widened and hi[0] == math.inf
     assert bool(flint.arb(710.0).exp() > flint.arb(lo[0]))
 
 

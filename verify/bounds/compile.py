@@ -42,6 +42,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from verify.bounds import elementary
 from verify.bounds import interval as ia
 from verify.errors import ComputationError
 
@@ -96,10 +97,10 @@ _FLOAT = {
     "sqr": np.square,
     "recip": np.reciprocal,
     "sqrt": np.sqrt,
-    "exp": np.exp,
-    "sin": np.sin,
-    "cos": np.cos,
-    "tan": np.tan,
+    "exp": elementary.exp,
+    "sin": elementary.sin,
+    "cos": elementary.cos,
+    "tan": elementary.tan,
     "abs": np.abs,
     "sign": np.sign,
 }

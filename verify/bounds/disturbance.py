@@ -39,6 +39,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from verify.bounds import elementary
 from verify.bounds import interval as ia
 from verify.bounds.result import Bound
 from verify.bounds.value import Value
@@ -222,7 +223,7 @@ def revised_friction(
 
 
 def _blend(c1: float, c2: float, v: np.ndarray, K: float, scale: float) -> np.ndarray:
-    e = np.exp(-((v / scale) ** 2))
+    e = elementary.exp(-((v / scale) ** 2))
     return (1.0 - e) * np.abs(c1 * np.sign(v) + c2 * v) + e * K
 
 
@@ -263,11 +264,12 @@ def random_sine(n: int, T: float, *, source: str = "<arguments>") -> Bound:
     sup = ia.mag(ia.sin((np.float64(0.0), np.float64(T))))
     at_best = ia.sin((np.float64(t_best), np.float64(t_best)))[0]
     root = ia.sqrt((float(n), float(n)))
+    root_n = math.sqrt(n)
     lower = max(float(ia.down(float(root[0]) * max(float(at_best), 0.0))), 0.0)
     upper = float(ia.up(float(root[1]) * float(sup)))
     return Bound(
         name="l_d",
-        value=Value(lower, upper, min(max(math.sqrt(n) * math.sin(t_best), lower), upper)),
+        value=Value(lower, upper, min(max(root_n * float(elementary.sin(t_best)), lower), upper)),
         witness={"t": t_best},
         method="closed form: sqrt(n) times the largest |sin t| on [0, T]",
         seconds=time.perf_counter() - start,

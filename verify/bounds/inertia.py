@@ -167,6 +167,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from verify.bounds import elementary
 from verify.bounds import interval as ia
 from verify.bounds.objective import BoxBounds, centre_radius
 
@@ -590,6 +591,7 @@ CEILING_STEPS = 40
 """Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`)."""
 
 _DOUBLINGS = 64
+_LN2 = 0.6931471805599453  # the double nearest ln 2
 """At most this many doublings of a trial ``t`` before the ceiling is given up."""
 
 
@@ -625,7 +627,12 @@ def _search(
 
 def _fraction(s: np.ndarray) -> np.ndarray:
     """``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``, ``2^(u-1)`` below: in (0, 1), logarithmic."""
-    return np.where(s >= 0.0, 1.0 - np.exp2(-s - 1.0), np.exp2(s - 1.0))
+    # exp from basic operations: the levels tried, hence the bounds, the same on every processor
+    return np.where(s >= 0.0, 1.0 - _exp2(-s - 1.0), _exp2(s - 1.0))
+
+
+def _exp2(s: np.ndarray) -> np.ndarray:
+    return elementary.exp(s * _LN2)
 
 
 def eigenvalue_ceiling(

@@ -21,18 +21,14 @@ would cost one, but on 4 10^4 elements it takes 61 us against 459 us for
 
 Elementary functions
 --------------------
-NumPy's ``sin``, ``cos``, ``tan`` and ``exp`` are not correctly rounded.
-The enclosures assume
-
-* ``sin``, ``cos``: absolute error at most ``2^-50`` (four units of
-  ``2^-52``) for ``|x| <= 2^20``, i.e. the "at most 4 ulp" accuracy that
-  glibc and SVML document (relative 4 ulp implies absolute ``2^-50`` since
-  the values are at most 1).  Measured against python-flint on 2 10^4
-  arguments in [-50, 50] and at multiples of pi/2: at most 0.26 * 2^-52
-  (``tests/bounds/test_interval.py`` checks the assumption).  Beyond
-  ``2^20`` the enclosure is ``[-1, 1]``.
-* ``exp``, ``tan``: relative error at most ``2^-50`` (measured for exp:
-  0.50 * 2^-52).
+``sin``, ``cos`` and ``exp`` of the endpoints come from
+:mod:`verify.bounds.elementary`, built from IEEE basic operations alone, so
+that the enclosures have the same bits on every processor (the platform's
+``sin``, ``cos`` and ``exp`` are not, there is why); their proven errors,
+``2^-49`` absolute for sin and cos (``|x| <= 2^20``; beyond, the enclosure
+is ``[-1, 1]``) and ``2^-46`` relative for exp, are widened by twice as much,
+which also covers the rounding of the widening itself.  ``tan`` divides
+the enclosures of sin and cos at its endpoints as intervals.
 
 Extrema of sin and cos (and poles of tan) inside an interval are located
 with a test that errs towards "inside": an extremum within ``2^-40 (1 +
@@ -79,6 +75,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from verify.bounds import elementary
+
 __all__ = [
     "PI_HI",
     "PI_LO",
@@ -112,9 +110,9 @@ Interval = tuple[np.ndarray, np.ndarray]
 
 _REL = 2.0**-51
 _ABS = 2.0**-1022
-_TRIG_ABS = 2.0**-49  # libm's 2^-50 plus room for the rounding of the widening
-_TRANSC_REL = 2.0**-49
-_TRIG_LIMIT = 2.0**20
+_TRIG_ABS = 2.0 * elementary.TRIG_ERROR  # the proven error plus room for the widening's rounding
+_EXP_REL = 2.0 * elementary.EXP_ERROR
+_TRIG_LIMIT = elementary.TRIG_LIMIT
 _LATTICE_SLACK = 2.0**-40
 PI_LO = float(np.pi)
 """The float below pi (3.141592653589793 < pi)."""
@@ -366,13 +364,12 @@ def sqrt(a: Interval) -> Interval:
 
 
 def exp(a: Interval) -> Interval:
-    """``exp(a)`` assuming numpy's ``exp`` has relative error at most ``2^-50``."""
-    with np.errstate(over="ignore"):
-        lo = np.exp(a[0])
-        hi = np.exp(a[1])
+    """``exp(a)``, from :func:`verify.bounds.elementary.exp` widened by its proven error."""
+    lo = elementary.exp(a[0])
+    hi = elementary.exp(a[1])
     # exp of a finite argument that overflows is a finite real at least the largest float
     lo = np.where(lo == np.inf, _MAX, lo)
-    return np.maximum(lo * (1.0 - _TRANSC_REL) - _ABS, 0.0), hi * (1.0 + _TRANSC_REL) + _ABS
+    return np.maximum(lo * (1.0 - _EXP_REL) - _ABS, 0.0), hi * (1.0 + _EXP_REL) + _ABS
 
 
 def abs_(a: Interval) -> Interval:
@@ -401,8 +398,7 @@ def _may_contain_lattice(lo, hi, offset: float, period: float):
 
 def _sin_cos(a: Interval, function, max_offset: float, min_offset: float) -> Interval:
     lo, hi = a
-    f_lo = function(lo)
-    f_hi = function(hi)
+    f_lo, f_hi = function(np.stack(np.broadcast_arrays(lo, hi)))  # one call: half the overhead
     low = np.minimum(f_lo, f_hi) - _TRIG_ABS
     high = np.maximum(f_lo, f_hi) + _TRIG_ABS
     wide = (hi - lo >= _TWO_PI) | (np.maximum(np.abs(lo), np.abs(hi)) > _TRIG_LIMIT)
@@ -418,12 +414,12 @@ def _sin_cos(a: Interval, function, max_offset: float, min_offset: float) -> Int
 
 def sin(a: Interval) -> Interval:
     """``sin(a)`` for intervals of any width."""
-    return _sin_cos(a, np.sin, _HALF_PI, -_HALF_PI)
+    return _sin_cos(a, elementary.sin, _HALF_PI, -_HALF_PI)
 
 
 def cos(a: Interval) -> Interval:
     """``cos(a)`` for intervals of any width."""
-    return _sin_cos(a, np.cos, 0.0, PI_LO)
+    return _sin_cos(a, elementary.cos, 0.0, PI_LO)
 
 
 def tan(a: Interval) -> Interval:
@@ -434,10 +430,11 @@ def tan(a: Interval) -> Interval:
         | (np.maximum(np.abs(lo), np.abs(hi)) > _TRIG_LIMIT)
         | _may_contain_lattice(lo, hi, _HALF_PI, PI_LO)
     )
-    t_lo = np.tan(np.where(pole, 0.0, lo))
-    t_hi = np.tan(np.where(pole, 0.0, hi))
-    t_lo = t_lo - (np.abs(t_lo) * _TRANSC_REL + _ABS)
-    t_hi = t_hi + (np.abs(t_hi) * _TRANSC_REL + _ABS)
+    # tan at each end lies in the quotient of the enclosures of sin and cos there
+    ends_lo = np.where(pole, 0.0, lo)
+    ends_hi = np.where(pole, 0.0, hi)
+    t_lo = div(sin((ends_lo, ends_lo)), cos((ends_lo, ends_lo)))[0]
+    t_hi = div(sin((ends_hi, ends_hi)), cos((ends_hi, ends_hi)))[1]
     nan = np.isnan(lo) | np.isnan(hi)
     return (
         np.where(pole | nan, np.where(nan, np.nan, -np.inf), t_lo),

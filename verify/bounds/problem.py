@@ -38,6 +38,7 @@ from typing import Literal
 import numpy as np
 import sympy as sp
 
+from verify.bounds import elementary
 from verify.bounds import interval as ia
 from verify.bounds.branch import DEFAULT_BUDGET, Maximum, maximize
 from verify.bounds.compile import Tape
@@ -473,8 +474,8 @@ def unit_vector(angles: Sequence[float]) -> np.ndarray:
     vector = []
     sines = 1.0
     for theta in angles:
-        vector.append(sines * math.cos(theta))
-        sines *= math.sin(theta)
+        vector.append(sines * float(elementary.cos(theta)))
+        sines *= float(elementary.sin(theta))
     vector.append(sines)
     return np.array(vector)
 

@@ -62,6 +62,7 @@ SLACK = 2.0**-44
 """Relative slack of the verified shift: ``mu = up(lam + n SLACK (||mid||_F + 1e-300))``."""
 _SLACK = SLACK
 _DOUBLE_TOP = 2.0**-10  # 1 + det(B)/2 below this: the top two eigenvalues nearly coincide
+_NEWTON_STEPS = 12  # from t = 2, 10 reach 1.3e-15 of the root where 1 + r >= _DOUBLE_TOP
 
 
 def assemble(upper: np.ndarray, n: int) -> np.ndarray:
@@ -148,20 +149,42 @@ def top_eigenvalue(a: np.ndarray) -> np.ndarray:
 
     Closed forms for n <= 3 (a vectorised formula is ten times faster than
     LAPACK's per-matrix calls); they lose accuracy when the two largest
-    eigenvalues nearly coincide, which verification detects.
+    eigenvalues nearly coincide, which verification detects.  Only basic
+    operations and ``sqrt`` enter (correctly rounded), so the value, which
+    becomes a certified bound once verified, has the same bits on every
+    processor: for n = 3 the largest root of Smith's cubic by Newton's
+    method, not through ``arccos`` and ``cos``, whose bits depend on the
+    processor (:mod:`verify.bounds.elementary`).
     """
     n = a.shape[-1]
     if n == 1:
         return a[..., 0, 0].copy()
     if n == 2:
         x, y, z = a[..., 0, 0], a[..., 0, 1], a[..., 1, 1]
-        return 0.5 * (x + z) + np.hypot(0.5 * (x - z), y)
+        half = 0.5 * (x - z)
+        return 0.5 * (x + z) + np.sqrt(half * half + y * y)
     if n == 3:
-        # Smith's trigonometric solution of the characteristic cubic.
         q, p, r = _smith(a)
-        phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3.0
-        return np.where(p > 0.0, q + 2.0 * p * np.cos(phi), q)
+        return np.where(p > 0.0, q + p * _largest_root(np.clip(r, -1.0, 1.0)), q)
     return eigh(a, vectors=False)[0][..., -1]
+
+
+def _largest_root(r: np.ndarray) -> np.ndarray:
+    """The largest root ``t`` of ``t^3 - 3 t = 2 r`` for ``|r| <= 1`` (``2 cos(arccos(r) / 3)``).
+
+    Newton's method from ``t = 2``, where the cubic is at least 0: right of
+    its largest root the cubic is increasing and convex, so the iterates
+    decrease to the root, quadratically once near it; the steps stop
+    changing within ``_NEWTON_STEPS`` wherever the closed form is
+    reliable (the two largest roots apart by at least 0.05).
+    """
+    t = np.full_like(r, 2.0)
+    for _ in range(_NEWTON_STEPS):
+        slope = 3.0 * (t * t - 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = (t * (t * t - 3.0) - 2.0 * r) / slope
+        t = np.where(slope > 0.0, np.maximum(t - step, 1.0), t)
+    return t
 
 
 def _smith(a: np.ndarray):

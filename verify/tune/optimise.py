@@ -103,6 +103,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from verify import bounds as bnd
+from verify.bounds import elementary
 from verify.case import Case
 from verify.check import base_values, case_constants
 from verify.errors import ArgumentError
@@ -114,6 +115,15 @@ from verify.tune.solve import Setup, finish, golden, ok, run
 __all__ = ["OBJECTIVES", "optimise", "tuning_constants"]
 
 OBJECTIVES = ("nearest", "gains", "trace", "torque", "margin")
+_SQRT2 = math.sqrt(2.0)  # correctly rounded
+
+
+def _log(x: float) -> float:
+    return float(elementary.log(x))
+
+
+def _exp(x: float) -> float:
+    return float(elementary.exp(x))
 
 
 # -- constants ------------------------------------------------------------------------
@@ -287,13 +297,15 @@ def _search_lambda_p(case: Case, theorem: Theorem, request: _Request) -> Solutio
         )
         return sol.objective_value + own
 
-    grid = [start_value * 2.0 ** (k / 2) for k in range(-8, 9)]
+    # powers of sqrt 2 and the golden section's log and exp from basic operations: the same
+    # lambda_p on every processor (verify.bounds.elementary says why)
+    grid = [start_value * math.ldexp(_SQRT2 if k % 2 else 1.0, k // 2) for k in range(-8, 9)]
     scores = [score(lam) for lam in grid]
     i = int(np.argmin(scores))
     if not math.isfinite(scores[i]):
         return attempt(start_value)
-    lo, hi = math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])
-    best = math.exp(golden(lambda x: score(math.exp(x)), lo, hi, 1e-3))
+    lo, hi = _log(grid[max(i - 1, 0)]), _log(grid[min(i + 1, len(grid) - 1)])
+    best = _exp(golden(lambda x: score(_exp(x)), lo, hi, 1e-3))
     sol = min((attempt(best), attempt(grid[i])), key=lambda x: x.objective_value)
     note = (
         "lambda_p searched: grid lambda_case 2^(k/2), k = -8..8, then golden section on "
