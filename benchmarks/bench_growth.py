@@ -12,7 +12,8 @@ Panda's joint 4 and 1.8675 for its joint 6, whose ranges exclude 0), so the
 links beyond joint n are lumped exactly into link n (the URDF reader's rule
 for fixed and locked joints).  That is a fair truncation: the n-joint arm's
 ``M, C, G`` are the full arm's restricted to the locked angles (``M`` its
-leading n x n block there), so the objectives keep the full arm's masses,
+leading n x n block there, G its first n entries: checked at 200 random
+states per n, to 3e-15 and 2e-14), so the objectives keep the full arm's masses,
 scales and data, and n = 6 (PUMA) and n = 7 (Panda) are the bundled
 ``puma560-6`` and ``panda`` themselves.  The PUMA keeps the motor
 inertias of ``models/puma560-6.toml`` on its first n joints (a locked
