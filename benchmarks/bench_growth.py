@@ -30,14 +30,13 @@ model's tapes, as in ``bench_arms.py``): certified interval, relative gap
 the process, which a shared machine's load disturbs less).  The growth
 table gives, per constant, the ratio of CPU seconds per box from n - 1 to
 n joints and their geometric mean per added joint (the box count is capped
-by the budget, so the cost per box is what grows).
+by the budget, so the cost per box is what grows); runs under 0.5 CPU s are
+too short to time per box and are left out.
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
-import math
 import os
 import tempfile
 import time
@@ -46,6 +45,7 @@ from pathlib import Path
 from _tree import run_json
 
 NAMES = ("beta1", "beta2", "l_m", "k_c", "g_m", "g_m_paper", "l_g")
+SHORT = 0.5  # CPU seconds below which a run is not timed per box
 
 PROGRAM = """
 import json, sys, time, warnings
@@ -144,17 +144,31 @@ def main() -> None:
 
 
 def _growth(robot: str, rows: dict, names: list[str]) -> None:
-    """CPU seconds per box, n - 1 -> n joints, and the geometric mean per added joint."""
+    """CPU ms per box, the ratio to n - 1 joints, and the geometric mean per added joint.
+
+    Runs under :data:`SHORT` CPU seconds are too short to time per box: shown
+    as ``-`` and left out of the mean (taken from the first timed n to the last).
+    """
     dims = sorted(rows)
     print(f"\n{robot}: CPU ms per box, and (ratio to n - 1 joints)")
     print(f"{'constant':9} " + " ".join(f"{f'n={n}':>14}" for n in dims) + f" {'per joint':>10}")
     for name in names:
-        cost = [1e3 * rows[n][name][4] / max(rows[n][name][2], 1) for n in dims]
-        cells = [f"{cost[0]:14.2f}"] + [
-            f"{f'{c:.2f} ({c / p:.2f})':>14}" for p, c in itertools.pairwise(cost)
-        ]
-        steps = dims[-1] - dims[0]
-        mean = math.exp(math.log(cost[-1] / cost[0]) / steps) if steps else float("nan")
+        cost = {
+            n: 1e3 * rows[n][name][4] / max(rows[n][name][2], 1)
+            for n in dims
+            if rows[n][name][4] >= SHORT
+        }
+        cells = []
+        for n in dims:
+            if n not in cost:
+                cells.append(f"{'-':>14}")
+            elif n - 1 in cost:
+                cells.append(f"{f'{cost[n]:.2f} ({cost[n] / cost[n - 1]:.2f})':>14}")
+            else:
+                cells.append(f"{cost[n]:14.2f}")
+        timed = sorted(cost)
+        steps = timed[-1] - timed[0] if timed else 0
+        mean = (cost[timed[-1]] / cost[timed[0]]) ** (1 / steps) if steps else float("nan")
         print(f"{name:9} " + " ".join(cells) + f" {mean:10.2f}")
     print(flush=True)
 
