@@ -6,10 +6,11 @@ function and its centred form (``EvalMode.DEFAULT`` intersects the two).
 What it does not have is a solver for the constants, so the baseline here
 is the branch and bound a user would write on top: best-first (a heap on
 the upper bound), bisection of the widest variable, the lower end raised by
-the certified enclosure at each box's midpoint, stopping at the relative
-gap ``(U - L) / U <= tol`` of the constant (after its square root) or at a
-box cap.  Boxes are counted as verify counts them: one per enclosure of a
-box (the midpoint enclosures are counted apart, as verify's sample points are).
+the certified enclosure at each box's midpoint (each piece's own first),
+stopping at the relative gap ``(U - L) / U <= tol`` of the constant (after
+its square root) or at a box cap or a CPU-time cap.  Boxes are counted as
+verify counts them: one per enclosure of a box (the midpoint enclosures are
+counted apart, as verify's sample points are).
 
 The same run measures verify's :func:`~verify.bounds.compute_constants`
 (cold: first call in the process; warm: the second) and prints the ratio.
@@ -59,8 +60,7 @@ cold, at the URDF default budget (``GRAPH_BUDGET``) and tolerance, then gives
 Codac each constant's CPU seconds as its cap (checked before each
 enclosure, the first one of each piece included: a piece not yet enclosed
 leaves Codac's upper end infinite), and prints the ratio of the gaps.
-Codac's midpoint enclosures start with each piece's centre.  For URDF
-models Codac's ``l_g`` and ``g_m`` boxes also hold one ``2 pi`` period of each
+For URDF models Codac's ``l_g`` and ``g_m`` boxes also hold one ``2 pi`` period of each
 revolute joint (the chain reads its angles through sine and cosine), as
 verify's do.
 
