@@ -314,3 +314,30 @@ def test_region_decides_under_the_reading_of_record(scara_23000, capsys):
     data = json.loads(capsys.readouterr().out)
     assert code == 0 and data["reading"] == "derived"
     assert data["marks"]["case"]["verdict"] == "holds"
+
+
+def test_a_notebook_shows_the_map_its_verdicts_and_their_reasons(doilc_map):
+    """A notebook printed a 2-11 kB dataclass dump of a map (issue 28): now the figure and
+    tables of the marked gains, each condition's cells by verdict, each assumption's reason."""
+    import base64
+    import html
+    import re
+
+    r = doilc_map
+    page = r._repr_html_()
+    picture = re.search(r'src="data:image/png;base64,([^"]+)"', page)
+    assert picture and base64.b64decode(picture.group(1))[:4] == b"\x89PNG"
+    rows = [
+        [html.unescape(c) for c in re.findall(r"<t[dh]>(.*?)</t[dh]>", row)]
+        for row in re.findall(r"<tr>(.*?)</tr>", page)
+    ]
+    assert ["case", "25, 27", "fails", r.mark_text("case")] in rows
+    cells = len(r.x.values) * len(r.y.values)
+    for cid, grid in r.conditions.items():
+        row = next(row for row in rows if row[0] == cid)
+        assert row[2:5] == [str(int((grid == c).sum())) for c in (HOLDS, UNDECIDED, FAILS)]
+        assert sum(int(n) for n in row[2:5]) == cells and row[5] == r.how[cid]
+    (a1,) = [row for row in rows if row[0] == "A1"]
+    assert a1[1] == "fails" and a1[2] == r.reasons["A1"] and len(a1[2]) > 20
+    assert f"fails in {cells}" in page and "does not hold" not in page
+    assert "K_p = sigma K_v" in page

@@ -222,6 +222,8 @@ class RegionMap:
         ``"case"`` and, if given, ``"tuned"``: the gains decided by the checker.
     seconds : float
         Time of the map (not of the constants).
+    reasons : dict of str to str
+        Why each assumption has its verdict (the checker's detail), for the notebook table.
     """
 
     case: str
@@ -238,6 +240,7 @@ class RegionMap:
     reading: str = ""
     marks: dict[str, Mark] = field(default_factory=dict)
     seconds: float = 0.0
+    reasons: dict[str, str] = field(default_factory=dict)
 
     def mark_text(self, name: str) -> str:
         """A marked point's verdict in words, and where it sits (e.g. "fails (the checker's
@@ -289,6 +292,72 @@ class RegionMap:
             "exact_cells": self.exact_cells,
             "seconds": self.seconds,
         }
+
+    def _repr_html_(self) -> str:
+        """The map as a notebook shows it: the figure, then its verdicts and their reasons.
+
+        The figure is a PNG (a notebook keeps it; an SVG of the cells and labels is three
+        times larger), followed by tables: the marked gains with the checker's verdict, each
+        condition's cells by verdict with how they were decided, and each assumption's
+        verdict with its reason (an assumption holds, fails or is undecided in every cell).
+        """
+        import base64
+        import io
+        from html import escape
+
+        from verify.region.plot import plot_region
+        from verify.tables import html_table, number
+
+        picture = io.BytesIO()
+        plot_region(self).savefig(picture, format="png", dpi=72)
+        encoded = base64.b64encode(picture.getvalue()).decode("ascii")
+
+        def counts(grid: np.ndarray) -> list[str]:
+            return [str(int((grid == code).sum())) for code in (HOLDS, UNDECIDED, FAILS)]
+
+        x, y = self.x, self.y
+        caption = (
+            f"{self.theorem} on {self.case} over {x.label} in [{number(x.lo)}, {number(x.hi)}] "
+            f"and {y.label} in [{number(y.lo)}, {number(y.hi)}], {len(x.values)} x "
+            f"{len(y.values)} cells: the theorem holds in {counts(self.verdict)[0]}, is "
+            f"undecided in {counts(self.verdict)[1]}, fails in {counts(self.verdict)[2]}"
+        )
+        marks = [
+            (name, f"{number(m.at[0])}, {number(m.at[1])}", m.verdict, self.mark_text(name))
+            for name, m in self.marks.items()
+        ]
+        conditions = [
+            (cid, ", ".join(self.depends[cid]) or "neither", *counts(grid), self.how[cid])
+            for cid, grid in self.conditions.items()
+        ]
+        assumptions = [
+            (aid, verdict, self.reasons.get(aid, "")) for aid, verdict in self.assumptions.items()
+        ]
+        notes = []
+        if self.ties:
+            notes.append(f"ties of the law imposed at every cell: {'; '.join(self.ties)}")
+        if self.reading:
+            notes.append(f"reading of record: {self.reading}")
+        parts = [
+            f'<figure><img alt="{escape(caption)}" src="data:image/png;base64,{encoded}">'
+            f"<figcaption>{escape(caption)}</figcaption></figure>",
+            html_table(("gains", "at (x, y)", "verdict", "where"), marks, caption="marked gains"),
+            html_table(
+                ("condition", "axes", "holds", "undecided", "fails", "how"),
+                conditions,
+                caption="cells of each condition",
+            ),
+        ]
+        if assumptions:
+            parts.append(
+                html_table(
+                    ("assumption", "verdict", "why"),
+                    assumptions,
+                    caption="assumptions (independent of the gains: the same in every cell)",
+                )
+            )
+        parts += [f"<p>{escape(n)}</p>" for n in notes]
+        return "".join(parts)
 
 
 def _grid(lo: float, hi: float, size: int) -> tuple[sp.Rational, ...]:
@@ -443,6 +512,7 @@ def region_map(
         reading=theorem.read_as if theorem.readings else "",
         marks=_marks(law, constants, checked.verdict, tuned),
         seconds=time.perf_counter() - start,
+        reasons={a.id: a.detail for a in checked.assumptions},
     )
 
 
