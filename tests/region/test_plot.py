@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import functools
+
 import pytest
 
+from verify.case import load_case
+from verify.check import case_constants
 from verify.errors import ArgumentError
 from verify.region import plot_region, region_map
+from verify.report.sections import REGION_SIZE
+from verify.theorems import get_theorem
 
 
 def test_figures(puma, doilc_constants, tmp_path):
@@ -56,3 +62,77 @@ def test_no_label_overprints_another_or_leaves_the_figure(sadegh_hrcl_map):
         if text.get_text().startswith("boundary")
     ]
     assert len(set(boundaries)) == len(boundaries) > 1, "each boundary its own line"
+
+
+_CLOSED_FORM = [
+    (name, theorem)
+    for name in ("bouakrif-puma560", "sadegh-scara", *(f"tayebi-thm{k}" for k in range(1, 5)))
+    for theorem in load_case(name).theorems
+]
+"""Every bundled map over a closed-form model (the URDF cases' constants take minutes)."""
+
+
+@functools.cache
+def _constants(name: str):
+    """The case and the constants of all its theorems, computed once."""
+    case = load_case(name)
+    needed = set().union(*(get_theorem(t, base_law=case.base_law).constants for t in case.theorems))
+    return case, case_constants(case, needed)[0]
+
+
+def _default_map(name: str, theorem_id: str, size: int):
+    case, constants = _constants(name)
+    return region_map(case, theorem_id, constants, size=size)
+
+
+def _marker_boxes(figure):
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    (ax,) = figure.axes
+    lines = [line for line in ax.get_lines() if line.get_marker() not in (None, "None", "")]
+    return ax.bbox, [line.get_window_extent(renderer) for line in lines]
+
+
+@pytest.mark.parametrize(("name", "theorem_id"), _CLOSED_FORM)
+def test_the_case_marker_is_drawn_whole_inside_the_axes(name, theorem_id):
+    """HRCL's default F_v range [0, 51200] put the case's F_v = 40 on the left axis, half
+    of its marker cut off (issue 28): the default range keeps it off the edges."""
+    region = _default_map(name, theorem_id, 30)
+    assert not region.marks["case"].off_map or theorem_id == "doilc"
+    axes, markers = _marker_boxes(plot_region(region))
+    assert len(markers) == (not region.marks["case"].off_map)
+    for box in markers:
+        assert axes.x0 < box.x0 and box.x1 < axes.x1 and axes.y0 < box.y0 and box.y1 < axes.y1
+
+
+def test_no_boundary_label_sits_on_the_doilc_case_marker(monkeypatch):
+    """The PUMA's DO-ILC map, as the report draws it, printed kv_sigma_eta's label over the
+    case's marker (issue 28): that label is dropped, the legend still names the boundary."""
+    import verify.region.plot as plot
+
+    region = _default_map("bouakrif-puma560", "doilc", REGION_SIZE)
+
+    def covered(figure) -> list[str]:
+        _, markers = _marker_boxes(figure)
+        renderer = figure.canvas.get_renderer()
+        return [
+            t.get_text()
+            for t in figure.axes[0].texts
+            if any(t.get_window_extent(renderer).overlaps(m) for m in markers)
+        ]
+
+    assert covered(plot_region(region)) == []
+    monkeypatch.setattr(plot, "_drop_overprinted", lambda figure, texts: None)
+    assert covered(plot_region(region)) != [], "the map no longer puts a label on the marker"
+
+
+def test_no_boundary_label_hides_under_the_legend(sadegh_hrcl_map):
+    """The legend is drawn over the cells: a label beneath it (HRCL's F_v_pd, at F_v = 0 in
+    the legend's corner) cannot be read, so it is dropped like an overprinted one."""
+    figure = plot_region(sadegh_hrcl_map)
+    renderer = figure.canvas.get_renderer()
+    (ax,) = figure.axes
+    legend = ax.get_legend().get_window_extent(renderer)
+    assert ax.texts
+    for text in ax.texts:
+        assert not text.get_window_extent(renderer).overlaps(legend), text.get_text()

@@ -89,7 +89,9 @@ Default ranges are [0, 2 c] around the case's coordinate c, widened so that
 the switch of each one-axis condition is inside: the condition is probed at
 c 2^k (k = -8 .. 12) and the range extended to 1.25 times the first probe
 past a switch; when the theorem couples the axes (a two-axis condition) the
-other axis is widened by the same factor.
+other axis is widened by the same factor.  A range widened so far that c
+would sit within 4 % of its width from 0 starts below 0 instead, so that the
+case's marker is drawn whole inside the axes.
 """
 
 from __future__ import annotations
@@ -546,7 +548,24 @@ def _default_ranges(
     if any(d == {"x", "y"} for d in layout.depends.values()):
         factor = max(his[a] / (2 * base[a]) for a in his)
         his = {a: max(his[a], factor * 2 * base[a]) for a in his}
-    return (0.0, his["x"], 0.0, his["y"])
+    los = {a: _low_end(base[a], his[a]) for a in his}
+    return (los["x"], his["x"], los["y"], his["y"])
+
+
+_MARGIN = 0.04
+"""Least share of an axis's default range between the case's coordinate and its low end."""
+
+
+def _low_end(c: float, hi: float) -> float:
+    """0, or below it when the case's coordinate c would sit within :data:`_MARGIN` of the
+    range's width from 0: a range widened to a far switch (HRCL's F_v: 40 on [0, 51200])
+    put the case's marker on the axis, half of it cut off.  The cells below 0 are decided
+    as every other cell is."""
+    if c >= _MARGIN * hi:
+        return 0.0
+    lo = (c - _MARGIN * hi) / (1 - _MARGIN)
+    step = 10.0 ** (math.floor(math.log10(-lo)) - 1)
+    return float(f"{math.floor(lo / step) * step:.2g}")  # two digits, rounded down
 
 
 _GROUPS = (("x", {"x"}), ("y", {"y"}), ("", set()), ("xy", {"x", "y"}))

@@ -72,7 +72,7 @@ def _cell_patches(region: RegionMap):
 
 
 def _drop_overprinted(figure, texts) -> None:
-    """Remove each boundary label that would print over an earlier one or over a marker.
+    """Remove each boundary label that would print over an earlier one, a marker or the legend.
 
     Boundaries of several conditions often coincide (HRCL's split_exists, F_v1_positive and
     lambda_v_positive switch together) and their inline labels then overprint; the legend
@@ -85,6 +85,10 @@ def _drop_overprinted(figure, texts) -> None:
         for ax in figure.axes
         for line in ax.get_lines()
         if line.get_marker() not in (None, "None", "")
+    ]
+    # the legend is drawn over the cells, so a label under it is hidden as well
+    markers += [
+        ax.get_legend().get_window_extent(renderer) for ax in figure.axes if ax.get_legend()
     ]
     kept = []
     for text in texts:
