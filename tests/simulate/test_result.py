@@ -121,6 +121,44 @@ def test_the_lyapunov_axis_is_logarithmic_over_a_decade_and_more_only(rcl, value
     assert len(labels) >= 2 and len(set(labels)) == len(labels)
 
 
+def test_a_lyapunov_axis_of_close_values_has_no_offset_in_its_corner(rcl):
+    """Values near 5.3e-18 J were labelled "1e-24+5.3037e-18" in the axis's corner (issue
+    28): the differences from V_1 are drawn, V_1 is in the label, the corner is a scale."""
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import figures
+    from verify.simulate.result import TrialSequence
+
+    result, _ = rcl
+    trials = result.trials
+    values = np.array([5.3037551e-18, 5.3037547e-18])
+    sequence = TrialSequence(trials.error_sup, trials.velocity_error_sup, values, trials.signals)
+    figure = figures(dataclasses.replace(result, trials=sequence))["lyapunov"]
+    figure.canvas.draw()
+    (ax,) = figure.axes
+    corner = ax.yaxis.get_offset_text().get_text()
+    assert "+" not in corner and "-18" not in corner, corner
+    assert ax.get_ylabel().endswith("V_1 = 5.30376e-18")
+    (line, *_) = ax.get_lines()
+    assert np.array_equal(line.get_ydata(), values - values[0])
+
+
+def test_no_suptitle_touches_a_title_below_it(rcl):
+    """A figure's suptitle stood on the first axes' title (issue 28): text extents apart."""
+    from verify.simulate.plots import figures
+
+    result, _ = rcl
+    for name, figure in figures(result).items():
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        top = figure._suptitle.get_window_extent(renderer)
+        for ax in figure.axes:
+            title = ax.title.get_window_extent(renderer)
+            assert title.y1 + 2 <= top.y0, (name, ax.get_title(), title.y1, top.y0)
+
+
 def test_a_joint_named_joint_is_not_called_joint_twice():
     from verify.simulate.plots import _joint
 

@@ -177,8 +177,14 @@ def _lyapunov(result: SimulationResult):
     # a log axis over less than a decade labels its minor ticks, each with the same leading
     # digits (eight labels "5.30375 x 10^-18" for sadegh-scara): the linear axis shows the
     # differences, against an offset
+    label = f"Lyapunov-like value [{result.lyapunov_unit}]"
     if np.all(values > 0) and values.max() >= _DECADE * values.min():
         ax.set_yscale("log")
+    elif values.max() - values.min() < 1e-3 * np.abs(values).max():
+        # the axis would read "1e-24+5.3037e-18" (a scale and an offset in one corner text):
+        # the differences from the first value are drawn, and that value is in the label
+        label = f"V_k - V_1 [{result.lyapunov_unit}], V_1 = {values[0]:.6g}"
+        values = values - values[0]
     ax.plot(ks, values, "o-", label=result.equations)
     rises = [item["k"] for item in result.increases if item["significant"]]
     if rises:
@@ -191,7 +197,7 @@ def _lyapunov(result: SimulationResult):
         )
     ax.set_xlabel("trial k")
     ax.xaxis.set_major_locator(_integer_ticks())
-    ax.set_ylabel(f"Lyapunov-like value [{result.lyapunov_unit}]")
+    ax.set_ylabel(label)
     ax.set_title(f"Lyapunov-like sequence ({result.verdict})")
     ax.legend(loc="best", fontsize="small")
     return figure
