@@ -9,7 +9,9 @@ theorem family, with the simulation where the tables are widest.
 
 from __future__ import annotations
 
+import functools
 import re
+from collections import defaultdict
 
 import pytest
 
@@ -19,14 +21,20 @@ SLACK = 0.5
 """Points a box may pass its page's content edge by: below the rounding of the layout."""
 
 
-def overflows(html: str) -> list[str]:
-    """Each main-flow table, picture or text line that leaves its page's content box."""
+@functools.lru_cache(maxsize=4)
+def _pages(html: str) -> list:
+    """The laid-out pages of a report's HTML, as the PDF prints them (the last few kept)."""
     import weasyprint
 
     printable, pictures = printable_document(html)
     document = weasyprint.HTML(string=printable, url_fetcher=_picture_fetcher(pictures)).render()
+    return document.pages
+
+
+def overflows(html: str) -> list[str]:
+    """Each main-flow table, picture or text line that leaves its page's content box."""
     found = []
-    for number, page in enumerate(document.pages, 1):
+    for number, page in enumerate(_pages(html), 1):
         box = page._page_box
         right = box.content_box_x() + box.width
         bottom = box.content_box_y() + box.height
@@ -52,12 +60,48 @@ def overflows(html: str) -> list[str]:
     return found
 
 
-@pytest.mark.parametrize(
-    ("name", "simulate"),
-    [("tayebi-thm2", None), ("bouakrif-puma560", False), ("sadegh-scara", False)],
-)
-def test_every_printed_box_stays_on_its_page(pdf_tools, report_of, name, simulate):
-    assert overflows(report_of(name, simulate=simulate).html) == []
+def lone_rows(html: str) -> list[str]:
+    """Each page that holds a single body row of a table that has more than one.
+
+    Widows and orphans count lines, not table rows: tayebi-thm2's last page held one row of
+    its trials table, under the repeated heading (issue 28).
+    """
+    rows = defaultdict(list)  # a table's element -> (page, body rows there), page by page
+    for number, page in enumerate(_pages(html), 1):
+        for root in page._page_box.children:
+            for table in root.descendants():
+                if type(table).__name__ == "TableBox":
+                    body = [
+                        r for group in table.children if not group.is_header for r in group.children
+                    ]
+                    rows[table.element].append((number, len(body), table.element.get("class")))
+    return [
+        f"page {number}: 1 of the {sum(n for _, n, _ in pages)} rows of a table ({kind})"
+        for pages in rows.values()
+        if sum(n for _, n, _ in pages) > 1
+        for number, count, kind in pages
+        if count == 1
+    ]
+
+
+REPORTS = [("tayebi-thm2", None), ("bouakrif-puma560", False), ("sadegh-scara", False)]
+"""One case of each theorem family; tayebi-thm2 with its simulation's trials table."""
+
+
+@pytest.fixture(scope="module")
+def printed(report_of):
+    """Function: (case name, simulate) -> the report's HTML, built once for this module."""
+    return functools.cache(lambda name, simulate: report_of(name, simulate=simulate).html)
+
+
+@pytest.mark.parametrize(("name", "simulate"), REPORTS)
+def test_every_printed_box_stays_on_its_page(pdf_tools, printed, name, simulate):
+    assert overflows(printed(name, simulate)) == []
+
+
+@pytest.mark.parametrize(("name", "simulate"), REPORTS)
+def test_no_page_holds_a_lone_row_of_a_table(pdf_tools, printed, name, simulate):
+    assert lone_rows(printed(name, simulate)) == []
 
 
 def test_a_seven_joint_trials_table_fits_the_page(pdf_tools, report_of):
