@@ -159,6 +159,37 @@ def test_no_suptitle_touches_a_title_below_it(rcl):
             assert title.y1 + 2 <= top.y0, (name, ax.get_title(), title.y1, top.y0)
 
 
+def test_position_errors_at_the_integrators_accuracy_are_called_noise(rcl):
+    """SCARA errors of about 1e-11 rad were plotted as if they were the law's (issue 28)."""
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import figures
+
+    result, _ = rcl
+    largest = max(np.abs(t.signals["q_d"] - t.signals["q"]).max() for t in result.trials)
+    estimate = 10 * largest
+    noisy = dataclasses.replace(
+        result, integrator={**result.integrator, "half_step_position_deviation": estimate}
+    )
+    drawn = figures(noisy)
+    for name in ("position-errors", "errors-over-time"):
+        assert "numerical noise" in drawn[name]._suptitle.get_text(), name
+        assert f"{estimate:.3g} rad" in " ".join(drawn[name]._suptitle.get_text().split())
+    resolved = dataclasses.replace(
+        result,
+        integrator={
+            **result.integrator,
+            "half_step_position_deviation": largest / 100,
+            "cvodes_position_deviation": None,
+        },
+    )
+    drawn = figures(resolved)
+    for name in ("position-errors", "errors-over-time"):
+        assert "noise" not in drawn[name]._suptitle.get_text(), name
+
+
 def test_a_joint_named_joint_is_not_called_joint_twice():
     from verify.simulate.plots import _joint
 

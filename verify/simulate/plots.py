@@ -139,10 +139,36 @@ def _label_shared(axes: np.ndarray, legend: bool = True) -> None:
         axes[0, 0].legend(loc="best", fontsize="small")
 
 
+_NOISE = 10.0
+"""Errors within this factor of the integrator's own position error estimate are noise."""
+
+
+def _noise_note(result: SimulationResult, largest: float) -> str:
+    """A sentence for a plot of position errors no larger than the integrator's error.
+
+    DCCL's errors on the SCARA stay about 1e-11 rad: what the plot then shows is the
+    numerical error of the integration (estimated by the half-step run and the CVODES
+    check), not the law's tracking, and a reader must be told.
+    """
+    estimates = [
+        result.integrator.get(key)
+        for key in ("half_step_position_deviation", "cvodes_position_deviation")
+    ]
+    estimate = max((e for e in estimates if e is not None), default=None)
+    if estimate is None or not largest <= _NOISE * estimate:
+        return ""
+    return (
+        f" (numerical noise: the largest error, {largest:.3g} rad, is within {_NOISE:g} times "
+        f"the integrator's error estimate {estimate:.3g} rad)"
+    )
+
+
 def _errors(result: SimulationResult):
     first, last = result.trials[0], result.trials[-1]
     n = len(result.joints)
-    figure, axes = _figure(n, 1, f"{result.title}: position errors, first and last trial")
+    largest = max(float(np.abs(t.signals["q_d"] - t.signals["q"]).max()) for t in (first, last))
+    title = f"{result.title}: position errors, first and last trial"
+    figure, axes = _figure(n, 1, title + _noise_note(result, largest))
     for i in range(n):
         ax = axes[i, 0]
         for trial, style in ((first, "C3"), (last, "C0")):
@@ -210,7 +236,9 @@ def _over_time(result: SimulationResult):
     if "w_error" in result.trials[0].signals:
         rows.append(("feedforward error w_r - what_r", "N m", lambda s: -s["w_error"]))
     n = len(result.joints)
+    largest = max(float(np.abs(t.signals["q"] - t.signals["q_d"]).max()) for t in result.trials)
     title = f"{result.title}: errors over {len(result.trials)} periods"
+    title += _noise_note(result, largest)
     figure, axes = _figure(len(rows), n, title)
     for r, (label, unit, signal) in enumerate(rows):
         for i in range(n):
