@@ -190,6 +190,37 @@ def test_position_errors_at_the_integrators_accuracy_are_called_noise(rcl):
         assert "noise" not in drawn[name]._suptitle.get_text(), name
 
 
+def test_the_error_sup_legend_covers_no_curve(rcl):
+    """The legend of the sup-norms covered two of the curves (issue 28): seven joints whose
+    curves cross the whole axes leave "best" no free corner."""
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import _error_sup
+    from verify.simulate.result import TrialSequence
+
+    result, _ = rcl
+    # 20 trials of seven joints whose sup-norms zigzag over six decades (seeded)
+    sup = 10.0 ** np.random.default_rng(0).uniform(-6, 0, (20, 7))
+    sequence = TrialSequence(sup, sup, np.linspace(2, 1, 20), {})
+    seven = dataclasses.replace(result, trials=sequence, joints=[f"q{i}" for i in range(1, 8)])
+    figure = _error_sup(seven)  # this figure alone: the trials keep no signals
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    (ax,) = figure.axes
+    legend = ax.get_legend().get_window_extent(renderer)
+    for line in ax.get_lines():
+        points = ax.transData.transform(np.column_stack(line.get_data()))
+        inside = (
+            (points[:, 0] >= legend.x0)
+            & (points[:, 0] <= legend.x1)
+            & (points[:, 1] >= legend.y0)
+            & (points[:, 1] <= legend.y1)
+        )
+        assert not inside.any(), line.get_label()
+
+
 def test_a_joint_named_joint_is_not_called_joint_twice():
     from verify.simulate.plots import _joint
 

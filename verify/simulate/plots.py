@@ -191,7 +191,9 @@ def _error_sup(result: SimulationResult):
     ax.xaxis.set_major_locator(_integer_ticks())
     ax.set_ylabel("sup_t |q_d - q| [rad]")
     ax.set_title("sup-norm of the tracking error against the trial")
-    ax.legend(loc="best", fontsize="small")
+    # beside the axes, not in them: the curves of six or seven joints fill the axes, and
+    # "best" then covers some (the saved bounding box takes the legend in)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return figure
 
 
