@@ -121,6 +121,106 @@ def test_the_lyapunov_axis_is_logarithmic_over_a_decade_and_more_only(rcl, value
     assert len(labels) >= 2 and len(set(labels)) == len(labels)
 
 
+def test_a_lyapunov_axis_of_close_values_has_no_offset_in_its_corner(rcl):
+    """Values near 5.3e-18 J were labelled "1e-24+5.3037e-18" in the axis's corner (issue
+    28): the differences from V_1 are drawn, V_1 is in the label, the corner is a scale."""
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import figures
+    from verify.simulate.result import TrialSequence
+
+    result, _ = rcl
+    trials = result.trials
+    values = np.array([5.3037551e-18, 5.3037547e-18])
+    sequence = TrialSequence(trials.error_sup, trials.velocity_error_sup, values, trials.signals)
+    figure = figures(dataclasses.replace(result, trials=sequence))["lyapunov"]
+    figure.canvas.draw()
+    (ax,) = figure.axes
+    corner = ax.yaxis.get_offset_text().get_text()
+    assert "+" not in corner and "-18" not in corner, corner
+    assert ax.get_ylabel().endswith("V_1 = 5.30376e-18")
+    (line, *_) = ax.get_lines()
+    assert np.array_equal(line.get_ydata(), values - values[0])
+
+
+def test_no_suptitle_touches_a_title_below_it(rcl):
+    """A figure's suptitle stood on the first axes' title (issue 28): text extents apart."""
+    from verify.simulate.plots import figures
+
+    result, _ = rcl
+    for name, figure in figures(result).items():
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        top = figure._suptitle.get_window_extent(renderer)
+        for ax in figure.axes:
+            title = ax.title.get_window_extent(renderer)
+            assert title.y1 + 2 <= top.y0, (name, ax.get_title(), title.y1, top.y0)
+
+
+def test_position_errors_at_the_integrators_accuracy_are_called_noise(rcl):
+    """SCARA errors of about 1e-11 rad were plotted as if they were the law's (issue 28)."""
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import figures
+
+    result, _ = rcl
+    largest = max(np.abs(t.signals["q_d"] - t.signals["q"]).max() for t in result.trials)
+    estimate = 10 * largest
+    noisy = dataclasses.replace(
+        result, integrator={**result.integrator, "half_step_position_deviation": estimate}
+    )
+    drawn = figures(noisy)
+    for name in ("position-errors", "errors-over-time"):
+        assert "numerical noise" in drawn[name]._suptitle.get_text(), name
+        assert f"{estimate:.3g} rad" in " ".join(drawn[name]._suptitle.get_text().split())
+    resolved = dataclasses.replace(
+        result,
+        integrator={
+            **result.integrator,
+            "half_step_position_deviation": largest / 100,
+            "cvodes_position_deviation": None,
+        },
+    )
+    drawn = figures(resolved)
+    for name in ("position-errors", "errors-over-time"):
+        assert "noise" not in drawn[name]._suptitle.get_text(), name
+
+
+def test_the_error_sup_legend_covers_no_curve(rcl):
+    """The legend of the sup-norms covered two of the curves (issue 28): seven joints whose
+    curves cross the whole axes leave "best" no free corner."""
+    import dataclasses
+
+    import numpy as np
+
+    from verify.simulate.plots import _error_sup
+    from verify.simulate.result import TrialSequence
+
+    result, _ = rcl
+    # 20 trials of seven joints whose sup-norms zigzag over six decades (seeded)
+    sup = 10.0 ** np.random.default_rng(0).uniform(-6, 0, (20, 7))
+    sequence = TrialSequence(sup, sup, np.linspace(2, 1, 20), {})
+    seven = dataclasses.replace(result, trials=sequence, joints=[f"q{i}" for i in range(1, 8)])
+    figure = _error_sup(seven)  # this figure alone: the trials keep no signals
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    (ax,) = figure.axes
+    legend = ax.get_legend().get_window_extent(renderer)
+    for line in ax.get_lines():
+        points = ax.transData.transform(np.column_stack(line.get_data()))
+        inside = (
+            (points[:, 0] >= legend.x0)
+            & (points[:, 0] <= legend.x1)
+            & (points[:, 1] >= legend.y0)
+            & (points[:, 1] <= legend.y1)
+        )
+        assert not inside.any(), line.get_label()
+
+
 def test_a_joint_named_joint_is_not_called_joint_twice():
     from verify.simulate.plots import _joint
 
