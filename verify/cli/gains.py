@@ -172,7 +172,7 @@ def _cmd_region(args: argparse.Namespace) -> int:
     if args.json:
         data = region.to_json()
         data["figure"] = None if out is None else str(out)
-        print(dumps(data))
+        print(dumps(data, indent=2))
         return 0
     x, y = region.x, region.y
     print(
