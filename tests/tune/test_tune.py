@@ -16,7 +16,7 @@ from verify.check import check_case
 from verify.cli import main
 from verify.errors import ArgumentError, InputError
 from verify.model.paths import models_dir
-from verify.theorems import get_theorem
+from verify.theorems import Value, get_theorem
 from verify.tune import optimise, tune, tuning_constants, write_case
 from verify.tune.tomltext import format_value, replace_table
 
@@ -205,6 +205,23 @@ def test_doilc_sigma_cap_conflict(no_friction, no_friction_constants):
     )
     assert result.status == "infeasible"
     assert set(result.conflicts) == {"sigma2_ge_2psi", "cap:sigma"}
+
+
+def test_a_condition_on_an_unbounded_quantity_is_undecided_not_conflicting(
+    no_friction, no_friction_constants
+):
+    """beta1's bracket reaching 0 leaves psi = [-inf, inf]: sigma2_ge_2psi cannot be stated,
+    which is no conflict (tune said "infeasible; conflicting conditions: sigma2_ge_2psi" on
+    the UR5, issue 28); the note names psi, beta1's bracket and what would bound psi."""
+    beta1 = no_friction_constants["beta1"]
+    wide = dataclasses.replace(beta1, value=Value(-1.0, beta1.upper, beta1.estimate))
+    result = tune(no_friction, "doilc", constants={**no_friction_constants, "beta1": wide})
+    assert result.status == "undecided" and not result.verified
+    assert result.conflicts == ()
+    text = result.summary()
+    assert "conflicting" not in text.replace("not conflicting", "")
+    assert "sigma2_ge_2psi is undecided, not conflicting: psi = [-inf, inf]" in text
+    assert f"bracket of beta1 = [-1, {beta1.upper:.6g}]" in text
 
 
 def test_unknown_cap_and_bad_arguments():

@@ -243,6 +243,8 @@ def _fixed(
         conflicts = ()
         if status.startswith("infeasible"):
             conflicts = tuple(t for t in program.tags if ok(run(setup, drop=t)[1]))
+            status, conflicts, undecided = _undecided_conflicts(theorem, case, values, conflicts)
+            notes.extend(undecided)
         return Solution(status, dict(case.gains), (), None, conflicts, tuple(notes), 0.0)
     status, gains, failing, more = finish(setup, theorem, program, s)
     if status == "oracle_failed":
@@ -255,6 +257,64 @@ def _fixed(
     value = best if best is not None else float(program.problem.objective.value)
     tuned = tuple(k for k in (*outer, *program.f.lmax) if k in gains)
     return Solution(status, gains, tuned, value, failing, tuple(notes + more), 0.0)
+
+
+def _undecided_conflicts(
+    theorem: Theorem, case: Case, values: Mapping[str, Value], conflicts: tuple[str, ...]
+) -> tuple[str, tuple[str, ...], list[str]]:
+    """The status, the conflicts and the notes once conditions on unbounded quantities are
+    set apart.
+
+    A condition that reads a gain-free quantity whose certified interval is not finite (psi
+    of Bouakrif's sigma2_ge_2psi when beta1's bracket reaches 0) cannot be stated, so its
+    removal restores feasibility without its being in conflict with anything: it is
+    undecided.  Each such condition gets a note naming the unbounded quantities and the
+    constants whose brackets make them so (found by collapsing one constant at a time to
+    its estimate); with no real conflict left the status is ``undecided``.
+    """
+    instance = TheoremInstance(theorem, case, values)
+    env = instance.environment()
+    kept, notes = [], []
+    for tag in conflicts:
+        if tag.startswith("cap:"):
+            kept.append(tag)
+            continue
+        needs = theorem.needs(tag)
+        unbounded = [n for n in needs if n not in values and _unbounded(env.get(n))]
+        if not unbounded:
+            kept.append(tag)
+            continue
+        culprits = [
+            k
+            for k in needs
+            if k in values
+            and not any(
+                _unbounded(instance.environment(values={k: Value.exact(values[k].est)}).get(n))
+                for n in unbounded
+            )
+        ]
+        quantities = ", ".join(f"{n} = {_bracket(env[n])}" for n in unbounded)
+        if culprits:
+            brackets = ", ".join(f"{k} = {_bracket(values[k])}" for k in culprits)
+            decide = (
+                f"because of the bracket of {brackets}: a narrower bracket of "
+                f"{' or '.join(culprits)} (its bound computed further) would bound it, and "
+                "the condition could then be stated"
+            )
+        else:
+            decide = "on the constants' brackets: narrower brackets would bound it"
+        notes.append(f"{tag} is undecided, not conflicting: {quantities} is unbounded {decide}")
+    status = "infeasible" if kept or not notes else "undecided"
+    return status, tuple(kept), notes
+
+
+def _unbounded(x: object) -> bool:
+    """Whether a value of the environment is a Value with an infinite or undefined end."""
+    return isinstance(x, Value) and not (math.isfinite(x.lo) and math.isfinite(x.hi))
+
+
+def _bracket(x: Value) -> str:
+    return f"[{x.lo:.6g}, {x.hi:.6g}]"
 
 
 def _search_lambda_p(case: Case, theorem: Theorem, request: _Request) -> Solution:

@@ -45,7 +45,9 @@ class Solution:
     ----------
     status : str
         Clarabel's status through cvxpy (``optimal``, ``infeasible``, ...), or
-        ``oracle_failed`` when the checker's conditions could not be met under the caps.
+        ``oracle_failed`` when the checker's conditions could not be met under the caps, or
+        ``undecided`` when the only conditions in the way read a quantity with no finite
+        bracket (their removal restores feasibility, but they conflict with nothing).
     gains : dict of str to numpy.ndarray
         The whole ``[gains]`` table, the tuned entries replaced.
     tuned : tuple of str
