@@ -16,6 +16,7 @@ PARAMETER_FLAGS = {
     "iterations": "--iterations",
     "scheme": "--scheme",
     "sign": "--sign",
+    "reading": "--reading",
     "names": "--only",
     "nbytes": "--max-memory",
     # verify.region.region_map

@@ -72,7 +72,8 @@ def gains_option(p: argparse.ArgumentParser) -> None:
 
 
 def reading_option(p: argparse.ArgumentParser) -> None:
-    """``--reading`` of the commands that decide a theorem (check, tune, region, report)."""
+    """``--reading`` of the commands that decide a theorem (check, tune, region, report) and of
+    simulate (the quantities its law takes from the check)."""
     from verify.theorems import PRINTED, READINGS
 
     p.add_argument(

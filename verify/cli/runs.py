@@ -31,6 +31,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from verify.atomic import check_folder
     from verify.simulate import plot, simulate
     from verify.simulate.run import NON_INCREASING
+    from verify.theorems import PRINTED
 
     case = named_case(args.case, args.gains)
     if args.plots:
@@ -44,6 +45,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             progress=progress.trials,
             scheme=args.scheme,
             sign=args.sign,
+            reading=args.reading,
             # only the figures use the signals of the trials between the first and the last
             all_signals=bool(args.plots),
         )
@@ -57,6 +59,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     else:
         print(f"{case.name}: {result.title} ({result.scheme}, {result.equations})")
+        if args.reading != PRINTED:
+            print(f"reading of record: {args.reading} (the check's split the law takes)")
         law = result.settings.get("sign_law")
         if law is not None:
             print(f"sign law: {law['law']}; confirms {law['promise']}")
@@ -132,6 +136,7 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     gains_option(p)
     cache_option(p)
+    reading_option(p)
     p.set_defaults(func=_cmd_simulate)
 
 

@@ -67,6 +67,7 @@ from verify.bounds.envelope import Envelope
 from verify.case import Case
 from verify.check import case_constants, check_case
 from verify.errors import ArgumentError, ComputationError
+from verify.theorems import PRINTED
 
 __all__ = ["CONSTANTS", "HRCL_QUANTITIES", "hrcl_split", "model_constants", "w_r_names"]
 
@@ -127,9 +128,10 @@ def hrcl_split(quantities: Mapping[str, Any], beta2_upper: float) -> dict[str, f
 
 
 def _theorem_constants(
-    case: Case, names: set[str], theorem: str | None
+    case: Case, names: set[str], theorem: str | None, reading: str = PRINTED
 ) -> tuple[dict[str, float], dict, Any]:
-    """The theorem constants among ``names`` (see the module docstring).
+    """The theorem constants among ``names`` (see the module docstring), the theorem's
+    quantities under ``reading``.
 
     Returns the values, the certified bounds computed on the way (name ->
     Bound) and the envelope they are over.
@@ -141,7 +143,7 @@ def _theorem_constants(
                 f"{', '.join(sorted(names & set(HRCL_QUANTITIES)))} come from the check of the "
                 "theorem whose law takes them: name it",
             )
-        report = check_case(case, theorems=[theorem])
+        report = check_case(case, theorems=[theorem], reading=reading)
         bounds, envelope = report.constants, report.envelope
         values = hrcl_split(report.theorems[0].quantities, bounds["beta2"].upper)
     else:
@@ -156,7 +158,10 @@ def _theorem_constants(
 
 
 def model_constants(
-    case: Case, names: Sequence[str] | None = None, theorem: str | None = None
+    case: Case,
+    names: Sequence[str] | None = None,
+    theorem: str | None = None,
+    reading: str = PRINTED,
 ) -> dict[str, float]:
     """The constants a simulation needs, from certified bounds.
 
@@ -171,6 +176,9 @@ def model_constants(
     theorem : str, optional
         The theorem of the case whose check gives :data:`HRCL_QUANTITIES`
         (the theorem simulated); needed only for those.
+    reading : str
+        The reading of record (:data:`verify.theorems.READINGS`) under which the
+        check computes :data:`HRCL_QUANTITIES` (its split reads Q12 of (3.21)).
 
     Returns
     -------
@@ -206,7 +214,9 @@ def model_constants(
     nominal = {p.name: (p.nominal, p.nominal) for p in model.parameters}
     envelope = Envelope.from_model(model, joints=joints, parameters=nominal, source=str(case.path))
     if set(names) & from_theorem:
-        values, bounds, checked = _theorem_constants(case, set(names) & from_theorem, theorem)
+        values, bounds, checked = _theorem_constants(
+            case, set(names) & from_theorem, theorem, reading
+        )
         if checked.joints == envelope.joints and checked.parameters == envelope.parameters:
             # beta1, beta2 depend on q and the parameters only: the check's are these.
             known = {k: bounds[k] for k in ("beta1", "beta2") if k in bounds}

@@ -125,6 +125,7 @@ from verify.simulate.trials import (
     Progress,
     Runner,
 )
+from verify.theorems import PRINTED
 
 __all__ = [
     "AHEAD",
@@ -369,6 +370,7 @@ def simulate(
     all_signals: bool = True,
     parallel: bool | None = None,
     resolve: bool = True,
+    reading: str = PRINTED,
 ) -> SimulationResult:
     """Simulate a case's scheme trial by trial and judge its Lyapunov-like sequence.
 
@@ -426,6 +428,11 @@ def simulate(
         diverged), run every trial again with CVODES as the integrator, at
         its tolerance and at :data:`LOOSER` times it side by side, and judge
         that run (default True; see :func:`_resolved`).
+    reading : str
+        The reading of record (:data:`verify.theorems.READINGS`) of the theorem
+        quantities the law takes from the check (HRCL's split); another reading than
+        the printed one is refused where the law takes none
+        (:func:`verify.simulate.setup.check_reading`).
 
     Returns
     -------
@@ -465,7 +472,7 @@ def simulate(
     clock = time.perf_counter()
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ArgumentError("substeps", f"must be a positive integer, got {substeps!r}")
-    setup = make_setup(case, scheme, iterations, constants, eps, dead_zone, sign)
+    setup = make_setup(case, scheme, iterations, constants, eps, dead_zone, sign, reading)
     envelope = TrialEnvelope(case)
     timings = {"build": time.perf_counter() - clock}
     mark = time.perf_counter()

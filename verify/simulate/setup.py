@@ -21,13 +21,14 @@ from verify.case import Case
 from verify.errors import ARGUMENTS, ArgumentError, InputError
 from verify.resources import memory_limit, require
 from verify.simulate.checks import AHEAD
-from verify.simulate.constants import model_constants
+from verify.simulate.constants import HRCL_QUANTITIES, model_constants
 from verify.simulate.integrate import FastPath
 from verify.simulate.loop import ClosedLoop, closed_loop
 from verify.simulate.plant import Plant
 from verify.simulate.schemes import Scheme, make_scheme, periodic, required_constants
 from verify.simulate.sliding import DEFAULT_SIGN_LAW, SIGN_LAWS
 from verify.simulate.trials import Collector, Runner
+from verify.theorems import PRINTED, READINGS, get_theorem
 
 __all__ = [
     "DEFAULT_EPS",
@@ -151,14 +152,18 @@ def make_setup(
     eps: float | None,
     dead_zone: float | None,
     sign: str | None = None,
+    reading: str = PRINTED,
 ) -> Setup:
-    """The setup of a run; ``sign`` names the sign law (default the case's, else sgn).
+    """The setup of a run; ``sign`` names the sign law (default the case's, else sgn),
+    ``reading`` the reading of record of the theorem quantities the law takes
+    (:func:`check_reading`).
 
     Raises
     ------
     ArgumentError
         For a bad argument, naming the parameter (``sign`` not in
-        :data:`verify.simulate.sliding.SIGN_LAWS`, among others).
+        :data:`verify.simulate.sliding.SIGN_LAWS`, among others; a ``reading``
+        that changes nothing the law takes).
     """
     scheme_id = scheme or case.theorems[0]
     if scheme_id not in case.theorems:
@@ -166,12 +171,13 @@ def make_setup(
             "scheme",
             f"{scheme_id!r} is not among the case's theorems ({', '.join(case.theorems)})",
         )
+    check_reading(case, scheme_id, reading)
     times, dt = _grid(case)
     width = float(eps if eps is not None else case.simulation.get("eps", DEFAULT_EPS))
     if not width > 0:
         raise ArgumentError("eps", f"must be positive, got {width!r}")
     if constants is None:
-        constants = model_constants(case, required_constants(case, scheme_id), scheme_id)
+        constants = model_constants(case, required_constants(case, scheme_id), scheme_id, reading)
     law_name = sign if sign is not None else case.simulation.get("sign", DEFAULT_SIGN_LAW)
     if law_name not in SIGN_LAWS:
         raise ArgumentError("sign", f"expected one of {', '.join(SIGN_LAWS)}, got {law_name!r}")
@@ -189,6 +195,43 @@ def make_setup(
     return Setup(
         scheme_id, times, dt, width, dict(constants), plant, law, loop, trials, _draws(case, trials)
     )
+
+
+def check_reading(case: Case, scheme_id: str, reading: str) -> None:
+    """Refuse a reading of record that would not change the simulated loop.
+
+    A reading (:data:`verify.theorems.READINGS`) changes a formula of a theorem's
+    quantities (Sadegh et al.'s Q12 of (3.21)); the simulation takes such quantities
+    only where its law is set from the check (HRCL's split, :data:`HRCL_QUANTITIES`).
+    Elsewhere both readings run the same loop, and accepting the other one would
+    suggest a run under it: the refusal says why and where the reading does apply.
+
+    Raises
+    ------
+    ArgumentError
+        For a reading not in :data:`READINGS`, or one other than the printed on a
+        scheme whose law takes no quantity a reading changes.
+    """
+    if reading not in READINGS:
+        raise ArgumentError("reading", f"expected one of {', '.join(READINGS)}, got {reading!r}")
+    if reading == PRINTED:
+        return
+    theorem = get_theorem(scheme_id, base_law=case.base_law, file=str(case.path))
+    if not theorem.readings:
+        raise ArgumentError(
+            "reading",
+            f"{scheme_id} has one reading only (it re-derives no formula of its paper), so "
+            f"there is no {reading} reading to simulate",
+        )
+    taken = set(required_constants(case, scheme_id)) & set(HRCL_QUANTITIES)
+    if not taken:
+        changed = ", ".join(sorted({line.split(":")[0] for line in theorem.readings[reading]}))
+        raise ArgumentError(
+            "reading",
+            f"the readings of {scheme_id} differ in {changed}, which its conditions read but "
+            f"its simulated law does not, so the {reading} reading runs the same loop as the "
+            f"printed one; check --reading {reading} decides the conditions under it",
+        )
 
 
 def _require_memory(
