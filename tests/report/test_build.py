@@ -237,3 +237,31 @@ def test_the_report_shows_both_readings_where_they_differ(tmp_path):
     page = " ".join(markup.unescape(derived.html).split())
     assert "reading of record: derived (--reading derived) (holds)" in page
     assert derived.check.theorems[0].verdict == "holds"
+
+
+def test_an_undecided_assumption_is_not_told_the_case_must_change():
+    """The summary gave an undecided P1 both "the case must change" and its detail's "refine
+    beta1" (issue 28): only a failed assumption makes the case change."""
+    from types import SimpleNamespace
+
+    from verify.report.sections import summary
+
+    detail = "beta1's certified interval reaches 0 (refine beta1 if it is not)"
+    assumptions = [
+        SimpleNamespace(id="P1", verdict="undecided", detail=detail),
+        SimpleNamespace(id="A1", verdict="fails", detail="d depends on the trial"),
+    ]
+    theorem = SimpleNamespace(
+        id="ailc-2",
+        theorem=SimpleNamespace(title="t"),
+        verdict="fails",
+        readings={},
+        tightest=None,
+        assumptions=assumptions,
+    )
+    check = SimpleNamespace(theorems=[theorem], audit=[], holds=False)
+    items = {a["id"]: a["consequence"] for a in summary(check, [])["assumptions"]}
+    assert "must change" not in items["P1"] and "not known to fail" in items["P1"]
+    assert "the case (model, disturbance, trials) must change" in items["A1"]
+    template = (Path(write_module.__file__).parent / "templates" / "report.html.j2").read_text()
+    assert "{{ a.consequence }}" in template and "must change." not in template

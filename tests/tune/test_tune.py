@@ -135,6 +135,9 @@ def test_failing_assumption_is_reported_not_tuned_away():
     undecided = dataclasses.replace(result, failing_assumptions=(("A1", "undecided", "why"),))
     assert "A1 fails" not in undecided.summary() and "A1 does not hold" not in undecided.summary()
     assert "assumption A1 is undecided (it does not depend on the gains" in undecided.summary()
+    # an undecided assumption is not known to fail, and no budget is promised to decide it
+    assert "so tuning cannot decide it; it is not known to fail): why" in undecided.summary()
+    assert "--budget" not in undecided.summary() and "must decide" not in undecided.summary()
     with pytest.raises(ValueError, match="refusing"):
         write_case(result, "/nonexistent/never-written.toml")
 

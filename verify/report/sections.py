@@ -35,6 +35,7 @@ __all__ = [
     "REGION_SIZE",
     "RESIDUAL_ENTRIES",
     "TERMS_PER_LINE",
+    "assumption_consequence",
     "constants_view",
     "model_view",
     "properties_view",
@@ -86,6 +87,23 @@ def provenance(case: Case, command: str | None, simulated: str) -> dict[str, Any
     }
 
 
+def assumption_consequence(verdict: str) -> str:
+    """What the summary's advice says after an assumption that does not hold.
+
+    Only a failed assumption makes the case change; an undecided one is not known to
+    fail (its detail says what would decide it, "refine beta1"), so it must not be told
+    both that the case must change and that a constant should be refined.
+    """
+    if verdict == "fails":
+        return (
+            "This does not depend on the gains: the case (model, disturbance, trials) must change."
+        )
+    return (
+        "This does not depend on the gains, so tuning cannot decide it; it is not known to "
+        "fail, so the case need not change on this evidence."
+    )
+
+
 def summary(check: CheckReport, advice: list[Advice]) -> dict[str, Any]:
     theorems = []
     for t in check.theorems:
@@ -107,7 +125,13 @@ def summary(check: CheckReport, advice: list[Advice]) -> dict[str, Any]:
             }
         )
     assumptions = [
-        {"theorem": t.id, "id": a.id, "verdict": a.verdict, "detail": a.detail}
+        {
+            "theorem": t.id,
+            "id": a.id,
+            "verdict": a.verdict,
+            "detail": a.detail,
+            "consequence": assumption_consequence(a.verdict),
+        }
         for t in check.theorems
         for a in t.assumptions
         if a.verdict != "holds"

@@ -162,8 +162,8 @@ class TuneResult:
                 lines.append(f"  assumption {aid} fails (no gains can mend it): {detail}")
             else:
                 lines.append(
-                    f"  assumption {aid} is {verdict} (it does not depend on the gains: the case "
-                    f"or a larger --budget must decide it): {detail}"
+                    f"  assumption {aid} is {verdict} (it does not depend on the gains, so tuning "
+                    f"cannot decide it; it is not known to fail): {detail}"
                 )
         if self.recheck is not None:
             line = next(t for t in self.recheck.theorems if t.id == self.theorem).reading_text()
