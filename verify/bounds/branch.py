@@ -182,6 +182,10 @@ class Maximum:
     unbounded_at : numpy.ndarray or None
         When ``upper`` is infinite, the centre of the smallest box whose
         objective has no finite upper bound.
+    history : tuple of (int, float, float)
+        ``(boxes, lower, upper)``: the certified bracket after the starting grid, at
+        every doubling of the boxes bounded since, and on stopping (:func:`_record`):
+        the measured rate at which more boxes narrow it.
     """
 
     lower: float
@@ -192,6 +196,7 @@ class Maximum:
     boxes: int
     iterations: int
     unbounded_at: np.ndarray | None = None
+    history: tuple[tuple[int, float, float], ...] = ()
 
 
 class _Best:
@@ -452,6 +457,7 @@ def _branch(
     boxes = box_lo.shape[0]
     iterations = 0
     first_gap = None
+    history: list[tuple[int, float, float]] = []
     while True:
         lower = best.lower
         keep = upper > lower
@@ -464,6 +470,7 @@ def _branch(
         upper, sensitivity = upper[active], sensitivity[active]
         total = max(lower, resolved, float(upper.max()) if upper.size else -math.inf)
         gap = relative_gap(lower, total)
+        _record(history, boxes, lower, total)
         if progress is not None:
             progress(_fraction(first_gap, gap, tol, boxes, budget), gap)
         if first_gap is None:
@@ -498,6 +505,8 @@ def _branch(
         sensitivity = np.vstack([sensitivity[waiting], child.sensitivity])
         boxes += child_lo.shape[0]
         iterations += 1
+    if history[-1][0] != boxes:
+        history.append((boxes, lower, total))
     unbounded_at = None
     if not math.isfinite(total):
         infinite = np.flatnonzero(~np.isfinite(upper))
@@ -514,7 +523,16 @@ def _branch(
         boxes=boxes,
         iterations=iterations,
         unbounded_at=unbounded_at,
+        history=tuple(history),
     )
+
+
+def _record(history: list[tuple[int, float, float]], boxes: int, lower: float, upper: float):
+    """Keep the bracket of the first step and of every step that has at least doubled the
+    boxes of the last one kept: some twenty points for a million boxes, evenly spread on
+    the logarithmic scale on which the gap's rate of decrease is read."""
+    if not history or boxes >= 2 * history[-1][0]:
+        history.append((boxes, lower, upper))
 
 
 def _fraction(first_gap, gap, tol, boxes, budget) -> float:

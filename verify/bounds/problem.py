@@ -281,8 +281,22 @@ def solve(
         stopped_by=m.stopped_by,
         boxes=m.boxes + relaxed + guard_boxes,
         reason=reason,
+        history=_history(problem, m, relaxed + guard_boxes),
     )
     return _undefined(bound, problem, undefined_at, start, guard_boxes >= budget)
+
+
+def _history(problem: Problem, m: Maximum, before: int) -> tuple[tuple[int, float, float], ...]:
+    """The branch and bound's bracket history (:attr:`Maximum.history`) as brackets of the
+    constant, against all the boxes the bound counts (``before``: those of the relaxation
+    and the guards, spent first)."""
+    history = []
+    for boxes, lower, upper in m.history:
+        lo, hi, _ = problem.bracket(
+            dataclasses.replace(m, lower=lower, upper=upper, estimate=lower)
+        )
+        history.append((before + boxes, lo, hi))
+    return tuple(history)
 
 
 def _relaxed_cap(

@@ -20,7 +20,7 @@ from typing import Literal
 from verify.bounds.value import Value
 from verify.jsontext import number as json_number
 
-__all__ = ["GAP_FLOOR", "STOP_REASONS", "Bound"]
+__all__ = ["GAP_FLOOR", "HOPELESS_BOXES", "STOP_REASONS", "Bound"]
 
 GAP_FLOOR = 1e-290
 """Magnitude below which gaps are measured absolutely: the outward rounding of
@@ -48,6 +48,62 @@ STOP_REASONS: dict[str, str] = {
     "formula": "a one-shot certified formula, not refined towards the tolerance",
 }
 """What each ``Bound.stopped_by`` value means; only ``"tolerance"`` says the gap was reached."""
+
+
+HOPELESS_BOXES = 10**9
+"""Boxes beyond which an extrapolated budget is reported as not closing the gap: about a
+day of the fastest constants (above 10,000 boxes/s) and years of the URDF arms' slowest."""
+
+
+def _bracket_gap(lower: float, upper: float) -> float:
+    # Bound.gap of a bracket of the history
+    if not (math.isfinite(lower) and math.isfinite(upper)):
+        return math.inf
+    return (upper - lower) / max(abs(upper), GAP_FLOOR)
+
+
+def _budget_refinement(bound: Bound, tol: float) -> str:
+    """:meth:`Bound.refinement` of a bound stopped by its budget."""
+    stopped = f"stopped by its budget after {bound.boxes:,} boxes"
+    if len(bound.history) < 2:
+        return f"{stopped}, with no history of its gap to measure the rate of narrowing by"
+    b1, lo1, hi1 = bound.history[-1]
+    # the point about half as many boxes before the last, or the first
+    b0, lo0, hi0 = next(
+        (p for p in reversed(bound.history[:-1]) if 2 * p[0] <= b1), bound.history[0]
+    )
+    g0, g1 = _bracket_gap(lo0, hi0), _bracket_gap(lo1, hi1)
+    moved = (
+        f"from {b0:,} to {b1:,} boxes its bracket went from [{lo0:.6g}, {hi0:.6g}] to "
+        f"[{lo1:.6g}, {hi1:.6g}]"
+    )
+    if not math.isfinite(g1):
+        return f"{stopped}; {moved}, still not finite: a larger --budget is not known to close it"
+    if not g1 < g0:
+        return (
+            f"{stopped}; {moved}, its relative gap not narrowing ({g0:.3g} -> {g1:.3g}): a "
+            "larger --budget will not close it at the observed rate"
+        )
+    if not math.isfinite(g0):
+        return f"{stopped}; {moved} (gap {g1:.3g}): too few points to measure a rate"
+    # gap ~ boxes^-rate between the two points
+    rate = math.log(g0 / g1) / math.log(b1 / b0)
+    needed = b1 * (g1 / tol) ** (1.0 / rate) if g1 > tol else b1
+    measured = f"{stopped}; {moved}, its relative gap {g0:.3g} -> {g1:.3g}"
+    if needed > HOPELESS_BOXES:
+        return (
+            f"{measured}: at that rate the gap would reach {tol:g} only after about "
+            f"{needed:.2g} boxes, so a larger --budget will not close it at the observed rate"
+        )
+    # two significant digits, upward (the rounding of the rate's own arithmetic aside)
+    unit = 10 ** max(0, math.floor(math.log10(needed)) - 1)
+    suggested = math.ceil(round(needed / unit, 6)) * unit
+    per_box = bound.seconds / bound.boxes if bound.boxes and bound.source == "computed" else 0.0
+    timing = f", about {suggested * per_box:.3g} s at this run's rate" if per_box else ""
+    return (
+        f"{measured}: at that rate the gap would reach {tol:g} after about {suggested:,} boxes "
+        f"(--budget {suggested}{timing}; an extrapolation, not a promise)"
+    )
 
 
 @dataclass(frozen=True)
@@ -86,6 +142,11 @@ class Bound:
         Whether this run computed the bound or read it from the constants
         cache (:mod:`verify.bounds.cached`); like ``seconds`` a fact about the
         run, left out of ``to_json(timings=False)``.
+    history : tuple of (int, float, float)
+        ``(boxes, lower, upper)`` of a branch and bound: the certified bracket
+        after its starting grid, at every doubling of the boxes and at the end
+        (:attr:`verify.bounds.branch.Maximum.history`); empty for a formula.
+        The evidence of :meth:`refinement`.
     """
 
     name: str
@@ -97,6 +158,7 @@ class Bound:
     boxes: int = 0
     reason: str = ""
     source: Literal["computed", "cache"] = "computed"
+    history: tuple[tuple[int, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.value, Value):
@@ -158,6 +220,7 @@ class Bound:
             "stopped_by": self.stopped_by,
             "boxes": int(self.boxes),
             "reason": self.reason,
+            "history": [[int(b), json_number(lo), json_number(hi)] for b, lo, hi in self.history],
         }
         if timings:
             data["seconds"] = float(self.seconds)
@@ -197,4 +260,38 @@ class Bound:
             boxes=int(data["boxes"]),
             reason=str(data["reason"]),
             source=data.get("source", "computed"),
+            history=tuple(
+                (int(b), _number_from_json(lo), _number_from_json(hi))
+                for b, lo, hi in data.get("history", ())
+            ),
         )
+
+    def refinement(self, tol: float) -> str:
+        """What narrows this bracket, measured, never promised.
+
+        Parameters
+        ----------
+        tol : float
+            The relative gap the bound was asked for.
+
+        Returns
+        -------
+        str
+            For a bound stopped by its budget, the measured movement of its bracket
+            over the last doubling of the boxes (from :attr:`history`) and the boxes
+            at which the gap would reach ``tol`` if it kept narrowing at that rate,
+            with the time at this run's rate; or that a larger ``--budget`` will not
+            close it at the observed rate (a gap that did not narrow, or one that
+            would need more than :data:`HOPELESS_BOXES`).  For the other stops,
+            what does or does not narrow it.
+        """
+        if self.stopped_by == "tolerance":
+            return f"its bracket reached the relative gap {tol:g}: a smaller --tol narrows it"
+        if self.stopped_by == "resolution":
+            return (
+                "no box can be split further (floating-point resolution): neither --tol nor "
+                "--budget narrows it"
+            )
+        if self.stopped_by == "formula":
+            return "a one-shot certified formula: neither --tol nor --budget narrows it"
+        return _budget_refinement(self, tol)

@@ -27,7 +27,7 @@ import dataclasses
 import difflib
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from verify import bounds as bnd
 from verify.case import Case
@@ -97,7 +97,23 @@ def _with_readings(result: TheoremResult, others: Sequence[TheoremInstance]) -> 
     )
 
 
-def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
+def _refine_note(refine: str | None, bounds: Mapping[str, bnd.Bound], tol: float | None) -> str:
+    """The note of an undecided condition: the constant to refine and, from its bound's own
+    record (:meth:`verify.bounds.Bound.refinement`), what narrows it at the measured rate."""
+    if refine is None:
+        return "undecided"
+    bound = bounds.get(refine)
+    if bound is None or tol is None:
+        return f"undecided: refine {refine}"
+    return f"undecided: refine {refine} ({bound.refinement(tol)})"
+
+
+def _evaluate(
+    instance: TheoremInstance,
+    evidence: Evidence,
+    bounds: Mapping[str, bnd.Bound] | None = None,
+    tol: float | None = None,
+) -> TheoremResult:
     theorem = instance.theorem
     env = instance.environment()
     symbols = theorem.latex_symbols
@@ -112,13 +128,7 @@ def _evaluate(instance: TheoremInstance, evidence: Evidence) -> TheoremResult:
         if o.verdict == "undecided":
             constants = [n for n in needs if n in instance.values]
             refine = _most_sensitive(instance, c.id, env, constants)
-            # a bound stopped by its budget narrows with --budget, one stopped at --tol with --tol
-            note = (
-                f"undecided: refine {refine} (smaller --tol, or larger --budget if its bound "
-                "stopped by budget)"
-                if refine
-                else "undecided"
-            )
+            note = _refine_note(refine, bounds or {}, tol)
         conditions.append(
             ConditionResult(
                 **vars(o),
@@ -215,7 +225,10 @@ def _refuse_unknown_gains(case: Case) -> None:
 
 
 def evaluate_case(
-    case: Case, constants: dict[str, bnd.Bound], catalogue: Sequence[Theorem]
+    case: Case,
+    constants: dict[str, bnd.Bound],
+    catalogue: Sequence[Theorem],
+    tol: float | None = None,
 ) -> tuple[TheoremResult, ...]:
     """The theorems' verdicts on a case from constants already certified for it.
 
@@ -227,6 +240,9 @@ def evaluate_case(
     catalogue : sequence of Theorem
         As :func:`validate_case` returns them, each under its reading of record; a theorem
         with other readings is evaluated under those too (the module docstring).
+    tol : float, optional
+        The relative gap the constants were asked for: an undecided condition's note then
+        says what narrows the constant it names, measured on that constant's bound.
     """
     values = base_values(constants, case)
     evidence = Evidence(case, values)
@@ -234,7 +250,9 @@ def evaluate_case(
     for t in catalogue:
         others = [TheoremInstance(t.under(r), case, values) for r in t.readings if r != t.read_as]
         results.append(
-            _with_readings(_evaluate(TheoremInstance(t, case, values), evidence), others)
+            _with_readings(
+                _evaluate(TheoremInstance(t, case, values), evidence, constants, tol), others
+            )
         )
     return tuple(results)
 
@@ -287,7 +305,7 @@ def check_case(
     constants, envelope, stated = case_constants(
         case, needed, tol=tol, budget=budget, progress=progress
     )
-    results = evaluate_case(case, constants, catalogue)
+    results = evaluate_case(case, constants, catalogue, tol)
     return CheckReport(
         case=case,
         theorems=results,
