@@ -290,3 +290,48 @@ def test_a_rise_the_integrator_resolves_rises(masses, capsys):
     assert "resolved_by" not in result.integrator
     assert main(["simulate", str(case.path)]) == 1
     assert "Lyapunov-like sequence: rises" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_the_bar_does_not_sit_full_while_the_checks_run(
+    case, sampled_constants, monkeypatch, parallel
+):
+    """The terminal bar reached 100 % at the last trial and stayed there while the half-step
+    run and the CVODES checks finished (seconds on a long run, issue 28): that work is now a
+    stage of its own.  A fake clock draws every update (no redraw is skipped as too soon)."""
+    import io
+    import types
+
+    from verify import progress as progress_module
+    from verify.simulate import checks as checks_module
+
+    clock = iter(range(10**6))
+    monkeypatch.setattr(
+        progress_module, "time", types.SimpleNamespace(monotonic=lambda: next(clock))
+    )
+    stream = io.StringIO()
+    shown = progress_module.Progress(stream, terminal=True)
+    seen = []  # the stage shown while the work after the last trial runs
+    for cls, name in ((checks_module.HalfStep, "finish"), (checks_module.CvodesChecks, "results")):
+        original = getattr(cls, name)
+
+        def spy(self, *args, _original=original, **kwargs):
+            seen.append(shown.current)
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(cls, name, spy)
+    shown.stage("simulate ailc-1")
+    simulate(
+        case("tayebi-thm1"),
+        3,
+        constants=sampled_constants("tayebi-thm1"),
+        progress=shown.trials,
+        stage=lambda what: shown.stage(f"simulate ailc-1: {what}"),
+        parallel=parallel,
+    )
+    drawn = stream.getvalue().split("\r")
+    full = max(i for i, text in enumerate(drawn) if "100.0%" in text)
+    assert "trial 3/3" in drawn[full]
+    after = "simulate ailc-1: check the integration: half-step run, CVODES on trials 1 and 3"
+    assert seen == [after, after]
+    assert drawn[full + 1].startswith(after)

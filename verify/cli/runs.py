@@ -38,7 +38,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         check_folder(args.plots, field="--plots", parents=True)
     require_theorem_of(case, args.scheme, "--scheme")
     with show_progress(args) as progress:
-        progress.stage(f"simulate {args.scheme or case.theorems[0]}")
+        running = f"simulate {args.scheme or case.theorems[0]}"
+        progress.stage(running)
         result = simulate(
             case,
             args.iterations,
@@ -46,6 +47,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             scheme=args.scheme,
             sign=args.sign,
             reading=args.reading,
+            stage=lambda what: progress.stage(f"{running}: {what}"),
             # only the figures use the signals of the trials between the first and the last
             all_signals=bool(args.plots),
         )

@@ -35,9 +35,14 @@ def simulations(
 
     results, skipped = [], []
     for theorem in case.theorems:
-        progress.stage(f"{case.name}: simulate {theorem}")
+        running = f"{case.name}: simulate {theorem}"
+        progress.stage(running)
+
+        def stage(what: str, running: str = running) -> None:
+            progress.stage(f"{running}: {what}")
+
         try:
-            results.append(simulate(case, scheme=theorem, progress=progress.trials))
+            results.append(simulate(case, scheme=theorem, progress=progress.trials, stage=stage))
         except InputError as exc:
             skipped.append(f"{theorem}: {exc.reason}")
     return results, skipped, [_simulation_view(r, i) for i, r in enumerate(results)]

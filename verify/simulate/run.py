@@ -80,7 +80,7 @@ from __future__ import annotations
 import array
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -371,6 +371,7 @@ def simulate(
     parallel: bool | None = None,
     resolve: bool = True,
     reading: str = PRINTED,
+    stage: Callable[[str], None] | None = None,
 ) -> SimulationResult:
     """Simulate a case's scheme trial by trial and judge its Lyapunov-like sequence.
 
@@ -433,6 +434,10 @@ def simulate(
         quantities the law takes from the check (HRCL's split); another reading than
         the printed one is refused where the law takes none
         (:func:`verify.simulate.setup.check_reading`).
+    stage : callable, optional
+        ``stage(what)`` when the work after the main run's last trial starts (the
+        half-step run and the CVODES checks finishing, then any resolving run), so
+        that a progress bar at the last trial does not sit full while they run.
 
     Returns
     -------
@@ -503,6 +508,8 @@ def simulate(
                 if trial.k in chosen:
                     checks.start(trial)
         if half is not None:
+            if stage is not None:
+                stage(f"check the integration: half-step run, CVODES on {_trials_text(chosen)}")
             half.finish()
         diverged = outcome.get("diverged")
         # RODAS3's library is built when the first trial needs it: compiling, not integrating
@@ -535,7 +542,17 @@ def simulate(
     unresolved = _unresolved_integrator(integrator, diverged is not None) if check else None
     if not resolve or result.verdict != NOT_RESOLVED or unresolved is None:
         return result
+    if stage is not None:
+        stage("resolve: every trial again with CVODES")
     return _resolved(case, setup, fast, result, unresolved, envelope, progress, compiled, clock)
+
+
+def _trials_text(chosen: set[int]) -> str:
+    """``"trials 1 and 40"``: the trials CVODES checks, as the stage names them."""
+    numbers = [str(k) for k in sorted(chosen)]
+    if len(numbers) == 1:
+        return f"trial {numbers[0]}"
+    return "trials " + ", ".join(numbers[:-1]) + " and " + numbers[-1]
 
 
 def _stable(runner: Runner, fast: FastPath, substeps: int) -> Integrate:
