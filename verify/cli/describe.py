@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from verify.cli.inputs import named_model, parse_numbers
 from verify.cli.options import EXIT_CODES, model_command, positive_int
@@ -10,7 +11,8 @@ from verify.cli.text import text_table
 from verify.jsontext import dumps
 
 
-def _cmd_models(args: argparse.Namespace) -> int:
+def _listing() -> dict[str, list[dict]]:
+    """Every bundled model and case, each loaded (validated) in full."""
     from verify.case import bundled_cases, load_case
     from verify.model import bundled_models, load_model
 
@@ -37,6 +39,60 @@ def _cmd_models(args: argparse.Namespace) -> int:
                 "path": str(path),
             }
         )
+    return {"models": models, "cases": cases}
+
+
+_LISTED = {
+    "models": {"name": str, "joints": int, "form": str, "title": str, "path": str},
+    "cases": {"name": str, "model": str, "theorems": list, "title": str, "path": str},
+}
+"""The fields of a listing entry and their types (what a kept listing is checked against)."""
+
+
+def _listing_key() -> dict[str, object]:
+    """Everything the listing depends on, without importing sympy or CasADi.
+
+    The path and bytes of every file in the model and case folders (a URDF an overlay
+    reads among them, when it is bundled), the source of the whole package (the readers,
+    the theorems a case names) and the version of the URDF parser.
+    """
+    import hashlib
+    from importlib import metadata
+
+    from verify import cache
+    from verify.model.paths import cases_dir, models_dir
+
+    files = {}
+    for folder in (models_dir(), cases_dir()):
+        for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+            files[str(path.resolve())] = hashlib.sha256(path.read_bytes()).hexdigest()
+    package = Path(cache.__file__).resolve().parent
+    return {
+        "files": files,
+        "code": cache.source_digest(sorted(package.rglob("*.py")), metadata.version("yourdfpy")),
+    }
+
+
+def _decode_listing(data: object) -> dict[str, list[dict]]:
+    """A kept listing, every entry checked against :data:`_LISTED` (ValueError otherwise)."""
+    if not isinstance(data, dict) or set(data) != set(_LISTED):
+        raise ValueError("not a listing")
+    for kind, fields in _LISTED.items():
+        for entry in data[kind]:
+            if set(entry) != set(fields) or not all(
+                isinstance(entry[k], t) for k, t in fields.items()
+            ):
+                raise ValueError(f"not a {kind} entry")
+    return data
+
+
+def _cmd_models(args: argparse.Namespace) -> int:
+    from verify.cache import stored_value
+
+    # kept in the user's cache: listing loads every model (sympy, CasADi: seconds), while
+    # the files it reads and the package's source name the entry
+    listing = stored_value("listing", _listing_key(), _listing, lambda x: x, _decode_listing)
+    models, cases = listing["models"], listing["cases"]
     if args.json:
         print(dumps({"models": models, "cases": cases}, indent=2))
         return 0
@@ -93,7 +149,7 @@ def add_models(sub: argparse._SubParsersAction) -> None:
     """``verify models``."""
     p = sub.add_parser("models", help="list the bundled models", epilog=EXIT_CODES)
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_cmd_models)
+    p.set_defaults(func=_cmd_models, bounds_nothing=True)
 
 
 def _cmd_show(args: argparse.Namespace) -> int:

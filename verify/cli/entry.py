@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import re
 import sys
 from collections.abc import Sequence
 
+from verify import cache
 from verify.cli.parser import build_parser
 from verify.errors import ARGUMENTS, COMMAND_LINE, InputError, VerifyError
 from verify.resources import format_bytes, memory_limit, set_memory_limit
@@ -71,17 +74,26 @@ def attach_number_lists(argv: Sequence[str]) -> list[str]:
     return out
 
 
+def _session(args: argparse.Namespace) -> contextlib.AbstractContextManager:
+    """The constants' session of one command (:func:`verify.bounds.cached.session`): one
+    memory per command, so that what it reports as computed, it computed.  A command that
+    bounds nothing (``bounds_nothing``, ``verify models``) has none and does not import the
+    bounds engine, whose import alone takes sympy and CasADi (seconds)."""
+    if getattr(args, "bounds_nothing", False):
+        return contextlib.nullcontext()
+    from verify.bounds import cached
+
+    return cached.session()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 1 a check failed, 2 bad input)."""
     parser = build_parser()
     args = parser.parse_args(attach_number_lists(sys.argv[1:] if argv is None else argv))
-    from verify.bounds import cached
-
     try:
         set_memory_limit(args.max_memory)
-        cached.disable(getattr(args, "no_cache", False))
-        # one memory per command: what it reports as computed, it computed
-        with cached.session():
+        cache.disable(getattr(args, "no_cache", False))
+        with _session(args):
             code = args.func(args)
         # flushed here, so that a full disk or a closed pipe is reported, not lost at exit
         sys.stdout.flush()
@@ -124,4 +136,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     finally:
         set_memory_limit(None)
-        cached.disable(False)
+        cache.disable(False)

@@ -6,21 +6,33 @@
 ``urdf`` a URDF robot or its overlay), both on the base of ``reader``;
 ``algebra`` decides exactly whether an expression vanishes identically;
 ``workspace`` evaluates a model numerically.
+
+The names below are imported on first use, so that a module that needs only
+the light ones (``paths``: the folders and file names; ``verify models`` with a
+kept listing) imports neither sympy nor the readers.
 """
 
-from verify.model.files import load_model
-from verify.model.paths import bundled_models, cases_dir, models_dir, resolve_path
-from verify.model.symbolic import Joint, Link, Parameter, RobotModel, christoffel_matrix
+from __future__ import annotations
 
-__all__ = [
-    "Joint",
-    "Link",
-    "Parameter",
-    "RobotModel",
-    "bundled_models",
-    "cases_dir",
-    "christoffel_matrix",
-    "load_model",
-    "models_dir",
-    "resolve_path",
-]
+import importlib
+
+_API = {
+    "load_model": "verify.model.files",
+    "bundled_models": "verify.model.paths",
+    "cases_dir": "verify.model.paths",
+    "models_dir": "verify.model.paths",
+    "resolve_path": "verify.model.paths",
+    "Joint": "verify.model.symbolic",
+    "Link": "verify.model.symbolic",
+    "Parameter": "verify.model.symbolic",
+    "RobotModel": "verify.model.symbolic",
+    "christoffel_matrix": "verify.model.symbolic",
+}
+
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    if name in _API:
+        return getattr(importlib.import_module(_API[name]), name)
+    raise AttributeError(f"module 'verify.model' has no attribute {name!r}")
