@@ -30,19 +30,23 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from verify.atomic import check_folder
     from verify.simulate import plot, simulate
     from verify.simulate.run import NON_INCREASING
+    from verify.theorems import PRINTED
 
     case = named_case(args.case, args.gains)
     if args.plots:
         check_folder(args.plots, field="--plots", parents=True)
     require_theorem_of(case, args.scheme, "--scheme")
     with show_progress(args) as progress:
-        progress.stage(f"simulate {args.scheme or case.theorems[0]}")
+        running = f"simulate {args.scheme or case.theorems[0]}"
+        progress.stage(running)
         result = simulate(
             case,
             args.iterations,
             progress=progress.trials,
             scheme=args.scheme,
             sign=args.sign,
+            reading=args.reading,
+            stage=lambda what: progress.stage(f"{running}: {what}"),
             # only the figures use the signals of the trials between the first and the last
             all_signals=bool(args.plots),
         )
@@ -56,6 +60,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
     else:
         print(f"{case.name}: {result.title} ({result.scheme}, {result.equations})")
+        if args.reading != PRINTED:
+            print(f"reading of record: {args.reading} (the check's split the law takes)")
         law = result.settings.get("sign_law")
         if law is not None:
             print(f"sign law: {law['law']}; confirms {law['promise']}")
@@ -123,6 +129,7 @@ def add_simulate(p: argparse.ArgumentParser) -> None:
     json_option(p)
     gains_option(p)
     cache_option(p)
+    reading_option(p)
     p.set_defaults(func=_cmd_simulate)
 
 

@@ -45,7 +45,9 @@ class Solution:
     ----------
     status : str
         Clarabel's status through cvxpy (``optimal``, ``infeasible``, ...), or
-        ``oracle_failed`` when the checker's conditions could not be met under the caps.
+        ``oracle_failed`` when the checker's conditions could not be met under the caps, or
+        ``undecided`` when the only conditions in the way read a quantity with no finite
+        bracket (their removal restores feasibility, but they conflict with nothing).
     gains : dict of str to numpy.ndarray
         The whole ``[gains]`` table, the tuned entries replaced.
     tuned : tuple of str
@@ -148,8 +150,8 @@ class TuneResult(Solution):
                 lines.append(f"  assumption {aid} fails (no gains can mend it): {detail}")
             else:
                 lines.append(
-                    f"  assumption {aid} is {verdict} (it does not depend on the gains: the case "
-                    f"or a larger --budget must decide it): {detail}"
+                    f"  assumption {aid} is {verdict} (it does not depend on the gains, so tuning "
+                    f"cannot decide it; it is not known to fail): {detail}"
                 )
         if self.recheck is not None:
             line = next(t for t in self.recheck.theorems if t.id == self.theorem).reading_text()
