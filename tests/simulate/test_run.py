@@ -12,8 +12,9 @@ import pytest
 
 from verify.cli import main
 from verify.errors import ArgumentError
-from verify.simulate import SimulationDiverged, simulate
 from verify.simulate import run as run_module
+from verify.simulate import simulate
+from verify.simulate import verdict as verdict_module
 from verify.simulate.integrate import FastPath
 
 
@@ -114,51 +115,6 @@ def test_a_check_of_a_trial_that_did_not_run_is_refused_beside_too(case, sampled
     assert not {"half-step run", "cvodes check_0"} & _threads()
 
 
-# The verdict on the Lyapunov-like sequence -------------------------------------------------
-
-
-def _judge(values, errors, **given):
-    options = {"measured": True, "diverged": None, "left": None, "integrator": {}} | given
-    return run_module._verdict(np.array(values, float), np.array(errors, float), **options)
-
-
-def test_a_constant_sequence_resolved_to_1e_3_is_non_increasing():
-    judged = _judge([5.0, 5.0, 5.0], [1e-12] * 3)
-    assert judged.verdict == "non-increasing"
-    assert judged.resolution == pytest.approx(2e-13)
-    assert "estimates, not certificates" in judged.reason
-
-
-def test_a_rise_beyond_the_two_errors_rises():
-    judged = _judge([5.0, 4.0, 4.5], [0.1, 0.1, 0.1])
-    assert judged.verdict == "rises"
-    assert judged.max_increase == pytest.approx(0.5)
-    assert judged.reason.startswith("V_3 - V_2 = 0.5 exceeds")
-
-
-def test_no_rise_at_a_coarse_resolution_is_not_resolved():
-    """No rise exceeds e_k + e_{k+1}, but the errors are 1 % of V: nothing is decided."""
-    judged = _judge([5.0, 4.0, 4.1], [0.05, 0.05, 0.05])
-    assert judged.verdict == "not resolved"
-    assert judged.resolution == pytest.approx(0.01)
-    assert "r = 0.01 of the largest V, above 0.001" in judged.reason
-    as_large = _judge([1e-20, 2e-20], [3e-20, 3e-20])
-    assert as_large.verdict == "not resolved"
-    assert as_large.reason == "the error is as large as V (r = 1.5)"
-
-
-def test_an_unmeasured_error_a_stop_or_an_unresolved_integrator_is_not_resolved():
-    assert _judge([5.0, 4.0], [0.0, 0.0], measured=False).verdict == "not resolved"
-    stopped = SimulationDiverged(3, 0.5, "position error 101 rad of joint 2 exceeds 100 rad")
-    judged = _judge([5.0, 4.0], [1e-12, 1e-12], diverged=stopped)
-    assert judged.verdict == "not resolved"
-    assert "a run that does not finish is never non-increasing" in judged.reason
-    judged = _judge([5.0, 4.0], [1e-12, 1e-12], integrator={"cvodes_position_deviation": 0.15})
-    assert judged.verdict == "not resolved"
-    assert "the integrator does not resolve the loop" in judged.reason
-    assert _judge([], [], measured=True).verdict == "not resolved"
-
-
 def test_the_rising_sequence_of_the_issue_is_not_called_non_increasing(masses, capsys):
     """Two unit masses, the exact computed-torque law, a load of 1e-11 N m, eta = 400 I.
 
@@ -238,14 +194,14 @@ def test_a_loop_the_fixed_step_does_not_resolve_is_judged_on_cvodes(masses, monk
     case = masses(-5.0, 4, 3)
     fixed = simulate(case)
     assert fixed.verdict == "non-increasing" and "resolved_by" not in fixed.integrator
-    original = run_module._unresolved_integrator
+    original = verdict_module.unresolved_integrator
 
     def fixed_step_unresolved(integrator, stopped):
         if "looser_tolerance" in integrator:
             return original(integrator, stopped)
         return "the integrator does not resolve the loop (as this test says)"
 
-    monkeypatch.setattr(run_module, "_unresolved_integrator", fixed_step_unresolved)
+    monkeypatch.setattr(verdict_module, "unresolved_integrator", fixed_step_unresolved)
     assert simulate(case, resolve=False).verdict == "not resolved"
     result = simulate(case)
     integrator = result.integrator
