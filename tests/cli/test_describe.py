@@ -12,8 +12,8 @@ _LIST = (
     "import sys\n"
     "from verify.cli import main\n"
     "main(['models'])\n"
-    "loaded = sorted(m for m in ('verify.case', 'verify.model.files', 'verify.model.urdf') "
-    "if m in sys.modules)\n"
+    "loaded = sorted(m for m in ('verify.case', 'verify.model.files', 'verify.model.urdf', "
+    "'sympy', 'casadi') if m in sys.modules)\n"
     "print('loaded:', loaded)\n"
 )
 
@@ -30,7 +30,8 @@ def _models(env: dict[str, str]) -> tuple[str, str]:
 def test_a_kept_listing_loads_no_model_and_follows_the_files(tmp_path):
     """``verify models`` loaded every model and case (4.5 s, issue 28): the listing is kept in
     the user's cache under the files it read and the package's source, so the next one reads
-    no model file; a case file changed is listed anew."""
+    no model file and imports neither sympy nor casadi (the parser's defaults come from
+    verify.defaults); a case file changed is listed anew."""
     cases = tmp_path / "cases"
     shutil.copytree(Path(__file__).parents[2] / "cases", cases)
     env = {k: v for k, v in os.environ.items() if k != "VERIFY_NO_CACHE"}

@@ -27,7 +27,7 @@ def quiet_option(parser: argparse.ArgumentParser, default) -> None:
 
 def work_options(p: argparse.ArgumentParser) -> None:
     """``--budget``, ``--json`` and ``--no-timings`` of the commands that bound constants."""
-    from verify.bounds import DEFAULT_BUDGET, GRAPH_BUDGET
+    from verify.defaults import DEFAULT_BUDGET, GRAPH_BUDGET
 
     p.add_argument(
         "--budget",
@@ -70,7 +70,7 @@ def gains_option(p: argparse.ArgumentParser) -> None:
 def reading_option(p: argparse.ArgumentParser) -> None:
     """``--reading`` of the commands that decide a theorem (check, tune, region, report) and of
     simulate (the quantities its law takes from the check)."""
-    from verify.theorems import PRINTED, READINGS
+    from verify.defaults import PRINTED, READINGS
 
     p.add_argument(
         "--reading",

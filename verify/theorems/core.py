@@ -57,6 +57,7 @@ import sympy as sp
 
 from verify.bounds.registry import family_of
 from verify.bounds.registry import latex_symbols as constant_symbols
+from verify.defaults import PRINTED, READINGS
 from verify.theorems import symbolic as sy
 from verify.theorems.values import UNDEFINED, Value, Verdict
 
@@ -74,12 +75,6 @@ __all__ = [
     "Theorem",
     "Value",
 ]
-
-PRINTED = "printed"
-"""The reading of record: the formula as the paper prints it."""
-
-READINGS = (PRINTED, "derived")
-"""The readings a theorem may declare: as printed, and as the toolkit re-derives it."""
 
 
 class Quantities(sy.NamedAccess, dict):
