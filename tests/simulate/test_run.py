@@ -220,7 +220,7 @@ def test_a_loop_the_fixed_step_does_not_resolve_is_judged_on_cvodes(masses, monk
 
 
 def test_a_resolving_run_that_fails_leaves_the_fixed_step_verdict(masses, monkeypatch):
-    monkeypatch.setattr(run_module, "RESOLVED_DEVIATION", 0.0)
+    monkeypatch.setattr(verdict_module, "RESOLVED_DEVIATION", 0.0)
 
     def fail(self, x0, U, draw):
         raise RuntimeError("CV_TOO_MUCH_WORK")

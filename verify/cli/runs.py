@@ -29,7 +29,7 @@ from verify.errors import InputError
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from verify.atomic import check_folder
     from verify.simulate import plot, simulate
-    from verify.simulate.run import NON_INCREASING
+    from verify.simulate.verdict import NON_INCREASING
     from verify.theorems import PRINTED
 
     case = named_case(args.case, args.gains)

@@ -159,7 +159,7 @@ class SimulationResult:
     increases : list of dict
         The rises: ``{"k": k + 1, "rise", "tolerance", "significant"}``,
         every significant one and the insignificant ones up to
-        :data:`verify.simulate.run.MAX_LISTED` entries in all.
+        :data:`verify.simulate.verdict.MAX_LISTED` entries in all.
     envelope : dict
         The joint and velocity boxes every trial was checked against (those the
         case's constants are certified over) and the check's statement of them.

@@ -124,14 +124,7 @@ from verify.simulate.trials import (
     Progress,
     Runner,
 )
-from verify.simulate.verdict import (
-    MAX_LISTED,
-    NON_INCREASING,
-    NOT_RESOLVED,
-    RESOLUTION,
-    RESOLVED_DEVIATION,
-    RISES,
-)
+from verify.simulate.verdict import NOT_RESOLVED
 from verify.theorems import PRINTED
 
 __all__ = [
@@ -140,13 +133,7 @@ __all__ = [
     "DEFAULT_ITERATIONS",
     "DEFAULT_STEP",
     "GRID_COPIES",
-    "MAX_LISTED",
-    "NON_INCREASING",
-    "NOT_RESOLVED",
     "POSITION_BOUND",
-    "RESOLUTION",
-    "RESOLVED_DEVIATION",
-    "RISES",
     "SIGNAL_BUDGET",
     "VELOCITY_BOUND",
     "simulate",
@@ -282,7 +269,8 @@ def simulate(
         not shared between threads).  The numbers are the same either way.
     resolve : bool
         Where the checks find that the fixed-step path does not resolve the
-        loop (its positions deviate by more than :data:`~verify.simulate.verdict.RESOLVED_DEVIATION`
+        loop (its positions deviate by more than
+        :data:`~verify.simulate.verdict.RESOLVED_DEVIATION`
         from CVODES or from the half-step run, or the half-step run
         diverged), run every trial again with CVODES as the integrator, at
         its tolerance and at :data:`LOOSER` times it side by side, and judge
@@ -313,7 +301,7 @@ def simulate(
         value integrated with the motion), ``tolerance`` (largest
         per-trial error estimate e_k), ``tolerances`` (the e_k) and
         ``diverged``.  Its ``verdict`` on the Lyapunov-like sequence is
-        :data:`NON_INCREASING`, :data:`RISES` or :data:`NOT_RESOLVED`, with its
+        :data:`~verify.simulate.verdict.NON_INCREASING`, ``RISES`` or ``NOT_RESOLVED``, with its
         ``resolution`` and ``verdict_reason``; ``envelope_exit`` is the first
         grid point of a trial outside the certified envelope, if any.
 
