@@ -16,6 +16,22 @@ import sys
 import tempfile
 from pathlib import Path
 
+TIMED_CONSTANTS = """
+found = {}
+for constant in names:
+    start, cpu = time.perf_counter(), time.process_time()
+    bound = compute_constants(
+        model, Envelope.from_model(model), [constant], budget=budget or GRAPH_BUDGET
+    )[constant]
+    found[constant] = [
+        bound.lower, bound.upper, bound.boxes, time.perf_counter() - start,
+        time.process_time() - cpu, bound.stopped_by,
+    ]
+print(json.dumps(found))
+"""
+"""The end of a child program that has read ``model``, ``names`` and ``budget``: each
+constant alone, timed (wall and CPU), its bracket, boxes and stop printed as JSON."""
+
 
 def run_json(program: str, *args: str, tree: str | Path | None = None) -> dict:
     """``python -c program args...`` on ``tree`` (None: the installed verify); its JSON line.

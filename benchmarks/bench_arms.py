@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import argparse
 
-from _tree import run_json
+from _tree import TIMED_CONSTANTS, run_json
 
 ROBOTS = ("ur5", "panda", "puma560-6")
 NAMES = ("beta1", "beta2", "l_m", "k_c", "g_m", "g_m_paper", "l_g")
 
-PROGRAM = """
+PROGRAM = (
+    """
 import json, sys, time, warnings
 warnings.simplefilter("ignore")
 from verify.bounds import Envelope, compute_constants
@@ -30,18 +31,9 @@ from verify.bounds.branch import GRAPH_BUDGET
 from verify.model import load_model
 name, names, budget = sys.argv[1], sys.argv[2].split(","), int(sys.argv[3])
 model = load_model(name)
-found = {}
-for constant in names:
-    start, cpu = time.perf_counter(), time.process_time()
-    bound = compute_constants(
-        model, Envelope.from_model(model), [constant], budget=budget or GRAPH_BUDGET
-    )[constant]
-    found[constant] = [
-        bound.lower, bound.upper, bound.boxes, time.perf_counter() - start,
-        time.process_time() - cpu,
-    ]
-print(json.dumps(found))
 """
+    + TIMED_CONSTANTS
+)
 
 
 def _gap(lower: float, upper: float) -> float:
@@ -64,7 +56,7 @@ def main() -> None:
         }
         for name in args.only.split(","):
             for tree, found in runs.items():
-                lower, upper, boxes, seconds, cpu = found[name]
+                lower, upper, boxes, seconds, cpu, _ = found[name]
                 interval = f"[{lower:.6g}, {upper:.6g}]"
                 print(
                     f"{robot:10} {name:9} {tree:8} {interval:>30} {_gap(lower, upper):9.3g} "

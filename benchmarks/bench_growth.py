@@ -42,12 +42,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from _tree import run_json
+from _tree import TIMED_CONSTANTS, run_json
 
 NAMES = ("beta1", "beta2", "l_m", "k_c", "g_m", "g_m_paper", "l_g")
 SHORT = 0.5  # CPU seconds below which a run is not timed per box
 
-PROGRAM = """
+PROGRAM = (
+    """
 import json, sys, time, warnings
 warnings.simplefilter("ignore")
 from pathlib import Path
@@ -58,18 +59,9 @@ overlay, names, budget, n = sys.argv[1], sys.argv[2].split(","), int(sys.argv[3]
 cached.disable()
 model = load_model(Path(overlay))
 assert model.n == n, (model.n, n)
-found = {}
-for constant in names:
-    start, cpu = time.perf_counter(), time.process_time()
-    bound = compute_constants(
-        model, Envelope.from_model(model), [constant], budget=budget or GRAPH_BUDGET
-    )[constant]
-    found[constant] = [
-        bound.lower, bound.upper, bound.boxes, time.perf_counter() - start,
-        time.process_time() - cpu, bound.stopped_by,
-    ]
-print(json.dumps(found))
 """
+    + TIMED_CONSTANTS
+)
 
 
 def _joints(urdf: str) -> list[tuple[str, float, float]]:
