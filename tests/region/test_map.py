@@ -255,6 +255,9 @@ def test_json_shape(puma, doilc_constants):
     assert set(data["conditions"]) == {c.id for c in get_theorem("doilc").all_conditions}
     assert {len(c["verdict"]) for c in data["conditions"].values()} == {12}
     assert data["assumptions"]["A1"] == "fails"
+    # each assumption's reason, as the checker states it (the notebook view shows it too)
+    assert set(data["reasons"]) == set(data["assumptions"])
+    assert "not the same function of t on every trial" in data["reasons"]["A1"]
 
 
 def test_cli_region(tmp_path, capsys):

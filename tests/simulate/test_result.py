@@ -31,6 +31,7 @@ def test_json_has_exactly_the_documented_keys(rcl):
         "case",
         "scheme",
         "sign_law",
+        "reading",
         "iterations",
         "lyapunov",
         "resolution",
@@ -42,6 +43,7 @@ def test_json_has_exactly_the_documented_keys(rcl):
     }
     assert document["case"] == "sadegh-scara" and document["scheme"] == "rcl"
     assert document["sign_law"] is None  # RCL has no sign terms
+    assert document["reading"] == "printed"
     assert [set(item) for item in document["iterations"]] == [
         {"k", "error_sup", "velocity_error_sup", "lyapunov"}
     ] * 2

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -32,6 +33,14 @@ def test_the_derived_reading_sets_hrcls_law_from_the_derived_split(tmp_path):
     assert not _SPLIT & set(printed.constants)
     assert _SPLIT <= set(derived.constants)
     assert derived.constants["F_v2_scale"] > 0
+    assert (printed.reading, derived.reading) == ("printed", "derived")
+
+
+def test_the_json_names_the_reading_the_law_took(tmp_path, capsys):
+    path = str(_scara_23000(tmp_path))
+    argv = ["simulate", path, "--scheme", "hrcl", "--iterations", "1", "--json", "--quiet"]
+    main([*argv, "--reading", "derived"])
+    assert json.loads(capsys.readouterr().out)["reading"] == "derived"
 
 
 @pytest.mark.parametrize(

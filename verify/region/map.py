@@ -288,6 +288,7 @@ class RegionMap:
                 for cid, g in self.conditions.items()
             },
             "assumptions": dict(self.assumptions),
+            "reasons": dict(self.reasons),
             "ties": list(self.ties),
             "reading": self.reading,
             "marks": {k: v.to_json() for k, v in self.marks.items()},

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from verify.defaults import PRINTED
 from verify.jsontext import number as json_number
 from verify.jsontext import plain
 
@@ -258,6 +259,8 @@ class SimulationResult:
             "scheme": self.scheme,
             # which reading of Tayebi's sgn ran and what it confirms (None: no sign terms)
             "sign_law": self.settings.get("sign_law"),
+            # the reading of record of the quantities the law took from the check
+            "reading": self.settings.get("reading", PRINTED),
             "iterations": None,
             "lyapunov": self.verdict,
             "resolution": json_number(self.resolution),

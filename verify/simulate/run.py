@@ -171,7 +171,11 @@ def _result(
     integrator["tolerances"] = array.array("d", tolerances)
     integrator["diverged"] = diverged.to_json() if diverged else None
     law = setup.law
-    settings = {"constants": setup.constants, "draws": array.array("d", setup.draws[: done.done])}
+    settings = {
+        "constants": setup.constants,
+        "draws": array.array("d", setup.draws[: done.done]),
+        "reading": setup.reading,
+    }
     settings |= law.settings()
     return SimulationResult(
         case=case.name,

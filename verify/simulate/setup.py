@@ -142,6 +142,8 @@ class Setup:
     loop: ClosedLoop
     trials: int
     draws: np.ndarray
+    reading: str = PRINTED
+    """The reading of record of the theorem quantities the law took (:func:`check_reading`)."""
 
 
 def make_setup(
@@ -192,8 +194,9 @@ def make_setup(
     trials = _trials(case, law, iterations)
     loop = closed_loop(plant, law)
     _require_memory(case, loop, law, len(times), trials, iterations is not None)
+    draws = _draws(case, trials)
     return Setup(
-        scheme_id, times, dt, width, dict(constants), plant, law, loop, trials, _draws(case, trials)
+        scheme_id, times, dt, width, dict(constants), plant, law, loop, trials, draws, reading
     )
 
 
