@@ -178,8 +178,8 @@ def _fake_check(case, envelope, calls):
     }
     quantities = {"sigma_v_tilde": Value.exact(5.0), "lambda_p_tilde": Value.exact(2.0)}
 
-    def check_case(c, *, theorems):
-        calls.append(("check_case", tuple(theorems)))
+    def check_case(c, *, theorems, reading):
+        calls.append(("check_case", tuple(theorems), reading))
         result = types.SimpleNamespace(quantities=quantities)
         return types.SimpleNamespace(constants=constants, envelope=envelope, theorems=[result])
 
@@ -220,7 +220,7 @@ def test_model_constants_take_the_outer_ends_and_compute_nothing_twice(scara, mo
 
     monkeypatch.setattr(constants_module, "compute_constants", spy)
     values = model_constants(case, required_constants(case, "hrcl"), "hrcl")
-    assert calls == [("check_case", ("hrcl",))]
+    assert calls == [("check_case", ("hrcl",), "printed")]  # the reading of record by default
     assert computed == ([] if nominal else [("beta1", "beta2")])
     assert values["w_r_min_1"] == -112.8 and values["w_r_max_1"] == 98.9
     assert values["w_r_min_2"] == -24.4 and values["w_r_max_2"] == 44.1
