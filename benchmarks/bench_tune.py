@@ -38,7 +38,7 @@ import numpy as np
 from verify.case import bundled_cases, case_from_data, load_case
 from verify.check import base_values
 from verify.theorems import TheoremInstance, get_theorem
-from verify.tune import optimise, tune, tuning_constants
+from verify.tune import TuningOptions, optimise, tune, tuning_constants
 from verify.tune.programs import Context, formulate
 from verify.tune.solve import CLARABEL as _CLARABEL
 from verify.tune.solve import program_objective as _objective
@@ -85,8 +85,9 @@ def _bench(label: str, case, repeat: int) -> dict:
             f"{label:28s} {theorem:7s} generate the program {generate * 1e3:.1f} ms, "
             f"one solve (baseline) {solve * 1e3:.1f} ms, ratio {generate / solve:.2f}"
         )
-        times = [optimise(case, theorem, constants, tol=tol).seconds for _ in range(repeat)]
-        result = tune(case, theorem, constants=constants, tol=tol)
+        options = TuningOptions(tol=tol)
+        times = [optimise(case, theorem, constants, options).seconds for _ in range(repeat)]
+        result = tune(case, theorem, options, constants=constants)
         results[theorem] = result
         flag = "" if statistics.median(times) < 1 else "  (over the 1 s goal)"
         print(
@@ -146,7 +147,9 @@ def _published(tuned: dict, repeat: int) -> None:
     print("  lambda_p searched too (free_lambda_p=True):")
     for theorem in scara.theorems:
         constants = tuning_constants(scara, theorem, tol=tol)
-        result = tune(scara, theorem, constants=constants, tol=tol, free_lambda_p=True)
+        result = tune(
+            scara, theorem, TuningOptions(tol=tol, free_lambda_p=True), constants=constants
+        )
         word = "verified" if result.verified else "NOT verified"
         print(
             f"    {theorem:5s} {_gains(result.gains, result.tuned)}  ({word}; "

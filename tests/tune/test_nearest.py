@@ -13,7 +13,7 @@ from verify.case import case_from_data, load_case
 from verify.check import check_case
 from verify.cli import main
 from verify.errors import InputError
-from verify.tune import tune, tuning_constants, write_case
+from verify.tune import TuningOptions, tune, tuning_constants, write_case
 from verify.tune.tomltext import replace_table
 
 MARGIN = 1e-3
@@ -34,7 +34,9 @@ def test_tayebi_one_gain_not_pd_moves_only_that_entry(tmp_path):
     # lambda_min >= margin changes the second entry alone, to the margin
     case = variant(tmp_path, "tayebi-thm1", {"gains": {"K_P": [10, -2], "K_D": 10, "Gamma": 10}})
     assert not check_case(case).holds
-    result = tune(case, "ailc-1", constants=tuning_constants(case, "ailc-1"), margin=MARGIN)
+    result = tune(
+        case, "ailc-1", TuningOptions(margin=MARGIN), constants=tuning_constants(case, "ailc-1")
+    )
     assert result.objective == "nearest" and result.verified, result.summary()
     assert result.gains["K_P"].tolist() == pytest.approx([10, MARGIN], rel=1e-6)
     assert result.gains["K_P"][1] >= MARGIN
@@ -62,7 +64,7 @@ def test_doilc_only_sigma_rises(tmp_path):
     psi = up["g_m"] / b1 + up["l_m"] * (up["l_d"] + up["l_g"]) / b1**2
     sigma_star = math.sqrt(2 * psi * (1 + MARGIN))
     assert 5 < sigma_star < 25 - 2
-    result = tune(case, "doilc", constants=constants, margin=MARGIN)
+    result = tune(case, "doilc", TuningOptions(margin=MARGIN), constants=constants)
     assert result.verified, result.summary()
     sigma = float(result.gains["sigma"])
     assert sigma_star <= sigma <= sigma_star * (1 + 1e-5)

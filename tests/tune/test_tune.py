@@ -17,7 +17,7 @@ from verify.cli import main
 from verify.errors import ArgumentError, InputError
 from verify.model.paths import models_dir
 from verify.theorems import Value, get_theorem
-from verify.tune import optimise, tune, tuning_constants, write_case
+from verify.tune import TuningOptions, optimise, tune, tuning_constants, write_case
 from verify.tune.tomltext import format_value, replace_table
 
 MARGIN = 1e-3
@@ -53,7 +53,9 @@ def no_friction_constants(no_friction):
 
 @pytest.fixture(scope="module")
 def doilc_tuned(no_friction, no_friction_constants):
-    return tune(no_friction, "doilc", objective="gains", constants=no_friction_constants)
+    return tune(
+        no_friction, "doilc", TuningOptions(objective="gains"), constants=no_friction_constants
+    )
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +63,9 @@ def sadegh():
     """The SCARA case tuned for each of its theorems, on one set of constants."""
     case = load_case("sadegh-scara")
     constants = tuning_constants(case, "hrcl", tol=SADEGH_TOL)  # a superset of the others'
-    tuned = {t: tune(case, t, constants=constants, tol=SADEGH_TOL) for t in case.theorems}
+    tuned = {
+        t: tune(case, t, TuningOptions(tol=SADEGH_TOL), constants=constants) for t in case.theorems
+    }
     return case, constants, tuned
 
 
@@ -147,9 +151,8 @@ def test_failing_assumption_is_reported_not_tuned_away():
 
 def test_ailc3_smallest_gains_by_hand():
     constants = _constants("tayebi-thm3", "ailc-3")
-    result = tune(
-        load_case("tayebi-thm3"), "ailc-3", objective="gains", constants=constants, margin=MARGIN
-    )
+    options = TuningOptions(objective="gains", margin=MARGIN)
+    result = tune(load_case("tayebi-thm3"), "ailc-3", options, constants=constants)
     alpha = constants["k_c"].upper * constants["sup_qd"].upper
     assert float(result.gains["K_D"]) == pytest.approx(alpha + MARGIN, rel=1e-5)
     assert float(result.gains["K_D"]) >= alpha + MARGIN * (1 - 1e-6)
@@ -174,9 +177,8 @@ def test_doilc_sigma_by_hand(doilc_tuned, no_friction, no_friction_constants):
 def test_doilc_largest_margin_by_hand(no_friction, no_friction_constants):
     """With only K_v capped the margin m meets sigma^2 = 2 psi (1 + m) = 2 psi (1 + C' - sigma)."""
     cap, mu = 40.0, 4 / 27
-    result = tune(
-        no_friction, "doilc", objective="margin", caps={"K_v": cap}, constants=no_friction_constants
-    )
+    options = TuningOptions(objective="margin", caps={"K_v": cap})
+    result = tune(no_friction, "doilc", options, constants=no_friction_constants)
     assert result.verified, result.summary()
     psi, c = _psi(no_friction_constants), cap * (1 - mu / 2)
     # sigma^2 / (2 psi) + sigma - (1 + c) = 0
@@ -191,7 +193,12 @@ def test_doilc_largest_margin_by_hand(no_friction, no_friction_constants):
 
 def test_caps_too_tight_name_the_conflict():
     case = load_case("tayebi-thm3")
-    result = tune(case, "ailc-3", caps={"K_D": 1.0}, constants=_constants("tayebi-thm3", "ailc-3"))
+    result = tune(
+        case,
+        "ailc-3",
+        TuningOptions(caps={"K_D": 1.0}),
+        constants=_constants("tayebi-thm3", "ailc-3"),
+    )
     assert result.status == "infeasible" and not result.verified
     assert set(result.conflicts) == {"KD_alpha_psd", "cap:K_D"}
     assert result.recheck is None and result.text is None
@@ -203,7 +210,7 @@ def test_doilc_sigma_cap_conflict(no_friction, no_friction_constants):
     result = tune(
         no_friction,
         "doilc",
-        caps={"sigma": math.sqrt(2 * psi) * 0.9},
+        TuningOptions(caps={"sigma": math.sqrt(2 * psi) * 0.9}),
         constants=no_friction_constants,
     )
     assert result.status == "infeasible"
@@ -238,7 +245,7 @@ def test_unknown_cap_and_bad_arguments():
         ({"free_lambda_p": True}, "free_lambda_p"),
     ):
         with pytest.raises(ArgumentError) as caught:
-            tune(case, "ailc-1", constants=constants, **kwargs)
+            tune(case, "ailc-1", TuningOptions(**kwargs), constants=constants)
         assert caught.value.parameter == parameter
 
 
@@ -261,16 +268,18 @@ def test_cli_names_the_flag(args, flag, tmp_path, capsys):
 def test_objectives_change_the_result():
     case, constants = load_case("tayebi-thm3"), _constants("tayebi-thm3", "ailc-3")
     alpha = constants["k_c"].upper * constants["sup_qd"].upper
-    small = tune(case, "ailc-3", objective="gains", constants=constants)
+    small = tune(case, "ailc-3", TuningOptions(objective="gains"), constants=constants)
     caps = {"K_P": 5.0, "K_D": 5.0, "gamma": 5.0}
-    wide = tune(case, "ailc-3", objective="margin", caps=caps, constants=constants)
+    wide = tune(case, "ailc-3", TuningOptions(objective="margin", caps=caps), constants=constants)
     assert wide.verified
     # the largest margin is what K_D - alpha leaves under its cap; the others sit on it
     assert wide.objective_value == pytest.approx(5.0 - alpha, rel=1e-6)
     assert float(wide.gains["K_D"]) == pytest.approx(5.0, rel=1e-6)
     assert float(wide.gains["K_P"]) == pytest.approx(5.0 - alpha, rel=1e-5)
     assert min(c.margin for c in wide.conditions) > 100 * min(c.margin for c in small.conditions)
-    torque = tune(case, "ailc-3", objective="torque", errors=(0.2, 2.0), constants=constants)
+    torque = tune(
+        case, "ailc-3", TuningOptions(objective="torque", errors=(0.2, 2.0)), constants=constants
+    )
     # torque bound 0.2 K_P + 2 K_D, with gamma minimised beside it
     # (at the gains written, rounded to 6 digits)
     expected = 0.2 * MARGIN + 2 * (alpha + MARGIN) + MARGIN
@@ -284,15 +293,14 @@ def test_torque_weighs_full_matrices_differently_from_trace(tmp_path):
     case = _variant(tmp_path, "tayebi-thm1", "gains", {"K_P": rows, "K_D": 10, "Gamma": 10})
     constants = tuning_constants(case, "ailc-1")
     for objective in ("gains", "trace", "torque"):
-        result = tune(case, "ailc-1", objective=objective, constants=constants)
+        result = tune(case, "ailc-1", TuningOptions(objective=objective), constants=constants)
         assert result.verified
         assert result.gains["K_P"].shape == (2, 2)
         assert np.linalg.eigvalsh(result.gains["K_P"])[0] >= MARGIN * (1 - 1e-6)
     result = tune(
         case,
         "ailc-1",
-        objective="margin",
-        caps={"K_P": 3, "K_D": 2, "Gamma": 4},
+        TuningOptions(objective="margin", caps={"K_P": 3, "K_D": 2, "Gamma": 4}),
         constants=constants,
     )
     assert result.objective_value == pytest.approx(2.0, rel=1e-6)
@@ -303,24 +311,23 @@ def test_loose_constants_still_tune_to_certified_gains(sadegh):
     intervals the program's constraints are written on, so the oracle agrees with it (a split
     chosen at the estimates used to leave this undecided)."""
     case, constants, _ = sadegh
-    sol = optimise(case, "dcal", constants, objective="gains", tol=1e-2)
+    sol = optimise(case, "dcal", constants, TuningOptions(objective="gains", tol=1e-2))
     assert sol.status == "optimal" and sol.found and not sol.conflicts
 
 
 def test_lambda_p_search_beats_the_kept_lambda_p(sadegh):
     case, constants, results = sadegh
     kept = results["dccl"]
-    free = optimise(case, "dccl", constants, tol=SADEGH_TOL, free_lambda_p=True)
+    searched = TuningOptions(tol=SADEGH_TOL, free_lambda_p=True)
+    free = optimise(case, "dccl", constants, searched)
     assert free.found and "lambda_p" in free.tuned
     assert free.objective_value < kept.objective_value
     assert float(free.gains["F_v"]) < float(kept.gains["F_v"])
-    torque = optimise(
-        case, "dccl", constants, tol=SADEGH_TOL, free_lambda_p=True, objective="torque"
-    )
+    torque = optimise(case, "dccl", constants, dataclasses.replace(searched, objective="torque"))
     # the torque bound weighs lambda_p through e_v = edot + lambda_p e: another optimum
     assert float(torque.gains["lambda_p"]) != float(free.gains["lambda_p"])
     with pytest.raises(ArgumentError, match="lambda"):
-        optimise(load_case("tayebi-thm1"), "ailc-1", {}, free_lambda_p=True)
+        optimise(load_case("tayebi-thm1"), "ailc-1", {}, TuningOptions(free_lambda_p=True))
 
 
 # -- the case file ------------------------------------------------------------------------
@@ -365,7 +372,7 @@ def test_replace_table_skips_matrix_rows():
 def test_write_case_is_atomic_and_refuses_unverified(tmp_path):
     case = load_case("tayebi-thm3")
     constants = _constants("tayebi-thm3", "ailc-3")
-    bad = tune(case, "ailc-3", caps={"K_D": 1.0}, constants=constants)
+    bad = tune(case, "ailc-3", TuningOptions(caps={"K_D": 1.0}), constants=constants)
     target = tmp_path / "t.toml"
     with pytest.raises(ValueError, match="refusing"):
         write_case(bad, target)
@@ -408,7 +415,7 @@ def test_tune_meets_the_reading_of_record(tmp_path):
     case = _variant(tmp_path, "sadegh-scara", "gains", gains | {"dt": 0.01, "delta": 0.1})
     constants = tuning_constants(case, "dcal")
     printed = tune(case, "dcal", constants=constants)
-    derived = tune(case, "dcal", constants=constants, reading="derived")
+    derived = tune(case, "dcal", TuningOptions(reading="derived"), constants=constants)
     assert printed.verified and derived.verified
     assert float(derived.gains["F_v"]) == 23000 < float(printed.gains["F_v"])
     (of_printed,) = printed.recheck.theorems

@@ -30,7 +30,7 @@ from verify.jsontext import dumps
 def _cmd_tune(args: argparse.Namespace) -> int:
     import tomllib
 
-    from verify.tune import check_destination, tune, write_case, write_gains
+    from verify.tune import TuningOptions, check_destination, tune, write_case, write_gains
 
     case = named_case(args.case)
     target, replace = output_target(
@@ -44,17 +44,15 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     check_destination(written_model, case.path, target)
     require_corner_memory(case.model, str(case.model.path))
     with constants_then(args, case, f"tune {args.theorem} ({args.objective})") as (_, constants):
-        result = tune(
-            case,
-            args.theorem,
+        options = TuningOptions(
             objective=args.objective,
             margin=args.margin,
             caps=parse_caps(args.cap),
             tol=checked_tolerance(args.tol),
-            constants=constants,
             free_lambda_p=args.free_lambda_p,
             reading=args.reading,
         )
+        result = tune(case, args.theorem, options, constants=constants)
     written = write_case(result, target, force=replace) if result.verified else None
     if written and gains_out is not None:
         gains_out = write_gains(result, gains_out, force=args.force)

@@ -515,12 +515,13 @@ def theorem_views(
 
 def tuning_view(case: Case, theorem: str, check: CheckReport) -> dict[str, Any]:
     """Gains tuned for one theorem of the case, side by side with the case's, and the re-check."""
-    from verify.tune import tune
+    from verify.tune import TuningOptions, tune
 
     # the check certified them already (the theorem's and the case's, e.g. sup_qd); tuned for
     # the check's reading of record
     reading = next(t.theorem.read_as for t in check.theorems if t.id == theorem)
-    result = tune(case, theorem, tol=check.tol, constants=dict(check.constants), reading=reading)
+    options = TuningOptions(tol=check.tol, reading=reading)
+    result = tune(case, theorem, options, constants=dict(check.constants))
     rows = []
     for name in result.tuned:
         given = case.gains.get(name)

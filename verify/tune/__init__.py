@@ -10,7 +10,8 @@ re-check, not the program, has the final word.  The parts:
 :mod:`~verify.tune.solve`
     solving it (the searched scalar, the checker as oracle, the rounding);
 :mod:`~verify.tune.optimise`
-    the objectives and searches (the method, in its docstring): :func:`optimise`;
+    the objectives and searches (the method, in its docstring): :func:`optimise`,
+    asked with a :class:`TuningOptions`;
 :mod:`~verify.tune.result`, :mod:`~verify.tune.casefile`
     what is returned, and the tuned case file: :func:`tune`, :func:`write_case`
 (:func:`write_gains`: the tuned gains alone);
@@ -21,7 +22,7 @@ This face only hands the public names on.
 """
 
 from verify.tune.casefile import case_text, check_destination, tune, write_case, write_gains
-from verify.tune.optimise import OBJECTIVES, optimise, tuning_constants
+from verify.tune.optimise import OBJECTIVES, TuningOptions, optimise, tuning_constants
 from verify.tune.result import ConditionSummary, Solution, TuneResult
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "ConditionSummary",
     "Solution",
     "TuneResult",
+    "TuningOptions",
     "case_text",
     "check_destination",
     "optimise",

@@ -25,7 +25,7 @@ from verify.errors import ArgumentError, InputError
 from verify.jsontext import dumps
 from verify.model.paths import resolve_beside
 from verify.theorems import PRINTED
-from verify.tune.optimise import optimise, tuning_constants
+from verify.tune.optimise import TuningOptions, optimise, tuning_constants
 from verify.tune.result import ConditionSummary, TuneResult
 from verify.tune.tomltext import gains_text, replace_table
 
@@ -40,15 +40,9 @@ def case_text(case: Case, gains: Mapping[str, np.ndarray], comment: str = "") ->
 def tune(
     case: Case,
     theorem_id: str,
+    options: TuningOptions | None = None,
     *,
-    objective: str = "nearest",
-    margin: float = 1e-3,
-    caps: Mapping[str, float] | None = None,
-    tol: float = 1e-3,
     constants: Mapping[str, bnd.Bound] | None = None,
-    errors: tuple[float, float] | None = None,
-    free_lambda_p: bool = False,
-    reading: str = PRINTED,
 ) -> TuneResult:
     """Gains for one theorem that the checker certifies, with the case file that carries them.
 
@@ -56,23 +50,11 @@ def tune(
     ----------
     case : Case
     theorem_id : str
-    objective : {"nearest", "gains", "trace", "torque", "margin"}
-        See the module docstring.
-    margin : float
-        Positive; relative on scalar conditions, absolute on eigenvalue conditions.
-    caps : mapping of str to float, optional
-        Gain name -> largest allowed lambda_max (required by ``"margin"``).
-    tol : float
-        Relative gap of the certified constants (also of the re-check).
+    options : TuningOptions, optional
+        The objective and its settings (default ``TuningOptions()``); its ``tol`` and
+        ``reading`` are also those of the re-check.
     constants : mapping of str to Bound, optional
         Precomputed :func:`tuning_constants` (computed here when not given).
-    errors : (float, float), optional
-        Error envelope of the torque objective.
-    free_lambda_p : bool
-        Sadegh laws: search lambda_p too instead of keeping the case's.
-    reading : str
-        The reading of record (:data:`verify.theorems.READINGS`) of the program and of the
-        re-check: the printed one by default.
 
     Returns
     -------
@@ -80,20 +62,11 @@ def tune(
         ``verified`` is True iff :func:`verify.check.check_case` on the new case
         file gives ``holds`` for the theorem.
     """
+    options = options or TuningOptions()
+    objective, tol, reading = options.objective, options.tol, options.reading
     if constants is None:
         constants = tuning_constants(case, theorem_id, tol=tol)
-    sol = optimise(
-        case,
-        theorem_id,
-        constants,
-        objective=objective,
-        margin=margin,
-        caps=caps,
-        errors=errors,
-        tol=tol,
-        free_lambda_p=free_lambda_p,
-        reading=reading,
-    )
+    sol = optimise(case, theorem_id, constants, options)
     # the programs' solution whole; the re-check of its case, if any, is added below
     result = TuneResult(
         case=case.name,
@@ -105,7 +78,7 @@ def tune(
     if not sol.found:
         return result
     comment = (
-        f"tuned by verify tune for {theorem_id} (objective {objective}, margin {margin:g}"
+        f"tuned by verify tune for {theorem_id} (objective {objective}, margin {options.margin:g}"
         + (f", --reading {reading}" if reading != PRINTED else "")
         + f"); tuned: {', '.join(sol.tuned)}"
     )

@@ -112,7 +112,7 @@ from verify.tune.programs import Context
 from verify.tune.result import Solution, nearest
 from verify.tune.solve import Setup, finish, golden, ok, run
 
-__all__ = ["OBJECTIVES", "optimise", "tuning_constants"]
+__all__ = ["OBJECTIVES", "TuningOptions", "optimise", "tuning_constants"]
 
 OBJECTIVES = ("nearest", "gains", "trace", "torque", "margin")
 _SQRT2 = math.sqrt(2.0)  # correctly rounded
@@ -141,42 +141,57 @@ def _default_errors(case: Case) -> tuple[float, float]:
     return 0.1, margin if margin else 1.0
 
 
+@dataclass(frozen=True)
+class TuningOptions:
+    """What a tuning is asked besides the case, the theorem and the constants.
+
+    Attributes
+    ----------
+    objective : {"nearest", "gains", "trace", "torque", "margin"}
+        See the module docstring.
+    margin : float
+        Positive: relative on the scalar conditions, absolute on the eigenvalue ones.
+    caps : mapping of str to float, optional
+        Gain name -> largest allowed lambda_max (required by ``"margin"``).
+    errors : (float, float), optional
+        ``(e_max, edot_max)`` of the torque objective (module docstring).
+    tol : float
+        The relative gap the constants are computed to (that of the re-check).
+    free_lambda_p : bool
+        Sadegh laws: search lambda_p as well (:func:`_search_lambda_p`) instead of
+        keeping the case's.
+    reading : str
+        The reading of record of the theorem (:data:`verify.theorems.READINGS`) whose
+        conditions the gains must meet: the printed one by default.
+    """
+
+    objective: str = "nearest"
+    margin: float = 1e-3
+    caps: Mapping[str, float] | None = None
+    errors: tuple[float, float] | None = None
+    tol: float = 1e-3
+    free_lambda_p: bool = False
+    reading: str = PRINTED
+
+
 def optimise(
     case: Case,
     theorem_id: str,
     constants: Mapping[str, bnd.Bound],
-    *,
-    objective: str = "nearest",
-    margin: float = 1e-3,
-    caps: Mapping[str, float] | None = None,
-    errors: tuple[float, float] | None = None,
-    tol: float = 1e-3,
-    free_lambda_p: bool = False,
-    reading: str = PRINTED,
+    options: TuningOptions | None = None,
 ) -> Solution:
     """Solve the tuning program of one theorem on given constants (no file, no re-check).
 
     Parameters
     ----------
     case : Case
+        The case whose gains are chosen.
     theorem_id : str
+        The theorem whose conditions they must meet.
     constants : mapping of str to verify.bounds.Bound
         From :func:`tuning_constants`.
-    objective : {"nearest", "gains", "trace", "torque", "margin"}
-    margin : float
-        Positive: relative on the scalar conditions, absolute on the eigenvalue ones.
-    caps : mapping of str to float, optional
-        Gain name -> largest allowed lambda_max.
-    errors : (float, float), optional
-        ``(e_max, edot_max)`` of the torque objective (module docstring).
-    tol : float
-        The relative gap the constants were computed to (that of the re-check).
-    free_lambda_p : bool
-        Sadegh laws: search lambda_p as well (:func:`_search_lambda_p`) instead of
-        keeping the case's.
-    reading : str
-        The reading of record of the theorem (:data:`verify.theorems.READINGS`) whose
-        conditions the gains must meet.
+    options : TuningOptions, optional
+        The objective and its settings (default ``TuningOptions()``).
 
     Returns
     -------
@@ -190,11 +205,13 @@ def optimise(
     InputError
         When the theorem's conditions have no convex statement ("not supported").
     """
+    options = options or TuningOptions()
+    objective, margin, reading = options.objective, options.margin, options.reading
     if objective not in OBJECTIVES:
         raise ArgumentError("objective", f"expected one of {', '.join(OBJECTIVES)}")
     if not (margin > 0 and math.isfinite(margin)):
         raise ArgumentError("margin", f"must be a positive number, got {margin}")
-    caps = {k: float(v) for k, v in (caps or {}).items()}
+    caps = {k: float(v) for k, v in (options.caps or {}).items()}
     if objective == "margin" and not caps:
         raise ArgumentError("caps", "the margin objective needs caps on the gains")
     theorem = get_theorem(theorem_id, base_law=case.base_law, file=str(case.path), reading=reading)
@@ -203,10 +220,10 @@ def optimise(
         count = theorem.parameter_count(case)
         theorem = dataclasses.replace(theorem, parameter_count=lambda _case: count)
     values = base_values(dict(constants), case)
-    errors = errors or _default_errors(case)
+    errors = options.errors or _default_errors(case)
     start = time.perf_counter()
-    request = _Request(values, objective, margin, caps, errors, tol)
-    if free_lambda_p:
+    request = _Request(values, objective, margin, caps, errors, options.tol)
+    if options.free_lambda_p:
         if "lambda_p" not in {g.name for g in theorem.gains} or objective == "margin":
             raise ArgumentError(
                 "free_lambda_p", "searches lambda_p of the Sadegh laws, not with margin"
