@@ -157,28 +157,26 @@ def atomic_write(
 ) -> Path:
     """Write a file so that it appears whole or not at all.
 
+    The content goes to a temporary file beside the target, flushed to disk,
+    then is moved over the target in one rename (module docstring).
+
     Parameters
     ----------
-    path : path
-        The target.
+    path, field, parents, replace
+        As for :func:`check_writable`, which refuses the target before a byte is
+        written.  Without ``replace`` the finished file is linked into place,
+        which fails if the name exists, so that no check-then-write race can
+        overwrite one.
     content : bytes or callable
         The bytes, or ``write(stream)`` called with a binary stream open on
         a temporary file in the target's folder.
     mode : int
         Permission bits of the finished file (:data:`SHARED` or :data:`PRIVATE`).
-    field : str
-        The option or field that named the target, for error messages.
-    parents : bool
-        Create missing folders (default False: a missing folder is refused).
-    replace : bool
-        Replace an existing file (default).  Without, the finished file is
-        linked into place, which fails if the name exists, so that no
-        check-then-write race can overwrite one.
 
     Returns
     -------
     pathlib.Path
-        The target.
+        The target, now holding the content.
 
     Raises
     ------
