@@ -80,7 +80,7 @@ from __future__ import annotations
 import array
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import numpy as np
 
@@ -124,7 +124,6 @@ from verify.simulate.trials import (
     Progress,
     Runner,
 )
-from verify.simulate.verdict import NOT_RESOLVED
 from verify.theorems import PRINTED
 
 __all__ = [
@@ -136,6 +135,7 @@ __all__ = [
     "POSITION_BOUND",
     "SIGNAL_BUDGET",
     "VELOCITY_BOUND",
+    "LawChoice",
     "simulate",
     "simulate_reference",
 ]
@@ -390,7 +390,7 @@ def simulate(
         case, setup, done, diverged, tolerances, integrator, clock, timings, envelope, left, check
     )
     unresolved = verdict.unresolved_integrator(integrator, diverged is not None) if check else None
-    if not resolve or result.verdict != NOT_RESOLVED or unresolved is None:
+    if not resolve or result.verdict != verdict.NOT_RESOLVED or unresolved is None:
         return result
     if stage is not None:
         stage("resolve: every trial again with CVODES")
@@ -565,28 +565,37 @@ def _resolved(
     )
 
 
+class LawChoice(TypedDict, total=False):
+    """The keyword arguments of :func:`simulate` that choose the law and how its sign terms
+    are read, as :func:`simulate_reference` takes them on."""
+
+    scheme: str | None
+    eps: float | None
+    dead_zone: float | None
+    sign: str | None
+
+
 def simulate_reference(
     case: Case,
     iterations: int | None = None,
     progress: Progress | None = None,
     constants: Mapping[str, float] | None = None,
     *,
-    scheme: str | None = None,
-    eps: float | None = None,
-    dead_zone: float | None = None,
-    sign: str | None = None,
     tolerance: float = CVODES_TOLERANCE,
+    **law: Unpack[LawChoice],
 ) -> SimulationResult:
     """The same trials with CVODES as the integrator of every trial (a slow reference).
 
     The learning updates use CVODES's own states, so comparing the signals
     of this result with those of :func:`simulate` gives the fast path's
     deviation including its propagation through the learning.  Parameters
-    as for :func:`simulate`; ``tolerance`` is CVODES's abstol and reltol.
+    as for :func:`simulate` (``law``: its ``scheme``, ``eps``, ``dead_zone`` and
+    ``sign``); ``tolerance`` is CVODES's abstol and reltol.
     No check measures CVODES's own error, so the sequence is "not resolved"
     unless it rises beyond the floating-point floor.
     """
     clock = time.perf_counter()
+    scheme, eps, dead_zone, sign = (law.get(k) for k in ("scheme", "eps", "dead_zone", "sign"))
     setup = make_setup(case, scheme, iterations, constants, eps, dead_zone, sign)
     steps = len(setup.times) - 1
     stem = f"{case.name}-{setup.scheme_id}"
