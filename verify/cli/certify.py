@@ -16,7 +16,7 @@ from verify.cli.options import (
     cache_option,
     gains_option,
     positive_int,
-    reading_option,
+    theorem_options,
     work_options,
 )
 from verify.cli.text import check_text, constants_table
@@ -115,7 +115,6 @@ def add_check(p: argparse.ArgumentParser) -> None:
     """The arguments of ``verify check CASE``."""
     p.add_argument("--tol", type=float, default=1e-3, help=TOL_HELP)
     gains_option(p)
-    reading_option(p)
     work_options(p)
-    cache_option(p)
+    theorem_options(p)
     p.set_defaults(func=_cmd_check)

@@ -16,11 +16,10 @@ from verify.cli.inputs import (
 )
 from verify.cli.options import (
     TOL_HELP,
-    cache_option,
     force_option,
     json_option,
     positive_int,
-    reading_option,
+    theorem_options,
 )
 from verify.cli.text import text_table
 from verify.errors import InputError
@@ -110,8 +109,7 @@ def add_tune(p: argparse.ArgumentParser) -> None:
     )
     force_option(p)
     json_option(p)
-    reading_option(p)
-    cache_option(p)
+    theorem_options(p)
     p.set_defaults(func=_cmd_tune)
 
 
@@ -222,6 +220,5 @@ def add_region(p: argparse.ArgumentParser) -> None:
         help="most cells decided one by one for a condition on both gains (default 2500)",
     )
     json_option(p, "print the grid as JSON")
-    reading_option(p)
-    cache_option(p)
+    theorem_options(p)
     p.set_defaults(func=_cmd_region)

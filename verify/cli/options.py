@@ -67,9 +67,10 @@ def gains_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def reading_option(p: argparse.ArgumentParser) -> None:
-    """``--reading`` of the commands that decide a theorem (check, tune, region, report) and of
-    simulate (the quantities its law takes from the check)."""
+def theorem_options(p: argparse.ArgumentParser) -> None:
+    """``--reading`` and ``--no-cache`` of the commands that decide a theorem on certified
+    constants (check, tune, region, report) and of simulate (the quantities its law takes from
+    the check)."""
     from verify.defaults import PRINTED, READINGS
 
     p.add_argument(
@@ -80,6 +81,7 @@ def reading_option(p: argparse.ArgumentParser) -> None:
         "Q12 of (3.21)): printed, as the paper prints it (default), or derived, the "
         "toolkit's weaker re-derivation; the other is shown wherever the verdicts differ",
     )
+    cache_option(p)
 
 
 def cache_option(p: argparse.ArgumentParser) -> None:

@@ -15,12 +15,11 @@ from verify.cli.inputs import (
     show_progress,
 )
 from verify.cli.options import (
-    cache_option,
     force_option,
     gains_option,
     json_option,
     positive_int,
-    reading_option,
+    theorem_options,
 )
 from verify.cli.text import table_row
 from verify.errors import InputError
@@ -128,8 +127,7 @@ def add_simulate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plots", metavar="DIR", help="write the figures (PNG and SVG) here")
     json_option(p)
     gains_option(p)
-    cache_option(p)
-    reading_option(p)
+    theorem_options(p)
     p.set_defaults(func=_cmd_simulate)
 
 
@@ -226,6 +224,5 @@ def add_report(p: argparse.ArgumentParser) -> None:
         help="with --all: worker processes (default: one per core this process may use)",
     )
     gains_option(p)
-    reading_option(p)
-    cache_option(p)
+    theorem_options(p)
     p.set_defaults(func=_cmd_report)
