@@ -267,6 +267,12 @@ class Quantity:
 class Condition:
     """A condition ``lhs >= rhs`` (or ``lhs > rhs``) of a theorem.
 
+    Both sides are evaluated as intervals (:meth:`sides`) and their margin
+    ``lhs - rhs`` decides it without a tolerance
+    (:func:`verify.theorems.values.verdict_of`): it holds when the margin's lower
+    end is at least zero (above zero for ``>``), fails when its upper end is below
+    (at most zero for ``>``), and is undecided otherwise.
+
     Attributes
     ----------
     id : str
