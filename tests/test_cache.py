@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import casadi as ca
 import pytest
@@ -154,3 +155,15 @@ def test_a_stored_value_is_read_back_and_one_that_does_not_decode_equal_is_not_s
         assert keep(list, list) == (1.5, "a")
     assert len(calls) == 3
     assert len(list((home / "xdg" / "verify" / "values").glob("*.json"))) == 1
+
+
+def test_package_digest_names_the_modules_it_is_given():
+    """A folder stands for its modules at every depth, sorted; no member for the whole package;
+    the digest changes with the members and with the versions."""
+    package = Path(cache.__file__).resolve().parent
+    members = [*sorted((package / "bounds").rglob("*.py")), package / "case.py"]
+    assert cache.package_digest("bounds", "case.py") == cache.source_digest(members)
+    whole = cache.source_digest(sorted(package.rglob("*.py")), "1.0")
+    assert cache.package_digest(versions=("1.0",)) == whole
+    assert cache.package_digest() != whole
+    assert cache.package_digest("case.py", "bounds") != cache.package_digest("bounds", "case.py")

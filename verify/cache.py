@@ -43,6 +43,7 @@ __all__ = [
     "disable",
     "enabled",
     "entry_name",
+    "package_digest",
     "read_verified",
     "record_digest",
     "source_digest",
@@ -184,6 +185,22 @@ def source_digest(sources: Sequence[Path], *versions: str) -> str:
     for version in versions:
         digest.update(version.encode() + b"\0")
     return digest.hexdigest()
+
+
+def package_digest(*members: str, versions: Sequence[str] = ()) -> str:
+    """:func:`source_digest` of modules of verify itself, named relative to the package.
+
+    Each member is a module file (``"case.py"``) or a folder (``"bounds"``: its
+    ``.py`` files at every depth, sorted); no member names the whole package.
+    The one way the caches that depend on verify's own code name it (the
+    constants cache, the listing of ``verify models``).
+    """
+    package = Path(__file__).resolve().parent
+    sources: list[Path] = []
+    for member in members or (".",):
+        path = package / member
+        sources.extend(sorted(path.rglob("*.py")) if path.is_dir() else [path])
+    return source_digest(sources, *versions)
 
 
 def write_entry(entry: Path, text: bytes) -> None:

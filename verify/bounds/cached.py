@@ -55,7 +55,6 @@ import json
 import weakref
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from fractions import Fraction
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import sympy as sp
@@ -119,17 +118,9 @@ def session() -> Iterator[None]:
 @functools.cache
 def _code_digest() -> str:
     # hashed once per process (about 1 ms)
-    from verify.cache import source_digest
+    from verify.cache import package_digest
 
-    root = Path(__file__).resolve().parents[1]
-    return source_digest(
-        [
-            *sorted((root / "bounds").glob("*.py")),
-            *sorted((root / "model").glob("*.py")),
-            root / "disturbance.py",
-            root / "case.py",
-        ]
-    )
+    return package_digest("bounds", "model", "disturbance.py", "case.py")
 
 
 def _versions() -> dict[str, str]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from verify.cli.inputs import named_model, parse_numbers
 from verify.cli.options import json_option, positive_int
@@ -66,10 +65,9 @@ def _listing_key() -> dict[str, object]:
     for folder in (models_dir(), cases_dir()):
         for path in sorted(p for p in folder.rglob("*") if p.is_file()):
             files[str(path.resolve())] = hashlib.sha256(path.read_bytes()).hexdigest()
-    package = Path(cache.__file__).resolve().parent
     return {
         "files": files,
-        "code": cache.source_digest(sorted(package.rglob("*.py")), metadata.version("yourdfpy")),
+        "code": cache.package_digest(versions=(metadata.version("yourdfpy"),)),
     }
 
 
