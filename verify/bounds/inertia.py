@@ -206,16 +206,42 @@ def _skew(v: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
-def _matmul(a: Interval, b: Interval) -> Interval:
-    """Interval matrix product over the last two axes (sums rounded outward)."""
-    products = ia.mul(
-        (a[0][..., :, :, None], a[1][..., :, :, None]),
-        (b[0][..., None, :, :], b[1][..., None, :, :]),
+def _rows(matrix: Interval) -> tuple[tuple[tuple[int, float, float], ...], ...]:
+    """The nonzero entries ``(k, lo, hi)`` of each row of a constant interval matrix."""
+    lo, hi = matrix
+    return tuple(
+        tuple(
+            (k, float(lo[i, k]), float(hi[i, k]))
+            for k in range(lo.shape[1])
+            if lo[i, k] != 0.0 or hi[i, k] != 0.0
+        )
+        for i in range(lo.shape[0])
     )
-    total = (products[0][..., 0, :], products[1][..., 0, :])
-    for k in range(1, products[0].shape[-2]):
-        total = ia.add(total, (products[0][..., k, :], products[1][..., k, :]))
-    return total
+
+
+def _term(entry: tuple[int, float, float], rows: Interval) -> Interval:
+    """``T_ik`` times row ``k`` of a batch of interval matrices, rounded outward."""
+    k, t_lo, t_hi = entry
+    lo, hi = rows[0][:, k, :], rows[1][:, k, :]
+    if t_lo == t_hi:  # a point factor: two products, already ordered by its sign
+        low, high = (t_lo * lo, t_lo * hi) if t_lo > 0.0 else (t_lo * hi, t_lo * lo)
+        return ia.down(low), ia.up(high)
+    return ia.mul((t_lo, t_hi), (lo, hi))
+
+
+def _left(rows: tuple[tuple[tuple[int, float, float], ...], ...], a: Interval) -> Interval:
+    """``T a`` for a constant ``T`` given by its nonzero entries (:func:`_rows`), ``a`` (N, 6, 6).
+
+    The exact zeros of ``T`` contribute exact zeros, so only the nonzero
+    terms are summed (outward rounded, in the order of ``k``).
+    """
+    out_lo, out_hi = np.empty_like(a[0]), np.empty_like(a[1])
+    for i, row in enumerate(rows):
+        total = _term(row[0], a)
+        for entry in row[1:]:
+            total = ia.add(total, _term(entry, a))
+        out_lo[:, i, :], out_hi[:, i, :] = total
+    return out_lo, out_hi
 
 
 def _transpose(a: Interval) -> Interval:
@@ -229,6 +255,7 @@ class _Link:
     axis: int  # 0, 1, 2: the coordinate axis of the rotation
     sign: float  # +1 or -1: the axis' direction
     transform: Interval  # (6, 6) force transform of the fixed origin: joint frame -> parent
+    rows: tuple  # the transform's nonzero entries per row (:func:`_rows`)
     inertia: Interval  # (6, 6) the body's spatial inertia (angular, linear) about the origin
     armature: tuple[float, float]
 
@@ -282,7 +309,8 @@ class ArticulatedChain:
                 _Link(
                     axis=k,
                     sign=1.0 if sp.sympify(joint.axis[k]) > 0 else -1.0,
-                    transform=_enclose_matrix(force),
+                    transform=(transform := _enclose_matrix(force)),
+                    rows=_rows(transform),
                     inertia=_enclose_matrix(spatial),
                     armature=_point(joint.armature),
                 )
@@ -294,8 +322,10 @@ class ArticulatedChain:
         link = self.links[i]
         theta = (q_lo[:, i], q_hi[:, i]) if link.sign > 0 else (-q_hi[:, i], -q_lo[:, i])
         rotated = rotate(matrix, link.axis, theta)
-        t = link.transform
-        return self._symmetric(_matmul(_matmul(t, rotated), _transpose(t)))
+        # T R A R^T T^T = (T (T (R A R^T))^T)^T: the sparse T (6 to 17 nonzero entries of
+        # 36 on the bundled arms) applied twice from the left
+        once = _transpose(_left(link.rows, rotated))
+        return self._symmetric(_transpose(_left(link.rows, once)))
 
     def _body(self, i: int, count: int) -> Interval:
         inertia = self.links[i].inertia
@@ -311,10 +341,9 @@ class ArticulatedChain:
         all pivots negative proves ``M - t I`` negative definite on the box,
         i.e. ``lambda_max(M) < t`` (module docstring, "The largest
         eigenvalue").  A pivot whose interval is not negative makes the rest
-        meaningless; callers test ``all(hi < 0)``.
+        meaningless: they are ``[-inf, inf]``; callers test ``all(hi < 0)``.
         """
-        with np.errstate(all="ignore"):
-            return self._pivots(q_lo, q_hi, t, 0, negative=True)
+        return self._walk(q_lo, q_hi, t, self.n - 1, 0, None, False, True)[0]
 
     def pivots(
         self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray, dropped: int = 0
@@ -326,49 +355,80 @@ class ArticulatedChain:
         its own body's positive semidefinite ``I_i - U0 U0^T / D0`` (module
         docstring, "Dropping"), the others eliminate exactly: the pivots
         are then those of a matrix below ``M - beta I``, so positive ones
-        still prove it positive definite.  A pivot whose
-        interval is not positive makes the rest meaningless; it is kept (with
-        infinite passed matrices) so that callers test ``all(lo > 0)``.
+        still prove it positive definite.  A pivot whose interval is not
+        positive makes the rest meaningless: they are ``[-inf, inf]``, so
+        that callers test ``all(lo > 0)``.
         """
-        with np.errstate(all="ignore"):  # unbounded ends after a failed pivot: 0 * inf
-            return self._pivots(q_lo, q_hi, beta, dropped, negative=False)
-
-    def _pivots(self, q_lo, q_hi, beta, dropped: int, negative: bool) -> list[Interval]:
-        """The recursion; ``negative``: the pivots are to be proved negative, else positive."""
-        count = q_lo.shape[0]
-        passed: Interval | None = None
-        found = []
-        for i in reversed(range(self.n)):
-            link, p = self.links[i], self.links[i].axis
-            body = self._body(i, count)
-            lo, hi = body if passed is None else ia.add(body, passed)
-            a = link.armature
-            shift = (ia.down(a[0] - beta), ia.up(a[1] - beta))
-            x = (lo[:, p, p], hi[:, p, p])
-            pivot = ia.add(x, shift)
-            found.append(pivot)
-            if i == 0:
-                break
-            decided = pivot[1] < 0.0 if negative else pivot[0] > 0.0
-            fill = -1.0 if negative else 1.0
-            safe = (np.where(decided, pivot[0], fill), np.where(decided, pivot[1], fill))
-            if i >= self.n - dropped:
-                own = ia.add((body[0][:, p, p], body[1][:, p, p]), a)
-                ratio = ia.div(
-                    (body[0][:, :, p], body[1][:, :, p]), (own[0][:, None], own[1][:, None])
-                )
-                defect = passed or (np.zeros((count, 6, 6)), np.zeros((count, 6, 6)))
-                change = ia.sub(pivot, own)
-                eliminated = self._defect(defect, p, own, ratio, change, safe)
-            else:
-                eliminated = self._eliminate((lo, hi), p, x, shift, safe)
-            keep = decided[:, None, None]
-            eliminated = (
-                np.where(keep, eliminated[0], -np.inf),
-                np.where(keep, eliminated[1], np.inf),
-            )
-            passed = self._transfer(i, eliminated, q_lo, q_hi)
+        split = self.n - min(dropped, self.n)  # joints >= split drop
+        if split == self.n:
+            return self._walk(q_lo, q_hi, beta, self.n - 1, 0, None, False, False)[0]
+        found, alive, passed = self._walk(q_lo, q_hi, beta, self.n - 1, split, None, True, False)
+        if split == 0:
+            return found
+        rest, _, _ = self._walk(
+            q_lo[alive], q_hi[alive], beta[alive], split - 1, 0, passed, False, False
+        )
+        for pivot in rest:
+            full = _unbounded(q_lo.shape[0])
+            full[0][alive], full[1][alive] = pivot
+            found.append(full)
         return found
+
+    def _walk(self, q_lo, q_hi, beta, first: int, last: int, passed, drop: bool, negative: bool):
+        """The recursion over joints ``first, first - 1, ..., last`` (module docstring).
+
+        ``passed`` is what enters joint ``first`` (None: nothing, the tip),
+        ``drop`` whether these joints pass on defects (module docstring,
+        "Dropping"), ``negative`` whether the pivots are to be proved
+        negative (else positive).  A box stops at its first pivot not so
+        proved: its later pivots are ``[-inf, inf]`` and nothing more is
+        computed for it (each box's arithmetic is its own, so a subset is
+        exact).  Returns the pivots (tip first, (N,) each), the boxes whose
+        pivots were all proved and, for them, what joint ``last`` passes on
+        (None when ``last`` is 0).
+        """
+        count = q_lo.shape[0]
+        alive = np.arange(count)
+        found = []
+        with np.errstate(all="ignore"):  # unbounded ends: 0 * inf
+            for i in range(first, last - 1, -1):
+                pivot, decided, passed = self._step(
+                    i, passed, q_lo[alive], q_hi[alive], beta[alive], drop, negative
+                )
+                full = _unbounded(count)
+                full[0][alive], full[1][alive] = pivot
+                found.append(full)
+                alive = alive[decided]
+                if alive.size == 0:
+                    found += [_unbounded(count) for _ in range(i - last)]
+                    return found, alive, None
+        return found, alive, passed
+
+    def _step(self, i: int, passed, q_lo, q_hi, beta, drop: bool, negative: bool):
+        """Joint ``i``'s pivot, where it is proved, and (for those boxes) what it passes on."""
+        count = q_lo.shape[0]
+        link, p = self.links[i], self.links[i].axis
+        body = self._body(i, count)
+        articulated = body if passed is None else ia.add(body, passed)
+        a = link.armature
+        shift = (ia.down(a[0] - beta), ia.up(a[1] - beta))
+        x = (articulated[0][:, p, p], articulated[1][:, p, p])
+        pivot = ia.add(x, shift)
+        decided = pivot[1] < 0.0 if negative else pivot[0] > 0.0
+        if i == 0:
+            return pivot, decided, None
+        keep = np.flatnonzero(decided)
+        pick = lambda m: (m[0][keep], m[1][keep])  # noqa: E731
+        if drop:
+            body = pick(body)
+            own = ia.add((body[0][:, p, p], body[1][:, p, p]), a)
+            ratio = ia.div((body[0][:, :, p], body[1][:, :, p]), (own[0][:, None], own[1][:, None]))
+            zero = np.zeros((keep.size, 6, 6))
+            defect = (zero, zero) if passed is None else pick(passed)
+            eliminated = self._defect(defect, p, own, ratio, ia.sub(pick(pivot), own), pick(pivot))
+        else:
+            eliminated = self._eliminate(pick(articulated), p, pick(x), pick(shift), pick(pivot))
+        return pivot, decided, self._transfer(i, eliminated, q_lo[keep], q_hi[keep])
 
     @staticmethod
     def _defect(defect: Interval, p: int, d0: Interval, l0: Interval, change: Interval, pivot):
@@ -442,24 +502,37 @@ class ArticulatedChain:
         Any depth's proof suffices (module docstring, "Dropping"): the plain
         recursion is exact at points and tight on narrow boxes, dropping at
         the wrist keeps its wrapping from the shoulder; each depth runs only
-        on the boxes the shallower ones left.
+        on the boxes the shallower ones left.  Depth ``m + 1`` shares its
+        first ``m`` dropping steps with depth ``m``, so they are computed
+        once: the dropping prefix advances by one joint per depth, on the
+        boxes still unproved whose prefix pivots are all positive (the
+        others cannot be proved at any deeper depth).
         """
-        proved = np.zeros(q_lo.shape[0], dtype=bool)
+        count = q_lo.shape[0]
+        proved = np.zeros(count, dtype=bool)
+        prefix, passed = np.arange(count), None  # after m dropping steps: entering n - 1 - m
         # joint 0 passes nothing on, so n - 1 dropped joints is the fully dropping recursion
-        for dropped in range(self.n):
-            rest = np.flatnonzero(~proved)  # each box's arithmetic is its own: a subset is exact
-            if rest.size == 0:
+        for m in range(self.n):
+            open_ = np.flatnonzero(~proved[prefix])
+            prefix = prefix[open_]
+            passed = None if passed is None else (passed[0][open_], passed[1][open_])
+            if prefix.size == 0:
                 break
-            pivots = self.pivots(q_lo[rest], q_hi[rest], beta[rest], dropped=dropped)
-            proved[rest] = self._all_positive(pivots, rest.size)
+            joint = self.n - 1 - m
+            _, alive, _ = self._walk(
+                q_lo[prefix], q_hi[prefix], beta[prefix], joint, 0, passed, False, False
+            )
+            proved[prefix[alive]] = True
+            if joint == 0:
+                break
+            unproved = np.flatnonzero(~proved[prefix])
+            prefix = prefix[unproved]
+            passed = None if passed is None else (passed[0][unproved], passed[1][unproved])
+            _, alive, passed = self._walk(
+                q_lo[prefix], q_hi[prefix], beta[prefix], joint, joint, passed, True, False
+            )
+            prefix = prefix[alive]
         return proved
-
-    @staticmethod
-    def _all_positive(pivots: list[Interval], count: int) -> np.ndarray:
-        ok = np.ones(count, dtype=bool)
-        for pivot in pivots:
-            ok &= pivot[0] > 0.0
-        return ok
 
     def proves_above(self, q_lo: np.ndarray, q_hi: np.ndarray, t: np.ndarray) -> np.ndarray:
         """True where ``t I - M(q)`` is proved positive definite on the whole box.
@@ -467,10 +540,14 @@ class ArticulatedChain:
         That is ``lambda_max(M(q)) < t`` for every ``q`` of the box: every
         pivot of :meth:`pivots_above` is negative.
         """
-        ok = np.ones(q_lo.shape[0], dtype=bool)
-        for pivot in self.pivots_above(q_lo, q_hi, t):
-            ok &= pivot[1] < 0.0
-        return ok
+        _, alive, _ = self._walk(q_lo, q_hi, t, self.n - 1, 0, None, False, True)
+        proved = np.zeros(q_lo.shape[0], dtype=bool)
+        proved[alive] = True
+        return proved
+
+
+def _unbounded(count: int) -> Interval:
+    return np.full(count, -np.inf), np.full(count, np.inf)
 
 
 SEARCH_STEPS = 7
