@@ -42,18 +42,19 @@ def harmonic(a0: Interval, a1: Interval, a2: Interval, phi: Interval) -> Interva
     enclosure ``a1 cos(phi) + a2 sin(phi)`` is intersected with the result.
     """
     lo, hi = phi
-    cos, sin = ia.cos(phi), ia.sin(phi)
+    sin, cos = ia.sin_cos(phi)
     natural = ia.add(ia.mul(a1, cos), ia.mul(a2, sin))
     m1, r1 = _radius(*a1)
     m2, r2 = _radius(*a2)
-    m1i, m2i = (m1, m1), (m2, m2)
-    ends = []
-    for angle in (lo, hi):
-        c, s = ia.cos((angle, angle)), ia.sin((angle, angle))
-        value = ia.add(ia.mul(m1i, c), ia.mul(m2i, s))
-        slope = ia.sub(ia.mul(m2i, c), ia.mul(m1i, s))
-        ends.append((value, slope))
-    (v0, d0), (v1, d1) = ends
+    ends = np.stack(np.broadcast_arrays(lo, hi))
+    s, c = ia.sin_cos((ends, ends))  # both ends at once, each a point angle
+    (v0, d0), (v1, d1) = (
+        (
+            ia.add(ia.mul_point(m1, (c[0][e], c[1][e])), ia.mul_point(m2, (s[0][e], s[1][e]))),
+            ia.sub(ia.mul_point(m2, (c[0][e], c[1][e])), ia.mul_point(m1, (s[0][e], s[1][e]))),
+        )
+        for e in (0, 1)
+    )
     rho = ia.up(np.sqrt(ia.up(ia.up(m1 * m1) + ia.up(m2 * m2))))
     low = np.minimum(v0[0], v1[0])
     high = np.maximum(v0[1], v1[1])

@@ -501,38 +501,61 @@ class ArticulatedChain:
 
         Any depth's proof suffices (module docstring, "Dropping"): the plain
         recursion is exact at points and tight on narrow boxes, dropping at
-        the wrist keeps its wrapping from the shoulder; each depth runs only
-        on the boxes the shallower ones left.  Depth ``m + 1`` shares its
-        first ``m`` dropping steps with depth ``m``, so they are computed
-        once: the dropping prefix advances by one joint per depth, on the
-        boxes still unproved whose prefix pivots are all positive (the
-        others cannot be proved at any deeper depth).
+        the wrist keeps its wrapping from the shoulder.
+        """
+        return self.attempt(q_lo, q_hi, beta, np.ones((q_lo.shape[0], self.n), dtype=bool))[0]
+
+    def attempt(
+        self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray, tried: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`proves` by the depths ``tried`` (N, n) of each box alone; which of them failed.
+
+        Each depth runs only on the boxes the shallower ones left.  Depth ``m
+        + 1`` shares its first ``m`` dropping steps with depth ``m``, so they
+        are computed once: the dropping prefix advances by one joint per
+        depth, on the boxes still unproved that try a deeper depth and whose
+        prefix pivots are all positive (the others cannot be proved at any
+        deeper depth).  Returns the proved boxes and, per box and depth,
+        whether that depth ran (or its prefix) and failed.
         """
         count = q_lo.shape[0]
         proved = np.zeros(count, dtype=bool)
+        failed = np.zeros((count, self.n), dtype=bool)
+        deeper = np.flip(np.logical_or.accumulate(np.flip(tried, axis=1), axis=1), axis=1)
         prefix, passed = np.arange(count), None  # after m dropping steps: entering n - 1 - m
         # joint 0 passes nothing on, so n - 1 dropped joints is the fully dropping recursion
         for m in range(self.n):
-            open_ = np.flatnonzero(~proved[prefix])
-            prefix = prefix[open_]
-            passed = None if passed is None else (passed[0][open_], passed[1][open_])
-            if prefix.size == 0:
-                break
             joint = self.n - 1 - m
-            _, alive, _ = self._walk(
-                q_lo[prefix], q_hi[prefix], beta[prefix], joint, 0, passed, False, False
-            )
-            proved[prefix[alive]] = True
+            now = prefix[~proved[prefix] & tried[prefix, m]]
+            rows = np.searchsorted(prefix, now)
+            if now.size:
+                _, alive, _ = self._walk(
+                    q_lo[now],
+                    q_hi[now],
+                    beta[now],
+                    joint,
+                    0,
+                    None if passed is None else (passed[0][rows], passed[1][rows]),
+                    False,
+                    False,
+                )
+                proved[now[alive]] = True
+                failed[now, m] = True
+                failed[now[alive], m] = False
             if joint == 0:
                 break
-            unproved = np.flatnonzero(~proved[prefix])
-            prefix = prefix[unproved]
-            passed = None if passed is None else (passed[0][unproved], passed[1][unproved])
+            keep = np.flatnonzero(~proved[prefix] & deeper[prefix, m + 1])
+            dead = np.setdiff1d(np.flatnonzero(~proved), prefix[keep], assume_unique=True)
+            failed[dead, m + 1 :] |= tried[dead, m + 1 :]  # the prefix failed: deeper ones too
+            prefix = prefix[keep]
+            if prefix.size == 0:
+                break
+            passed = None if passed is None else (passed[0][keep], passed[1][keep])
             _, alive, passed = self._walk(
                 q_lo[prefix], q_hi[prefix], beta[prefix], joint, joint, passed, True, False
             )
             prefix = prefix[alive]
-        return proved
+        return proved, failed
 
     def proves_above(self, q_lo: np.ndarray, q_hi: np.ndarray, t: np.ndarray) -> np.ndarray:
         """True where ``t I - M(q)`` is proved positive definite on the whole box.
@@ -776,9 +799,16 @@ class PivotObjective(_PivotSearch):
         floor = np.full(q_lo.shape[0], self.floor)
         centre = -value
         ceiling = np.where(np.isfinite(centre), np.maximum(centre, floor), floor)
-        minimum, refused = _search(
-            floor, ceiling, lambda beta: self.chain.proves(q_lo, q_hi, beta), True
-        )
+        possible = np.ones((q_lo.shape[0], self.chain.n), dtype=bool)
+
+        def proves(beta: np.ndarray) -> np.ndarray:
+            proved, failed = self.chain.attempt(q_lo, q_hi, beta, possible)
+            # every later level lies above a proved one, where (the pivots decreasing in
+            # beta) a depth that failed here fails again: it is not tried (module docstring)
+            possible[proved[:, None] & failed] = False
+            return proved
+
+        minimum, refused = _search(floor, ceiling, proves, True)
         return -minimum, refused
 
 

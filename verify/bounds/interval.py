@@ -93,12 +93,14 @@ __all__ = [
     "mid",
     "mig",
     "mul",
+    "mul_point",
     "neg",
     "pow_int",
     "sanitize",
     "scale",
     "sign",
     "sin",
+    "sin_cos",
     "sqr",
     "sqrt",
     "sub",
@@ -255,6 +257,19 @@ def mul(a: Interval, b: Interval) -> Interval:
     return _outward(lo, hi)
 
 
+def mul_point(x, b: Interval) -> Interval:
+    """``x * b`` for a point factor ``x`` (floats): the bounds of ``mul((x, x), b)``.
+
+    With equal ends of ``x`` two of the four endpoint products of :func:`mul`
+    are repeats, so two are computed.
+    """
+    p, q = x * b[0], x * b[1]
+    lo, hi = np.minimum(p, q), np.maximum(p, q)
+    if np.isnan(lo).any() or np.isnan(hi).any():
+        return mul((x, x), b)  # 0 * inf or a NaN operand: mul's own rules
+    return _outward(lo, hi)
+
+
 def scale(a: Interval, c: tuple[float, float]) -> Interval:
     """``c * a`` for a constant interval ``c`` that does not contain zero in its interior.
 
@@ -396,9 +411,9 @@ def _may_contain_lattice(lo, hi, offset: float, period: float):
     return point <= hi + slack
 
 
-def _sin_cos(a: Interval, function, max_offset: float, min_offset: float) -> Interval:
+def _trig_range(a: Interval, f_lo, f_hi, max_offset: float, min_offset: float) -> Interval:
+    """``sin`` or ``cos`` over ``a`` from its float values ``f_lo, f_hi`` at the two ends."""
     lo, hi = a
-    f_lo, f_hi = function(np.stack(np.broadcast_arrays(lo, hi)))  # one call: half the overhead
     low = np.minimum(f_lo, f_hi) - _TRIG_ABS
     high = np.maximum(f_lo, f_hi) + _TRIG_ABS
     wide = (hi - lo >= _TWO_PI) | (np.maximum(np.abs(lo), np.abs(hi)) > _TRIG_LIMIT)
@@ -412,14 +427,27 @@ def _sin_cos(a: Interval, function, max_offset: float, min_offset: float) -> Int
     return np.where(nan, np.nan, low), np.where(nan, np.nan, high)
 
 
+def _ends(a: Interval) -> tuple[np.ndarray, np.ndarray]:
+    """``sin`` and ``cos`` of both ends, stacked (2, ...): one call, half the overhead."""
+    return elementary.sincos(np.stack(np.broadcast_arrays(*a)))
+
+
 def sin(a: Interval) -> Interval:
     """``sin(a)`` for intervals of any width."""
-    return _sin_cos(a, elementary.sin, _HALF_PI, -_HALF_PI)
+    s, _ = _ends(a)
+    return _trig_range(a, s[0], s[1], _HALF_PI, -_HALF_PI)
 
 
 def cos(a: Interval) -> Interval:
     """``cos(a)`` for intervals of any width."""
-    return _sin_cos(a, elementary.cos, 0.0, PI_LO)
+    _, c = _ends(a)
+    return _trig_range(a, c[0], c[1], 0.0, PI_LO)
+
+
+def sin_cos(a: Interval) -> tuple[Interval, Interval]:
+    """``(sin(a), cos(a))``: the bounds of :func:`sin` and :func:`cos`, from one evaluation."""
+    s, c = _ends(a)
+    return _trig_range(a, s[0], s[1], _HALF_PI, -_HALF_PI), _trig_range(a, c[0], c[1], 0.0, PI_LO)
 
 
 def tan(a: Interval) -> Interval:
