@@ -573,7 +573,7 @@ def _unbounded(count: int) -> Interval:
     return np.full(count, -np.inf), np.full(count, np.inf)
 
 
-SEARCH_STEPS = 7
+SEARCH_STEPS = 10
 """Bisection steps of a box's ``beta`` (or ``t``), on a logarithmic scale (see
 :class:`PivotObjective`)."""
 
