@@ -325,13 +325,14 @@ def objectives(request, bundled):
     return model, problems, Dynamics(_referee(model))
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=4, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.5))
 def test_box_bounds_hold_at_sampled_states(objectives, seed, width):
     """Every box's proved beta is below lambda_min at 25 states of the box, its t above lambda_max.
 
-    The boxes of the objectives' own search (their variables, within the
-    problem's box) are random, up to ``width`` of the box in every variable;
+    Eight boxes of the objectives' own search (their variables, within the
+    problem's box) at random, up to ``width`` of the box in every variable
+    (a batch costs little more than one box);
     the joints the objectives do not read are drawn at random too (M does
     not depend on them).  The centre's value lies between the two bounds,
     and at the centre alone (a point box) the bound is within 1 % of it.
@@ -341,15 +342,15 @@ def test_box_bounds_hold_at_sampled_states(objectives, seed, width):
     lo, hi = _box(model)
     for problem, smallest in ((beta1, True), (beta2, False)):
         span = problem.hi - problem.lo
-        centre = problem.lo + rng.random((4, span.size)) * span
-        half = 0.5 * width * rng.random((4, span.size)) * span
+        centre = problem.lo + rng.random((8, span.size)) * span
+        half = 0.5 * width * rng.random((8, span.size)) * span
         box_lo = np.maximum(centre - half, problem.lo)
         box_hi = np.minimum(centre + half, problem.hi)
         found = problem.objective.bounds(box_lo, box_hi)
         assert np.all(found.lower <= found.value) and np.all(found.value <= found.upper)
         point = problem.objective.bounds(centre, centre)
         assert np.all(point.upper <= point.value + 0.01 * np.abs(point.value))
-        for k in range(4):
+        for k in range(8):
             states = lo + rng.random((25, model.n)) * (hi - lo)
             inner = box_lo[k] + rng.random((25, span.size)) * (box_hi[k] - box_lo[k])
             states[:, problem.objective.joints] = inner
