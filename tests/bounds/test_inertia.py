@@ -129,6 +129,12 @@ def test_every_dropping_depth_proves_only_the_truth(robot):
         ]
     )
     assert np.array_equal(chain.proves(box_lo, box_hi, beta), proved.any(axis=0))
+    for depth in range(model.n):  # one depth alone: its own verdict, and its failures named
+        tried = np.zeros((50, model.n), dtype=bool)
+        tried[:, depth] = True
+        alone, failed = chain.attempt(box_lo, box_hi, beta, tried)
+        assert np.array_equal(alone, proved[depth])
+        assert np.array_equal(failed, ~alone[:, None] & tried)
     for k in np.flatnonzero(proved.any(axis=0)):
         states = box_lo[k] + rng.random((20, model.n)) * (box_hi[k] - box_lo[k])
         lowest = np.linalg.eigvalsh(np.array([ref.M(x) for x in states]))[:, 0]

@@ -156,3 +156,26 @@ def test_nan_is_sanitised_to_the_whole_line() -> None:
     """sqrt of an interval reaching below 0 is undefined there: NaN, read as unbounded."""
     lo, hi = ia.sanitize(ia.sqrt((np.array([-1.0]), np.array([4.0]))))
     assert lo[0] == -np.inf and hi[0] == np.inf
+
+
+def test_sin_cos_and_mul_point_give_the_bits_of_the_audited_primitives() -> None:
+    """``sin_cos`` is ``(sin, cos)`` and ``mul_point(x, b)`` is ``mul((x, x), b)``, bit for
+    bit, on wide, point, unbounded and NaN arguments (so the audit above covers them)."""
+
+    def same(got: ia.Interval, expected: ia.Interval) -> bool:
+        return all(np.array_equal(g, e, equal_nan=True) for g, e in zip(got, expected, strict=True))
+
+    with np.errstate(all="ignore"):  # the unbounded and NaN cases are the point
+        a = _random_intervals(2000, 30.0, RNG_SEED + 7)
+        specials = (
+            np.array([np.nan, -np.inf, 0.0, -1e300, 2.0**21, 1.0]),
+            np.array([1.0, 0.0, np.inf, 1e300, 2.0**21, np.nan]),
+        )
+        for angle in (a, specials):
+            sin, cos = ia.sin_cos(angle)
+            assert same(sin, ia.sin(angle)) and same(cos, ia.cos(angle))
+        x = np.random.default_rng(RNG_SEED).uniform(-5.0, 5.0, 2000)
+        x[:6] = [0.0, -0.0, np.inf, -np.inf, np.nan, 1e-310]
+        unbounded, zero = (np.full(2000, -np.inf), np.zeros(2000)), (np.zeros(2000),) * 2
+        for b in (a, unbounded, zero):
+            assert same(ia.mul_point(x, b), ia.mul((x, x), b))

@@ -146,8 +146,52 @@ enclosed from the wrapped composite inertia of the whole arm, which varies
 truly over wide shoulder and elbow boxes (the UR5's yaw inertia ``M_11``
 with ``q2``, the Panda's nearly double top eigenvalue, 3.27 and 3.86): the
 Panda's pivots lose 2 % at a half-width of 0.01 rad.  Ten search steps
-instead of :data:`SEARCH_STEPS` gave 0.115 on the UR5 at 1.45x the time;
+instead of seven gave 0.115 on the UR5 (they are the default now, see
+"Cost");
 bisecting the widest variable instead of the pivots' sensitivity 0.224.
+
+Cost
+----
+A box's bound is :data:`SEARCH_STEPS` tests of a level, each the recursion
+at every depth for ``lambda_min``; what the tests share is computed once
+(each box's arithmetic is its own, so a subset of boxes is exact):
+
+- a box stops at its first pivot not proved: nothing after it is computed
+  (before, its later matrices were carried as infinite, and ``0 * inf``
+  sent every interval product to its slow path);
+- depth ``m + 1`` shares its first ``m`` dropping steps with depth ``m``:
+  the dropping prefix advances one joint per depth, on the boxes still
+  open, and a box whose prefix fails is done with every deeper depth;
+- the origin transform ``T`` is sparse (6 to 17 nonzero entries of 36 on
+  the bundled arms, all but a few of them exact floats): ``T A T^T`` sums
+  only the nonzero terms, a point factor by two products (the skipped terms
+  were exact zeros, whose outward rounding only widened: every pivot is
+  inside the previous code's, tighter by at most ``3e-11`` relative on 400
+  random boxes of each arm, and :meth:`ArticulatedChain.proves` the same);
+- :func:`verify.bounds.harmonic.harmonic` takes ``sin`` and ``cos`` of an
+  angle and of its two ends from one evaluation each
+  (:func:`verify.bounds.interval.sin_cos`, the same bits);
+- within a box's search, a depth that failed at a level where another depth
+  proved it is not tried again (every later level lies above a proved one,
+  and the exact pivots decrease in ``beta``).  Counted over the branch and
+  bound at the default budget, only depth ``n - 2`` proved boxes of the UR5
+  and the Panda and only depth 0 those of the PUMA, while depths 0 to ``n -
+  3`` made three quarters of the joint steps; the certified numbers at the
+  default budget are bit for bit those of trying every depth at every level.
+
+Measured on the bundled arms (``benchmarks/README.md``): the same intervals
+at seven steps in 4-5x less CPU time; the time saved buys ten search steps
+(seven before): beta1's UR5 gap 0.595 -> 0.536, beta2's 0.126 -> 0.115, the
+Panda's beta2 0.594 -> 0.571; fourteen steps gave 0.535 and 0.112 for 1.1x
+more.  Tried and not kept: dropping at any subset of the joints, not only
+at the last ``m`` (every one of the 32 subsets of the UR5 on 60 random boxes
+of half-width 0.3 and 0.15 rad, the 64 of the Panda on 40 of 0.05 rad, each
+``beta`` bisected to ``2^-14``): no subset proved more than the best
+suffix.  Not built: starting a child box's search from its parent's proved
+``beta`` (valid, the child lying inside the parent): the branch and bound
+hands an objective its boxes alone, so it needs a hook in
+:mod:`verify.bounds.branch`; with the search precision already beyond what
+bounds the gaps (fourteen steps against ten above), it would buy little.
 
 Scope
 -----
@@ -545,8 +589,6 @@ class ArticulatedChain:
             if joint == 0:
                 break
             keep = np.flatnonzero(~proved[prefix] & deeper[prefix, m + 1])
-            dead = np.setdiff1d(np.flatnonzero(~proved), prefix[keep], assume_unique=True)
-            failed[dead, m + 1 :] |= tried[dead, m + 1 :]  # the prefix failed: deeper ones too
             prefix = prefix[keep]
             if prefix.size == 0:
                 break
@@ -554,6 +596,8 @@ class ArticulatedChain:
             _, alive, passed = self._walk(
                 q_lo[prefix], q_hi[prefix], beta[prefix], joint, joint, passed, True, False
             )
+            dead = np.delete(prefix, alive)
+            failed[dead, m + 1 :] = tried[dead, m + 1 :]  # the prefix failed: deeper ones too
             prefix = prefix[alive]
         return proved, failed
 
@@ -769,7 +813,7 @@ class PivotObjective(_PivotSearch):
     ``lambda_min`` at the box's centre, ``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``
     and ``2^(u-1)`` below, ``u`` bisected in ``[-20, 20]``
     (:data:`SEARCH_STEPS` tests): both the deficit below the centre value and
-    a small proved fraction of it are found to within a factor ``2^(40/128)``.
+    a small proved fraction of it are found to within a factor ``2^(40/1024)``.
     ``floor`` is a certified lower bound of ``lambda_min`` on the whole
     envelope (the armature floor), returned where nothing larger is proved.
 
@@ -821,7 +865,7 @@ class CeilingObjective(_PivotSearch):
     lambda_c + (ceiling - lambda_c) t(u)`` (``lambda_c`` the float
     ``lambda_max`` at the box's centre, ``t(u)`` as in
     :class:`PivotObjective`, :data:`SEARCH_STEPS` tests): the excess over the
-    centre value is found to within a factor ``2^(40/128)``.  ``ceiling`` is
+    centre value is found to within a factor ``2^(40/1024)``.  ``ceiling`` is
     a certified upper bound of ``lambda_max`` on the whole envelope
     (:func:`eigenvalue_ceiling`), returned where nothing smaller is proved.
 
