@@ -179,15 +179,20 @@ at every depth for ``lambda_min``; what the tests share is computed once
   3`` made three quarters of the joint steps; the certified numbers at the
   default budget are bit for bit those of trying every depth at every level.
 
-Measured on the bundled arms (``benchmarks/README.md``): the same intervals
-at seven steps in 4-5x less CPU time; the time saved buys ten search steps
-(seven before): beta1's UR5 gap 0.595 -> 0.536, beta2's 0.126 -> 0.115, the
-Panda's beta2 0.594 -> 0.571; fourteen steps gave 0.535 and 0.112 for 1.1x
-more.  Tried and not kept: dropping at any subset of the joints, not only
-at the last ``m`` (every one of the 32 subsets of the UR5 on 60 random boxes
-of half-width 0.3 and 0.15 rad, the 64 of the Panda on 40 of 0.05 rad, each
-``beta`` bisected to ``2^-14``): no subset proved more than the best
-suffix.  Not built: starting a child box's search from its parent's proved
+Measured on the bundled arms at the default budget (``benchmarks/README.md``):
+at seven steps the same intervals as before in 4.2-7.4x less CPU time for
+beta1 (the Panda's 5,103 boxes 67.9 -> 9.2 CPU s) and 1.3-2.3x for beta2
+(one recursion, no depths to share, and a fixed setup); the time saved
+buys ten search steps (seven before): beta1's UR5 gap 0.595 -> 0.536,
+beta2's 0.126 -> 0.115, the Panda's beta2 0.594 -> 0.571; fourteen steps
+gave 0.535 and 0.112 for 1.1x more.  Tried and not kept: dropping at any
+subset of the joints, not only at the last ``m`` (every one of the 32
+subsets of the UR5 on 60 random boxes of half-width 0.3 and 0.15 rad, the
+64 of the Panda on 40 of 0.05 rad, each ``beta`` bisected to ``2^-14``): no
+subset proved more than the best suffix; the sensitivity taken from the
+pivots of depth ``n - 2`` (the one that proves the UR5's and the Panda's
+boxes) instead of depth 0: the UR5's beta1 gap 0.687 against 0.536.
+Not built: starting a child box's search from its parent's proved
 ``beta`` (valid, the child lying inside the parent): the branch and bound
 hands an objective its boxes alone, so it needs a hook in
 :mod:`verify.bounds.branch`; with the search precision already beyond what
