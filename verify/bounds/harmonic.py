@@ -117,12 +117,12 @@ def rotate(spatial: Interval, k: int, theta: Interval) -> Interval:
         (2.0 * theta[0][:, None], 2.0 * theta[1][:, None]),
     )
     out_lo, out_hi = lo.copy(), hi.copy()  # the kk entries stay
-    for n, (a, b) in enumerate(((i, k), (j, k), (k, i), (k, j))):
-        for m, (r, c) in enumerate(_BLOCKS):
-            out_lo[:, r + a, c + b] = single[0][:, 4 * n + m]
-            out_hi[:, r + a, c + b] = single[1][:, 4 * n + m]
-    for n, (a, b) in enumerate(((i, i), (j, j), (i, j), (j, i))):
-        for m, (r, c) in enumerate(_BLOCKS):
-            out_lo[:, r + a, c + b] = double[0][:, 4 * n + m]
-            out_hi[:, r + a, c + b] = double[1][:, 4 * n + m]
+    for found, pairs in (
+        (single, ((i, k), (j, k), (k, i), (k, j))),
+        (double, ((i, i), (j, j), (i, j), (j, i))),
+    ):
+        # entry 4 n + m of a result is pair n of block m
+        rows = np.array([r + a for a, _ in pairs for r, _ in _BLOCKS])
+        cols = np.array([c + b for _, b in pairs for _, c in _BLOCKS])
+        out_lo[:, rows, cols], out_hi[:, rows, cols] = found
     return out_lo, out_hi
