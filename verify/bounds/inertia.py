@@ -171,6 +171,9 @@ at every depth for ``lambda_min``; what the tests share is computed once
 - :func:`verify.bounds.harmonic.harmonic` takes ``sin`` and ``cos`` of an
   angle and of its two ends from one evaluation each
   (:func:`verify.bounds.interval.sin_cos`, the same bits);
+- the envelope's ceiling (:func:`eigenvalue_ceiling`, one box) tests the 15
+  points four bisections may reach in one batch and replays the four: the
+  same ceiling, beta2's setup 1.8 -> 1.0 CPU s;
 - within a box's search, a depth that failed at a level where another depth
   proved it is not tried again (every later level lies above a proved one,
   and the exact pivots decrease in ``beta``).  Counted over the branch and
@@ -632,7 +635,8 @@ centre's value (``t`` from ``2^-21`` above the centre's value to ``2^-21`` below
 ceiling)."""
 
 CEILING_STEPS = 40
-"""Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`)."""
+"""Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`;
+a multiple of 4)."""
 
 _DOUBLINGS = 64
 _LN2 = 0.6931471805599453  # the double nearest ln 2
@@ -686,28 +690,40 @@ def eigenvalue_ceiling(
 
     The smallest ``t`` proved by :meth:`ArticulatedChain.proves_above`,
     found by doubling ``start`` (a positive guess, e.g. the value at the
-    centre) until one is proved, then :data:`CEILING_STEPS` bisections;
-    None when no ``t`` below ``2^64 start`` is proved.
+    centre) until one is proved, then :data:`CEILING_STEPS` bisections of
+    ``[high / 2, high]``, four at a time: every point that four bisections
+    of the bracket may test (15 middles of nested brackets, computed as the
+    bisection computes them) in one batch, then the four replayed on those
+    results, so the ceiling is bit for bit that of one bisection at a time
+    (the test need not be monotone in ``t`` at the last bits; one batch of
+    15 costs about one box).  None when no ``t`` below ``2^64 start`` is
+    proved.
     """
     lo, hi = q_lo[None, :], q_hi[None, :]
 
-    def proved(t: float) -> bool:
-        return bool(chain.proves_above(lo, hi, np.array([t]))[0])
+    def proved(t: np.ndarray) -> np.ndarray:
+        count = t.size
+        return chain.proves_above(np.repeat(lo, count, 0), np.repeat(hi, count, 0), t)
 
     high = float(start)
     for _ in range(_DOUBLINGS):
-        if proved(high):
+        if proved(np.array([high]))[0]:
             break
         high *= 2.0
     else:
         return None
     low = 0.5 * high
-    for _ in range(CEILING_STEPS):
-        t = 0.5 * low + 0.5 * high
-        if proved(t):
-            high = t
-        else:
-            low = t
+    for _ in range(CEILING_STEPS // 4):
+        levels = [low] + [0.0] * 15 + [high]
+        for size in (16, 8, 4, 2):  # each bracket's middle as the bisection computes it
+            for first in range(0, 16, size):
+                levels[first + size // 2] = 0.5 * levels[first] + 0.5 * levels[first + size]
+        ok = proved(np.array(levels[1:16]))
+        below, above = 0, 16
+        for _ in range(4):  # the four bisections, replayed on the points tested
+            middle = (below + above) // 2
+            below, above = (below, middle) if ok[middle - 1] else (middle, above)
+        low, high = float(levels[below]), float(levels[above])
     return high
 
 
