@@ -146,8 +146,60 @@ enclosed from the wrapped composite inertia of the whole arm, which varies
 truly over wide shoulder and elbow boxes (the UR5's yaw inertia ``M_11``
 with ``q2``, the Panda's nearly double top eigenvalue, 3.27 and 3.86): the
 Panda's pivots lose 2 % at a half-width of 0.01 rad.  Ten search steps
-instead of :data:`SEARCH_STEPS` gave 0.115 on the UR5 at 1.45x the time;
+instead of seven gave 0.115 on the UR5 (they are the default now, see
+"Cost");
 bisecting the widest variable instead of the pivots' sensitivity 0.224.
+
+Cost
+----
+A box's bound is :data:`SEARCH_STEPS` tests of a level, each the recursion
+at every depth for ``lambda_min``; what the tests share is computed once
+(each box's arithmetic is its own, so a subset of boxes is exact):
+
+- a box stops at its first pivot not proved: nothing after it is computed
+  (before, its later matrices were carried as infinite, and ``0 * inf``
+  sent every interval product to its slow path);
+- depth ``m + 1`` shares its first ``m`` dropping steps with depth ``m``:
+  the dropping prefix advances one joint per depth, on the boxes still
+  open, and a box whose prefix fails is done with every deeper depth;
+- the origin transform ``T`` is sparse (6 to 17 nonzero entries of 36 on
+  the bundled arms, all but a few of them exact floats): ``T A T^T`` sums
+  only the nonzero terms, a point factor by two products (the skipped terms
+  were exact zeros, whose outward rounding only widened: every pivot is
+  inside the previous code's, tighter by at most ``3e-11`` relative on 400
+  random boxes of each arm, and :meth:`ArticulatedChain.proves` the same);
+- :func:`verify.bounds.harmonic.harmonic` takes ``sin`` and ``cos`` of an
+  angle and of its two ends from one evaluation each
+  (:func:`verify.bounds.interval.sin_cos`, the same bits);
+- the envelope's ceiling (:func:`eigenvalue_ceiling`, one box) tests the 15
+  points four bisections may reach in one batch and replays the four: the
+  same ceiling, beta2's setup 1.8 -> 1.0 CPU s;
+- within a box's search, a depth that failed at a level where another depth
+  proved it is not tried again (every later level lies above a proved one,
+  and the exact pivots decrease in ``beta``).  Counted over the branch and
+  bound at the default budget, only depth ``n - 2`` proved boxes of the UR5
+  and the Panda and only depth 0 those of the PUMA, while depths 0 to ``n -
+  3`` made three quarters of the joint steps; the certified numbers at the
+  default budget are bit for bit those of trying every depth at every level.
+
+Measured on the bundled arms at the default budget (``benchmarks/README.md``):
+at seven steps the same intervals as before in 4.2-7.4x less CPU time for
+beta1 (the Panda's 5,103 boxes 67.9 -> 9.2 CPU s) and 1.3-2.3x for beta2
+(one recursion, no depths to share, and a fixed setup); the time saved
+buys ten search steps (seven before): beta1's UR5 gap 0.595 -> 0.536,
+beta2's 0.126 -> 0.115, the Panda's beta2 0.594 -> 0.571; fourteen steps
+gave 0.535 and 0.112 for 1.1x more.  Tried and not kept: dropping at any
+subset of the joints, not only at the last ``m`` (every one of the 32
+subsets of the UR5 on 60 random boxes of half-width 0.3 and 0.15 rad, the
+64 of the Panda on 40 of 0.05 rad, each ``beta`` bisected to ``2^-14``): no
+subset proved more than the best suffix; the sensitivity taken from the
+pivots of depth ``n - 2`` (the one that proves the UR5's and the Panda's
+boxes) instead of depth 0: the UR5's beta1 gap 0.687 against 0.536.
+Not built: starting a child box's search from its parent's proved
+``beta`` (valid, the child lying inside the parent): the branch and bound
+hands an objective its boxes alone, so it needs a hook in
+:mod:`verify.bounds.branch`; with the search precision already beyond what
+bounds the gaps (fourteen steps against ten above), it would buy little.
 
 Scope
 -----
@@ -206,16 +258,42 @@ def _skew(v: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
-def _matmul(a: Interval, b: Interval) -> Interval:
-    """Interval matrix product over the last two axes (sums rounded outward)."""
-    products = ia.mul(
-        (a[0][..., :, :, None], a[1][..., :, :, None]),
-        (b[0][..., None, :, :], b[1][..., None, :, :]),
+def _rows(matrix: Interval) -> tuple[tuple[tuple[int, float, float], ...], ...]:
+    """The nonzero entries ``(k, lo, hi)`` of each row of a constant interval matrix."""
+    lo, hi = matrix
+    return tuple(
+        tuple(
+            (k, float(lo[i, k]), float(hi[i, k]))
+            for k in range(lo.shape[1])
+            if lo[i, k] != 0.0 or hi[i, k] != 0.0
+        )
+        for i in range(lo.shape[0])
     )
-    total = (products[0][..., 0, :], products[1][..., 0, :])
-    for k in range(1, products[0].shape[-2]):
-        total = ia.add(total, (products[0][..., k, :], products[1][..., k, :]))
-    return total
+
+
+def _term(entry: tuple[int, float, float], rows: Interval) -> Interval:
+    """``T_ik`` times row ``k`` of a batch of interval matrices, rounded outward."""
+    k, t_lo, t_hi = entry
+    lo, hi = rows[0][:, k, :], rows[1][:, k, :]
+    if t_lo == t_hi:  # a point factor: two products, already ordered by its sign
+        low, high = (t_lo * lo, t_lo * hi) if t_lo > 0.0 else (t_lo * hi, t_lo * lo)
+        return ia.down(low), ia.up(high)
+    return ia.mul((t_lo, t_hi), (lo, hi))
+
+
+def _left(rows: tuple[tuple[tuple[int, float, float], ...], ...], a: Interval) -> Interval:
+    """``T a`` for a constant ``T`` given by its nonzero entries (:func:`_rows`), ``a`` (N, 6, 6).
+
+    The exact zeros of ``T`` contribute exact zeros, so only the nonzero
+    terms are summed (outward rounded, in the order of ``k``).
+    """
+    out_lo, out_hi = np.empty_like(a[0]), np.empty_like(a[1])
+    for i, row in enumerate(rows):
+        total = _term(row[0], a)
+        for entry in row[1:]:
+            total = ia.add(total, _term(entry, a))
+        out_lo[:, i, :], out_hi[:, i, :] = total
+    return out_lo, out_hi
 
 
 def _transpose(a: Interval) -> Interval:
@@ -229,6 +307,7 @@ class _Link:
     axis: int  # 0, 1, 2: the coordinate axis of the rotation
     sign: float  # +1 or -1: the axis' direction
     transform: Interval  # (6, 6) force transform of the fixed origin: joint frame -> parent
+    rows: tuple  # the transform's nonzero entries per row (:func:`_rows`)
     inertia: Interval  # (6, 6) the body's spatial inertia (angular, linear) about the origin
     armature: tuple[float, float]
 
@@ -282,7 +361,8 @@ class ArticulatedChain:
                 _Link(
                     axis=k,
                     sign=1.0 if sp.sympify(joint.axis[k]) > 0 else -1.0,
-                    transform=_enclose_matrix(force),
+                    transform=(transform := _enclose_matrix(force)),
+                    rows=_rows(transform),
                     inertia=_enclose_matrix(spatial),
                     armature=_point(joint.armature),
                 )
@@ -294,8 +374,10 @@ class ArticulatedChain:
         link = self.links[i]
         theta = (q_lo[:, i], q_hi[:, i]) if link.sign > 0 else (-q_hi[:, i], -q_lo[:, i])
         rotated = rotate(matrix, link.axis, theta)
-        t = link.transform
-        return self._symmetric(_matmul(_matmul(t, rotated), _transpose(t)))
+        # T R A R^T T^T = (T (T (R A R^T))^T)^T: the sparse T (6 to 17 nonzero entries of
+        # 36 on the bundled arms) applied twice from the left
+        once = _transpose(_left(link.rows, rotated))
+        return self._symmetric(_transpose(_left(link.rows, once)))
 
     def _body(self, i: int, count: int) -> Interval:
         inertia = self.links[i].inertia
@@ -311,10 +393,9 @@ class ArticulatedChain:
         all pivots negative proves ``M - t I`` negative definite on the box,
         i.e. ``lambda_max(M) < t`` (module docstring, "The largest
         eigenvalue").  A pivot whose interval is not negative makes the rest
-        meaningless; callers test ``all(hi < 0)``.
+        meaningless: they are ``[-inf, inf]``; callers test ``all(hi < 0)``.
         """
-        with np.errstate(all="ignore"):
-            return self._pivots(q_lo, q_hi, t, 0, negative=True)
+        return self._walk(q_lo, q_hi, t, self.n - 1, 0, None, False, True)[0]
 
     def pivots(
         self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray, dropped: int = 0
@@ -326,49 +407,80 @@ class ArticulatedChain:
         its own body's positive semidefinite ``I_i - U0 U0^T / D0`` (module
         docstring, "Dropping"), the others eliminate exactly: the pivots
         are then those of a matrix below ``M - beta I``, so positive ones
-        still prove it positive definite.  A pivot whose
-        interval is not positive makes the rest meaningless; it is kept (with
-        infinite passed matrices) so that callers test ``all(lo > 0)``.
+        still prove it positive definite.  A pivot whose interval is not
+        positive makes the rest meaningless: they are ``[-inf, inf]``, so
+        that callers test ``all(lo > 0)``.
         """
-        with np.errstate(all="ignore"):  # unbounded ends after a failed pivot: 0 * inf
-            return self._pivots(q_lo, q_hi, beta, dropped, negative=False)
-
-    def _pivots(self, q_lo, q_hi, beta, dropped: int, negative: bool) -> list[Interval]:
-        """The recursion; ``negative``: the pivots are to be proved negative, else positive."""
-        count = q_lo.shape[0]
-        passed: Interval | None = None
-        found = []
-        for i in reversed(range(self.n)):
-            link, p = self.links[i], self.links[i].axis
-            body = self._body(i, count)
-            lo, hi = body if passed is None else ia.add(body, passed)
-            a = link.armature
-            shift = (ia.down(a[0] - beta), ia.up(a[1] - beta))
-            x = (lo[:, p, p], hi[:, p, p])
-            pivot = ia.add(x, shift)
-            found.append(pivot)
-            if i == 0:
-                break
-            decided = pivot[1] < 0.0 if negative else pivot[0] > 0.0
-            fill = -1.0 if negative else 1.0
-            safe = (np.where(decided, pivot[0], fill), np.where(decided, pivot[1], fill))
-            if i >= self.n - dropped:
-                own = ia.add((body[0][:, p, p], body[1][:, p, p]), a)
-                ratio = ia.div(
-                    (body[0][:, :, p], body[1][:, :, p]), (own[0][:, None], own[1][:, None])
-                )
-                defect = passed or (np.zeros((count, 6, 6)), np.zeros((count, 6, 6)))
-                change = ia.sub(pivot, own)
-                eliminated = self._defect(defect, p, own, ratio, change, safe)
-            else:
-                eliminated = self._eliminate((lo, hi), p, x, shift, safe)
-            keep = decided[:, None, None]
-            eliminated = (
-                np.where(keep, eliminated[0], -np.inf),
-                np.where(keep, eliminated[1], np.inf),
-            )
-            passed = self._transfer(i, eliminated, q_lo, q_hi)
+        split = self.n - min(dropped, self.n)  # joints >= split drop
+        if split == self.n:
+            return self._walk(q_lo, q_hi, beta, self.n - 1, 0, None, False, False)[0]
+        found, alive, passed = self._walk(q_lo, q_hi, beta, self.n - 1, split, None, True, False)
+        if split == 0:
+            return found
+        rest, _, _ = self._walk(
+            q_lo[alive], q_hi[alive], beta[alive], split - 1, 0, passed, False, False
+        )
+        for pivot in rest:
+            full = _unbounded(q_lo.shape[0])
+            full[0][alive], full[1][alive] = pivot
+            found.append(full)
         return found
+
+    def _walk(self, q_lo, q_hi, beta, first: int, last: int, passed, drop: bool, negative: bool):
+        """The recursion over joints ``first, first - 1, ..., last`` (module docstring).
+
+        ``passed`` is what enters joint ``first`` (None: nothing, the tip),
+        ``drop`` whether these joints pass on defects (module docstring,
+        "Dropping"), ``negative`` whether the pivots are to be proved
+        negative (else positive).  A box stops at its first pivot not so
+        proved: its later pivots are ``[-inf, inf]`` and nothing more is
+        computed for it (each box's arithmetic is its own, so a subset is
+        exact).  Returns the pivots (tip first, (N,) each), the boxes whose
+        pivots were all proved and, for them, what joint ``last`` passes on
+        (None when ``last`` is 0).
+        """
+        count = q_lo.shape[0]
+        alive = np.arange(count)
+        found = []
+        with np.errstate(all="ignore"):  # unbounded ends: 0 * inf
+            for i in range(first, last - 1, -1):
+                pivot, decided, passed = self._step(
+                    i, passed, q_lo[alive], q_hi[alive], beta[alive], drop, negative
+                )
+                full = _unbounded(count)
+                full[0][alive], full[1][alive] = pivot
+                found.append(full)
+                alive = alive[decided]
+                if alive.size == 0:
+                    found += [_unbounded(count) for _ in range(i - last)]
+                    return found, alive, None
+        return found, alive, passed
+
+    def _step(self, i: int, passed, q_lo, q_hi, beta, drop: bool, negative: bool):
+        """Joint ``i``'s pivot, where it is proved, and (for those boxes) what it passes on."""
+        count = q_lo.shape[0]
+        link, p = self.links[i], self.links[i].axis
+        body = self._body(i, count)
+        articulated = body if passed is None else ia.add(body, passed)
+        a = link.armature
+        shift = (ia.down(a[0] - beta), ia.up(a[1] - beta))
+        x = (articulated[0][:, p, p], articulated[1][:, p, p])
+        pivot = ia.add(x, shift)
+        decided = pivot[1] < 0.0 if negative else pivot[0] > 0.0
+        if i == 0:
+            return pivot, decided, None
+        keep = np.flatnonzero(decided)
+        pick = lambda m: (m[0][keep], m[1][keep])  # noqa: E731
+        if drop:
+            body = pick(body)
+            own = ia.add((body[0][:, p, p], body[1][:, p, p]), a)
+            ratio = ia.div((body[0][:, :, p], body[1][:, :, p]), (own[0][:, None], own[1][:, None]))
+            zero = np.zeros((keep.size, 6, 6))
+            defect = (zero, zero) if passed is None else pick(passed)
+            eliminated = self._defect(defect, p, own, ratio, ia.sub(pick(pivot), own), pick(pivot))
+        else:
+            eliminated = self._eliminate(pick(articulated), p, pick(x), pick(shift), pick(pivot))
+        return pivot, decided, self._transfer(i, eliminated, q_lo[keep], q_hi[keep])
 
     @staticmethod
     def _defect(defect: Interval, p: int, d0: Interval, l0: Interval, change: Interval, pivot):
@@ -441,25 +553,61 @@ class ArticulatedChain:
 
         Any depth's proof suffices (module docstring, "Dropping"): the plain
         recursion is exact at points and tight on narrow boxes, dropping at
-        the wrist keeps its wrapping from the shoulder; each depth runs only
-        on the boxes the shallower ones left.
+        the wrist keeps its wrapping from the shoulder.
         """
-        proved = np.zeros(q_lo.shape[0], dtype=bool)
-        # joint 0 passes nothing on, so n - 1 dropped joints is the fully dropping recursion
-        for dropped in range(self.n):
-            rest = np.flatnonzero(~proved)  # each box's arithmetic is its own: a subset is exact
-            if rest.size == 0:
-                break
-            pivots = self.pivots(q_lo[rest], q_hi[rest], beta[rest], dropped=dropped)
-            proved[rest] = self._all_positive(pivots, rest.size)
-        return proved
+        return self.attempt(q_lo, q_hi, beta, np.ones((q_lo.shape[0], self.n), dtype=bool))[0]
 
-    @staticmethod
-    def _all_positive(pivots: list[Interval], count: int) -> np.ndarray:
-        ok = np.ones(count, dtype=bool)
-        for pivot in pivots:
-            ok &= pivot[0] > 0.0
-        return ok
+    def attempt(
+        self, q_lo: np.ndarray, q_hi: np.ndarray, beta: np.ndarray, tried: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`proves` by the depths ``tried`` (N, n) of each box alone; which of them failed.
+
+        Each depth runs only on the boxes the shallower ones left.  Depth ``m
+        + 1`` shares its first ``m`` dropping steps with depth ``m``, so they
+        are computed once: the dropping prefix advances by one joint per
+        depth, on the boxes still unproved that try a deeper depth and whose
+        prefix pivots are all positive (the others cannot be proved at any
+        deeper depth).  Returns the proved boxes and, per box and depth,
+        whether that depth ran (or its prefix) and failed.
+        """
+        count = q_lo.shape[0]
+        proved = np.zeros(count, dtype=bool)
+        failed = np.zeros((count, self.n), dtype=bool)
+        deeper = np.flip(np.logical_or.accumulate(np.flip(tried, axis=1), axis=1), axis=1)
+        prefix, passed = np.arange(count), None  # after m dropping steps: entering n - 1 - m
+        # joint 0 passes nothing on, so n - 1 dropped joints is the fully dropping recursion
+        for m in range(self.n):
+            joint = self.n - 1 - m
+            now = prefix[~proved[prefix] & tried[prefix, m]]
+            rows = np.searchsorted(prefix, now)
+            if now.size:
+                _, alive, _ = self._walk(
+                    q_lo[now],
+                    q_hi[now],
+                    beta[now],
+                    joint,
+                    0,
+                    None if passed is None else (passed[0][rows], passed[1][rows]),
+                    False,
+                    False,
+                )
+                proved[now[alive]] = True
+                failed[now, m] = True
+                failed[now[alive], m] = False
+            if joint == 0:
+                break
+            keep = np.flatnonzero(~proved[prefix] & deeper[prefix, m + 1])
+            prefix = prefix[keep]
+            if prefix.size == 0:
+                break
+            passed = None if passed is None else (passed[0][keep], passed[1][keep])
+            _, alive, passed = self._walk(
+                q_lo[prefix], q_hi[prefix], beta[prefix], joint, joint, passed, True, False
+            )
+            dead = np.delete(prefix, alive)
+            failed[dead, m + 1 :] = tried[dead, m + 1 :]  # the prefix failed: deeper ones too
+            prefix = prefix[alive]
+        return proved, failed
 
     def proves_above(self, q_lo: np.ndarray, q_hi: np.ndarray, t: np.ndarray) -> np.ndarray:
         """True where ``t I - M(q)`` is proved positive definite on the whole box.
@@ -467,13 +615,17 @@ class ArticulatedChain:
         That is ``lambda_max(M(q)) < t`` for every ``q`` of the box: every
         pivot of :meth:`pivots_above` is negative.
         """
-        ok = np.ones(q_lo.shape[0], dtype=bool)
-        for pivot in self.pivots_above(q_lo, q_hi, t):
-            ok &= pivot[1] < 0.0
-        return ok
+        _, alive, _ = self._walk(q_lo, q_hi, t, self.n - 1, 0, None, False, True)
+        proved = np.zeros(q_lo.shape[0], dtype=bool)
+        proved[alive] = True
+        return proved
 
 
-SEARCH_STEPS = 7
+def _unbounded(count: int) -> Interval:
+    return np.full(count, -np.inf), np.full(count, np.inf)
+
+
+SEARCH_STEPS = 10
 """Bisection steps of a box's ``beta`` (or ``t``), on a logarithmic scale (see
 :class:`PivotObjective`)."""
 
@@ -483,7 +635,8 @@ centre's value (``t`` from ``2^-21`` above the centre's value to ``2^-21`` below
 ceiling)."""
 
 CEILING_STEPS = 40
-"""Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`)."""
+"""Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`;
+a multiple of 4)."""
 
 _DOUBLINGS = 64
 _LN2 = 0.6931471805599453  # the double nearest ln 2
@@ -537,28 +690,40 @@ def eigenvalue_ceiling(
 
     The smallest ``t`` proved by :meth:`ArticulatedChain.proves_above`,
     found by doubling ``start`` (a positive guess, e.g. the value at the
-    centre) until one is proved, then :data:`CEILING_STEPS` bisections;
-    None when no ``t`` below ``2^64 start`` is proved.
+    centre) until one is proved, then :data:`CEILING_STEPS` bisections of
+    ``[high / 2, high]``, four at a time: every point that four bisections
+    of the bracket may test (15 middles of nested brackets, computed as the
+    bisection computes them) in one batch, then the four replayed on those
+    results, so the ceiling is bit for bit that of one bisection at a time
+    (the test need not be monotone in ``t`` at the last bits; one batch of
+    15 costs about one box).  None when no ``t`` below ``2^64 start`` is
+    proved.
     """
     lo, hi = q_lo[None, :], q_hi[None, :]
 
-    def proved(t: float) -> bool:
-        return bool(chain.proves_above(lo, hi, np.array([t]))[0])
+    def proved(t: np.ndarray) -> np.ndarray:
+        count = t.size
+        return chain.proves_above(np.repeat(lo, count, 0), np.repeat(hi, count, 0), t)
 
     high = float(start)
     for _ in range(_DOUBLINGS):
-        if proved(high):
+        if proved(np.array([high]))[0]:
             break
         high *= 2.0
     else:
         return None
     low = 0.5 * high
-    for _ in range(CEILING_STEPS):
-        t = 0.5 * low + 0.5 * high
-        if proved(t):
-            high = t
-        else:
-            low = t
+    for _ in range(CEILING_STEPS // 4):
+        levels = [low] + [0.0] * 15 + [high]
+        for size in (16, 8, 4, 2):  # each bracket's middle as the bisection computes it
+            for first in range(0, 16, size):
+                levels[first + size // 2] = 0.5 * levels[first] + 0.5 * levels[first + size]
+        ok = proved(np.array(levels[1:16]))
+        below, above = 0, 16
+        for _ in range(4):  # the four bisections, replayed on the points tested
+            middle = (below + above) // 2
+            below, above = (below, middle) if ok[middle - 1] else (middle, above)
+        low, high = float(levels[below]), float(levels[above])
     return high
 
 
@@ -669,7 +834,7 @@ class PivotObjective(_PivotSearch):
     ``lambda_min`` at the box's centre, ``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``
     and ``2^(u-1)`` below, ``u`` bisected in ``[-20, 20]``
     (:data:`SEARCH_STEPS` tests): both the deficit below the centre value and
-    a small proved fraction of it are found to within a factor ``2^(40/128)``.
+    a small proved fraction of it are found to within a factor ``2^(40/1024)``.
     ``floor`` is a certified lower bound of ``lambda_min`` on the whole
     envelope (the armature floor), returned where nothing larger is proved.
 
@@ -699,9 +864,16 @@ class PivotObjective(_PivotSearch):
         floor = np.full(q_lo.shape[0], self.floor)
         centre = -value
         ceiling = np.where(np.isfinite(centre), np.maximum(centre, floor), floor)
-        minimum, refused = _search(
-            floor, ceiling, lambda beta: self.chain.proves(q_lo, q_hi, beta), True
-        )
+        possible = np.ones((q_lo.shape[0], self.chain.n), dtype=bool)
+
+        def proves(beta: np.ndarray) -> np.ndarray:
+            proved, failed = self.chain.attempt(q_lo, q_hi, beta, possible)
+            # every later level lies above a proved one, where (the pivots decreasing in
+            # beta) a depth that failed here fails again: it is not tried (module docstring)
+            possible[proved[:, None] & failed] = False
+            return proved
+
+        minimum, refused = _search(floor, ceiling, proves, True)
         return -minimum, refused
 
 
@@ -714,7 +886,7 @@ class CeilingObjective(_PivotSearch):
     lambda_c + (ceiling - lambda_c) t(u)`` (``lambda_c`` the float
     ``lambda_max`` at the box's centre, ``t(u)`` as in
     :class:`PivotObjective`, :data:`SEARCH_STEPS` tests): the excess over the
-    centre value is found to within a factor ``2^(40/128)``.  ``ceiling`` is
+    centre value is found to within a factor ``2^(40/1024)``.  ``ceiling`` is
     a certified upper bound of ``lambda_max`` on the whole envelope
     (:func:`eigenvalue_ceiling`), returned where nothing smaller is proved.
 
