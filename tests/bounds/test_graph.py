@@ -84,3 +84,33 @@ def test_constants_bracket_pinocchio(robot):
         v = qd[k] / np.linalg.norm(qd[k])
         C = pin.computeCoriolisMatrix(referee, data, q[k], v)
         assert np.linalg.norm(C, 2) <= bounds["k_c"].upper
+
+
+@pytest.mark.parametrize("name", ["ur5.urdf", "puma560.urdf"])
+def test_wide_boxes_enclose_M_close_to_its_spread(name):
+    """Over boxes of half-width 0.8 rad the tape of M contains Pinocchio's M and stays sharp.
+
+    Measured on these seeded boxes (widest enclosure over the widest sampled
+    spread of an entry): the body-frame graph 3.2-10.1 (UR5) and 4.0-8.6
+    (PUMA), the base-coordinate graph it replaced 442-1200 and 109-252.  The
+    bound 20 fails the latter by far, so it guards the recursion's form.
+    """
+    model = load_model(name)
+    tape = graph_tapes(model).M
+    referee = pin.buildModelFromUrdf(str(models_dir() / name))
+    data = referee.createData()
+    q, _ = sample_states(model, 3, seed=31)
+    rows, cols = np.triu_indices(model.n)
+    rng = np.random.default_rng(32)
+    for centre in q:
+        lo, hi = centre - 0.8, centre + 0.8
+        enclosure = tape.enclose(lo[None], hi[None]).value
+        samples = rng.uniform(lo, hi, size=(400, model.n))
+        values = np.empty((len(samples), len(rows)))
+        for k, x in enumerate(samples):
+            Mp = pin.crba(referee, data, x)
+            values[k] = (np.triu(Mp) + np.triu(Mp, 1).T)[rows, cols]
+        slack = 1e-12 * np.abs(values).max()
+        assert _inside(enclosure[0][0], enclosure[1][0], values, slack)
+        spread = (values.max(axis=0) - values.min(axis=0)).max()
+        assert (enclosure[1][0] - enclosure[0][0]).max() <= 20.0 * spread

@@ -139,3 +139,21 @@ def test_inverse_dynamics_matches_rnea(robot):
         ours = np.array(function(q[k], qd[k], accelerations[k])).ravel()
         theirs = pin.rnea(referee, data, q[k], qd[k], accelerations[k])
         assert _relative(ours, theirs) <= 1e-12
+
+
+def test_each_entry_of_M_reads_only_the_joints_beyond_it(robot):
+    """The body-frame recursion: ``M_ij`` reads ``q_k`` only for ``k > min(i, j)``.
+
+    Moving joints up to ``min(i, j)`` moves both joints' axes and everything
+    beyond them rigidly, so the true ``M_ij`` does not depend on them; the graph
+    must not read them either (a base-coordinate graph reads every joint in
+    every entry, which the interval tapes pay for by wrapping).
+    """
+    import casadi as ca
+
+    model = robot[0]
+    graph, n = model.dynamics, model.n
+    for i in range(n):
+        for j in range(i + 1):
+            read = [k for k in range(n) if ca.depends_on(graph.M[i, j], graph.q[k])]
+            assert all(k > j for k in read), (i, j, read)

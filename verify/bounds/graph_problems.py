@@ -26,22 +26,24 @@ this engine against the sympy one on the same functions.
 Structure exploited
 -------------------
 *Joints an entry does not depend on.*  Each objective's box holds only the
-variables its graph depends on (``casadi.depends_on``).  The CRBA graph is
-in base coordinates, so every entry of ``M`` depends *structurally* on
-``q1``, although ``M`` does not: moving the first joint of a serial chain
-moves every body rigidly, which leaves the kinetic energy unchanged, so
-``M(q) = M(0, q2, ..., qn)`` (and ``C``, made of derivatives of ``M``); for
-``G`` the same holds when the first joint is prismatic or its axis is
-parallel to gravity (the potential is invariant under rotations about the
-vertical), which :func:`first_joint_free` decides exactly from the chain's
-data.  So ``q1 = 0`` is substituted before the tapes are built, and
-``dM/dq1 = 0`` drops out of the unit vector of ``l_m`` (one angle fewer):
-for the six-joint PUMA beta1, beta2 range over 5 joints instead of 6, g_m
-and l_g over 4 (q6 does not enter G either, by the graph's own dependency),
-l_m over 5 joints and 4 angles instead of 6 and 5.  The one-box brackets
-before this (natural enclosures over all six joints) were beta2 <= 836,
-l_g <= 291.5, g_m <= 680; with q1 substituted and branch and bound, l_g
-and g_m reach 1e-3 in 3,328 and 4,856 boxes.
+variables its graph depends on (``casadi.depends_on``).  The chain's graph
+is built in the bodies' own frames (:mod:`verify.model.chain`), so ``M_ij``
+reads only the joints beyond ``min(i, j)`` and no entry of ``M`` (nor ``C``,
+made of derivatives of ``M``) reads ``q1``: moving the first joint of a
+serial chain moves every body rigidly, which leaves the kinetic energy
+unchanged.  ``G`` reads ``q1`` through the gravity carried into the bodies'
+frames, but does not depend on it when the first joint is prismatic or its
+axis is parallel to gravity (the potential is invariant under rotations
+about the vertical), which :func:`first_joint_free` decides exactly from the
+chain's data; then ``q1 = 0`` is substituted before the tapes are built
+(for a closed-form model nothing is assumed), and ``dM/dq1 = 0`` drops out
+of the unit vector of ``l_m`` (one angle fewer): for the six-joint PUMA
+beta1, beta2 range over 5 joints instead of 6, g_m and l_g over 4 (q6 does
+not enter G either, by the graph's own dependency), l_m over 5 joints and 4
+angles instead of 6 and 5.  The one-box brackets before this (natural
+enclosures over all six joints, the base-coordinate graph) were beta2 <=
+836, l_g <= 291.5, g_m <= 680; with q1 substituted and branch and bound,
+l_g and g_m reach 1e-3 in 3,328 and 4,856 boxes.
 
 *Structure of M.*  ``M(q) - diag(armature)`` is positive semidefinite when
 every body is physical (:func:`armature_floor`), so ``lambda_min(M) >= min

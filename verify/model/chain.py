@@ -11,7 +11,7 @@ intermediate quantity (a link's rotation, a Jacobian column) is one node
 shared by all the entries that use it, so the build is linear in the number
 of operations of the algorithm, not in the size of the expanded formulae.
 
-The algorithm (in the standard inertial parameters, base coordinates):
+The algorithm (in the standard inertial parameters, each body in its own frame):
 
 * each joint is a fixed transform (the URDF ``origin``: a translation and a
   rotation) followed by the joint motion about or along its unit ``axis``;
@@ -21,19 +21,48 @@ The algorithm (in the standard inertial parameters, base coordinates):
   frame, the mass ``m``, the first moment ``h = m c`` and the inertia about
   the frame origin ``I_O = I_c + m (|c|^2 1 - c c^T)``, all linear in the
   body's mass distribution (adding a payload is adding parameters);
-* ``M`` by the composite-rigid-body algorithm: from the tip, the standard
-  parameters of all bodies beyond joint ``i`` are summed about the base
-  origin (a composite inertia, symmetric), and with ``S_i = (omega_i, v_i)``
-  the unit motion of joint ``i`` (``(z_i, o_i x z_i)`` for a revolute joint,
-  ``(0, z_i)`` for a prismatic one), ``M_ij = M_ji = S_j . (I^c_i S_i)`` for
-  ``j <= i``, plus the armature (motor inertia reflected to the joint) on
-  the diagonal;
+* ``M`` by the composite-rigid-body algorithm in the bodies' own frames:
+  from the tip, the composite ``I^C_i = I_i + X_{i+1}^T I^C_{i+1} X_{i+1}``
+  of everything beyond joint ``i`` in joint ``i``'s frame (standard
+  parameters, so ``X`` acts by a rotation and the parallel-axis shift), and
+  with ``s_i`` joint ``i``'s unit motion in its own frame (``(axis, 0)`` for
+  a revolute joint, ``(0, axis)`` for a prismatic one), the momentum ``F =
+  I^C_i s_i`` is carried back to each joint ``j <= i`` as a wrench, one joint
+  at a time, and ``M_ij = M_ji = s_j . F``, plus the armature (motor inertia
+  reflected to the joint) on the diagonal;
 * ``G_i = dP/dq_i``, the gravity torque of the same composite about axis
-  ``i`` (its force along a prismatic axis);
+  ``i`` (its force along a prismatic axis), with gravity carried into joint
+  ``i``'s frame one joint at a time;
 * ``C`` is the Christoffel matrix of ``M``, ``C_kj = sum_i c_ijk qdot_i``
   with ``c_ijk = (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) / 2``, the partial
   derivatives taken by CasADi's algorithmic differentiation on the same
-  graph.
+  graph;
+* ``C(q, v) v`` for the plant by the recursive Newton-Euler algorithm in
+  base coordinates (:meth:`ChainDynamics.inverse_dynamics`), O(n).
+
+Why the bodies' own frames
+--------------------------
+Every step of these recursions reads one joint: a transform ``X_i`` holds
+``q_i`` and nothing else, so ``M_ij`` (``j <= i``) reads exactly the joints
+beyond ``j`` (moving the others moves both axes and every body between them
+rigidly), ``q_1`` never enters ``M``, and a shoulder entry reads a wrist
+angle only through the wrist's own composite.  The same ``M`` in base
+coordinates (the graph this one replaced: composites summed about the base
+origin, axes rotated out to the base) reads every joint in every entry
+through products of rotations, and interval tapes of it wrap: measured with
+the same tapes over one box of half-width 0.05 / 0.2 / 0.8 rad in every joint
+(random centres; widest entry's enclosure, against the spread of 4,000
+samples), the UR5's M 0.71 / 25.4 / 473 in base coordinates, 0.34 / 3.5 /
+13.3 here (true 0.041 / 1.73 / 2.92); the PUMA-6's 0.49 / 4.3 / 59.3 against
+0.19 / 1.7 / 8.7 (true 0.068 / 0.70 / 1.85).  Derivatives inherit it: the
+upper bound of the relaxation ``lambda_max(sum_j dM/dq_j^T dM/dq_j)`` of
+``l_m`` on such a box of half-width 0.8 fell from 2.3e6 to 318 on the UR5
+(sampled 13.6) and from 4.3e4 to 203 on the PUMA-6 (sampled 6.5), and the
+graph of ``M`` has fewer operations (UR5 579 against 1,382, PUMA-6 643
+against 1,262, Panda 1,182 against 1,974).  At points the two agree to
+3e-15 in M and 2e-14 in G.  It is the one graph of a chain (the plant's
+``M`` and ``G`` are the same functions, so a second graph for the bounds
+engine would only cost its build and keep a wrapping form alive).
 
 Properties that hold by construction
 ------------------------------------
@@ -59,9 +88,10 @@ payload mass, a scaled link mass) are a second input vector ``p``.
 Plan for the bounds engine
 --------------------------
 Measured on the six-joint PUMA 560: the SX graph of ``M, C, G`` builds in
-0.1 s (M 1,262 operations, C 8,556, G 203), and converting it to sympy with
-the sharing kept takes 2.5 s for M alone (its first entry prints as 32,000
-characters), but printing or differentiating C as sympy trees did not finish
+0.1 s (M 643 operations, C 2,481, G 107; 1,262, 8,556 and 203 in base
+coordinates), and converting the base-coordinate
+graph to sympy with the sharing kept took 2.5 s for M alone (its first entry
+printed as 32,000 characters), but printing or differentiating C as sympy trees did not finish
 in 300 s: shared nodes become trees.
 So the tapes of the bounds engine are compiled from the SX graph directly
 (:meth:`verify.bounds.compile.Tape.from_casadi`), one instruction per SX
@@ -335,6 +365,97 @@ def _unit_axis(axis: Sequence[sp.Expr]) -> int | None:
     return None
 
 
+_Standard = tuple[ca.SX, ca.SX, ca.SX]
+"""Standard parameters ``(m, h, I_O)`` of a body in some frame."""
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """Joint ``i``'s transform to its parent frame and the body it carries, in its own frame.
+
+    ``x_parent = rotation x + translation``: the rotation reads ``q_i`` for a
+    revolute joint, the translation for a prismatic one; nothing else does.
+    ``body`` is ``(m, h, I_O)`` of the joint's body in its own frame.
+    """
+
+    rotation: ca.SX
+    translation: ca.SX
+    axis: ca.SX
+    revolute: bool
+    body: _Standard
+
+
+def _to_parent(frame: _Frame, body: _Standard) -> _Standard:
+    """Standard parameters ``(m, h, I_O)`` in joint ``i``'s frame seen from its parent's."""
+    m, h, inertia = body
+    R, t = frame.rotation, frame.translation
+    h_rotated = R @ h
+    # the parallel-axis form of Body.transformed
+    shifted = R @ inertia @ R.T + _shift(m, h_rotated, t)
+    return m, h_rotated + m * t, shifted
+
+
+def _composites(frames: Sequence[_Frame]) -> list[_Standard]:
+    """``(m, h, I_O)`` of everything beyond each joint, in that joint's own frame, tip first.
+
+    ``I^C_i = I_i + X_{i+1}^T I^C_{i+1} X_{i+1}``: each step reads one joint.
+    """
+    composite = [frame.body for frame in frames]
+    for i in reversed(range(len(frames) - 1)):
+        m, h, inertia = composite[i]
+        mc, hc, ic = _to_parent(frames[i + 1], composite[i + 1])
+        composite[i] = (m + mc, h + hc, inertia + ic)
+    return composite
+
+
+def _mass_matrix(
+    frames: Sequence[_Frame], composites: Sequence[_Standard], armature: Sequence[ca.SX]
+) -> ca.SX:
+    """``M`` by the composite-rigid-body algorithm in the bodies' own frames.
+
+    Joint ``i``'s unit motion ``s_i`` (``(axis, 0)`` about, ``(0, axis)``
+    along its axis through its frame's origin) moves the composite beyond it
+    with the spatial momentum ``F = I^C_i s_i`` (angular about the origin,
+    linear); ``M_ij = s_j . F`` with ``F`` carried to joint ``j``'s frame one
+    joint at a time, as a wrench: ``f' = R f``, ``n' = R n + t x f'``.
+    """
+    n = len(frames)
+    M = ca.SX.zeros(n, n)
+    for i, (m, h, inertia) in enumerate(composites):
+        axis = frames[i].axis
+        if frames[i].revolute:
+            moment, force = inertia @ axis, ca.cross(axis, h)
+        else:
+            moment, force = ca.cross(h, axis), m * axis
+        for j in range(i, -1, -1):
+            M[i, j] = ca.dot(frames[j].axis, moment if frames[j].revolute else force)
+            M[j, i] = M[i, j]
+            if j > 0:
+                force = frames[j].rotation @ force
+                moment = frames[j].rotation @ moment + ca.cross(frames[j].translation, force)
+        if not armature[i].is_zero():
+            M[i, i] = M[i, i] + armature[i]
+    return M
+
+
+def _gravity_torques(
+    frames: Sequence[_Frame], composites: Sequence[_Standard], gravity: ca.SX
+) -> ca.SX:
+    """``G_i = dP/dq_i``: the gravity torque (force) of the composite about (along) axis ``i``.
+
+    In joint ``i``'s own frame: ``-axis . (h^C_i x g_i)`` for a revolute joint,
+    ``-axis . (m^C_i g_i)`` for a prismatic one, with the gravity ``g_i =
+    R_i^T g_{i-1}`` carried from the base one joint at a time.
+    """
+    G = ca.SX.zeros(len(frames))
+    local = gravity
+    for i, (m, h, _) in enumerate(composites):
+        local = frames[i].rotation.T @ local
+        axis = frames[i].axis
+        G[i] = -ca.dot(axis, ca.cross(h, local)) if frames[i].revolute else -ca.dot(axis, m * local)
+    return G
+
+
 class ChainDynamics:
     """M(q), C(q, qdot), G(q) of a :class:`ChainModel` as one CasADi SX graph.
 
@@ -362,70 +483,47 @@ class ChainDynamics:
         graph = _Graph({s: self.p[k] for k, s in enumerate(chain.parameters)})
         gravity = graph.vector(chain.gravity)
 
+        # Forward kinematics in base coordinates, for the Newton-Euler recursion, and each
+        # joint's transform to its parent (``x_parent = E x + t``), for the recursions of
+        # M and G in the bodies' own frames.
         R = ca.SX.eye(3)
         o = ca.SX.zeros(3)
         axes: list[ca.SX] = []
         origins: list[ca.SX] = []
-        self._bodies: list[tuple[ca.SX, ca.SX, ca.SX]] = []  # (m, h_w, I_w) per joint
+        self._bodies: list[_Standard] = []  # (m, h_w, I_w) per joint
+        frames: list[_Frame] = []
         for i, joint in enumerate(chain.joints):
-            o = o + R @ graph.vector(joint.translation)  # the origin's xyz is in the parent frame
-            R = R @ graph.matrix(joint.rotation)
+            translation = graph.vector(joint.translation)
+            rotation = graph.matrix(joint.rotation)
+            o = o + R @ translation  # the origin's xyz is in the parent frame
+            R = R @ rotation
             axis = graph.vector(joint.axis)
             z = R @ axis
-            if joint.kind == "revolute":
-                R = R @ _axis_rotation(axis, self.q[i], _unit_axis(joint.axis))
-            else:
-                o = o + z * self.q[i]
-            axes.append(z)
-            origins.append(o)
             body = joint.body
             m = graph.scalar(body.mass)
-            h = R @ graph.vector(body.first_moment)
-            inertia = R @ graph.matrix(body.inertia) @ R.T
-            self._bodies.append((m, h, inertia))
-
-        # Composite rigid bodies, tip to base, in base coordinates about the base origin:
-        # the standard parameters of everything beyond joint i add up.
-        M = ca.SX.zeros(n, n)
-        G = ca.SX.zeros(n)
-        mass, first, second = ca.SX(0), ca.SX.zeros(3), ca.SX.zeros(3, 3)
-        motions = [self._motion(i, axes, origins) for i in range(n)]
-        for i in reversed(range(n)):
-            m, h, inertia = self._bodies[i]
-            o = origins[i]
-            about_base = h + m * o
-            mass = mass + m
-            first = first + about_base
-            second = second + inertia + _shift(m, h, o)
-            omega, velocity = motions[i]
-            # spatial momentum (angular about the base origin, linear) of the composite
-            # moving with joint i's unit motion; M_ij = S_j . momentum_i for j <= i
-            angular = second @ omega + ca.cross(first, velocity)
-            linear = mass * velocity + ca.cross(omega, first)
-            for j in range(i + 1):
-                omega_j, velocity_j = motions[j]
-                M[i, j] = ca.dot(omega_j, angular) + ca.dot(velocity_j, linear)
-                M[j, i] = M[i, j]
-            # G_i = dP/dq_i: the gravity torque (force) of the composite about (along) axis i
-            if chain.joints[i].kind == "revolute":
-                G[i] = -ca.dot(axes[i], ca.cross(first - mass * o, gravity))
+            first_moment = graph.vector(body.first_moment)
+            inertia = graph.matrix(body.inertia)
+            local = (m, first_moment, inertia)
+            if joint.kind == "revolute":
+                motion = _axis_rotation(axis, self.q[i], _unit_axis(joint.axis))
+                R = R @ motion
+                frames.append(_Frame(rotation @ motion, translation, axis, True, local))
             else:
-                G[i] = -ca.dot(axes[i], mass * gravity)
-            if chain.joints[i].armature != 0:
-                M[i, i] = M[i, i] + graph.scalar(chain.joints[i].armature)
+                o = o + z * self.q[i]
+                slid = translation + rotation @ axis * self.q[i]
+                frames.append(_Frame(rotation, slid, axis, False, local))
+            axes.append(z)
+            origins.append(o)
+            self._bodies.append((m, R @ first_moment, R @ inertia @ R.T))
 
+        armature = [graph.scalar(j.armature) for j in chain.joints]
+        composites = _composites(frames)
+        self.M = _mass_matrix(frames, composites, armature)
+        self.G = _gravity_torques(frames, composites, gravity)
         self._axes, self._origins, self._gravity = axes, origins, gravity
-        self._armature = [graph.scalar(j.armature) for j in chain.joints]
+        self._armature = armature
         self.data = ca.vertcat(*graph.symbols) if graph.symbols else ca.SX.zeros(0)
         self.data_values: tuple[sp.Expr, ...] = tuple(graph.values)
-        self.M = M
-        self.G = G
-
-    def _motion(self, i: int, axes: list[ca.SX], origins: list[ca.SX]) -> tuple[ca.SX, ca.SX]:
-        """Unit motion of joint i: angular velocity and velocity of the point at the base origin."""
-        if self.chain.joints[i].kind == "revolute":
-            return axes[i], ca.cross(origins[i], axes[i])
-        return ca.SX.zeros(3), axes[i]
 
     def inverse_dynamics(self, qd: ca.SX, qdd: ca.SX, gravity: bool = True) -> ca.SX:
         """``M(q) qdd + C(q, qd) qd (+ G(q))`` by the recursive Newton-Euler algorithm.
@@ -560,8 +658,9 @@ def by_construction(chain: ChainModel) -> dict[str, str]:
     """
     return {
         "inertia_symmetric": (
-            "M is assembled symmetric: M_ji is set to M_ij = S_j . (I^c_i S_i) of the "
-            "composite-rigid-body algorithm, plus a diagonal armature"
+            "M is assembled symmetric: M_ji is set to M_ij = s_j . (I^C_i s_i) of the "
+            "composite-rigid-body algorithm (in the bodies' own frames), plus a diagonal "
+            "armature"
         ),
         "skew_symmetric": (
             "C is the Christoffel matrix of the symmetric M (algorithmic derivatives of the "
