@@ -91,9 +91,10 @@ def test_wide_boxes_enclose_M_close_to_its_spread(name):
     """Over boxes of half-width 0.8 rad the tape of M contains Pinocchio's M and stays sharp.
 
     Measured on these seeded boxes (widest enclosure over the widest sampled
-    spread of an entry): the body-frame graph 3.2-10.1 (UR5) and 4.0-8.6
-    (PUMA), the base-coordinate graph it replaced 442-1200 and 109-252.  The
-    bound 20 fails the latter by far, so it guards the recursion's form.
+    spread of an entry): the body-frame graph 2.2-5.6 (UR5) and 1.7-3.1
+    (PUMA) with double angles, 3.2-10.1 and 4.0-8.6 without, the
+    base-coordinate graph it replaced 442-1200 and 109-252.  The bound 12
+    fails the latter by far, so it guards the recursion's form.
     """
     model = load_model(name)
     tape = graph_tapes(model).M
@@ -113,4 +114,4 @@ def test_wide_boxes_enclose_M_close_to_its_spread(name):
         slack = 1e-12 * np.abs(values).max()
         assert _inside(enclosure[0][0], enclosure[1][0], values, slack)
         spread = (values.max(axis=0) - values.min(axis=0)).max()
-        assert (enclosure[1][0] - enclosure[0][0]).max() <= 20.0 * spread
+        assert (enclosure[1][0] - enclosure[0][0]).max() <= 12.0 * spread

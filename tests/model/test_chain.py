@@ -157,3 +157,26 @@ def test_each_entry_of_M_reads_only_the_joints_beyond_it(robot):
         for j in range(i + 1):
             read = [k for k in range(n) if ca.depends_on(graph.M[i, j], graph.q[k])]
             assert all(k > j for k in read), (i, j, read)
+
+
+def test_a_body_symmetric_about_its_axis_leaves_M_free_of_its_joint():
+    """The UR5's last body is symmetric about joint 6 (equal inertias, centre on the axis).
+
+    Its double-angle rotation then reads no ``q6`` in the graph, and the
+    referee agrees that turning joint 6 leaves M unchanged.
+    """
+    import casadi as ca
+
+    model = load_model("ur5.urdf")
+    graph, last = model.dynamics, model.n - 1
+    assert not ca.depends_on(graph.M, graph.q[last])
+    assert ca.depends_on(graph.M, graph.q[last - 1])
+    referee = pin.buildModelFromUrdf(str(models_dir() / "ur5.urdf"))
+    data = referee.createData()
+    q, _ = sample_states(model, 20, seed=41)
+    for x in q:
+        turned = x.copy()
+        turned[last] += 1.0
+        a = pin.crba(referee, data, x).copy()
+        b = pin.crba(referee, data, turned).copy()
+        assert np.allclose(a, b, rtol=0, atol=1e-12 * np.abs(a).max())

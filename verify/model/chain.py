@@ -53,14 +53,25 @@ through products of rotations, and interval tapes of it wrap: measured with
 the same tapes over one box of half-width 0.05 / 0.2 / 0.8 rad in every joint
 (random centres; widest entry's enclosure, against the spread of 4,000
 samples), the UR5's M 0.71 / 25.4 / 473 in base coordinates, 0.34 / 3.5 /
-13.3 here (true 0.041 / 1.73 / 2.92); the PUMA-6's 0.49 / 4.3 / 59.3 against
-0.19 / 1.7 / 8.7 (true 0.068 / 0.70 / 1.85).  Derivatives inherit it: the
+13.3 in body frames (before the double angles below; true 0.041 / 1.73 /
+2.92); the PUMA-6's 0.49 / 4.3 / 59.3 against 0.19 / 1.7 / 8.7 (true
+0.068 / 0.70 / 1.85).  Derivatives inherit it: the
 upper bound of the relaxation ``lambda_max(sum_j dM/dq_j^T dM/dq_j)`` of
 ``l_m`` on such a box of half-width 0.8 fell from 2.3e6 to 318 on the UR5
-(sampled 13.6) and from 4.3e4 to 203 on the PUMA-6 (sampled 6.5), and the
-graph of ``M`` has fewer operations (UR5 579 against 1,382, PUMA-6 643
-against 1,262, Panda 1,182 against 1,974).  At points the two agree to
-3e-15 in M and 2e-14 in G.  It is the one graph of a chain (the plant's
+(sampled 13.6) and from 4.3e4 to 203 on the PUMA-6 (sampled 6.5).  A rotation
+about a coordinate axis then turns a composite inertia in double-angle form
+(:func:`_rotated`), and a body symmetric about its axis leaves ``M`` free of
+that joint structurally (the UR5's last joint, one variable fewer for every
+objective of ``M``).  One box over the whole envelope, upper ends of the taped
+objectives (base coordinates / body frames / double angles): the UR5's
+``l_m`` 1.0e4 / 50.2 / 16.7 (reached 3.93), its relaxation 3.5e7 / 900 / 105
+(reached 15.4, a square), ``k_c`` 5.9e7 / 1,182 / 154 (reached 2.37); the
+PUMA-6's ``l_m`` 1,172 / 33.3 / 6.58 (reached 2.92), relaxation 5.1e5 / 466
+/ 22.9, ``k_c`` 1.6e6 / 695 / 30.2 (reached 1.85).  The graph is smaller too
+(operations of M: UR5 433 against 1,382, PUMA-6 508 against 1,262, Panda 998
+against 1,974).  At points the two agree to 3e-15 in M and 2e-14 in G.
+
+It is the one graph of a chain (the plant's
 ``M`` and ``G`` are the same functions, so a second graph for the bounds
 engine would only cost its build and keep a wrapping form alive).
 
@@ -88,7 +99,7 @@ payload mass, a scaled link mass) are a second input vector ``p``.
 Plan for the bounds engine
 --------------------------
 Measured on the six-joint PUMA 560: the SX graph of ``M, C, G`` builds in
-0.1 s (M 643 operations, C 2,481, G 107; 1,262, 8,556 and 203 in base
+0.1 s (M 508 operations, C 1,605, G 107; 1,262, 8,556 and 203 in base
 coordinates), and converting the base-coordinate
 graph to sympy with the sharing kept took 2.5 s for M alone (its first entry
 printed as 32,000 characters), but printing or differentiating C as sympy trees did not finish
@@ -375,7 +386,9 @@ class _Frame:
 
     ``x_parent = rotation x + translation``: the rotation reads ``q_i`` for a
     revolute joint, the translation for a prismatic one; nothing else does.
-    ``body`` is ``(m, h, I_O)`` of the joint's body in its own frame.
+    ``body`` is ``(m, h, I_O)`` of the joint's body in its own frame.  ``turn``
+    is ``(fixed, angle, k)`` when ``rotation = fixed R_k(angle)``, a rotation
+    about the coordinate axis ``e_k`` (``angle = +-q_i``), else None.
     """
 
     rotation: ca.SX
@@ -383,6 +396,7 @@ class _Frame:
     axis: ca.SX
     revolute: bool
     body: _Standard
+    turn: tuple[ca.SX, ca.SX, int] | None = None
 
 
 def _to_parent(frame: _Frame, body: _Standard) -> _Standard:
@@ -391,8 +405,39 @@ def _to_parent(frame: _Frame, body: _Standard) -> _Standard:
     R, t = frame.rotation, frame.translation
     h_rotated = R @ h
     # the parallel-axis form of Body.transformed
-    shifted = R @ inertia @ R.T + _shift(m, h_rotated, t)
+    shifted = _rotated(frame, inertia) + _shift(m, h_rotated, t)
     return m, h_rotated + m * t, shifted
+
+
+def _rotated(frame: _Frame, inertia: ca.SX) -> ca.SX:
+    """``R I R^T`` of a symmetric ``I``; about a coordinate axis in double-angle form.
+
+    For ``R_k(a)`` the entries in the plane of rotation are ``mean + half cos 2a
+    - I_ij sin 2a`` and the like (``mean, half = (I_ii +- I_jj) / 2``), each
+    reading ``cos 2a`` and ``sin 2a`` once, where the product form reads ``c^2,
+    cs, s^2`` separately and an interval evaluation loses their dependency; and
+    a body symmetric about the axis (``I_ii = I_jj``, ``I_ij = 0``, the same
+    data) gives entries that structurally do not read the angle at all.
+    """
+    if frame.turn is None:
+        return frame.rotation @ inertia @ frame.rotation.T
+    fixed, angle, k = frame.turn
+    i, j = (k + 1) % 3, (k + 2) % 3
+    C, S = ca.cos(2 * angle), ca.sin(2 * angle)
+    c, s = ca.cos(angle), ca.sin(angle)
+    mean = (inertia[i, i] + inertia[j, j]) / 2
+    half = (inertia[i, i] - inertia[j, j]) / 2
+    X = ca.SX.zeros(3, 3)
+    X[i, i] = mean + half * C - inertia[i, j] * S
+    X[j, j] = mean - half * C + inertia[i, j] * S
+    X[i, j] = half * S + inertia[i, j] * C
+    X[j, i] = X[i, j]
+    X[i, k] = c * inertia[i, k] - s * inertia[j, k]
+    X[k, i] = X[i, k]
+    X[j, k] = s * inertia[i, k] + c * inertia[j, k]
+    X[k, j] = X[j, k]
+    X[k, k] = inertia[k, k]
+    return fixed @ X @ fixed.T
 
 
 def _composites(frames: Sequence[_Frame]) -> list[_Standard]:
@@ -507,7 +552,11 @@ class ChainDynamics:
             if joint.kind == "revolute":
                 motion = _axis_rotation(axis, self.q[i], _unit_axis(joint.axis))
                 R = R @ motion
-                frames.append(_Frame(rotation @ motion, translation, axis, True, local))
+                unit = _unit_axis(joint.axis)
+                turn = None
+                if unit is not None:
+                    turn = (rotation, self.q[i] if unit > 0 else -self.q[i], abs(unit) - 1)
+                frames.append(_Frame(rotation @ motion, translation, axis, True, local, turn))
             else:
                 o = o + z * self.q[i]
                 slid = translation + rotation @ axis * self.q[i]
