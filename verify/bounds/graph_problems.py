@@ -108,10 +108,22 @@ and 63.4 s.  Tried and not kept: lowering each child's upper bound to its
 parent's (the vertex forms are not inclusion-monotone): at 2,000 boxes
 beta2, g_m, l_m, k_c of the PUMA came out bit for bit the same.
 
-What bounds the rest: the unit-vector problems still range over 9 and 10
-variables, and the relaxation's own eigenvalue enclosures over five joints
-are wide (like beta2's, [5.556, 22.55] at 3,072 boxes); the gaps of l_m and
-k_c stay of order 1 within budgets of 10^4 boxes.
+*Tapes of the body-frame graph.*  The measurements above were made on the
+base-coordinate graph.  On the graph built in the bodies' own frames
+(:mod:`verify.model.chain`, which says why its tapes wrap less), at the
+default budget (``benchmarks/bench_arms.py``, same run as the base-coordinate
+tree): l_m's gap on the PUMA-6 0.936 -> 0.073, the UR5's 0.987 -> 0.448, the
+Panda's 0.998 -> 0.720; k_c's 0.958 -> 0.173, 0.990 -> 0.531, 0.999 ->
+0.770; the UR5's g_m 0.112 -> 0.042 and l_g 0.057 -> 0.014, beta2 0.126 ->
+0.074 (the PUMA-6's 3.1e-3 -> 8.9e-4).
+
+What bounds the rest: the relaxation takes half the budget, and its branch
+and bound over four to six joints of full range converges slowly (the UR5's
+l_m relaxation, before the double-angle form of the graph, 10.81 at 3,616
+boxes and 10.70 at 11,264, its certified lower end 3.9264 against l_m's
+3.9256: tight, but slow); for k_c the relaxation is not tight (the UR5's
+reaches 2.776 against k_c's 2.365, a floor of 0.15 on the gap), so k_c's goal
+needs the unit-vector problem, over 9 and 10 variables, itself.
 """
 
 from __future__ import annotations
