@@ -133,13 +133,14 @@ def test_urdf_default_budget_is_the_graph_engines_and_its_stop_is_flagged() -> N
 
     puma = load_model("puma560-6")
     assert default_budget(puma) == GRAPH_BUDGET < DEFAULT_BUDGET
-    constants = compute_constants(puma, names=["beta2"])
-    beta2 = constants["beta2"]
-    # beta2 of the six-joint PUMA does not reach 1e-3 in GRAPH_BUDGET boxes (module
-    # verify.bounds.graph_problems): the stop must say budget, never tolerance
-    assert beta2.stopped_by == "budget" and beta2.gap > 1e-3
-    assert GRAPH_BUDGET <= beta2.boxes < 3 * GRAPH_BUDGET
-    row = next(line for line in _constants_table(constants).splitlines() if "beta2" in line)
+    constants = compute_constants(puma, names=["k_c"])
+    k_c = constants["k_c"]
+    # k_c of the six-joint PUMA does not reach 1e-3 in GRAPH_BUDGET boxes (gap 0.17,
+    # benchmarks/README.md; beta2, used here before, now reaches the tolerance): the
+    # stop must say budget, never tolerance
+    assert k_c.stopped_by == "budget" and k_c.gap > 1e-3
+    assert GRAPH_BUDGET <= k_c.boxes < 3 * GRAPH_BUDGET
+    row = next(line for line in _constants_table(constants).splitlines() if "k_c" in line)
     assert "budget (gap > tol)" in row and "tolerance" not in row
 
 
