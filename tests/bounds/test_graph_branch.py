@@ -110,8 +110,10 @@ def test_first_joint_is_dropped(puma6):
     for name in ("beta1", "g_m", "l_g", "l_m"):
         variables = [str(v) for v in constant_problem(name, setup).variables]
         assert puma6.q[0].name not in variables, name
-    # dM/dq1 = 0 leaves a unit vector of 5 components: 4 angles and 5 joints
-    assert len(constant_problem("l_m", setup).variables) == 9
+    # dM/dq1 = 0, and dM/dq6 = 0 (the last body is symmetric about its axis, so the
+    # body-frame graph's M does not read q6; tests/model/test_chain.py), leave a unit
+    # vector of 4 components: 3 angles and 4 joints
+    assert len(constant_problem("l_m", setup).variables) == 7
 
 
 @settings(max_examples=25, deadline=None)

@@ -159,19 +159,21 @@ def test_each_entry_of_M_reads_only_the_joints_beyond_it(robot):
             assert all(k > j for k in read), (i, j, read)
 
 
-def test_a_body_symmetric_about_its_axis_leaves_M_free_of_its_joint():
-    """The UR5's last body is symmetric about joint 6 (equal inertias, centre on the axis).
+@pytest.mark.parametrize("name", ["ur5.urdf", "puma560.urdf"])
+def test_a_body_symmetric_about_its_axis_leaves_M_free_of_its_joint(name):
+    """The UR5's and the PUMA's last bodies are symmetric about joint 6.
 
-    Its double-angle rotation then reads no ``q6`` in the graph, and the
-    referee agrees that turning joint 6 leaves M unchanged.
+    (Equal inertias across the axis, centre on it.)  Their double-angle
+    rotation then reads no ``q6`` in the graph, and the referee agrees that
+    turning joint 6 leaves M unchanged.
     """
     import casadi as ca
 
-    model = load_model("ur5.urdf")
+    model = load_model(name)
     graph, last = model.dynamics, model.n - 1
     assert not ca.depends_on(graph.M, graph.q[last])
     assert ca.depends_on(graph.M, graph.q[last - 1])
-    referee = pin.buildModelFromUrdf(str(models_dir() / "ur5.urdf"))
+    referee = pin.buildModelFromUrdf(str(models_dir() / name))
     data = referee.createData()
     q, _ = sample_states(model, 20, seed=41)
     for x in q:

@@ -37,13 +37,15 @@ axis is parallel to gravity (the potential is invariant under rotations
 about the vertical), which :func:`first_joint_free` decides exactly from the
 chain's data; then ``q1 = 0`` is substituted before the tapes are built
 (for a closed-form model nothing is assumed), and ``dM/dq1 = 0`` drops out
-of the unit vector of ``l_m`` (one angle fewer): for the six-joint PUMA
-beta1, beta2 range over 5 joints instead of 6, g_m and l_g over 4 (q6 does
-not enter G either, by the graph's own dependency), l_m over 5 joints and 4
-angles instead of 6 and 5.  The one-box brackets before this (natural
-enclosures over all six joints, the base-coordinate graph) were beta2 <=
-836, l_g <= 291.5, g_m <= 680; with q1 substituted and branch and bound,
-l_g and g_m reach 1e-3 in 3,328 and 4,856 boxes.
+of the unit vector of ``l_m`` (one angle fewer).  A last body symmetric
+about its axis leaves ``M`` free of the last joint as well, by the graph's
+own dependency (:func:`verify.model.chain._rotated`): for the six-joint PUMA
+beta1, beta2 range over 4 joints instead of 6, g_m and l_g over 4 (q6 does
+not enter G either), l_m over 4 joints and 3 angles instead of 6 and 5.
+The one-box brackets before this (natural enclosures over all six joints,
+the base-coordinate graph) were beta2 <= 836, l_g <= 291.5, g_m <= 680;
+with q1 substituted and branch and bound, l_g and g_m reach 1e-3 in 3,328
+and 4,856 boxes.
 
 *Structure of M.*  ``M(q) - diag(armature)`` is positive semidefinite when
 every body is physical (:func:`armature_floor`), so ``lambda_min(M) >= min
