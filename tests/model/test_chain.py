@@ -139,3 +139,46 @@ def test_inverse_dynamics_matches_rnea(robot):
         ours = np.array(function(q[k], qd[k], accelerations[k])).ravel()
         theirs = pin.rnea(referee, data, q[k], qd[k], accelerations[k])
         assert _relative(ours, theirs) <= 1e-12
+
+
+def test_each_entry_of_M_reads_only_the_joints_beyond_it(robot):
+    """The body-frame recursion: ``M_ij`` reads ``q_k`` only for ``k > min(i, j)``.
+
+    Moving joints up to ``min(i, j)`` moves both joints' axes and everything
+    beyond them rigidly, so the true ``M_ij`` does not depend on them; the graph
+    must not read them either (a base-coordinate graph reads every joint in
+    every entry, which the interval tapes pay for by wrapping).
+    """
+    import casadi as ca
+
+    model = robot[0]
+    graph, n = model.dynamics, model.n
+    for i in range(n):
+        for j in range(i + 1):
+            read = [k for k in range(n) if ca.depends_on(graph.M[i, j], graph.q[k])]
+            assert all(k > j for k in read), (i, j, read)
+
+
+@pytest.mark.parametrize("name", ["ur5.urdf", "puma560.urdf"])
+def test_a_body_symmetric_about_its_axis_leaves_M_free_of_its_joint(name):
+    """The UR5's and the PUMA's last bodies are symmetric about joint 6.
+
+    (Equal inertias across the axis, centre on it.)  Their double-angle
+    rotation then reads no ``q6`` in the graph, and the referee agrees that
+    turning joint 6 leaves M unchanged.
+    """
+    import casadi as ca
+
+    model = load_model(name)
+    graph, last = model.dynamics, model.n - 1
+    assert not ca.depends_on(graph.M, graph.q[last])
+    assert ca.depends_on(graph.M, graph.q[last - 1])
+    referee = pin.buildModelFromUrdf(str(models_dir() / name))
+    data = referee.createData()
+    q, _ = sample_states(model, 20, seed=41)
+    for x in q:
+        turned = x.copy()
+        turned[last] += 1.0
+        a = pin.crba(referee, data, x).copy()
+        b = pin.crba(referee, data, turned).copy()
+        assert np.allclose(a, b, rtol=0, atol=1e-12 * np.abs(a).max())

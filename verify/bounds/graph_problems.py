@@ -26,22 +26,26 @@ this engine against the sympy one on the same functions.
 Structure exploited
 -------------------
 *Joints an entry does not depend on.*  Each objective's box holds only the
-variables its graph depends on (``casadi.depends_on``).  The CRBA graph is
-in base coordinates, so every entry of ``M`` depends *structurally* on
-``q1``, although ``M`` does not: moving the first joint of a serial chain
-moves every body rigidly, which leaves the kinetic energy unchanged, so
-``M(q) = M(0, q2, ..., qn)`` (and ``C``, made of derivatives of ``M``); for
-``G`` the same holds when the first joint is prismatic or its axis is
-parallel to gravity (the potential is invariant under rotations about the
-vertical), which :func:`first_joint_free` decides exactly from the chain's
-data.  So ``q1 = 0`` is substituted before the tapes are built, and
-``dM/dq1 = 0`` drops out of the unit vector of ``l_m`` (one angle fewer):
-for the six-joint PUMA beta1, beta2 range over 5 joints instead of 6, g_m
-and l_g over 4 (q6 does not enter G either, by the graph's own dependency),
-l_m over 5 joints and 4 angles instead of 6 and 5.  The one-box brackets
-before this (natural enclosures over all six joints) were beta2 <= 836,
-l_g <= 291.5, g_m <= 680; with q1 substituted and branch and bound, l_g
-and g_m reach 1e-3 in 3,328 and 4,856 boxes.
+variables its graph depends on (``casadi.depends_on``).  The chain's graph
+is built in the bodies' own frames (:mod:`verify.model.chain`), so ``M_ij``
+reads only the joints beyond ``min(i, j)`` and no entry of ``M`` (nor ``C``,
+made of derivatives of ``M``) reads ``q1``: moving the first joint of a
+serial chain moves every body rigidly, which leaves the kinetic energy
+unchanged.  ``G`` reads ``q1`` through the gravity carried into the bodies'
+frames, but does not depend on it when the first joint is prismatic or its
+axis is parallel to gravity (the potential is invariant under rotations
+about the vertical), which :func:`first_joint_free` decides exactly from the
+chain's data; then ``q1 = 0`` is substituted before the tapes are built
+(for a closed-form model nothing is assumed), and ``dM/dq1 = 0`` drops out
+of the unit vector of ``l_m`` (one angle fewer).  A last body symmetric
+about its axis leaves ``M`` free of the last joint as well, by the graph's
+own dependency (:func:`verify.model.chain._rotated`): for the six-joint PUMA
+beta1, beta2 range over 4 joints instead of 6, g_m and l_g over 4 (q6 does
+not enter G either), l_m over 4 joints and 3 angles instead of 6 and 5.
+The one-box brackets before this (natural enclosures over all six joints,
+the base-coordinate graph) were beta2 <= 836, l_g <= 291.5, g_m <= 680;
+with q1 substituted and branch and bound, l_g and g_m reach 1e-3 in 3,328
+and 4,856 boxes.
 
 *Structure of M.*  ``M(q) - diag(armature)`` is positive semidefinite when
 every body is physical (:func:`armature_floor`), so ``lambda_min(M) >= min
@@ -106,10 +110,22 @@ and 63.4 s.  Tried and not kept: lowering each child's upper bound to its
 parent's (the vertex forms are not inclusion-monotone): at 2,000 boxes
 beta2, g_m, l_m, k_c of the PUMA came out bit for bit the same.
 
-What bounds the rest: the unit-vector problems still range over 9 and 10
-variables, and the relaxation's own eigenvalue enclosures over five joints
-are wide (like beta2's, [5.556, 22.55] at 3,072 boxes); the gaps of l_m and
-k_c stay of order 1 within budgets of 10^4 boxes.
+*Tapes of the body-frame graph.*  The measurements above were made on the
+base-coordinate graph.  On the graph built in the bodies' own frames
+(:mod:`verify.model.chain`, which says why its tapes wrap less), at the
+default budget (``benchmarks/bench_arms.py``, same run as the base-coordinate
+tree): l_m's gap on the PUMA-6 0.936 -> 0.073, the UR5's 0.987 -> 0.448, the
+Panda's 0.998 -> 0.720; k_c's 0.958 -> 0.173, 0.990 -> 0.531, 0.999 ->
+0.770; the UR5's g_m 0.112 -> 0.042 and l_g 0.057 -> 0.014, beta2 0.126 ->
+0.074 (the PUMA-6's 3.1e-3 -> 8.9e-4).
+
+What bounds the rest: the relaxation takes half the budget, and its branch
+and bound over four to six joints of full range converges slowly (the UR5's
+l_m relaxation, before the double-angle form of the graph, 10.81 at 3,616
+boxes and 10.70 at 11,264, its certified lower end 3.9264 against l_m's
+3.9256: tight, but slow); for k_c the relaxation is not tight (the UR5's
+reaches 2.776 against k_c's 2.365, a floor of 0.15 on the gap), so k_c's goal
+needs the unit-vector problem, over 9 and 10 variables, itself.
 """
 
 from __future__ import annotations
