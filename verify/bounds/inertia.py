@@ -82,11 +82,12 @@ updates, not in a single rotation.
 
 Not built for ``lambda_min``: the preconditioned test (a box's interval M
 congruent to the inverse Cholesky factor of its midpoint, then an interval
-Cholesky test, Sylvester's law of inertia).  It needs the entries of M in
-base coordinates first, where the wrist entries carry the shoulder's
-wrapping, and the issue's Pinocchio measure of its spread (0.84 on the UR5
-at half-width 0.1 rad, against the 4 % the recursion loses there) made it
-the weaker start; for ``lambda_max`` it was built and measured (below).
+Cholesky test, Sylvester's law of inertia).  It needs an entrywise
+enclosure of M first, and the issue's Pinocchio measure of its spread (0.84
+on the UR5 at half-width 0.1 rad, against the 4 % the recursion loses there)
+made it the weaker start; for ``lambda_max`` it was built and measured
+(below), on the graph of M in base coordinates that :mod:`verify.model.chain`
+built then.
 
 The largest eigenvalue
 ----------------------
@@ -133,7 +134,12 @@ must otherwise cover with small boxes.  Only on small boxes of the Panda is
 the tape sharper (half-width 0.01: 3.864 against 3.943, sampled 3.858);
 taking the smaller of both bounds per box changed no gap at the default
 budget (UR5 0.126, Panda 0.594: the budget ends among wide boxes), at 1.7x
-the time, so the tape's bound is not computed.
+the time, so the tape's bound is not computed.  These comparisons were
+measured on that base-coordinate graph; the chain's graph is now built in the
+bodies' own frames (:mod:`verify.model.chain`), whose entrywise enclosures
+are far sharper (the UR5's widest entry of M over a box of half-width 0.8:
+473 -> 13.3, true spread 2.92), and they have not been measured again: the
+pivots still decide beta1 and beta2 of every bundled URDF arm.
 
 ``M`` is ``2 pi`` periodic in every revolute joint, so the search is cut
 to one period of a wider range (the UR5's ``+-2 pi``, the PUMA's wrist
