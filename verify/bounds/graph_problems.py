@@ -57,7 +57,7 @@ the small wrist eigenvalue); with the cap ``beta1 in [0.170706, 0.171343]``
 
 *Pivots of M - t I.*  For a chain of revolute joints about coordinate axes
 with fixed parameters, beta2's boxes are bounded by the articulated-body
-recursion of ``M - t I`` (:class:`verify.bounds.inertia.CeilingObjective`:
+recursion of ``M - t I`` (:class:`verify.bounds.pivot_search.CeilingObjective`:
 every pivot negative proves ``lambda_max(M) < t`` on the box), capped by the
 same proof over the whole envelope.  Measured at the default budget
 (``benchmarks/bench_arms.py``): the PUMA-6's gap 0.678 -> 3.1e-3, the
@@ -144,13 +144,9 @@ from verify.bounds import interval as ia
 from verify.bounds import registry
 from verify.bounds.compile import Tape
 from verify.bounds.envelope import Envelope
-from verify.bounds.inertia import (
-    ArticulatedChain,
-    CeilingObjective,
-    PivotObjective,
-    eigenvalue_ceiling,
-)
+from verify.bounds.inertia import ArticulatedChain
 from verify.bounds.objective import EigenObjective, ScalarObjective
+from verify.bounds.pivot_search import CeilingObjective, PivotObjective, eigenvalue_ceiling
 from verify.bounds.problem import (
     Problem,
     Transform,

@@ -19,7 +19,7 @@ definite exactly when every pivot is positive.  So ``lambda_min(M(q)) >
 beta`` on a box once an interval evaluation of the recursion over the box
 has positive lower ends of all its pivots (every member's pivots lie in the
 interval pivots), and a box's bound is the largest ``beta`` so proved, by
-bisection (:class:`PivotObjective`).
+bisection (:class:`verify.bounds.pivot_search.PivotObjective`).
 
 How it encloses
 ---------------
@@ -97,8 +97,9 @@ is negative definite, i.e. ``t I - M`` positive definite and ``lambda_max(M)
 elimination is Gaussian elimination of ``M - t I`` whatever the sign of its
 pivots, and the rank-one update's forms stay enclosures where ``D < 0``).
 So ``beta2`` gets box bounds from :meth:`ArticulatedChain.proves_above`, ``t``
-by bisection (:class:`CeilingObjective`), and the whole envelope a certified
-ceiling the same way (:func:`eigenvalue_ceiling`).  No dropping is needed or
+by bisection (:class:`verify.bounds.pivot_search.CeilingObjective`), and the
+whole envelope a certified ceiling the same way
+(:func:`verify.bounds.pivot_search.eigenvalue_ceiling`).  No dropping is needed or
 used: for ``t`` near ``lambda_max`` the wrist pivots are about ``-t``, so the
 rank-one updates ``U U^T / |D|`` of the wrist are small and the elimination
 passes on little more than the composite inertia; bodies need not be
@@ -158,8 +159,8 @@ bisecting the widest variable instead of the pivots' sensitivity 0.224.
 
 Cost
 ----
-A box's bound is :data:`SEARCH_STEPS` tests of a level, each the recursion
-at every depth for ``lambda_min``; what the tests share is computed once
+A box's bound is :data:`verify.bounds.pivot_search.SEARCH_STEPS` tests of a
+level, each the recursion at every depth for ``lambda_min``; what the tests share is computed once
 (each box's arithmetic is its own, so a subset of boxes is exact):
 
 - a box stops at its first pivot not proved: nothing after it is computed
@@ -177,8 +178,8 @@ at every depth for ``lambda_min``; what the tests share is computed once
 - :func:`verify.bounds.harmonic.harmonic` takes ``sin`` and ``cos`` of an
   angle and of its two ends from one evaluation each
   (:func:`verify.bounds.interval.sin_cos`, the same bits);
-- the envelope's ceiling (:func:`eigenvalue_ceiling`, one box) tests the 15
-  points four bisections may reach in one batch and replays the four: the
+- the envelope's ceiling (:func:`verify.bounds.pivot_search.eigenvalue_ceiling`,
+  one box) tests the 15 points four bisections may reach in one batch and replays the four: the
   same ceiling, beta2's setup 1.8 -> 1.0 CPU s;
 - within a box's search, a depth that failed at a level where another depth
   proved it is not tried again (every later level lies above a proved one,
@@ -225,17 +226,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from verify.bounds import elementary
 from verify.bounds import interval as ia
 from verify.bounds.harmonic import rotate
-from verify.bounds.objective import BoxBounds, centre_radius
 
-__all__ = [
-    "ArticulatedChain",
-    "CeilingObjective",
-    "PivotObjective",
-    "eigenvalue_ceiling",
-]
+__all__ = ["ArticulatedChain"]
 
 Interval = ia.Interval
 
@@ -332,8 +326,9 @@ class ArticulatedChain:
     def from_chain(cls, chain) -> ArticulatedChain | None:
         """The recursion's data of a :class:`verify.model.chain.ChainModel`, or None.
 
-        The caller proves the bodies physical (the floor of :class:`PivotObjective`);
-        the recursion itself needs only fixed parameters and coordinate axes.
+        The caller proves the bodies physical (the floor of
+        :class:`verify.bounds.pivot_search.PivotObjective`); the recursion itself
+        needs only fixed parameters and coordinate axes.
         """
         if not chain.joints:
             return None
@@ -629,295 +624,3 @@ class ArticulatedChain:
 
 def _unbounded(count: int) -> Interval:
     return np.full(count, -np.inf), np.full(count, np.inf)
-
-
-SEARCH_STEPS = 10
-"""Bisection steps of a box's ``beta`` (or ``t``), on a logarithmic scale (see
-:class:`PivotObjective`)."""
-
-SEARCH_EXPONENT = 20.0
-"""``beta`` is searched from ``2^-21`` of the way above the floor to ``2^-21`` below the
-centre's value (``t`` from ``2^-21`` above the centre's value to ``2^-21`` below the
-ceiling)."""
-
-CEILING_STEPS = 40
-"""Bisection steps of the envelope's ceiling of ``lambda_max`` (:func:`eigenvalue_ceiling`;
-a multiple of 4)."""
-
-_DOUBLINGS = 64
-_LN2 = 0.6931471805599453  # the double nearest ln 2
-"""At most this many doublings of a trial ``t`` before the ceiling is given up."""
-
-
-def _search(
-    floor: np.ndarray, ceiling: np.ndarray, proves, upward: bool
-) -> tuple[np.ndarray, np.ndarray]:
-    """The bisection of :data:`SEARCH_STEPS` steps shared by beta1 and beta2, per box.
-
-    Levels ``floor + (ceiling - floor) t(s)`` (:func:`_fraction`) are tried; ``upward``
-    (beta1) keeps the largest proved level, starting from ``floor``, and moves up when one
-    is proved; otherwise (beta2) the smallest, from ``ceiling``, moving down.  Returns the
-    best proved level and the closest level refused beyond it (``+-inf`` where none was).
-    """
-    low = np.full(floor.shape, -SEARCH_EXPONENT)
-    high = np.full(floor.shape, SEARCH_EXPONENT)
-    best = (floor if upward else ceiling).copy()
-    refused = np.full(floor.shape, np.inf if upward else -np.inf)
-    for _ in range(SEARCH_STEPS):
-        s = 0.5 * low + 0.5 * high
-        level = floor + (ceiling - floor) * _fraction(s)
-        proved = proves(level) & ((level > best) if upward else (level < best))
-        closer = np.minimum(refused, level) if upward else np.maximum(refused, level)
-        refused = np.where(proved, refused, closer)
-        best = np.where(proved, level, best)
-        # proved: the next level lies beyond it; refused: between the best and it
-        low, high = (
-            (np.where(proved, s, low), np.where(proved, high, s))
-            if upward
-            else (np.where(proved, low, s), np.where(proved, s, high))
-        )
-    return best, refused
-
-
-def _fraction(s: np.ndarray) -> np.ndarray:
-    """``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``, ``2^(u-1)`` below: in (0, 1), logarithmic."""
-    # exp from basic operations: the levels tried, hence the bounds, the same on every processor
-    return np.where(s >= 0.0, 1.0 - _exp2(-s - 1.0), _exp2(s - 1.0))
-
-
-def _exp2(s: np.ndarray) -> np.ndarray:
-    return elementary.exp(s * _LN2)
-
-
-def eigenvalue_ceiling(
-    chain: ArticulatedChain, q_lo: np.ndarray, q_hi: np.ndarray, start: float
-) -> float | None:
-    """A certified upper bound of ``lambda_max(M(q))`` over one box ``[q_lo, q_hi]`` (n,).
-
-    The smallest ``t`` proved by :meth:`ArticulatedChain.proves_above`,
-    found by doubling ``start`` (a positive guess, e.g. the value at the
-    centre) until one is proved, then :data:`CEILING_STEPS` bisections of
-    ``[high / 2, high]``, four at a time: every point that four bisections
-    of the bracket may test (15 middles of nested brackets, computed as the
-    bisection computes them) in one batch, then the four replayed on those
-    results, so the ceiling is bit for bit that of one bisection at a time
-    (the test need not be monotone in ``t`` at the last bits; one batch of
-    15 costs about one box).  None when no ``t`` below ``2^64 start`` is
-    proved.
-    """
-    lo, hi = q_lo[None, :], q_hi[None, :]
-
-    def proved(t: np.ndarray) -> np.ndarray:
-        count = t.size
-        return chain.proves_above(np.repeat(lo, count, 0), np.repeat(hi, count, 0), t)
-
-    high = float(start)
-    for _ in range(_DOUBLINGS):
-        if proved(np.array([high]))[0]:
-            break
-        high *= 2.0
-    else:
-        return None
-    low = 0.5 * high
-    for _ in range(CEILING_STEPS // 4):
-        levels = [low] + [0.0] * 15 + [high]
-        for size in (16, 8, 4, 2):  # each bracket's middle as the bisection computes it
-            for first in range(0, 16, size):
-                levels[first + size // 2] = 0.5 * levels[first] + 0.5 * levels[first + size]
-        ok = proved(np.array(levels[1:16]))
-        below, above = 0, 16
-        for _ in range(4):  # the four bisections, replayed on the points tested
-            middle = (below + above) // 2
-            below, above = (below, middle) if ok[middle - 1] else (middle, above)
-        low, high = float(levels[below]), float(levels[above])
-    return high
-
-
-class _PivotSearch:
-    """What both pivot objectives share: box variables, box bounds, sensitivity, point values.
-
-    Subclasses say which pivots prove a level (:meth:`_margins`: positive
-    entries are proved) and what the boxes' proved levels bound
-    (:meth:`_proved_upper`).
-    """
-
-    def __init__(self, chain: ArticulatedChain, eigen, joints) -> None:
-        self.chain = chain
-        self.eigen = eigen
-        self.joints = np.asarray(joints, dtype=int)
-
-    @property
-    def dim(self) -> int:
-        """Number of variables."""
-        return self.eigen.dim
-
-    def _joint_boxes(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q_lo = np.zeros((lo.shape[0], self.chain.n))
-        q_hi = np.zeros((lo.shape[0], self.chain.n))
-        q_lo[:, self.joints] = lo
-        q_hi[:, self.joints] = hi
-        return q_lo, q_hi
-
-    def _margins(self, q_lo: np.ndarray, q_hi: np.ndarray, level: np.ndarray) -> np.ndarray:
-        """Per pivot (tip first) and box, a number that is positive where the pivot is proved."""
-        raise NotImplementedError
-
-    def _proved_upper(
-        self, q_lo: np.ndarray, q_hi: np.ndarray, value: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Certified upper bounds of the objective over the joint boxes, by :func:`_search`.
-
-        ``value`` is the objective's float value at each box's centre; also
-        returns the levels refused closest to the ones proved.
-        """
-        raise NotImplementedError
-
-    def bounds(self, lo: np.ndarray, hi: np.ndarray) -> BoxBounds:
-        """Bounds over the boxes ``[lo, hi]`` of shape (N, d)."""
-        c, _ = centre_radius(lo, hi)
-        lower, value = self.eigen.lower_at(c), self.eigen.values(c)
-        upper, refused = self._proved_upper(*self._joint_boxes(lo, hi), value)
-        return BoxBounds(
-            upper=upper,
-            lower=lower,
-            value=value,
-            sensitivity=self._sensitivity(lo, hi, refused),
-        )
-
-    def _sensitivity(self, lo: np.ndarray, hi: np.ndarray, refused: np.ndarray) -> np.ndarray:
-        """What each variable's width costs the first pivot that failed, per unit width.
-
-        At the level refused closest to the one proved (finite where a test
-        failed), the recursion is run again with each variable in turn held
-        at its centre (one batch of N d boxes); the rise of the failing
-        pivot's margin over its width is the variable's weight.  Boxes where
-        every test passed weigh their variables alike.
-        """
-        count, d = lo.shape
-        sensitivity = np.ones((count, d))
-        failing = np.flatnonzero(np.isfinite(refused))
-        if failing.size == 0 or d == 0:
-            return sensitivity
-        lo_f, hi_f, level = lo[failing], hi[failing], refused[failing]
-        q_lo, q_hi = self._joint_boxes(lo_f, hi_f)
-        lowest = self._margins(q_lo, q_hi, level)  # (n, F), tip first
-        step = np.argmax(~(lowest > 0.0), axis=0)  # the first pivot not proved
-        rows = np.arange(failing.size)
-        base = lowest[step, rows]
-        held_lo = np.repeat(lo_f[:, None, :], d, axis=1)
-        held_hi = np.repeat(hi_f[:, None, :], d, axis=1)
-        centre = 0.5 * lo_f + 0.5 * hi_f
-        index = np.arange(d)
-        held_lo[:, index, index] = centre
-        held_hi[:, index, index] = centre
-        q_lo, q_hi = self._joint_boxes(held_lo.reshape(-1, d), held_hi.reshape(-1, d))
-        held = self._margins(q_lo, q_hi, np.repeat(level, d))
-        held_lowest = held.reshape(len(held), failing.size, d)
-        rise = held_lowest[step, rows, :] - base[:, None]
-        rise = np.where(np.isfinite(rise), np.maximum(rise, 0.0), 0.0)
-        width = hi_f - lo_f
-        weight = np.where(width > 0.0, rise / np.where(width > 0.0, width, 1.0), 0.0)
-        sensitivity[failing] = weight + 1e-9 * (weight.max(axis=1, keepdims=True) + 1e-300)
-        return sensitivity
-
-    def values(self, x: np.ndarray) -> np.ndarray:
-        """Float values of the objective at points ``x`` (N, d)."""
-        return self.eigen.values(x)
-
-    def lower_at(self, x: np.ndarray) -> np.ndarray:
-        """Certified lower bounds of the objective at points ``x`` (N, d)."""
-        return self.eigen.lower_at(x)
-
-
-class PivotObjective(_PivotSearch):
-    """``phi(x) = -lambda_min(M(x))`` with box bounds from the pivot recursion.
-
-    Point values and certified point bounds are those of the eigenvalue
-    objective of ``-M`` (``eigen``, an :class:`verify.bounds.objective.EigenObjective`
-    on the same box variables).  A box's upper bound is ``-beta`` for the
-    largest ``beta`` proved by :meth:`ArticulatedChain.proves`, searched as
-    ``beta = floor + (lambda_c - floor) t(u)`` with ``lambda_c`` the float
-    ``lambda_min`` at the box's centre, ``t(u) = 1 - 2^(-u-1)`` for ``u >= 0``
-    and ``2^(u-1)`` below, ``u`` bisected in ``[-20, 20]``
-    (:data:`SEARCH_STEPS` tests): both the deficit below the centre value and
-    a small proved fraction of it are found to within a factor ``2^(40/1024)``.
-    ``floor`` is a certified lower bound of ``lambda_min`` on the whole
-    envelope (the armature floor), returned where nothing larger is proved.
-
-    Parameters
-    ----------
-    chain : ArticulatedChain
-    eigen : EigenObjective
-        ``lambda_max(-M(x))`` on the box variables.
-    joints : sequence of int
-        The chain joint of each box variable; the other joints are held at 0
-        (``M`` does not depend on them).
-    floor : float
-    """
-
-    def __init__(self, chain: ArticulatedChain, eigen, joints, floor: float) -> None:
-        super().__init__(chain, eigen, joints)
-        self.floor = float(floor)
-
-    def _margins(self, q_lo, q_hi, level):
-        return np.array([p[0] for p in self.chain.pivots(q_lo, q_hi, level)])
-
-    def _proved_upper(self, q_lo, q_hi, value):
-        """``-beta``, ``beta`` searched up from the floor to the centre's ``lambda_min = -value``.
-
-        The levels refused are the smallest ``beta`` not proved (``inf`` where every test passed).
-        """
-        floor = np.full(q_lo.shape[0], self.floor)
-        centre = -value
-        ceiling = np.where(np.isfinite(centre), np.maximum(centre, floor), floor)
-        possible = np.ones((q_lo.shape[0], self.chain.n), dtype=bool)
-
-        def proves(beta: np.ndarray) -> np.ndarray:
-            proved, failed = self.chain.attempt(q_lo, q_hi, beta, possible)
-            # every later level lies above a proved one, where (the pivots decreasing in
-            # beta) a depth that failed here fails again: it is not tried (module docstring)
-            possible[proved[:, None] & failed] = False
-            return proved
-
-        minimum, refused = _search(floor, ceiling, proves, True)
-        return -minimum, refused
-
-
-class CeilingObjective(_PivotSearch):
-    """``phi(x) = lambda_max(M(x))`` with box bounds from the pivots of ``M - t I``.
-
-    Point values and certified point bounds are those of the eigenvalue
-    objective of ``M`` (``eigen``).  A box's upper bound is the smallest
-    ``t`` proved by :meth:`ArticulatedChain.proves_above`, searched as ``t =
-    lambda_c + (ceiling - lambda_c) t(u)`` (``lambda_c`` the float
-    ``lambda_max`` at the box's centre, ``t(u)`` as in
-    :class:`PivotObjective`, :data:`SEARCH_STEPS` tests): the excess over the
-    centre value is found to within a factor ``2^(40/1024)``.  ``ceiling`` is
-    a certified upper bound of ``lambda_max`` on the whole envelope
-    (:func:`eigenvalue_ceiling`), returned where nothing smaller is proved.
-
-    Parameters
-    ----------
-    chain : ArticulatedChain
-    eigen : EigenObjective
-        ``lambda_max(M(x))`` on the box variables.
-    joints : sequence of int
-        The chain joint of each box variable; the other joints are held at 0.
-    ceiling : float
-    """
-
-    def __init__(self, chain: ArticulatedChain, eigen, joints, ceiling: float) -> None:
-        super().__init__(chain, eigen, joints)
-        self.ceiling = float(ceiling)
-
-    def _margins(self, q_lo, q_hi, level):
-        return np.array([-p[1] for p in self.chain.pivots_above(q_lo, q_hi, level)])
-
-    def _proved_upper(self, q_lo, q_hi, value):
-        """``t`` searched down from the ceiling to the centre's ``lambda_max = value``.
-
-        The levels refused are the largest ``t`` not proved (``-inf`` where every test passed).
-        """
-        ceiling = np.full(q_lo.shape[0], self.ceiling)
-        floor = np.where(np.isfinite(value), np.minimum(value, ceiling), ceiling)
-        return _search(floor, ceiling, lambda t: self.chain.proves_above(q_lo, q_hi, t), False)
