@@ -10,6 +10,7 @@ import pytest
 from verify.case import load_case
 from verify.check import check_case
 from verify.cli import main
+from verify.model.workspace import ModelData
 from verify.theorems import Quantities, TheoremInstance, Value, get_theorem
 from verify.theorems.sadegh import lemma_residual
 
@@ -99,7 +100,7 @@ def test_dccl_without_split_fails():
 
 
 @pytest.fixture(scope="module")
-def reports():
+def reports(shared_cache):
     names = [
         "bouakrif-puma560",
         "tayebi-thm1",
@@ -108,7 +109,8 @@ def reports():
         "tayebi-thm4",
         "sadegh-scara",
     ]
-    return {n: check_case(load_case(n)) for n in names}
+    with shared_cache():  # the constants the check table tests (test_cli_output.py) print
+        return {n: check_case(load_case(n)) for n in names}
 
 
 def verdicts(report):
@@ -180,12 +182,13 @@ def test_lemma_3_1_bound_holds_at_random_errors(reports):
         + 2 * lam * c["k_c"] * c["sup_qd"]
     )
     b3 = lam * c["k_c"]
+    data = ModelData(case.model)  # compiled once for the 300 evaluations
     worst = 0.0
     for _ in range(300):
         t = rng.uniform(0, case.trajectory.T)
         e = rng.normal(size=2) * rng.choice([0.01, 0.3, 2.0])
         ev = rng.normal(size=2) * rng.choice([0.01, 0.3, 2.0])
-        left = lemma_residual(case.model, case.trajectory, t, e, ev, lam)
+        left = lemma_residual(case.model, case.trajectory, t, e, ev, lam, data=data)
         ne, nv = np.linalg.norm(e), np.linalg.norm(ev)
         right = b1 * nv + b2 * ne + b3 * (nv * ne + lam * ne**2)
         assert left <= right * (1 + 1e-9) + 1e-9
@@ -295,11 +298,11 @@ def test_a_case_constant_without_the_gain_it_declares_is_an_input_error():
         case_constants(case, {"dw_d"})
 
 
-def test_quantities_of_a_split_that_is_not_certified_are_na_with_the_reason():
+def test_quantities_of_a_split_that_is_not_certified_are_na_with_the_reason(reports):
     """sadegh-scara printed lambda_p_tilde, rate, rho ... as nan (issue 28)."""
     from verify.cli.text import check_text
 
-    report = check_case(load_case("sadegh-scara"))
+    report = reports["sadegh-scara"]  # check_case(load_case("sadegh-scara")), made once
     hrcl = next(t for t in report.theorems if t.id == "hrcl")
     undefined = hrcl.undefined()
     assert {"lambda_p_tilde", "rate", "rho", "ultimate_bound"} <= set(undefined)

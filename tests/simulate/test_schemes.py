@@ -31,14 +31,17 @@ def trials(theorem: str) -> int:
     return LONGER.get(theorem, 3)
 
 
+BUNDLED_CASES = [load_case(name) for name in sorted(bundled_cases())]
+"""Every bundled case, loaded once (loading all fourteen again for each theorem was a minute)."""
+
+
 @functools.cache
 def smallest_case(theorem: str) -> str:
     """The bundled case of the theorem with the fewest joints (the first by name on a tie)."""
-    cases = [load_case(name) for name in sorted(bundled_cases())]
-    return min((c for c in cases if theorem in c.theorems), key=lambda c: c.model.n).name
+    return min((c for c in BUNDLED_CASES if theorem in c.theorems), key=lambda c: c.model.n).name
 
 
-BUNDLED_THEOREMS = sorted({t for name in bundled_cases() for t in load_case(name).theorems})
+BUNDLED_THEOREMS = sorted({t for c in BUNDLED_CASES for t in c.theorems})
 """The theorems the bundled cases name: other tests register theorems of their own at import,
 so ``theorem_ids()`` within a test run depends on which test modules were collected."""
 

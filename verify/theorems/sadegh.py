@@ -140,6 +140,7 @@ split are computed in :mod:`verify.theorems.sadegh_split`.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
@@ -170,6 +171,9 @@ from verify.theorems.symbolic import (
     matrix,
     scalar,
 )
+
+if TYPE_CHECKING:
+    from verify.model.workspace import ModelData
 
 __all__ = ["DCAL", "DCCL", "HRCL", "RCL", "lemma_residual"]
 
@@ -683,16 +687,28 @@ with sp.evaluate(False):
     )
 
 
-def lemma_residual(model, trajectory, t: float, e: np.ndarray, e_v: np.ndarray, lambda_p: float):
+def lemma_residual(
+    model,
+    trajectory,
+    t: float,
+    e: np.ndarray,
+    e_v: np.ndarray,
+    lambda_p: float,
+    data: ModelData | None = None,
+):
     """|DeltaW~| of Lemma 3.1 at one time and error, evaluated from the model (nominal Theta).
 
     DeltaW~ = W(x_p, xdot_p, v_p, u) Theta - W(x_d, xdot_d, xdot_d, xddot_d) Theta
     + lambda_p M(x_p) e_v - lambda_p^2 M(x_p) e, with the definitions of the
-    module docstring; used to check (3.13) by sampling.
+    module docstring; used to check (3.13) by sampling.  ``data`` is the model's
+    :class:`verify.model.workspace.ModelData` at its nominal parameters, built
+    here when not given: a caller sampling many errors builds it once (each
+    build compiles M, C and G anew, most of one evaluation's time).
     """
     from verify.model.workspace import ModelData
 
-    data = ModelData(model)
+    if data is None:
+        data = ModelData(model)
     xd = trajectory.evaluate(np.array([t]), 0)[0]
     xdd = trajectory.evaluate(np.array([t]), 1)[0]
     xddd = trajectory.evaluate(np.array([t]), 2)[0]
