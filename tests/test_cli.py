@@ -324,21 +324,25 @@ def _scara_23000(tmp_path):
     return path
 
 
-def test_check_reading_derived_is_named_and_json_has_both(capsys, tmp_path):
+def test_check_reading_derived_is_named_and_json_has_both(capsys, tmp_path, shared_cache):
     case = str(_scara_23000(tmp_path))
-    code = main(["check", case, "--quiet", "--reading", "derived"])
-    out = capsys.readouterr().out
-    assert code == 1  # dccl fails (the law's nominal parameters): w_d != 0
-    assert "reading of record: derived (--reading derived) (holds); the printed reading: " in out
-    assert "dcal: holds (derived reading; printed reading: undecided)" in out
-    code = main(["check", case, "--quiet", "--json", "--no-timings"])
-    data = {t["id"]: t for t in json.loads(capsys.readouterr().out)["theorems"]}
-    assert code == 1
-    for theorem in ("dcal", "rcl", "hrcl"):
-        t = data[theorem]
-        assert t["verdict"] == "undecided" and t["reading_of_record"] == "printed"
-        assert t["verdicts_by_reading"] == {"printed": "undecided", "derived": "holds"}
-    code = main(["check", case, "--quiet"])
-    out = capsys.readouterr().out
-    assert "dcal: undecided (printed reading; derived reading: holds)" in out
-    assert "printed: undecided, derived: holds (readings differ)" in out
+    # three checks of one case, its constants certified by the first (the output's form and
+    # verdicts are under test, and a cache hit is the cold run's result byte for byte)
+    with shared_cache():
+        code = main(["check", case, "--quiet", "--reading", "derived"])
+        out = capsys.readouterr().out
+        assert code == 1  # dccl fails (the law's nominal parameters): w_d != 0
+        record = "reading of record: derived (--reading derived) (holds); the printed reading: "
+        assert record in out
+        assert "dcal: holds (derived reading; printed reading: undecided)" in out
+        code = main(["check", case, "--quiet", "--json", "--no-timings"])
+        data = {t["id"]: t for t in json.loads(capsys.readouterr().out)["theorems"]}
+        assert code == 1
+        for theorem in ("dcal", "rcl", "hrcl"):
+            t = data[theorem]
+            assert t["verdict"] == "undecided" and t["reading_of_record"] == "printed"
+            assert t["verdicts_by_reading"] == {"printed": "undecided", "derived": "holds"}
+        code = main(["check", case, "--quiet"])
+        out = capsys.readouterr().out
+        assert "dcal: undecided (printed reading; derived reading: holds)" in out
+        assert "printed: undecided, derived: holds (readings differ)" in out

@@ -13,16 +13,20 @@ from verify.cli import CONDITION_HEADER, condition_rows, main
 
 
 @pytest.fixture(scope="module", params=sorted(bundled_cases()))
-def checked(request):
+def checked(request, shared_cache):
     case = load_case(request.param)
     # the URDF arms' constants take minutes at their default budget of 4,096 boxes (the
     # seven-joint ones at 2,000 boxes were a third of the suite); the table's arithmetic is
-    # what is tested here, the same at any budget, so they run at 64 boxes (13-18 CPU s each)
-    return check_case(case, budget=64 if case.model.dynamics is not None else None)
+    # what is tested here, the same at any budget, so they run at one box each: certified
+    # all the same, rows with finite ends among them (asserted below), and the very constants
+    # tests/report/test_layout.py checks its pages with, certified once in the shared cache
+    with shared_cache():
+        return check_case(case, budget=1 if case.model.dynamics is not None else None)
 
 
 def test_check_table_margin_is_lhs_minus_rhs_at_the_printed_ends(checked):
     column = {name: k for k, name in enumerate(CONDITION_HEADER)}
+    finite = 0
     for theorem in checked.theorems:
         for row in condition_rows(theorem):
             text = " ".join(row)
@@ -38,6 +42,8 @@ def test_check_table_margin_is_lhs_minus_rhs_at_the_printed_ends(checked):
             assert abs(lhs - rhs - margin) <= slack, row
             if row[column["rel"]] == "=":
                 assert row[column["margin (low end)"]] == "0 (exact)" and lhs == rhs
+            finite += 1
+    assert finite, "no row with finite ends: the arithmetic was not tested"
 
 
 def test_version(capsys):

@@ -235,13 +235,15 @@ def test_bounds_of_urdf_model_stopped_by_budget_say_so(capsys):
         assert c["lower"] <= c["estimate"] <= c["upper"] < float("inf")
 
 
-def test_tayebi_on_the_panda_decides():
+def test_tayebi_on_the_panda_decides(shared_cache):
     from verify.case import load_case
     from verify.check import check_case
 
     # no rotor inertias in panda.urdf, yet the articulated-body pivots certify a positive
-    # beta1 (verify.bounds.inertia) and M > 0 holds by structure: P1 holds at any budget
-    report = check_case(load_case("tayebi-thm2-panda"), budget=1)
+    # beta1 (verify.bounds.inertia) and M > 0 holds by structure: P1 holds at any budget;
+    # at one box, the constants the report layout and check table tests certify too
+    with shared_cache():
+        report = check_case(load_case("tayebi-thm2-panda"), budget=1)
     assert [t.verdict for t in report.theorems] == ["holds"]
     (p1,) = [a for a in report.theorems[0].assumptions if a.id == "P1"]
     assert p1.verdict == "holds" and "by structure" in p1.detail

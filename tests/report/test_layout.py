@@ -164,21 +164,25 @@ def test_a_seven_joint_trials_table_fits_the_page(pdf_tools, printed):
     assert overflows(widened) == []
 
 
-def _small_check(name: str, checked):
+def _small_check(name: str, checked, shared_cache):
     """A bundled case checked for its report's pages: a URDF arm's constants at the least
     budget (one box each: seconds, not minutes; the pages hold the same tables and figures,
-    other digits), a closed-form model's as the other report tests check it."""
+    other digits), a closed-form model's as the other report tests check it.  The URDF
+    arms' are the constants tests/test_cli_output.py prints, certified once in the shared
+    cache."""
     case = load_case(name)
     if case.model.dynamics is None:
         return checked(name)
-    return case, check_case(case, budget=1), check_properties(case.model)
+    with shared_cache():
+        check = check_case(case, budget=1)
+    return case, check, check_properties(case.model)
 
 
 @pytest.mark.parametrize("name", sorted(bundled_cases()))
-def test_every_bundled_report_prints_within_its_pages(pdf_tools, checked, name):
+def test_every_bundled_report_prints_within_its_pages(pdf_tools, checked, shared_cache, name):
     """Each bundled case's report, without its simulation (REPORTS and the trials tables
     above cover the simulation's pages): no box past its page or its cell, no lone row."""
-    case, check, properties = _small_check(name, checked)
+    case, check, properties = _small_check(name, checked, shared_cache)
     html = build_report(case, check=check, properties=properties, simulate=False).html
     assert overflows(html) == []
     assert lone_rows(html) == []

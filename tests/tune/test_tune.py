@@ -57,11 +57,16 @@ def doilc_tuned(no_friction, no_friction_constants):
 
 
 @pytest.fixture(scope="module")
-def sadegh():
-    """The SCARA case tuned for each of its theorems, on one set of constants."""
+def sadegh(shared_cache):
+    """The SCARA case tuned for each of its theorems, on one set of constants.
+
+    The tuned gains' rechecks certify the model's constants again; the shared cache
+    certifies them once (a hit is the cold result byte for byte).
+    """
     case = load_case("sadegh-scara")
-    constants = tuning_constants(case, "hrcl", tol=SADEGH_TOL)  # a superset of the others'
-    tuned = {t: tune(case, t, constants=constants, tol=SADEGH_TOL) for t in case.theorems}
+    with shared_cache():
+        constants = tuning_constants(case, "hrcl", tol=SADEGH_TOL)  # a superset of the others'
+        tuned = {t: tune(case, t, constants=constants, tol=SADEGH_TOL) for t in case.theorems}
     return case, constants, tuned
 
 
@@ -401,14 +406,15 @@ def test_write_case_keeps_a_relative_model_path_resolvable(tmp_path):
     assert check_case(load_case(write_case(result, folder / "tuned.toml"))).holds
 
 
-def test_tune_meets_the_reading_of_record(tmp_path):
+def test_tune_meets_the_reading_of_record(tmp_path, shared_cache):
     """sadegh-scara at F_v = 23 000, sigma_n = 15: the derived Q12 certifies the case's gains,
     the printed one (of record) does not, so tune moves F_v only under the printed reading."""
     gains = {"F_v": 23000, "F_p": 20, "sigma_n": 15, "lambda_p": 2, "K_L": 40, "Gamma": 1}
     case = _variant(tmp_path, "sadegh-scara", "gains", gains | {"dt": 0.01, "delta": 0.1})
-    constants = tuning_constants(case, "dcal")
-    printed = tune(case, "dcal", constants=constants)
-    derived = tune(case, "dcal", constants=constants, reading="derived")
+    with shared_cache():  # the two rechecks read the constants the first certifies
+        constants = tuning_constants(case, "dcal")
+        printed = tune(case, "dcal", constants=constants)
+        derived = tune(case, "dcal", constants=constants, reading="derived")
     assert printed.verified and derived.verified
     assert float(derived.gains["F_v"]) == 23000 < float(printed.gains["F_v"])
     (of_printed,) = printed.recheck.theorems
