@@ -273,18 +273,19 @@ def test_cli_region(tmp_path, capsys):
 
 
 @pytest.fixture(scope="module")
-def scara_23000(tmp_path_factory):
+def scara_23000(tmp_path_factory, shared_cache):
     """sadegh-scara at F_v = 23 000, sigma_n = 15 with its dcal constants."""
     text = load_case("sadegh-scara").path.read_text(encoding="utf-8")
     text = text.replace("F_v = 40\n", "F_v = 23000\n").replace("sigma_n = 10\n", "sigma_n = 15\n")
     path = tmp_path_factory.mktemp("scara") / "scara-23000.toml"
     path.write_text(text, encoding="utf-8")
     case = load_case(path)
-    constants, _, _ = case_constants(case, set(get_theorem("dcal").constants))
+    with shared_cache():  # certified once: the region command of the test below reads them
+        constants, _, _ = case_constants(case, set(get_theorem("dcal").constants))
     return case, constants
 
 
-def test_region_decides_under_the_reading_of_record(scara_23000, capsys):
+def test_region_decides_under_the_reading_of_record(scara_23000, capsys, shared_cache):
     case, constants = scara_23000
     # cells at F_v = 22 500, 23 500 and sigma_n = 14.5, 15.5 (sigma_n >= 14.34 holds)
     grid = {"ranges": "22000,24000,14,16", "size": 2}
@@ -300,20 +301,21 @@ def test_region_decides_under_the_reading_of_record(scara_23000, capsys):
     assert "reading of record: derived" in plot_region(derived).get_supxlabel()
     with pytest.raises(ArgumentError, match="reading"):
         region_map(case, "dcal", constants, size=8, reading="loose")
-    code = main(
-        [
-            "region",
-            str(case.path),
-            "--theorem",
-            "dcal",
-            "--size",
-            "4",
-            "--quiet",
-            "--reading",
-            "derived",
-            "--json",
-        ]
-    )
+    with shared_cache():
+        code = main(
+            [
+                "region",
+                str(case.path),
+                "--theorem",
+                "dcal",
+                "--size",
+                "4",
+                "--quiet",
+                "--reading",
+                "derived",
+                "--json",
+            ]
+        )
     data = json.loads(capsys.readouterr().out)
     assert code == 0 and data["reading"] == "derived"
     assert data["marks"]["case"]["verdict"] == "holds"
