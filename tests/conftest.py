@@ -63,7 +63,7 @@ def shared_cache(tmp_path_factory) -> Callable[[], contextlib.AbstractContextMan
     def switched_on() -> Iterator[Path]:
         with pytest.MonkeyPatch.context() as patch:
             patch.setenv("XDG_CACHE_HOME", str(root))
-            patch.delenv("VERIFY_NO_CACHE")
+            patch.delenv("VERIFY_NO_CACHE", raising=False)
             yield root
 
     return switched_on
