@@ -14,6 +14,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from verify.bounds import compute_constants
+from verify.bounds.branch import maximize, maximize_capped
+from verify.bounds.graph_problems import GraphSetup, constant_problem
+from verify.bounds.problem import as_relaxation
 from verify.model import load_model
 
 # entries whose squares do not underflow (the float Gram matrix would lose them)
@@ -48,3 +51,34 @@ def test_puma_l_m_and_k_c_are_capped_by_the_relaxation():
     for bound in bounds.values():
         assert "capped by sqrt(lambda_max(sum_j A_j^T A_j))" in bound.method
         assert 0.0 < bound.lower <= bound.estimate <= bound.upper < float("inf")
+
+
+def test_the_boxes_go_to_the_relaxation_while_its_cap_binds():
+    """On the six-joint PUMA's l_m the cap binds (the unit-vector problem's own bound is
+    far above it), so the relaxation takes the boxes past its half of the budget, and the
+    certified upper end is below the relaxation's on that half alone."""
+    budget = 2048
+    problem = constant_problem("l_m", GraphSetup(load_model("puma560-6")))
+    relaxation = as_relaxation(problem, 1e-3)
+    m, r = maximize_capped(
+        problem.objective,
+        problem.lo,
+        problem.hi,
+        relaxation,
+        tol=problem.tolerance(1e-3),
+        budget=budget,
+        search=problem.search,
+        cap=problem.cap,
+    )
+    half = maximize(
+        relaxation.objective,
+        relaxation.lo,
+        relaxation.hi,
+        tol=relaxation.tol,
+        budget=budget // 2,
+        search=relaxation.search,
+        cap=relaxation.cap,
+    )
+    assert r.boxes > budget // 2 and m.boxes + r.boxes >= budget
+    assert m.upper <= relaxation.to_cap(r.upper) < relaxation.to_cap(half.upper)
+    assert m.history[-1][0] == m.boxes + r.boxes

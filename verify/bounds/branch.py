@@ -62,6 +62,21 @@ Profiled at 3,000 boxes (load 12), a 512-box batch costs the worker
 scheduling under 0.15 s: on a machine loaded past its cores the workers'
 wall time, not serialisation, is what is lost.
 
+Relaxations
+-----------
+A supremum with a relaxation (a larger supremum, often over fewer variables,
+whose upper end caps it: ``l_m`` and ``k_c`` of a URDF model,
+:mod:`verify.bounds.graph_problems`) is solved by :func:`maximize_capped`,
+two :class:`Search` objects sharing one budget: the relaxation runs first on
+half of it, then each step goes to the one whose upper end binds (the
+relaxation while the capped problem's bracket reaches the cap and the
+relaxation has not stopped, else the problem), the cap lowered after each of
+the relaxation's steps.  A fixed half each left the cap binding with half the
+budget spent on boxes that could not move it: measured at 8,192 boxes each,
+uncapped, the unit-vector problems of the UR5 and the PUMA-6 reach l_m <=
+10.89 and 3.76, k_c <= 9.83 (UR5), their relaxations 6.01, 2.93 and 4.26, and
+the Panda's l_m 35.9 against 11.7.
+
 Determinism
 -----------
 The budget counts boxes, never seconds, and everything else is a function
@@ -86,6 +101,7 @@ centre of the smallest such box, to name the place in the report.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Callable
@@ -110,8 +126,11 @@ __all__ = [
     "DEFAULT_BUDGET",
     "GRAPH_BUDGET",
     "Maximum",
+    "Relaxation",
+    "Search",
     "evaluate_batch",
     "maximize",
+    "maximize_capped",
     "relative_gap",
 ]
 
@@ -402,71 +421,120 @@ def maximize(
     -------
     Maximum
     """
-    if not budget > 0:
-        raise ArgumentError("budget", f"must be a positive number of boxes, got {budget}")
-    lo = np.asarray(lo, dtype=float)
-    hi = np.asarray(hi, dtype=float)
-    d = lo.shape[0]
-    best = _Best(d)
-    with np.errstate(all="ignore"):
-        if d:
-            if search:
-                _local_search(objective, lo, hi, best, np.random.default_rng(seed))
-            box_lo, box_hi = _grid(lo, hi, budget)
-        else:
-            box_lo, box_hi = lo[None, :], hi[None, :]
-        executor = SerialExecutor() if executor is None else executor
-        return _branch(objective, box_lo, box_hi, best, tol, budget, progress, executor, cap)
+    s = Search(
+        objective,
+        lo,
+        hi,
+        tol=tol,
+        budget=budget,
+        progress=progress,
+        seed=seed,
+        executor=executor,
+        search=search,
+        cap=cap,
+    )
+    while s.stopped_by is None and s.boxes < budget:
+        s.step()
+    return s.result()
 
 
-def _branch(
-    objective: Objective,
-    box_lo: np.ndarray,
-    box_hi: np.ndarray,
-    best: _Best,
-    tol: float,
-    budget: int,
-    progress: Callable[[float, float], None] | None,
-    executor: Executor,
-    cap: float,
-) -> Maximum:
-    bounds = _bound_all(objective, box_lo, box_hi, executor)
-    c = 0.5 * box_lo + 0.5 * box_hi
-    best.offer(c, bounds.lower, bounds.value)
-    upper, sensitivity = np.fmin(_no_nan(bounds.upper), cap), bounds.sensitivity
-    resolved = -math.inf
-    boxes = box_lo.shape[0]
-    iterations = 0
-    first_gap = None
-    history: list[tuple[int, float, float]] = []
-    while True:
-        lower = best.lower
+class Search:
+    """A branch and bound run step by step: :func:`maximize` runs one to its end, and
+    :func:`maximize_capped` interleaves two (module docstring, Relaxations).
+
+    The constructor runs step 1 and bounds the starting grid; :meth:`step` splits and
+    bounds the frontier once; :attr:`stopped_by` is set when the gap reached ``tol`` or
+    no box can be split (the budget is the caller's to check, on :attr:`boxes`).
+    """
+
+    def __init__(
+        self,
+        objective: Objective,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        *,
+        tol: float,
+        budget: int,
+        progress: Callable[[float, float], None] | None = None,
+        seed: int = 0,
+        executor: Executor | None = None,
+        search: bool = True,
+        cap: float = math.inf,
+    ) -> None:
+        if not budget > 0:
+            raise ArgumentError("budget", f"must be a positive number of boxes, got {budget}")
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        d = lo.shape[0]
+        self.objective, self.tol, self.budget, self.progress = objective, tol, budget, progress
+        self.executor = SerialExecutor() if executor is None else executor
+        self.cap = cap
+        self.best = _Best(d)
+        with np.errstate(all="ignore"):
+            if d:
+                if search:
+                    _local_search(objective, lo, hi, self.best, np.random.default_rng(seed))
+                box_lo, box_hi = _grid(lo, hi, budget)
+            else:
+                box_lo, box_hi = lo[None, :], hi[None, :]
+            bounds = _bound_all(objective, box_lo, box_hi, self.executor)
+            self.best.offer(0.5 * box_lo + 0.5 * box_hi, bounds.lower, bounds.value)
+        self.box_lo, self.box_hi = box_lo, box_hi
+        self.upper, self.sensitivity = np.fmin(_no_nan(bounds.upper), cap), bounds.sensitivity
+        self.resolved = -math.inf
+        self.boxes = box_lo.shape[0]
+        self.iterations = 0
+        self.first_gap: float | None = None
+        self.history: list[tuple[int, float, float]] = []
+        self.stopped_by: Literal["tolerance", "resolution"] | None = None
+        self.lower = self.total = -math.inf
+        with np.errstate(all="ignore"):
+            self._settle()
+
+    def _settle(self) -> None:
+        """Drop and resolve boxes against the best lower bound; the bracket; the stop."""
+        lower = self.best.lower
+        upper = self.upper
         keep = upper > lower
-        threshold = lower + _RESOLVE * tol * max(abs(lower), GAP_FLOOR)
+        threshold = lower + _RESOLVE * self.tol * max(abs(lower), GAP_FLOOR)
         done = keep & (upper <= threshold)
         if done.any():
-            resolved = max(resolved, float(upper[done].max()))
+            self.resolved = max(self.resolved, float(upper[done].max()))
         active = keep & ~done
-        box_lo, box_hi = box_lo[active], box_hi[active]
-        upper, sensitivity = upper[active], sensitivity[active]
-        total = max(lower, resolved, float(upper.max()) if upper.size else -math.inf)
+        self.box_lo, self.box_hi = self.box_lo[active], self.box_hi[active]
+        self.upper, self.sensitivity = upper[active], self.sensitivity[active]
+        upper = self.upper
+        total = max(lower, self.resolved, float(upper.max()) if upper.size else -math.inf)
+        self.lower, self.total = lower, total
         gap = relative_gap(lower, total)
-        _record(history, boxes, lower, total)
-        if progress is not None:
-            progress(_fraction(first_gap, gap, tol, boxes, budget), gap)
-        if first_gap is None:
-            first_gap = gap
-        splittable = (box_hi > box_lo).any(axis=1)
-        if gap <= tol:
-            stopped_by = "tolerance"
-            break
-        if not splittable.any():
-            stopped_by = "resolution"
-            break
-        if boxes >= budget:
-            stopped_by = "budget"
-            break
-        order = np.flatnonzero(splittable)
+        _record(self.history, self.boxes, lower, total)
+        if self.progress is not None:
+            self.progress(_fraction(self.first_gap, gap, self.tol, self.boxes, self.budget), gap)
+        if self.first_gap is None:
+            self.first_gap = gap
+        if gap <= self.tol:
+            self.stopped_by = "tolerance"
+        elif not (self.box_hi > self.box_lo).any():
+            self.stopped_by = "resolution"
+
+    def lower_cap(self, cap: float) -> None:
+        """Lower every bound to ``cap``, a certified upper bound of the supremum found since."""
+        if cap < self.cap:
+            self.cap = cap
+            self.upper = np.fmin(self.upper, cap)
+            self.resolved = min(self.resolved, cap)
+            with np.errstate(all="ignore"):
+                self._settle()
+
+    def step(self) -> None:
+        """Split the frontier's largest bounds once and bound the children."""
+        with np.errstate(all="ignore"):
+            self._step()
+            self._settle()
+
+    def _step(self) -> None:
+        box_lo, box_hi, upper, sensitivity = self.box_lo, self.box_hi, self.upper, self.sensitivity
+        order = np.flatnonzero((box_hi > box_lo).any(axis=1))
         if order.size > _BATCH:
             order = order[np.argpartition(-upper[order], _BATCH)[:_BATCH]]
         waiting = np.ones(upper.size, dtype=bool)
@@ -478,34 +546,38 @@ def _branch(
         while child_lo.shape[0] < _SMALL_STEP:
             child_lo, child_hi = _bisect(child_lo, child_hi, child_sensitivity)
             child_sensitivity = np.vstack([child_sensitivity] * 2)
-        child = _bound_all(objective, child_lo, child_hi, executor)
-        best.offer(0.5 * child_lo + 0.5 * child_hi, child.lower, child.value)
-        box_lo = np.vstack([box_lo[waiting], child_lo])
-        box_hi = np.vstack([box_hi[waiting], child_hi])
-        upper = np.concatenate([upper[waiting], np.fmin(_no_nan(child.upper), cap)])
-        sensitivity = np.vstack([sensitivity[waiting], child.sensitivity])
-        boxes += child_lo.shape[0]
-        iterations += 1
-    if history[-1][0] != boxes:
-        history.append((boxes, lower, total))
-    unbounded_at = None
-    if not math.isfinite(total):
-        infinite = np.flatnonzero(~np.isfinite(upper))
-        if infinite.size:
-            size = (box_hi[infinite] - box_lo[infinite]).max(axis=1)
-            k = infinite[int(np.argmin(size))]
-            unbounded_at = 0.5 * box_lo[k] + 0.5 * box_hi[k]
-    return Maximum(
-        lower=best.lower,
-        upper=total,
-        estimate=best.estimate,
-        point=best.point,
-        stopped_by=stopped_by,
-        boxes=boxes,
-        iterations=iterations,
-        unbounded_at=unbounded_at,
-        history=tuple(history),
-    )
+        child = _bound_all(self.objective, child_lo, child_hi, self.executor)
+        self.best.offer(0.5 * child_lo + 0.5 * child_hi, child.lower, child.value)
+        self.box_lo = np.vstack([box_lo[waiting], child_lo])
+        self.box_hi = np.vstack([box_hi[waiting], child_hi])
+        self.upper = np.concatenate([upper[waiting], np.fmin(_no_nan(child.upper), self.cap)])
+        self.sensitivity = np.vstack([sensitivity[waiting], child.sensitivity])
+        self.boxes += child_lo.shape[0]
+        self.iterations += 1
+
+    def result(self, history: list[tuple[int, float, float]] | None = None) -> Maximum:
+        """The outcome so far (stopped by the budget unless by the gap or the resolution)."""
+        history = list(self.history if history is None else history)
+        if history[-1][0] != self.boxes:
+            history.append((self.boxes, self.lower, self.total))
+        unbounded_at = None
+        if not math.isfinite(self.total):
+            infinite = np.flatnonzero(~np.isfinite(self.upper))
+            if infinite.size:
+                size = (self.box_hi[infinite] - self.box_lo[infinite]).max(axis=1)
+                k = infinite[int(np.argmin(size))]
+                unbounded_at = 0.5 * self.box_lo[k] + 0.5 * self.box_hi[k]
+        return Maximum(
+            lower=self.best.lower,
+            upper=self.total,
+            estimate=self.best.estimate,
+            point=self.best.point,
+            stopped_by=self.stopped_by or "budget",
+            boxes=self.boxes,
+            iterations=self.iterations,
+            unbounded_at=unbounded_at,
+            history=tuple(history),
+        )
 
 
 def _record(history: list[tuple[int, float, float]], boxes: int, lower: float, upper: float):
@@ -525,3 +597,95 @@ def _fraction(first_gap, gap, tol, boxes, budget) -> float:
         elif first_gap > tol and gap < first_gap:
             by_gap = math.log(first_gap / gap) / math.log(first_gap / tol)
     return min(1.0, max(by_gap, by_work))
+
+
+@dataclass(frozen=True)
+class Relaxation:
+    """A maximisation whose certified upper end caps another's (:func:`maximize_capped`).
+
+    Attributes
+    ----------
+    objective : ScalarObjective or EigenObjective
+    lo, hi : numpy.ndarray
+        Its box.
+    tol : float
+        Its tolerance (reached, it gets no more boxes).
+    search : bool
+        As in :func:`maximize`.
+    cap : float
+        Its own cap, as in :func:`maximize`.
+    to_cap : callable
+        The cap on the other supremum implied by an upper end of this one (monotone).
+    """
+
+    objective: Objective
+    lo: np.ndarray
+    hi: np.ndarray
+    tol: float
+    search: bool
+    cap: float
+    to_cap: Callable[[float], float]
+
+
+def maximize_capped(
+    objective: Objective,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    relaxation: Relaxation,
+    *,
+    tol: float,
+    budget: int,
+    progress: Callable[[float, float], None] | None = None,
+    executor: Executor | None = None,
+    search: bool = True,
+    cap: float = math.inf,
+) -> tuple[Maximum, Maximum]:
+    """:func:`maximize` of ``objective`` capped by a relaxation that shares its budget.
+
+    The relaxation runs first on half the budget, then the objective starts under
+    its cap; each further step goes to the relaxation while the cap is the binding
+    upper end (the objective's bracket reaches it) and the relaxation has not stopped,
+    else to the objective, until ``budget`` boxes (both counted) have been bounded.
+    Every choice depends on the brackets alone, so the outcome does on the inputs.
+
+    Returns
+    -------
+    (Maximum, Maximum)
+        The objective's, its history against the boxes of both, and the relaxation's.
+    """
+    half = budget // 2
+    r = Search(
+        relaxation.objective,
+        relaxation.lo,
+        relaxation.hi,
+        tol=relaxation.tol,
+        budget=half,
+        executor=executor,
+        search=relaxation.search,
+        cap=relaxation.cap,
+    )
+    while r.stopped_by is None and r.boxes < half:
+        r.step()
+    m = Search(
+        objective,
+        lo,
+        hi,
+        tol=tol,
+        budget=budget - half,
+        progress=progress,
+        executor=executor,
+        search=search,
+        cap=min(cap, relaxation.to_cap(r.total)),
+    )
+    history: list[tuple[int, float, float]] = []
+    _record(history, r.boxes + m.boxes, m.lower, m.total)
+    while m.stopped_by is None and r.boxes + m.boxes < budget:
+        if r.stopped_by is None and m.total >= m.cap:
+            r.step()
+            m.lower_cap(relaxation.to_cap(r.total))
+        else:
+            m.step()
+        _record(history, r.boxes + m.boxes, m.lower, m.total)
+    if history[-1][0] != r.boxes + m.boxes:
+        history.append((r.boxes + m.boxes, m.lower, m.total))
+    return dataclasses.replace(m.result(), history=tuple(history)), r.result()

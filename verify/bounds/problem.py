@@ -40,7 +40,7 @@ import sympy as sp
 
 from verify.bounds import elementary
 from verify.bounds import interval as ia
-from verify.bounds.branch import DEFAULT_BUDGET, Maximum, maximize
+from verify.bounds.branch import DEFAULT_BUDGET, Maximum, Relaxation, maximize, maximize_capped
 from verify.bounds.compile import Tape
 from verify.bounds.executor import Executor
 from verify.bounds.objective import EigenObjective, ScalarObjective
@@ -54,6 +54,7 @@ __all__ = [
     "Problem",
     "ProgressCallback",
     "SolveOptions",
+    "as_relaxation",
     "eigenvalue_problem",
     "expression_problem",
     "max_eigenvalue",
@@ -253,21 +254,35 @@ def solve(
         def report(fraction: float, gap: float) -> None:
             progress(problem.name, fraction, gap)
 
-    cap, relaxed, note = problem.cap, 0, ""
+    relaxed, note = 0, ""
     if problem.relaxation is not None and budget >= 2:
-        cap, relaxed, note = _relaxed_cap(problem, tol, budget // 2, executor)
-    m = maximize(
-        problem.objective,
-        problem.lo,
-        problem.hi,
-        tol=problem.tolerance(tol),
-        # the other half of the budget, or what the relaxation's last step left of it
-        budget=max(budget - relaxed, budget - budget // 2),
-        progress=report,
-        executor=executor,
-        search=problem.search,
-        cap=cap,
-    )
+        m, r = maximize_capped(
+            problem.objective,
+            problem.lo,
+            problem.hi,
+            as_relaxation(problem, tol),
+            tol=problem.tolerance(tol),
+            budget=budget,
+            progress=report,
+            executor=executor,
+            search=problem.search,
+            cap=problem.cap,
+        )
+        relaxed = r.boxes
+        top = problem.relaxation.bracket(r)[1]
+        note = f"; capped by {problem.relaxation.method} <= {top:.6g} ({r.boxes} boxes)"
+    else:
+        m = maximize(
+            problem.objective,
+            problem.lo,
+            problem.hi,
+            tol=problem.tolerance(tol),
+            budget=budget,
+            progress=report,
+            executor=executor,
+            search=problem.search,
+            cap=problem.cap,
+        )
     lower, upper, estimate = problem.bracket(m)
     witness = (problem.witness or problem.point_witness)(m.point)
     reason = ""
@@ -285,15 +300,15 @@ def solve(
         stopped_by=m.stopped_by,
         boxes=m.boxes + relaxed + guard_boxes,
         reason=reason,
-        history=_history(problem, m, relaxed + guard_boxes),
+        history=_history(problem, m, guard_boxes),
     )
     return _undefined(bound, problem, undefined_at, start, guard_boxes >= budget)
 
 
 def _history(problem: Problem, m: Maximum, before: int) -> tuple[tuple[int, float, float], ...]:
     """The branch and bound's bracket history (:attr:`Maximum.history`) as brackets of the
-    constant, against all the boxes the bound counts (``before``: those of the relaxation
-    and the guards, spent first)."""
+    constant, against all the boxes the bound counts (its own and its relaxation's, and
+    ``before``: those of the guards, spent first)."""
     history = []
     for boxes, lower, upper in m.history:
         lo, hi, _ = problem.bracket(
@@ -303,30 +318,44 @@ def _history(problem: Problem, m: Maximum, before: int) -> tuple[tuple[int, floa
     return tuple(history)
 
 
-def _relaxed_cap(
-    problem: Problem, tol: float, budget: int, executor: Executor | None
-) -> tuple[float, int, str]:
-    """The cap on ``problem``'s supremum from its relaxation, the boxes spent, a note."""
+def as_relaxation(problem: Problem, tol: float) -> Relaxation:
+    """``problem``'s relaxation for :func:`verify.bounds.branch.maximize_capped`, with the
+    cap its upper ends put on ``problem``'s supremum.
+
+    Raises
+    ------
+    ValueError
+        For a transform of ``problem`` a relaxation cannot cap (neither identity nor sqrt).
+    """
     relaxation = problem.relaxation
-    r = maximize(
-        relaxation.objective,
-        relaxation.lo,
-        relaxation.hi,
-        tol=relaxation.tolerance(tol),
-        budget=budget,
-        executor=executor,
-        search=relaxation.search,
-        cap=relaxation.cap,
-    )
-    top = relaxation.bracket(r)[1]
     if problem.transform == "identity":
-        cap = top
+
+        def to_cap(top: float) -> float:
+            return _upper_end(relaxation, top)
+
     elif problem.transform == "sqrt":
-        cap = float(ia.up(top * top)) if math.isfinite(top) else math.inf
+
+        def to_cap(top: float) -> float:
+            top = _upper_end(relaxation, top)
+            return float(ia.up(top * top)) if math.isfinite(top) else math.inf
+
     else:
         raise ValueError(f"no relaxation cap for the transform {problem.transform!r}")
-    note = f"; capped by {relaxation.method} <= {top:.6g} ({r.boxes} boxes)"
-    return min(problem.cap, cap), r.boxes, note
+    return Relaxation(
+        objective=relaxation.objective,
+        lo=relaxation.lo,
+        hi=relaxation.hi,
+        tol=relaxation.tolerance(tol),
+        search=relaxation.search,
+        cap=relaxation.cap,
+        to_cap=to_cap,
+    )
+
+
+def _upper_end(problem: Problem, top: float) -> float:
+    """The constant's upper end from an upper end ``top`` of ``problem``'s supremum."""
+    m = Maximum(top, top, top, np.zeros(0), "budget", 0, 0)
+    return problem.bracket(m)[1]
 
 
 def _where(problem: Problem, point: np.ndarray | None) -> str:
