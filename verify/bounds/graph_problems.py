@@ -101,8 +101,8 @@ so ``l_m, k_c <= sqrt(sup_q lambda_max(sum_j A_j^T A_j))`` (``A_j = dM/dq_j``,
 resp. ``C_j``): an eigenvalue problem in the joints only (5 variables instead
 of 9 and 10 on the six-joint PUMA).  It is not loose where it matters: its
 certified lower end on the PUMA is 2.9245 against l_m's 2.9232.
-:func:`verify.bounds.problem.solve` gives it half the budget and caps the
-unit-vector problem by its upper end.  Measured on puma560-6 at a budget of
+:func:`verify.bounds.problem.solve` caps the unit-vector problem by its
+upper end (the split of the budget below).  Measured on puma560-6 at a budget of
 2,000 boxes (tol 1e-2, same run, load 9): l_m [2.923, 295.96] in 3,584 boxes
 and 70.6 s without it, [2.923, 59.64] in 2,336 boxes and 63.5 s with it;
 k_c [1.847, 590.08] in 3,072 boxes and 97.1 s, [1.847, 57.23] in 2,336 boxes
@@ -119,13 +119,26 @@ Panda's 0.998 -> 0.720; k_c's 0.958 -> 0.173, 0.990 -> 0.531, 0.999 ->
 0.770; the UR5's g_m 0.112 -> 0.042 and l_g 0.057 -> 0.014, beta2 0.126 ->
 0.074 (the PUMA-6's 3.1e-3 -> 8.9e-4).
 
-What bounds the rest: the relaxation takes half the budget, and its branch
-and bound over four to six joints of full range converges slowly (the UR5's
-l_m relaxation, before the double-angle form of the graph, 10.81 at 3,616
-boxes and 10.70 at 11,264, its certified lower end 3.9264 against l_m's
-3.9256: tight, but slow); for k_c the relaxation is not tight (the UR5's
-reaches 2.776 against k_c's 2.365, a floor of 0.15 on the gap), so k_c's goal
-needs the unit-vector problem, over 9 and 10 variables, itself.
+*Boxes to the bound that binds.*  At the default budget the cap binds on
+every arm: measured at 8,192 boxes each (uncapped), the unit-vector problems
+reach l_m <= 10.89 (UR5), 3.76 (PUMA-6), 35.9 (Panda) and k_c <= 9.83,
+3.76, their relaxations 6.01, 2.93, 11.7 and 4.26, 2.07, at 5 to 8 times fewer
+variables.  So the relaxation takes half the budget first and then every step
+for as long as its cap binds and it has not stopped
+(:func:`verify.bounds.branch.maximize_capped`); a fixed half each spent the
+other half on boxes that could not move the bound.  At the default budget
+(``verify bounds ROBOT --only l_m,k_c --no-cache``, serial, same machine):
+the PUMA-6's l_m gap 0.073 -> 0.012, k_c 0.173 -> 0.119; the UR5's l_m
+0.448 -> 0.396, k_c 0.531 -> 0.487.
+
+What bounds the rest: the relaxation's branch and bound over four to six
+joints of full range converges slowly (the UR5's l_m relaxation 7.92 at
+1,792 boxes, 6.50 at 5,608, 6.01 at 8,496, its certified lower end 3.9264
+against l_m's 3.9256: tight, but slow); for k_c the relaxation is not tight
+(its certified lower end on the UR5 2.776 against k_c's 2.365, on the PUMA-6
+2.069 against 1.847: floors of 0.15 and 0.107 on the gap), so k_c's goal
+needs the unit-vector problem, over 9 and 10 variables, itself, which at
+11,776 boxes is still at 9.83 (UR5) and 3.76 (PUMA-6).
 """
 
 from __future__ import annotations
