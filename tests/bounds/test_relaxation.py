@@ -60,6 +60,7 @@ def test_the_boxes_go_to_the_relaxation_while_its_cap_binds():
     budget = 2048
     problem = constant_problem("l_m", GraphSetup(load_model("puma560-6")))
     relaxation = as_relaxation(problem, 1e-3)
+    calls = []
     m, r = maximize_capped(
         problem.objective,
         problem.lo,
@@ -67,6 +68,7 @@ def test_the_boxes_go_to_the_relaxation_while_its_cap_binds():
         relaxation,
         tol=problem.tolerance(1e-3),
         budget=budget,
+        progress=lambda fraction, gap: calls.append((fraction, gap)),
         search=problem.search,
         cap=problem.cap,
     )
@@ -82,3 +84,5 @@ def test_the_boxes_go_to_the_relaxation_while_its_cap_binds():
     assert r.boxes > budget // 2 and m.boxes + r.boxes >= budget
     assert m.upper <= relaxation.to_cap(r.upper) < relaxation.to_cap(half.upper)
     assert m.history[-1][0] == m.boxes + r.boxes
+    # the progress counts the boxes of both: the budget is spent when the search stops
+    assert len(calls) >= 2 and calls[-1][0] == 1.0

@@ -648,6 +648,20 @@ def maximize_capped(
     else to the objective, until ``budget`` boxes (both counted) have been bounded.
     Every choice depends on the brackets alone, so the outcome does on the inputs.
 
+    Parameters
+    ----------
+    objective, lo, hi, tol, search, cap
+        The problem, as in :func:`maximize`.
+    relaxation : Relaxation
+        The maximisation whose upper ends cap it.
+    budget : int
+        Boxes of both, checked between steps.
+    progress : callable, optional
+        ``progress(fraction, gap)`` of the capped problem after its first step and every
+        step since, against the boxes of both.
+    executor : Executor, optional
+        Runs the batches of both (the result does not depend on it).
+
     Returns
     -------
     (Maximum, Maximum)
@@ -672,20 +686,28 @@ def maximize_capped(
         hi,
         tol=tol,
         budget=budget - half,
-        progress=progress,
         executor=executor,
         search=search,
         cap=min(cap, relaxation.to_cap(r.total)),
     )
     history: list[tuple[int, float, float]] = []
-    _record(history, r.boxes + m.boxes, m.lower, m.total)
+    first_gap = relative_gap(m.lower, m.total)
+
+    def record() -> None:
+        # the history and the progress against the boxes of both
+        _record(history, r.boxes + m.boxes, m.lower, m.total)
+        if progress is not None:
+            gap = relative_gap(m.lower, m.total)
+            progress(_fraction(first_gap, gap, tol, r.boxes + m.boxes, budget), gap)
+
+    record()
     while m.stopped_by is None and r.boxes + m.boxes < budget:
         if r.stopped_by is None and m.total >= m.cap:
             r.step()
             m.lower_cap(relaxation.to_cap(r.total))
         else:
             m.step()
-        _record(history, r.boxes + m.boxes, m.lower, m.total)
+        record()
     if history[-1][0] != r.boxes + m.boxes:
         history.append((r.boxes + m.boxes, m.lower, m.total))
     return dataclasses.replace(m.result(), history=tuple(history)), r.result()
