@@ -106,7 +106,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Literal, TypedDict, Unpack
 
 import numpy as np
 
@@ -128,6 +128,7 @@ __all__ = [
     "Maximum",
     "Relaxation",
     "Search",
+    "SearchOptions",
     "evaluate_batch",
     "maximize",
     "maximize_capped",
@@ -376,19 +377,49 @@ def _bisect(lo, hi, sensitivity):
 
 
 def maximize(
-    objective: Objective,
-    lo: np.ndarray,
-    hi: np.ndarray,
-    *,
-    tol: float = 1e-3,
-    budget: int = DEFAULT_BUDGET,
-    progress: Callable[[float, float], None] | None = None,
-    seed: int = 0,
-    executor: Executor | None = None,
-    search: bool = True,
-    cap: float = math.inf,
+    objective: Objective, lo: np.ndarray, hi: np.ndarray, **options: Unpack[SearchOptions]
 ) -> Maximum:
     """Certified bracket of the supremum of ``objective`` over the box ``[lo, hi]``.
+
+    A :class:`Search` run to its end: until the gap reaches ``tol``, no box can be
+    split, or the budget of boxes is spent.
+
+    Parameters
+    ----------
+    objective, lo, hi
+        As for :class:`Search`.
+    **options
+        The keyword options of :class:`Search` (:class:`SearchOptions`).
+
+    Returns
+    -------
+    Maximum
+    """
+    s = Search(objective, lo, hi, **options)
+    while s.stopped_by is None and s.boxes < s.budget:
+        s.step()
+    return s.result()
+
+
+class SearchOptions(TypedDict, total=False):
+    """The keyword options of :class:`Search`, handed on by :func:`maximize`."""
+
+    tol: float
+    budget: int
+    progress: Callable[[float, float], None] | None
+    seed: int
+    executor: Executor | None
+    search: bool
+    cap: float
+
+
+class Search:
+    """A branch and bound run step by step: :func:`maximize` runs one to its end, and
+    :func:`maximize_capped` interleaves two (module docstring, Relaxations).
+
+    The constructor runs step 1 and bounds the starting grid; :meth:`step` splits and
+    bounds the frontier once; :attr:`stopped_by` is set when the gap reached ``tol`` or
+    no box can be split (the budget is the caller's to check, on :attr:`boxes`).
 
     Parameters
     ----------
@@ -416,35 +447,6 @@ def maximize(
     cap : float
         A certified upper bound of the supremum known beforehand (from the
         structure of the problem): every box bound is lowered to it.
-
-    Returns
-    -------
-    Maximum
-    """
-    s = Search(
-        objective,
-        lo,
-        hi,
-        tol=tol,
-        budget=budget,
-        progress=progress,
-        seed=seed,
-        executor=executor,
-        search=search,
-        cap=cap,
-    )
-    while s.stopped_by is None and s.boxes < budget:
-        s.step()
-    return s.result()
-
-
-class Search:
-    """A branch and bound run step by step: :func:`maximize` runs one to its end, and
-    :func:`maximize_capped` interleaves two (module docstring, Relaxations).
-
-    The constructor runs step 1 and bounds the starting grid; :meth:`step` splits and
-    bounds the frontier once; :attr:`stopped_by` is set when the gap reached ``tol`` or
-    no box can be split (the budget is the caller's to check, on :attr:`boxes`).
     """
 
     def __init__(
@@ -453,8 +455,8 @@ class Search:
         lo: np.ndarray,
         hi: np.ndarray,
         *,
-        tol: float,
-        budget: int,
+        tol: float = 1e-3,
+        budget: int = DEFAULT_BUDGET,
         progress: Callable[[float, float], None] | None = None,
         seed: int = 0,
         executor: Executor | None = None,
