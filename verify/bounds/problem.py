@@ -40,7 +40,14 @@ import sympy as sp
 
 from verify.bounds import elementary
 from verify.bounds import interval as ia
-from verify.bounds.branch import DEFAULT_BUDGET, Maximum, Relaxation, maximize, maximize_capped
+from verify.bounds.branch import (
+    DEFAULT_BUDGET,
+    Maximum,
+    Relaxation,
+    SearchOptions,
+    maximize,
+    maximize_capped,
+)
 from verify.bounds.compile import Tape
 from verify.bounds.executor import Executor
 from verify.bounds.objective import EigenObjective, ScalarObjective
@@ -254,35 +261,23 @@ def solve(
         def report(fraction: float, gap: float) -> None:
             progress(problem.name, fraction, gap)
 
+    options = SearchOptions(
+        tol=problem.tolerance(tol),
+        budget=budget,
+        progress=report,
+        executor=executor,
+        search=problem.search,
+        cap=problem.cap,
+    )
     relaxed, note = 0, ""
     if problem.relaxation is not None and budget >= 2:
-        m, r = maximize_capped(
-            problem.objective,
-            problem.lo,
-            problem.hi,
-            as_relaxation(problem, tol),
-            tol=problem.tolerance(tol),
-            budget=budget,
-            progress=report,
-            executor=executor,
-            search=problem.search,
-            cap=problem.cap,
-        )
+        relaxation = as_relaxation(problem, tol)
+        m, r = maximize_capped(problem.objective, problem.lo, problem.hi, relaxation, **options)
         relaxed = r.boxes
         top = problem.relaxation.bracket(r)[1]
         note = f"; capped by {problem.relaxation.method} <= {top:.6g} ({r.boxes} boxes)"
     else:
-        m = maximize(
-            problem.objective,
-            problem.lo,
-            problem.hi,
-            tol=problem.tolerance(tol),
-            budget=budget,
-            progress=report,
-            executor=executor,
-            search=problem.search,
-            cap=problem.cap,
-        )
+        m = maximize(problem.objective, problem.lo, problem.hi, **options)
     lower, upper, estimate = problem.bracket(m)
     witness = (problem.witness or problem.point_witness)(m.point)
     reason = ""
